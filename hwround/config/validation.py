@@ -1,0 +1,192 @@
+"""Build typed, frozen config objects from plain mappings (parsed YAML), validating as they are built.
+
+A config dataclass declares each field with :func:`param`: its default, its allowed range or choices, and a
+one-line meaning. :func:`from_mapping` rejects unknown keys, wrong types and out-of-range values with a
+:class:`ConfigError` naming the source file, the dotted key, the bad value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, Literal, TypeVar, Union, get_args, get_origin
+
+T = TypeVar("T")
+_MISSING = dataclasses.MISSING
+
+
+class ConfigError(ValueError):
+    """A config file or mapping holds a key, type or value that is not allowed."""
+
+    def __init__(self, source: str, key: str, value: Any, allowed: str) -> None:
+        self.source, self.key, self.value, self.allowed = source, key, value, allowed
+        super().__init__(f"{source}: '{key}' = {value!r} is not allowed; allowed: {allowed}")
+
+
+def param(
+    default: Any = _MISSING,
+    *,
+    doc: str,
+    ge: float | None = None,
+    le: float | None = None,
+    gt: float | None = None,
+    lt: float | None = None,
+    unit: str = "",
+) -> Any:
+    """Declare a config field with its default, bounds and meaning (the meaning is also the docs)."""
+    metadata = {"doc": doc, "ge": ge, "le": le, "gt": gt, "lt": lt, "unit": unit}
+    if isinstance(default, (list, dict, set)):
+        raise TypeError("use a tuple or a default_factory-free immutable default")
+    if default is _MISSING:
+        return dataclasses.field(metadata=metadata)
+    return dataclasses.field(default=default, metadata=metadata)
+
+
+def _bounds_text(meta: Mapping[str, Any]) -> str:
+    parts = []
+    for key, symbol in (("ge", ">="), ("gt", ">"), ("le", "<="), ("lt", "<")):
+        if meta.get(key) is not None:
+            parts.append(f"{symbol} {meta[key]}")
+    return " and ".join(parts)
+
+
+def _type_name(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+    if origin in (Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in get_args(tp))
+    if origin is tuple:
+        return f"a list of {_type_name(get_args(tp)[0])}"
+    if origin is dict:
+        return f"a mapping of {_type_name(get_args(tp)[1])}"
+    if dataclasses.is_dataclass(tp):
+        return f"a mapping with keys {', '.join(f.name for f in dataclasses.fields(tp))}"
+    if tp is type(None):
+        return "null"
+    return {float: "a number", int: "an integer", bool: "true or false", str: "a string"}.get(tp, str(tp))
+
+
+def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]) -> Any:
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        args = get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _convert(arg, value, source, key, meta)
+            except ConfigError as err:
+                errors.append(err)
+        raise ConfigError(source, key, value, _type_name(tp)) from errors[-1] if errors else None
+    if origin is Literal:
+        if value not in get_args(tp):
+            raise ConfigError(source, key, value, _type_name(tp))
+        return value
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(source, key, value, _type_name(tp))
+        inner = get_args(tp)[0]
+        return tuple(_convert(inner, v, source, f"{key}[{i}]", meta) for i, v in enumerate(value))
+    if origin is dict:
+        if not isinstance(value, Mapping):
+            raise ConfigError(source, key, value, _type_name(tp))
+        inner = get_args(tp)[1]
+        return {str(k): _convert(inner, v, source, f"{key}.{k}", meta) for k, v in value.items()}
+    if dataclasses.is_dataclass(tp):
+        if isinstance(value, tp):
+            return value
+        if not isinstance(value, Mapping):
+            raise ConfigError(source, key, value, _type_name(tp))
+        return from_mapping(tp, value, source=source, prefix=key)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(source, key, value, "true or false")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(source, key, value, _with_bounds("an integer", meta))
+        _check_bounds(value, source, key, meta, "an integer")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(source, key, value, _with_bounds("a number", meta))
+        value = float(value)
+        if value != value:  # NaN
+            raise ConfigError(source, key, value, _with_bounds("a number", meta))
+        _check_bounds(value, source, key, meta, "a number")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(source, key, value, "a string")
+        return value
+    raise TypeError(f"unsupported config type {tp!r} for '{key}'")
+
+
+def _with_bounds(kind: str, meta: Mapping[str, Any]) -> str:
+    bounds = _bounds_text(meta)
+    unit = f" {meta['unit']}" if meta.get("unit") else ""
+    return f"{kind} {bounds}{unit}" if bounds else kind
+
+
+def _check_bounds(value: float, source: str, key: str, meta: Mapping[str, Any], kind: str) -> None:
+    ok = (
+        (meta.get("ge") is None or value >= meta["ge"])
+        and (meta.get("gt") is None or value > meta["gt"])
+        and (meta.get("le") is None or value <= meta["le"])
+        and (meta.get("lt") is None or value < meta["lt"])
+    )
+    if not ok:
+        raise ConfigError(source, key, value, _with_bounds(kind, meta))
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any], *, source: str = "<config>", prefix: str = "") -> T:
+    """Build the config dataclass ``cls`` from ``data``, validating every key and value."""
+    if not isinstance(data, Mapping):
+        raise ConfigError(source, prefix or "<root>", data, _type_name(cls))
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    dotted = (prefix + ".") if prefix else ""
+    for key in data:
+        if key not in fields:
+            raise ConfigError(source, dotted + str(key), data[key], f"one of the keys {', '.join(fields)}")
+    kwargs = {}
+    for name, f in fields.items():
+        if name in data:
+            kwargs[name] = _convert(hints[name], data[name], source, dotted + name, f.metadata)
+        elif f.default is _MISSING and f.default_factory is _MISSING:
+            raise ConfigError(source, dotted + name, "<missing>", f"a required {_type_name(hints[name])}")
+    obj = cls(**kwargs)
+    check = getattr(obj, "check", None)
+    if check is not None:
+        problem = check()
+        if problem is not None:
+            key, value, allowed = problem
+            raise ConfigError(source, dotted + key, value, allowed)
+    return obj
+
+
+def to_mapping(obj: Any) -> Any:
+    """Plain (YAML-serializable) form of a config object."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: to_mapping(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, tuple):
+        return [to_mapping(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: to_mapping(v) for k, v in obj.items()}
+    return obj
+
+
+def describe(cls: type) -> list[tuple[str, str, str]]:
+    """(key, type and bounds, meaning) for every field of a config class, nested keys dotted."""
+    rows = []
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        tp = hints[f.name]
+        rows.append((f.name, _with_bounds(_type_name(tp), f.metadata), f.metadata.get("doc", "")))
+    return rows
