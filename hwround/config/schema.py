@@ -198,6 +198,9 @@ class SimulationConfig:
     diverge_clearance: float = param(
         1.5, doc="a leader still counts this far past a diverge, beyond its own length", ge=0.0, le=50.0, unit="m"
     )
+    commit_distance: float = param(
+        1.5, doc="a vehicle this far past its yield line is entering for everyone (beyond any creep)", ge=0.0, le=20.0, unit="m"
+    )
     curvature_lookahead: float = param(
         20.0, doc="drivers slow for the sharpest curve within this distance", ge=0.0, le=200.0, unit="m"
     )

@@ -1,0 +1,56 @@
+"""Car-following and curve-speed rules: small pure, vectorized functions.
+
+IDM: Treiber, Hennecke & Helbing (2000), "Congested traffic states in empirical observations and microscopic
+simulations", Phys. Rev. E 62, eq. (1)-(2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def idm_acceleration(
+    speed: np.ndarray,
+    desired_speed: np.ndarray,
+    gap: np.ndarray,
+    approach_rate: np.ndarray,
+    max_acceleration: np.ndarray,
+    comfort_deceleration: np.ndarray,
+    time_headway: np.ndarray,
+    min_gap: np.ndarray,
+    delta: float = 4.0,
+) -> np.ndarray:
+    """Intelligent Driver Model acceleration (m/s^2).
+
+    a = a_max * [1 - (v / v0)^delta - (s* / s)^2],   s* = s0 + max(0, v*T + v*dv / (2*sqrt(a_max*b)))
+
+    ``gap`` is the bumper-to-bumper distance ``s`` to the leader (``inf`` when there is none),
+    ``approach_rate`` is ``dv = v - v_leader``. A gap at or below zero yields ``-inf`` (brake as hard as possible);
+    the caller clips to the physical limit.
+    """
+    free = (speed / desired_speed) ** delta
+    dynamic = speed * time_headway + speed * approach_rate / (2.0 * np.sqrt(max_acceleration * comfort_deceleration))
+    s_star = min_gap + np.maximum(dynamic, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        interaction = np.where(gap > 0.0, (s_star / gap) ** 2, np.inf)
+    return max_acceleration * (1.0 - free - interaction)
+
+
+def curve_speed(curvature: np.ndarray, lateral_acceleration: np.ndarray) -> np.ndarray:
+    """Highest speed whose lateral acceleration v^2 * |kappa| stays at ``lateral_acceleration`` (inf on straights)."""
+    with np.errstate(divide="ignore"):
+        return np.sqrt(lateral_acceleration / np.abs(curvature))
+
+
+def ballistic_step(speed: np.ndarray, acceleration: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Advance speed and travelled distance by ``dt`` at constant acceleration, never reversing.
+
+    Returns ``(new_speed, distance)``. A vehicle that would stop within the step stops where it stops:
+    distance ``v^2 / (2|a|)``, so a stop-line target is never overshot.
+    """
+    new_speed = speed + acceleration * dt
+    stopping = new_speed < 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        stop_distance = np.where(stopping, speed * speed / (-2.0 * np.minimum(acceleration, -1e-9)), 0.0)
+    distance = np.where(stopping, stop_distance, (speed + new_speed) * 0.5 * dt)
+    return np.maximum(new_speed, 0.0), distance
