@@ -191,9 +191,15 @@ class SimulationConfig:
     sample_spacing: float = param(
         0.5, doc="route sampling step; linear interpolation error < 0.01 m on radii >= 5 m", gt=0.01, le=2.0, unit="m"
     )
+    decision_frequency: float = param(
+        5.0, doc="how often passives re-judge gaps and courtesy (0.2 s: a driver's perception-reaction step)", gt=0.0, le=200.0, unit="Hz"
+    )
     leader_horizon: float = param(80.0, doc="farthest leader a driver reacts to", gt=5.0, le=1000.0, unit="m")
     merge_lookahead: float = param(
         40.0, doc="a committed vehicle this far before a merge already counts as a leader there", gt=0.0, le=500.0, unit="m"
+    )
+    diverge_separation: float = param(
+        2.6, doc="lanes closer than this (centre to centre) still conflict after a diverge (car width + 0.8 m)", gt=0.5, le=10.0, unit="m"
     )
     diverge_clearance: float = param(
         1.5, doc="a leader still counts this far past a diverge, beyond its own length", ge=0.0, le=50.0, unit="m"

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
+
+
+@lru_cache(maxsize=256)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.triu_indices(n, 1)
 
 
 def box_corners(xy: np.ndarray, cos_sin: np.ndarray, length: np.ndarray, width: np.ndarray) -> np.ndarray:
@@ -23,7 +30,7 @@ def colliding_pairs(
     if n < 2:
         return np.empty((0, 2), dtype=int)
     radius = 0.5 * np.hypot(length, width) + margin
-    i, j = np.triu_indices(n, 1)
+    i, j = _pairs(n)
     d = xy[i] - xy[j]
     near = (d[:, 0] ** 2 + d[:, 1] ** 2) < (radius[i] + radius[j]) ** 2
     if not near.any():

@@ -5,8 +5,8 @@ Three rules, each shaped by the driver's aggressiveness (style pairs in :class:`
 * **car following** (IDM) towards the desired speed ``min(target speed, sqrt(a_lat / kappa_ahead))``, behind
   the leader, or stopped at the yield line (nosing ``creep_distance`` past it) until it commits;
 * **gap acceptance**: the first driver of a queue, within ``decision_distance`` of the yield line, commits when
-  the next circulating vehicle reaches the conflict zone later than its ``critical_gap`` (plus the time the
-  driver needs to reach the line) and the ring just past the merge has room;
+  the next circulating vehicle reaches the merge point (the conflict point) later than its ``critical_gap``
+  (plus the time the driver needs to reach the line) and the ring just past the merge has room;
 * **courtesy**: a circulating driver nearing a conflict zone where an entrant creeps past the yield line
   yields with probability ``courtesy_probability`` (timid drivers more often), stopping short of the zone
   until the entrant commits, leaves, or ``max_yield_time`` passes.
@@ -49,9 +49,10 @@ class RuleBasedDriver:
         view, t = sim.view, sim.table
         route, v, front = sim.route[:n], sim.v[:n], view.front
         s0 = sim.min_gap[:n]
-        heads = self._queue_heads(sim)
-        self._gap_acceptance(sim, heads)
-        self._courtesy(sim, heads)
+        if sim.steps % sim.decision_every == 0:
+            heads = self._queue_heads(sim)
+            self._gap_acceptance(sim, heads)
+            self._courtesy(sim, heads)
 
         desired = np.minimum(sim.target_speed[:n], curve_speed(t.kappa_at(route, sim.s[:n]), sim.lateral_acceleration[:n]))
         # Virtual stopped obstacles, placed s0 beyond where the front should stop (IDM keeps s0 to a leader).
@@ -90,15 +91,14 @@ class RuleBasedDriver:
         if not len(heads):
             return
         stop = t.stop_s[sim.route[heads]]
-        route, v, a, s, half = sim.route[:n], sim.v[:n], sim.a[:n], sim.s[:n], sim.length[:n] / 2
+        route, v, a, half = sim.route[:n], sim.v[:n], sim.a[:n], sim.length[:n] / 2
         legs = t.entry[route[heads]]
-        zone_start = t.span_start[route[None, :], legs[:, None]]  # (h, n): where each vehicle meets zone
-        zone_end = t.span_end[route[None, :], legs[:, None]]
-        crossing = np.isfinite(zone_start) & ~t.span_entering[route[None, :], legs[:, None]]
+        # The conflict point is the merge point, the end of the zone: the lag of the next circulating vehicle
+        # is its time to reach it (vehicles already past it are leaders, handled by the room check below).
+        merge_point = t.span_end[route[None, :], legs[:, None]]  # (h, n)
+        crossing = np.isfinite(merge_point) & ~t.span_entering[route[None, :], legs[:, None]]
         crossing[np.arange(len(heads)), heads] = False
-        distance = zone_start - front[None, :]
-        cleared = (s - half)[None, :] > zone_end + cfg.merge_clearance
-        inside = crossing & (distance <= 0.0) & ~cleared
+        distance = merge_point - front[None, :]
         coming = crossing & (distance > 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             arrival = np.where(v[None, :] > STOPPED_SPEED, distance / v[None, :], np.inf)
@@ -106,7 +106,7 @@ class RuleBasedDriver:
             stops_short = (a < -YIELD_DECELERATION)[None, :] & (stopping_distance[None, :] < distance)
         arrival = np.where(coming & ~stops_short, arrival, np.inf).min(axis=1)
         reach = np.maximum(stop - front[heads], 0.0) / np.maximum(v[heads], 1.0)
-        gap_ok = (arrival > sim.critical_gap[heads] + reach) & ~inside.any(axis=1)
+        gap_ok = arrival > sim.critical_gap[heads] + reach
         # Room past the merge: a slow leader must be far enough beyond the merge point.
         leader_gap = sim.view.leader_gap[heads]
         need = t.merge_s[route[heads]] - front[heads] + 2 * half[heads] + sim.min_gap[heads] + cfg.merge_clearance

@@ -8,6 +8,7 @@ routes have in common, with the offset between their arc lengths.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -25,6 +26,8 @@ class RouteTable:
         length, stop_s, merge_s, inv_ds: (R,) per route; ``entry``, ``exit``, ``offset``, ``count`` ints.
         run_a, run_b, run_len: (R, R, K) shared run k of routes (a, b) starts at ``run_a`` on a and ``run_b`` on b
             and lasts ``run_len`` metres (``run_len < 0``: no such run).
+        run_tail: (R, R, K) how far past the run's end the two routes' centre lines stay closer than the
+            separation distance (a diverging lane leaves the ring slowly).
         span_start, span_end: (R, L) the route's stretch in leg l's conflict zone (NaN: does not pass it);
         span_entering: (R, L) true where the route enters at that leg.
     """
@@ -43,9 +46,19 @@ class RouteTable:
     run_a: np.ndarray
     run_b: np.ndarray
     run_len: np.ndarray
+    run_tail: np.ndarray
     span_start: np.ndarray
     span_end: np.ndarray
     span_entering: np.ndarray
+
+    @cached_property
+    def runs(self) -> np.ndarray:
+        """(R, R, 3, K) stack of ``run_a``, ``run_b``, ``run_len + run_tail``: one gather fetches all three.
+
+        Missing runs start at +inf on b, so no position can fall inside them.
+        """
+        run_b = np.where(self.run_len >= 0.0, self.run_b, np.inf)
+        return np.ascontiguousarray(np.stack([self.run_a, run_b, self.run_len + self.run_tail], axis=2))
 
     @property
     def n_routes(self) -> int:
@@ -53,21 +66,26 @@ class RouteTable:
 
     def pose(self, route: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (n, 2) and heading unit vectors (n, 2) of vehicles at arc length ``s`` on ``route``."""
-        x = np.clip(s, 0.0, self.length[route]) * self.inv_ds[route]
+        x = np.maximum(np.minimum(s, self.length[route]), 0.0) * self.inv_ds[route]
         k = np.minimum(x.astype(np.int64), self.count[route] - 2)
         frac = (x - k)[:, None]
         i = self.offset[route] + k
-        xy = self.xy[i] * (1.0 - frac) + self.xy[i + 1] * frac
-        cs = self.cos_sin[i] * (1.0 - frac) + self.cos_sin[i + 1] * frac
-        cs /= np.sqrt((cs * cs).sum(axis=1))[:, None]
+        xy = self.xy[i]
+        xy += (self.xy[i + 1] - xy) * frac
+        # Samples <= 0.5 m apart on radii >= 5 m: the interpolated heading vector's norm is within 1e-3 of 1.
+        cs = self.cos_sin[i]
+        cs += (self.cos_sin[i + 1] - cs) * frac
         return xy, cs
 
     def kappa_at(self, route: np.ndarray, s: np.ndarray) -> np.ndarray:
-        k = np.minimum((np.clip(s, 0.0, self.length[route]) * self.inv_ds[route]).astype(np.int64), self.count[route] - 1)
+        x = np.maximum(np.minimum(s, self.length[route]), 0.0) * self.inv_ds[route]
+        k = np.minimum(x.astype(np.int64), self.count[route] - 1)
         return self.kappa_ahead[self.offset[route] + k]
 
 
-def build_route_table(roundabout: Roundabout, spacing: float, curvature_lookahead: float) -> RouteTable:
+def build_route_table(
+    roundabout: Roundabout, spacing: float, curvature_lookahead: float, separation: float = 2.5
+) -> RouteTable:
     """Sample every route of ``roundabout`` every ~``spacing`` metres and relate every pair of routes."""
     routes = roundabout.routes
     xy, cs, kappa, offsets, counts, inv_ds = [], [], [], [], [], []
@@ -95,10 +113,12 @@ def build_route_table(roundabout: Roundabout, spacing: float, curvature_lookahea
     run_a = np.zeros((n_routes, n_routes, k_max))
     run_b = np.zeros((n_routes, n_routes, k_max))
     run_len = np.full((n_routes, n_routes, k_max), -1.0)
+    run_tail = np.zeros((n_routes, n_routes, k_max))
     for ia, row in enumerate(runs):
         for ib, pair in enumerate(row):
             for k, (sa, sb, ln) in enumerate(pair):
                 run_a[ia, ib, k], run_b[ia, ib, k], run_len[ia, ib, k] = sa, sb, ln
+                run_tail[ia, ib, k] = _tail(routes[ia], routes[ib], sa + ln, sb + ln, separation)
 
     span_start = np.full((n_routes, n_legs), np.nan)
     span_end = np.full((n_routes, n_legs), np.nan)
@@ -124,6 +144,7 @@ def build_route_table(roundabout: Roundabout, spacing: float, curvature_lookahea
         run_a=run_a,
         run_b=run_b,
         run_len=run_len,
+        run_tail=run_tail,
         span_start=span_start,
         span_end=span_end,
         span_entering=span_entering,
@@ -148,3 +169,14 @@ def _shared_runs(roundabout: Roundabout, a, b) -> list[tuple[float, float, float
             j += 1
         runs.append((float(start_a), float(start_b), length))
     return runs
+
+
+def _tail(a, b, end_a: float, end_b: float, separation: float, step: float = 0.25, limit: float = 40.0) -> float:
+    """Distance past a shared run's end until routes ``a`` and ``b`` are ``separation`` metres apart."""
+    if end_a >= a.length - 1e-6 or end_b >= b.length - 1e-6:
+        return 0.0
+    d = np.arange(0.0, limit, step)
+    pa = a.path.points(np.minimum(end_a + d, a.length))
+    pb = b.path.points(np.minimum(end_b + d, b.length))
+    apart = np.hypot(*(pa - pb).T) >= separation
+    return float(d[np.argmax(apart)]) if apart.any() else limit

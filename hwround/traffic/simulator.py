@@ -85,6 +85,9 @@ class TrafficSimulator:
     :param policy: the driver policy for passives; the rule-based driver by default.
     :param seed: seed of every random draw (arrivals, destinations, styles, decisions).
     :param extra_capacity: rows reserved beyond the level's maximum for external vehicles.
+    :param arrival_rates: veh/h arriving at each leg (default: the level's rate at every leg).
+    :param destinations: (legs, legs) row-stochastic matrix of exit probabilities per entry
+        (default: every other exit equally likely; U-turns are not drawn).
     """
 
     def __init__(
@@ -96,6 +99,8 @@ class TrafficSimulator:
         policy: DriverPolicy | None = None,
         seed: int = 0,
         extra_capacity: int = 4,
+        arrival_rates: np.ndarray | list[float] | None = None,
+        destinations: np.ndarray | None = None,
     ) -> None:
         from hwround.traffic.drivers import RuleBasedDriver
 
@@ -108,11 +113,25 @@ class TrafficSimulator:
         self.drivers = drivers or DriverConfig()
         self.config = simulation or SimulationConfig()
         self.dt = 1.0 / self.config.frequency
-        self.table: RouteTable = build_route_table(roundabout, self.config.sample_spacing, self.config.curvature_lookahead)
+        #: Passives' decisions (gap acceptance, courtesy) run every this many steps.
+        self.decision_every = max(1, int(round(self.config.frequency / self.config.decision_frequency)))
+        self.table: RouteTable = build_route_table(
+            roundabout, self.config.sample_spacing, self.config.curvature_lookahead, self.config.diverge_separation
+        )
         self.policy: DriverPolicy = policy or RuleBasedDriver(self.drivers)
         self.capacity = level.max_vehicles + extra_capacity
         n_legs = roundabout.n_legs
-        self._exits = [np.array([r.index for r in roundabout.routes if r.entry == e and r.exit != e]) for e in range(n_legs)]
+        rates = np.full(n_legs, level.arrival_rate) if arrival_rates is None else np.asarray(arrival_rates, float)
+        if rates.shape != (n_legs,) or (rates < 0).any():
+            raise ValueError(f"arrival_rates must be {n_legs} non-negative rates (veh/h), got {rates.tolist()}")
+        self.arrival_rates = rates
+        if destinations is None:
+            destinations = (1.0 - np.eye(n_legs)) / (n_legs - 1)
+        destinations = np.asarray(destinations, dtype=float)
+        if destinations.shape != (n_legs, n_legs) or (destinations < 0).any() or not np.allclose(destinations.sum(1), 1.0):
+            raise ValueError(f"destinations must be a {n_legs}x{n_legs} matrix of probabilities with rows summing to 1")
+        self.destinations = destinations
+        self._route_of = np.array([[roundabout.route(e, x).index for x in range(n_legs)] for e in range(n_legs)])
         self.reset(seed)
 
     # ------------------------------------------------------------------------------------------ life cycle
@@ -133,11 +152,12 @@ class TrafficSimulator:
             setattr(self, name, np.full(c, -1, dtype=np.int64))
         for name in _BOOL_FIELDS:
             setattr(self, name, np.zeros(c, dtype=bool))
-        rate = self.level.arrival_rate / 3600.0
-        self._mean_gap = 1.0 / rate
+        with np.errstate(divide="ignore"):
+            self._mean_gap = 3600.0 / self.arrival_rates  # inf where a leg has no demand
         n_legs = self.roundabout.n_legs
-        self.next_arrival = self.rng.exponential(self._mean_gap, n_legs)
+        self.next_arrival = np.where(np.isfinite(self._mean_gap), self.rng.exponential(np.minimum(self._mean_gap, 1e12)), np.inf)
         self.pending = np.zeros(n_legs, dtype=bool)
+        self.pending_since = np.full(n_legs, np.inf)
         self.log = TrafficLog()
         self.policy.reset(self)
         self._refresh_view()
@@ -152,8 +172,9 @@ class TrafficSimulator:
         if n:
             acc = np.asarray(self.policy.act(self), dtype=float)
             ext = self.external[:n]
-            acc = np.where(ext, self.external_acceleration[:n], acc)
-            acc = np.clip(acc, -self.drivers.max_braking, None)
+            if ext.any():
+                acc = np.where(ext, self.external_acceleration[:n], acc)
+            acc = np.maximum(acc, -self.drivers.max_braking)
             self._advance(acc)
         self.time += self.dt
         self.steps += 1
@@ -268,7 +289,7 @@ class TrafficSimulator:
         n = self.n
         done = self.s[:n] + self.length[:n] / 2 >= self.table.length[self.route[:n]]
         old = (self.time - self.spawn_time[:n] > self.config.max_lifetime) & ~self.external[:n]
-        if old.any():
+        if self.steps % self.decision_every == 0 and old.any():
             for r in np.flatnonzero(old):
                 if not any(d[1] == self.id[r] for d in self.log.deadlocks):
                     self.log.deadlocks.append((self.time, int(self.id[r])))
@@ -297,17 +318,21 @@ class TrafficSimulator:
         if due.any():
             # An arrival waits off-map while the entry is blocked or the cap is reached; further
             # arrivals at a blocked entry are lost (demand above what the entry admits).
+            fresh = due & ~self.pending
+            self.pending_since[fresh] = self.time
             self.pending |= due
-            self.next_arrival[due] = self.time + self.rng.exponential(self._mean_gap, int(due.sum()))
-        for leg in np.flatnonzero(self.pending):
+            self.next_arrival[due] = self.time + self.rng.exponential(self._mean_gap[due])
+        if not self.pending.any():
+            return
+        # First come, first served: when the cap binds, the longest-waiting arrival gets the free place.
+        for leg in np.argsort(self.pending_since, kind="stable")[: int(self.pending.sum())]:
             if self.n_passive >= self.level.max_vehicles or self.n >= self.capacity:
                 return
             self._try_spawn(int(leg))
 
     def _try_spawn(self, leg: int) -> None:
         n, t = self.n, self.table
-        routes = self._exits[leg]
-        route = int(routes[self.rng.integers(len(routes))])
+        route = int(self._route_of[leg, self.rng.choice(len(self.destinations), p=self.destinations[leg])])
         styles = sample_styles(self.drivers, 1, self.rng)
         length = float(styles.length[0])
         # Space on the approach: behind the rearmost point of any vehicle that started from this leg.
@@ -322,6 +347,7 @@ class TrafficSimulator:
         speed = float(min(styles.target_speed[0], np.sqrt(max(0.0, 2.0 * b * (space - s0)))))
         self._insert(route, length / 2, speed, styles, external=False)
         self.pending[leg] = False
+        self.pending_since[leg] = np.inf
         self.log.spawned += 1
 
     def _free_flow_time(self, route: int, front: float, target_speed: float, lateral_acceleration: float) -> float:
@@ -349,14 +375,13 @@ class TrafficSimulator:
             empty = np.empty(0)
             return np.empty(0, dtype=np.int64), empty, empty
         t, cfg = self.table, self.config
-        ra = t.run_a[route[:, None], route[None, :]]  # (n, n, K): A = row, B = column
-        rb = t.run_b[route[:, None], route[None, :]]
-        rl = t.run_len[route[:, None], route[None, :]]
+        runs = t.runs[route[:, None], route[None, :]]  # (n, n, 3, K): A = row, B = column
+        ra, rb, rl = runs[:, :, 0], runs[:, :, 1], runs[:, :, 2]
         u = s[None, :, None] - rb  # B's position along the shared run
         pre = np.where(self.committed[:n], cfg.merge_lookahead, 0.0)[None, :, None]
         post = (length / 2 + cfg.diverge_clearance)[None, :, None]
         proj = ra + u
-        ok = (rl >= 0.0) & (u >= -pre) & (u <= rl + post) & (proj > s[:, None, None])
+        ok = (u >= -pre) & (u <= rl + post) & (proj > s[:, None, None])
         gap = np.where(ok, proj - s[:, None, None] - (length[:, None, None] + length[None, :, None]) / 2, np.inf).min(axis=2)
         np.fill_diagonal(gap, np.inf)
         gap[gap > cfg.leader_horizon] = np.inf

@@ -1,0 +1,102 @@
+"""The ``hwround`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from hwround.config import ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
+from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig
+from hwround.config.validation import from_mapping
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from hwround.rendering import TrafficRenderer, save_png
+    from hwround.reporting import capacity_table, figures_table
+    from hwround.scenarios import describe_roundabout, make_scenario
+    from hwround.traffic import TrafficSimulator
+    from hwround.traffic.metrics import capacity_curve, traffic_figures
+
+    cfg = load_experiment(args.config, scenario=args.scenario, level=args.level, seed=args.seed, duration=args.duration)
+    roundabout = make_scenario(cfg.scenario, cfg.seed)
+    print(describe_roundabout(roundabout))
+    sim = TrafficSimulator(roundabout, cfg.level, cfg.drivers, cfg.simulation, seed=cfg.seed)
+    sim.run(args.warmup + cfg.duration)
+    fig = traffic_figures(sim.log, roundabout.n_legs, args.warmup, args.warmup + cfg.duration)
+    print(figures_table([(roundabout.name, cfg.level, fig)]))
+    if args.png:
+        Path(args.png).parent.mkdir(parents=True, exist_ok=True)
+        save_png(TrafficRenderer(roundabout).render_traffic(sim), args.png)
+        print(f"wrote {args.png}")
+    if args.capacity:
+        points = capacity_curve(roundabout, [0.0, 300.0, 600.0, 900.0, 1200.0], seed=cfg.seed,
+                                drivers=cfg.drivers, simulation=cfg.simulation)
+        print(capacity_table(points))
+    return 0
+
+
+def _scenarios(args: argparse.Namespace) -> int:
+    for name in scenario_names():
+        cfg = load_scenario_config(name)
+        levels = ", ".join(f"{k} (max {v.max_vehicles})" for k, v in cfg.levels.items())
+        print(f"{name}: {cfg.description}\n    levels: {levels}")
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    for path in args.files:
+        data = load_yaml(path)
+        kind = ScenarioConfig if "levels" in data else TrafficExperimentConfig
+        from_mapping(kind, data, source=str(path))
+        print(f"{path}: valid {kind.__name__}")
+    return 0
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from hwround.demo import run_demo
+
+    run_demo(args.config, args.out)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="hwround", description="Roundabout insertion: scenarios, traffic, agents.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="simulate passive traffic and print its figures")
+    sim.add_argument("--config", help="experiment YAML (defaults: see hwround.config.schema)")
+    sim.add_argument("--scenario", help="train, campus, random, or a scenario YAML path")
+    sim.add_argument("--level", help="traffic level, e.g. low / medium / high")
+    sim.add_argument("--seed", type=int, help="seed of traffic (and of the geometry of random scenarios)")
+    sim.add_argument("--duration", type=float, help="measured simulated seconds")
+    sim.add_argument("--warmup", type=float, default=60.0, help="simulated seconds before measuring")
+    sim.add_argument("--png", help="write a picture of the final state here")
+    sim.add_argument("--capacity", action="store_true", help="also measure the entry-capacity curve of leg 0")
+    sim.set_defaults(func=_simulate)
+
+    sc = sub.add_parser("scenarios", help="list the shipped scenarios")
+    sc.set_defaults(func=_scenarios)
+
+    val = sub.add_parser("validate", help="check config files without running anything")
+    val.add_argument("files", nargs="+")
+    val.set_defaults(func=_validate)
+
+    demo = sub.add_parser("demo", help="the main job on the embedded default (what `make demo` runs)")
+    demo.add_argument("--config", default=str(Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"))
+    demo.add_argument("--out", default="out")
+    demo.set_defaults(func=_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, FileNotFoundError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

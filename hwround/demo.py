@@ -1,0 +1,49 @@
+"""``make demo``: simulate traffic on the training roundabout, print its figures, write a picture of it."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from hwround.config.loader import load_experiment
+from hwround.rendering import TrafficRenderer, save_png
+from hwround.reporting import capacity_table, figures_table
+from hwround.scenarios import describe_roundabout, make_scenario
+from hwround.traffic import TrafficSimulator
+from hwround.traffic.metrics import capacity_curve, traffic_figures
+
+#: Warm-up before measuring: the roundabout fills from empty in under a minute.
+WARMUP = 60.0
+
+
+def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
+    """Run the demo described by ``config_path`` (an experiment YAML); returns the PNG written."""
+    cfg = load_experiment(config_path)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    roundabout = make_scenario(cfg.scenario, cfg.seed)
+    print(describe_roundabout(roundabout))
+    print(f"simulating {cfg.duration:.0f} s of traffic (after {WARMUP:.0f} s warm-up) at every level ...")
+    results = []
+    picture = None
+    for level in roundabout.levels:
+        sim = TrafficSimulator(roundabout, level, cfg.drivers, cfg.simulation, seed=cfg.seed)
+        start = time.perf_counter()
+        sim.run(WARMUP + cfg.duration)
+        wall = time.perf_counter() - start
+        fig = traffic_figures(sim.log, roundabout.n_legs, WARMUP, WARMUP + cfg.duration)
+        results.append((roundabout.name, level, fig))
+        print(f"  {level}: {(WARMUP + cfg.duration) / wall:.0f} simulated s per wall-clock s")
+        if level == cfg.level:
+            picture = out / f"demo_{roundabout.name}_{level}.png"
+            save_png(TrafficRenderer(roundabout).render_traffic(sim), picture)
+    print()
+    print(figures_table(results))
+    print()
+    print("entry capacity of leg 0 (saturated) against circulating flow:")
+    points = capacity_curve(roundabout, [0.0, 400.0, 800.0, 1200.0], duration=600.0, warmup=60.0,
+                            seed=cfg.seed, drivers=cfg.drivers, simulation=cfg.simulation)
+    print(capacity_table(points))
+    print()
+    print(f"picture of the {cfg.level} level after {WARMUP + cfg.duration:.0f} s: {picture}")
+    return picture

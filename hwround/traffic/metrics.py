@@ -1,0 +1,126 @@
+"""Traffic figures from a :class:`~hwround.traffic.TrafficLog`, and the entry-capacity experiment."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm import tqdm
+
+from hwround.config.schema import DriverConfig, SimulationConfig, TrafficLevelConfig
+from hwround.scenarios.roundabout import Roundabout
+from hwround.traffic.simulator import TrafficLog, TrafficSimulator
+
+
+def hcm_capacity(circulating_flow: np.ndarray | float) -> np.ndarray:
+    """HCM 2010 single-lane roundabout entry capacity (veh/h): c = 1130 * exp(-0.001 * v_c), v_c in veh/h."""
+    return 1130.0 * np.exp(-0.001 * np.asarray(circulating_flow, dtype=float))
+
+
+@dataclass(frozen=True)
+class TrafficFigures:
+    """Flows and delays of one run, measured after a warm-up.
+
+    ``entry_flow`` and ``circulating_flow``: veh/h through each leg's yield line and through each leg's
+    conflict zone (circulating traffic). ``yield_delay``: mean per leg of the time from arrival to the yield
+    line beyond the free-flow time (s, NaN where no vehicle entered).
+    """
+
+    duration: float
+    entry_flow: np.ndarray
+    circulating_flow: np.ndarray
+    yield_delay: np.ndarray
+    mean_delay: float
+    finished: int
+    max_time_in_system: float
+    collisions: int
+    deadlocks: int
+
+
+def traffic_figures(log: TrafficLog, n_legs: int, start: float, end: float) -> TrafficFigures:
+    """Figures of the events between ``start`` and ``end`` (simulated seconds)."""
+    span = end - start
+    if span <= 0:
+        raise ValueError(f"measurement window [{start}, {end}] is empty")
+    hours = span / 3600.0
+    entries = np.array([leg for t, leg in log.entries if start <= t < end], dtype=int)
+    circ = np.array([leg for t, leg in log.circulating if start <= t < end], dtype=int)
+    entry_flow = np.bincount(entries, minlength=n_legs) / hours
+    circulating_flow = np.bincount(circ, minlength=n_legs) / hours
+    rows = [f for f in log.finished if np.isfinite(f[4]) and start <= f[4] < end]
+    delay = np.array([f[4] - f[3] - f[6] for f in rows])
+    legs = np.array([f[1] for f in rows], dtype=int)
+    per_leg = np.array([delay[legs == k].mean() if (legs == k).any() else np.nan for k in range(n_legs)])
+    in_system = [f[5] - f[3] for f in log.finished]
+    return TrafficFigures(
+        duration=span,
+        entry_flow=entry_flow,
+        circulating_flow=circulating_flow,
+        yield_delay=per_leg,
+        mean_delay=float(delay.mean()) if len(delay) else float("nan"),
+        finished=len(log.finished),
+        max_time_in_system=float(max(in_system)) if in_system else 0.0,
+        collisions=sum(1 for c in log.collisions if c[3]),
+        deadlocks=len(log.deadlocks),
+    )
+
+
+def simulate_figures(
+    roundabout: Roundabout,
+    level: str,
+    duration: float,
+    seed: int = 0,
+    warmup: float = 60.0,
+    drivers: DriverConfig | None = None,
+    simulation: SimulationConfig | None = None,
+) -> TrafficFigures:
+    """Simulate ``warmup + duration`` seconds and measure the last ``duration``."""
+    sim = TrafficSimulator(roundabout, level, drivers, simulation, seed=seed)
+    sim.run(warmup + duration)
+    return traffic_figures(sim.log, roundabout.n_legs, warmup, warmup + duration)
+
+
+@dataclass(frozen=True)
+class CapacityPoint:
+    circulating_flow: float  # veh/h through the subject leg's conflict zone
+    entry_flow: float  # veh/h entering from the saturated subject leg
+    hcm: float  # HCM 2010 capacity at that circulating flow
+
+
+def capacity_curve(
+    roundabout: Roundabout,
+    circulating_demands: list[float],
+    subject: int = 0,
+    duration: float = 1800.0,
+    warmup: float = 120.0,
+    seed: int = 0,
+    drivers: DriverConfig | None = None,
+    simulation: SimulationConfig | None = None,
+    progress: bool = True,
+) -> list[CapacityPoint]:
+    """Entry capacity of leg ``subject`` against circulating flow, as traffic engineers measure it.
+
+    The subject leg is saturated (demand far above capacity, so a queue always waits), its traffic spread
+    over the other exits. The upstream leg's arrivals, the demand swept, all drive past the subject leg
+    (to the exit just after it), which creates the circulating flow. Each point: flows measured over
+    ``duration`` seconds after ``warmup``. The level cap is lifted (100 vehicles) so only the geometry and
+    the drivers limit the flows.
+    """
+    n = roundabout.n_legs
+    upstream = (subject - 1) % n
+    past = (subject + 1) % n
+    points = []
+    level = TrafficLevelConfig(max_vehicles=100, arrival_rate=1.0)
+    for k, demand in enumerate(tqdm(circulating_demands, desc="capacity curve", disable=not progress)):
+        rates = np.zeros(n)
+        rates[subject] = 3600.0
+        rates[upstream] = demand
+        dest = (1.0 - np.eye(n)) / (n - 1)
+        dest[upstream] = np.eye(n)[past]
+        sim = TrafficSimulator(roundabout, level, drivers, simulation, seed=seed + k, arrival_rates=rates,
+                               destinations=dest)
+        sim.run(warmup + duration)
+        fig = traffic_figures(sim.log, n, warmup, warmup + duration)
+        vc = float(fig.circulating_flow[subject])
+        points.append(CapacityPoint(vc, float(fig.entry_flow[subject]), float(hcm_capacity(vc))))
+    return points
