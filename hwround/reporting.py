@@ -30,9 +30,11 @@ def figures_table(results: Sequence[tuple[str, str, TrafficFigures]]) -> str:
     for scenario, level, fig in results:
         flows = " / ".join(f"{f:.0f}" for f in fig.entry_flow)
         rows.append([scenario, level, flows, float(fig.entry_flow.sum()), fig.mean_delay,
-                     fig.max_time_in_system, fig.collisions, fig.deadlocks])
+                     fig.max_time_in_system, fig.yields_per_hour, fig.yielder_aggressiveness,
+                     fig.collisions, fig.deadlocks])
     return table(["scenario", "level", "veh/h per entry", "veh/h total", "mean yield delay (s)",
-                  "max time in system (s)", "collisions", "deadlocks"], rows)
+                  "max time in system (s)", "courtesy yields/h", "yielders' mean aggr.",
+                  "collisions", "deadlocks"], rows)
 
 
 def capacity_table(points: Sequence[CapacityPoint]) -> str:

@@ -18,13 +18,13 @@ ring:
   straight_length: 24.0
   orientation_deg: 15.0
 entries:
-  - {angle_deg: -45.0, arc: 0, approach_length: 70.0, exit_length: 60.0, entry_radius: 12.0, exit_radius: 15.0}
-  - {angle_deg: 20.0,  arc: 0, approach_length: 70.0, exit_length: 60.0, entry_radius: 12.0, exit_radius: 15.0,
+  - {angle_deg: -45.0, arc: 0, approach_length: 55.0, exit_length: 45.0, entry_radius: 12.0, exit_radius: 15.0}
+  - {angle_deg: 20.0,  arc: 0, approach_length: 55.0, exit_length: 45.0, entry_radius: 12.0, exit_radius: 15.0,
      bend_deg: -20.0, bend_radius: 50.0, bend_start: 20.0}
-  - {angle_deg: 78.0,  arc: 0, approach_length: 70.0, exit_length: 60.0, entry_radius: 12.0, exit_radius: 15.0}
-  - {angle_deg: 155.0, arc: 1, approach_length: 70.0, exit_length: 60.0, entry_radius: 12.0, exit_radius: 15.0,
+  - {angle_deg: 78.0,  arc: 0, approach_length: 55.0, exit_length: 45.0, entry_radius: 12.0, exit_radius: 15.0}
+  - {angle_deg: 155.0, arc: 1, approach_length: 55.0, exit_length: 45.0, entry_radius: 12.0, exit_radius: 15.0,
      bend_deg: 25.0, bend_radius: 60.0, bend_start: 30.0}
-  - {angle_deg: 235.0, arc: 1, approach_length: 70.0, exit_length: 60.0, entry_radius: 12.0, exit_radius: 15.0}
+  - {angle_deg: 235.0, arc: 1, approach_length: 55.0, exit_length: 45.0, entry_radius: 12.0, exit_radius: 15.0}
 # Paper, Table 2: low / medium / high traffic = at most 10 / 15 / 20 passives at once.
 levels:
   low:    {max_vehicles: 10, arrival_rate: 900.0}

@@ -19,10 +19,10 @@ ring:
   inscribed_diameter: 36.0   # D.M. 19/04/2006 compact: 25-40 m; NCHRP 672 single-lane urban: 27-55 m
   circulatory_width: 7.0     # D.M. 19/04/2006: 6-9 m for compact roundabouts
 entries:
-  - {angle_deg: 0.0,   approach_length: 60.0, exit_length: 50.0, entry_radius: 15.0, exit_radius: 20.0}
-  - {angle_deg: 105.0, approach_length: 60.0, exit_length: 50.0, entry_radius: 15.0, exit_radius: 20.0,
+  - {angle_deg: 0.0,   approach_length: 45.0, exit_length: 35.0, entry_radius: 15.0, exit_radius: 20.0}
+  - {angle_deg: 105.0, approach_length: 45.0, exit_length: 35.0, entry_radius: 15.0, exit_radius: 20.0,
      bend_deg: 15.0, bend_radius: 60.0, bend_start: 25.0}
-  - {angle_deg: 220.0, approach_length: 60.0, exit_length: 50.0, entry_radius: 15.0, exit_radius: 20.0}
+  - {angle_deg: 220.0, approach_length: 45.0, exit_length: 35.0, entry_radius: 15.0, exit_radius: 20.0}
 # Paper, Experiments: low / medium / high traffic = at most 4 / 6 / 8 passives at once.
 # Demand (arrivals per entry) exceeds what the caps admit, so the caps set the traffic.
 levels:

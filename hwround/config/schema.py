@@ -161,7 +161,10 @@ class DriverConfig:
         (6.0, 40.0), doc="a circulating driver considers yielding when the conflict zone is this far ahead", ge=0.0, le=200.0, unit="m"
     )
     courtesy_trigger: float = param(
-        0.3, doc="an entrant counts as creeping once its front is this far past the yield line", ge=0.0, le=3.0, unit="m"
+        3.0, doc="an entrant creeps (asks to enter) when this close to its yield line, or past it, and slow", ge=0.0, le=20.0, unit="m"
+    )
+    creep_speed: float = param(
+        3.0, doc="an entrant slower than this near its yield line is creeping", gt=0.0, le=15.0, unit="m/s"
     )
     max_yield_time: float = param(6.0, doc="a courteous driver gives up waiting after this long", gt=0.0, le=60.0, unit="s")
     merge_clearance: float = param(

@@ -75,6 +75,9 @@ def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]
         args = get_args(tp)
         if value is None and type(None) in args:
             return None
+        concrete = [a for a in args if a is not type(None)]
+        if len(concrete) == 1:  # Optional[X]: X's own, more precise, error
+            return _convert(concrete[0], value, source, key, meta)
         errors = []
         for arg in args:
             if arg is type(None):

@@ -7,8 +7,9 @@ Three rules, each shaped by the driver's aggressiveness (style pairs in :class:`
 * **gap acceptance**: the first driver of a queue, within ``decision_distance`` of the yield line, commits when
   the next circulating vehicle reaches the merge point (the conflict point) later than its ``critical_gap``
   (plus the time the driver needs to reach the line) and the ring just past the merge has room;
-* **courtesy**: a circulating driver nearing a conflict zone where an entrant creeps past the yield line
-  yields with probability ``courtesy_probability`` (timid drivers more often), stopping short of the zone
+* **courtesy**: a circulating driver nearing a conflict zone where an entrant creeps (first in its queue,
+  slower than ``creep_speed`` within ``courtesy_trigger`` of the yield line or past it) yields with probability
+  ``courtesy_probability`` (timid drivers more often) if it can stop comfortably, stopping short of the zone
   until the entrant commits, leaves, or ``max_yield_time`` passes.
 
 Drivers read each other only through motion: an entrant sees a yielding driver slow down and stop (its
@@ -100,10 +101,9 @@ class RuleBasedDriver:
         crossing[np.arange(len(heads)), heads] = False
         distance = merge_point - front[None, :]
         coming = crossing & (distance > 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            arrival = np.where(v[None, :] > STOPPED_SPEED, distance / v[None, :], np.inf)
-            stopping_distance = v * v / (-2.0 * np.minimum(a, -1e-9))
-            stops_short = (a < -YIELD_DECELERATION)[None, :] & (stopping_distance[None, :] < distance)
+        arrival = np.where(v[None, :] > STOPPED_SPEED, distance / np.maximum(v, STOPPED_SPEED)[None, :], np.inf)
+        stopping_distance = v * v / (-2.0 * np.minimum(a, -1e-9))
+        stops_short = (a < -YIELD_DECELERATION)[None, :] & (stopping_distance[None, :] < distance)
         arrival = np.where(coming & ~stops_short, arrival, np.inf).min(axis=1)
         reach = np.maximum(stop - front[heads], 0.0) / np.maximum(v[heads], 1.0)
         gap_ok = arrival > sim.critical_gap[heads] + reach
@@ -119,10 +119,10 @@ class RuleBasedDriver:
             return
         front, route, v = sim.view.front, sim.route[:n], sim.v[:n]
         n_legs = t.span_start.shape[1]
-        # The creeping entrant at each leg, if any.
+        # The creeping entrant at each leg, if any: first in its queue, near the line and slow.
         creeper = np.full(n_legs, -1)
         excess = front[heads] - t.stop_s[route[heads]]
-        nosing = heads[excess >= cfg.courtesy_trigger]
+        nosing = heads[(excess >= -cfg.courtesy_trigger) & (v[heads] <= cfg.creep_speed)]
         creeper[t.entry[route[nosing]]] = nosing
 
         # Release yields that have served their purpose.
@@ -152,3 +152,4 @@ class RuleBasedDriver:
                 sim.yield_leg[r] = leg
                 sim.yield_target[r] = target_id
                 sim.yield_until[r] = sim.time + cfg.max_yield_time
+                sim.log.yields.append((sim.time, int(sim.id[r]), float(sim.aggressiveness[r])))

@@ -31,15 +31,14 @@ def idm_acceleration(
     free = (speed / desired_speed) ** delta
     dynamic = speed * time_headway + speed * approach_rate / (2.0 * np.sqrt(max_acceleration * comfort_deceleration))
     s_star = min_gap + np.maximum(dynamic, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        interaction = np.where(gap > 0.0, (s_star / gap) ** 2, np.inf)
+    interaction = np.where(gap > 0.0, (s_star / np.maximum(gap, 1e-12)) ** 2, np.inf)
     return max_acceleration * (1.0 - free - interaction)
 
 
 def curve_speed(curvature: np.ndarray, lateral_acceleration: np.ndarray) -> np.ndarray:
     """Highest speed whose lateral acceleration v^2 * |kappa| stays at ``lateral_acceleration`` (inf on straights)."""
-    with np.errstate(divide="ignore"):
-        return np.sqrt(lateral_acceleration / np.abs(curvature))
+    # Curvatures under 1e-12 (straights) give speeds above 1e6 m/s: no limit in practice.
+    return np.sqrt(lateral_acceleration / np.maximum(np.abs(curvature), 1e-12))
 
 
 def ballistic_step(speed: np.ndarray, acceleration: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -50,7 +49,6 @@ def ballistic_step(speed: np.ndarray, acceleration: np.ndarray, dt: float) -> tu
     """
     new_speed = speed + acceleration * dt
     stopping = new_speed < 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        stop_distance = np.where(stopping, speed * speed / (-2.0 * np.minimum(acceleration, -1e-9)), 0.0)
+    stop_distance = np.where(stopping, speed * speed / (-2.0 * np.minimum(acceleration, -1e-9)), 0.0)
     distance = np.where(stopping, stop_distance, (speed + new_speed) * 0.5 * dt)
     return np.maximum(new_speed, 0.0), distance

@@ -35,6 +35,8 @@ class TrafficFigures:
     max_time_in_system: float
     collisions: int
     deadlocks: int
+    yields_per_hour: float
+    yielder_aggressiveness: float
 
 
 def traffic_figures(log: TrafficLog, n_legs: int, start: float, end: float) -> TrafficFigures:
@@ -52,6 +54,7 @@ def traffic_figures(log: TrafficLog, n_legs: int, start: float, end: float) -> T
     legs = np.array([f[1] for f in rows], dtype=int)
     per_leg = np.array([delay[legs == k].mean() if (legs == k).any() else np.nan for k in range(n_legs)])
     in_system = [f[5] - f[3] for f in log.finished]
+    yields = [y[2] for y in log.yields if start <= y[0] < end]
     return TrafficFigures(
         duration=span,
         entry_flow=entry_flow,
@@ -62,6 +65,8 @@ def traffic_figures(log: TrafficLog, n_legs: int, start: float, end: float) -> T
         max_time_in_system=float(max(in_system)) if in_system else 0.0,
         collisions=sum(1 for c in log.collisions if c[3]),
         deadlocks=len(log.deadlocks),
+        yields_per_hour=len(yields) / hours,
+        yielder_aggressiveness=float(np.mean(yields)) if yields else float("nan"),
     )
 
 

@@ -72,6 +72,7 @@ class TrafficLog:
     circulating: list[tuple[float, int]] = field(default_factory=list)  # (time, leg) a front entered a zone
     collisions: list[tuple[float, int, int, bool]] = field(default_factory=list)  # time, id, id, both passive
     deadlocks: list[tuple[float, int]] = field(default_factory=list)  # (time, id) older than max_lifetime
+    yields: list[tuple[float, int, float]] = field(default_factory=list)  # courtesy: time, id, aggressiveness
     spawned: int = 0
 
 
@@ -160,7 +161,7 @@ class TrafficSimulator:
         self.pending_since = np.full(n_legs, np.inf)
         self.log = TrafficLog()
         self.policy.reset(self)
-        self._refresh_view()
+        self.refresh_view()
 
     @property
     def n_passive(self) -> int:
@@ -180,7 +181,7 @@ class TrafficSimulator:
         self.steps += 1
         self._remove_finished()
         self._arrivals()
-        self._refresh_view()
+        self.refresh_view()
         return self._collisions()
 
     def run(self, duration: float) -> None:
@@ -218,7 +219,9 @@ class TrafficSimulator:
         for name, value in (("target_speed", target_speed), ("length", length), ("width", width)):
             if value is not None:
                 getattr(styles, name)[0] = value
-        return self._insert(route, s, speed, styles, external)
+        vehicle_id = self._insert(route, s, speed, styles, external)
+        self.refresh_view()
+        return vehicle_id
 
     def _insert(self, route: int, s: float, speed: float, styles: Styles, external: bool) -> int:
         if self.n >= self.capacity:
@@ -257,7 +260,7 @@ class TrafficSimulator:
 
     def remove_vehicle(self, vehicle_id: int) -> None:
         self._remove_rows(np.array([self.row_of(vehicle_id)]))
-        self._refresh_view()
+        self.refresh_view()
 
     # ------------------------------------------------------------------------------------------ internals
 
@@ -362,7 +365,8 @@ class TrafficSimulator:
             v = np.minimum(target_speed, np.sqrt(lateral_acceleration / np.abs(kappa)))
         return float((1.0 / np.maximum(v, 0.1)).sum())
 
-    def _refresh_view(self) -> None:
+    def refresh_view(self) -> None:
+        """Recompute poses and leaders (done every step; call it after editing vehicle state by hand)."""
         n = self.n
         route, s, length = self.route[:n], self.s[:n], self.length[:n]
         xy, cs = self.table.pose(route, s)

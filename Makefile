@@ -1,0 +1,44 @@
+# Two commands for a fresh machine: `make demo` (the main job) and `make test` (lint + tests).
+# Both create .venv when missing and install the project into it.
+
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+# torch: this project's machines keep the CPU build 2.13.0 as a local wheel (pip finds it through
+# PIP_FIND_LINKS); installing it first keeps pip from downloading a multi-GB CUDA build for
+# stable-baselines3. Elsewhere, pip's usual resolution applies (set TORCH_SPEC to choose).
+TORCH_WHEEL := $(firstword $(wildcard $(addsuffix /torch-2.13.0*.whl,$(subst :, ,$(PIP_FIND_LINKS))) /opt/wheels/torch-2.13.0*.whl))
+ifneq ($(TORCH_WHEEL),)
+TORCH_SPEC ?= torch==2.13.0
+else
+TORCH_SPEC ?= torch>=2.3
+endif
+
+.PHONY: demo test lint bench venv clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet "$(TORCH_SPEC)"
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/hwround demo --out out
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+test: lint
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/sim_speed.py
+	$(BIN)/python benchmarks/traffic.py
+
+clean:
+	rm -rf $(VENV) out .pytest_cache .ruff_cache

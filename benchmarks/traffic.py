@@ -1,0 +1,54 @@
+"""Traffic figures of every scenario and level, and entry-capacity curves beside HCM 2010.
+
+Per scenario and level: vehicles per hour through each entry, mean delay at the yield line (time from
+arrival to the yield line beyond the free-flow time), the longest time a passive spent in the network,
+passive-passive collisions and deadlocks. Then, per scenario, the capacity of leg 0 kept saturated against
+the circulating flow in front of it, beside HCM 2010's c = 1130 exp(-0.001 v_c).
+
+    .venv/bin/python benchmarks/traffic.py [--duration 1800] [--seed 0] [--out benchmarks/results/traffic.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from hwround.reporting import capacity_table, figures_table
+from hwround.scenarios import make_scenario
+from hwround.traffic.metrics import capacity_curve, simulate_figures
+
+CIRCULATING_DEMANDS = [0.0, 200.0, 400.0, 600.0, 800.0, 1000.0, 1200.0, 1500.0]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--duration", type=float, default=1800.0, help="measured simulated seconds per run")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--scenarios", nargs="+", default=["train", "campus"])
+    parser.add_argument("--out", help="also write the tables to this markdown file")
+    args = parser.parse_args()
+
+    sections = []
+    results = []
+    for name in args.scenarios:
+        roundabout = make_scenario(name, args.seed)
+        for level in roundabout.levels:
+            results.append((roundabout.name, level, simulate_figures(roundabout, level, args.duration, args.seed)))
+    sections.append(f"## Flows and delays ({args.duration:.0f} s measured after 60 s warm-up, seed {args.seed})\n\n"
+                    + figures_table(results))
+    print(sections[-1], "\n", flush=True)
+    for name in args.scenarios:
+        roundabout = make_scenario(name, args.seed)
+        points = capacity_curve(roundabout, CIRCULATING_DEMANDS, duration=args.duration, seed=args.seed)
+        sections.append(f"## Entry capacity of leg 0, {roundabout.name}\n\n" + capacity_table(points))
+        print(sections[-1], "\n", flush=True)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        command = "python benchmarks/traffic.py " + " ".join(
+            f"--{k} {' '.join(v) if isinstance(v, list) else v}" for k, v in vars(args).items() if v is not None
+        )
+        Path(args.out).write_text(f"# Traffic figures\n\nMade by `{command}`.\n\n" + "\n\n".join(sections) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,190 @@
+"""Behaviour of the traffic simulator: spawning, caps, determinism, gap acceptance, courtesy."""
+
+import numpy as np
+import pytest
+
+from hwround.config import DriverConfig, TrafficLevelConfig
+from hwround.traffic import TrafficSimulator
+from hwround.traffic.collisions import colliding_pairs
+
+QUIET = TrafficLevelConfig(max_vehicles=8, arrival_rate=1.0)
+
+
+def quiet_sim(roundabout, drivers=None):
+    """A simulator with no arrivals: vehicles are placed by hand."""
+    return TrafficSimulator(roundabout, QUIET, drivers=drivers, seed=0, arrival_rates=np.zeros(roundabout.n_legs))
+
+
+def crossing_route(sim, leg):
+    """A route that circulates through ``leg``'s conflict zone."""
+    t = sim.table
+    return int(np.flatnonzero(np.isfinite(t.span_start[:, leg]) & ~t.span_entering[:, leg])[0])
+
+
+def test_spawns_never_overlap_and_respect_the_cap(train):
+    sim = TrafficSimulator(train, "high", seed=3)
+    cap = train.levels["high"].max_vehicles
+    seen = set()
+    for _ in range(int(600 / sim.dt)):
+        sim.step()
+        assert sim.n_passive <= cap
+        for row in range(sim.n):
+            vid = int(sim.id[row])
+            if vid not in seen:
+                seen.add(vid)
+                # A new vehicle keeps at least its jam distance to whoever is ahead of it.
+                assert sim.view.leader_gap[row] >= sim.min_gap[row]
+    assert sim.log.spawned == len(seen) > 100
+    assert max(sim.n_passive for _ in [0]) == cap or sim.log.spawned > 0
+    assert not sim.log.collisions
+
+
+def test_cap_is_reached_under_saturated_demand(train):
+    sim = TrafficSimulator(train, "low", seed=0)
+    counts = []
+    for _ in range(int(300 / sim.dt)):
+        sim.step()
+        counts.append(sim.n_passive)
+    assert max(counts) == 4 and np.mean(counts[len(counts) // 2:]) > 3.0
+
+
+def test_same_seed_same_trajectories(train):
+    def trace(seed):
+        sim = TrafficSimulator(train, "high", seed=seed)
+        out = []
+        for _ in range(int(120 / sim.dt)):
+            sim.step()
+            out.append(np.concatenate([sim.id[: sim.n], sim.s[: sim.n], sim.v[: sim.n]]))
+        return out
+
+    a, b, c = trace(5), trace(5), trace(6)
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert any(len(x) != len(y) or not np.array_equal(x, y) for x, y in zip(a, c))
+
+
+def test_reset_replays_the_same_run(train):
+    sim = TrafficSimulator(train, "medium", seed=9)
+    sim.run(60)
+    first = sim.s[: sim.n].copy()
+    sim.reset()
+    sim.run(60)
+    np.testing.assert_array_equal(sim.s[: sim.n], first)
+
+
+def place_waiting(sim, leg, aggressiveness, creep=None):
+    """A passive entering at ``leg``, stopped with its front at the yield line plus its creep distance."""
+    route = sim.roundabout.route(leg, (leg + 1) % sim.roundabout.n_legs).index
+    vid = sim.add_vehicle(route, 0.0, 0.0, aggressiveness=aggressiveness, length=4.5)
+    row = sim.row_of(vid)
+    creep = sim.creep_distance[row] if creep is None else creep
+    sim.s[row] = sim.table.stop_s[route] + creep - 2.25
+    sim.refresh_view()
+    return vid
+
+
+def place_circulating(sim, leg, distance_to_merge, speed, aggressiveness=1.0, external=True):
+    route = crossing_route(sim, leg)
+    s = sim.table.span_end[route, leg] - distance_to_merge - 2.25
+    vid = sim.add_vehicle(route, s, speed, aggressiveness=aggressiveness, length=4.5, external=external)
+    sim.refresh_view()
+    return vid
+
+
+@pytest.mark.parametrize("lag, commits", [(3.0, False), (8.0, True)])
+def test_gap_acceptance_against_the_critical_gap(train, lag, commits):
+    sim = quiet_sim(train)
+    entrant = place_waiting(sim, 0, aggressiveness=0.0)  # critical gap 5.5 s
+    assert sim.critical_gap[sim.row_of(entrant)] == pytest.approx(5.5)
+    place_circulating(sim, 0, distance_to_merge=6.0 * lag, speed=6.0)  # constant speed (external)
+    sim.step()  # step 0 is a decision step
+    assert bool(sim.committed[sim.row_of(entrant)]) is commits
+
+
+def test_entrant_waits_for_a_short_lag_then_enters(train):
+    sim = quiet_sim(train)
+    entrant = place_waiting(sim, 0, aggressiveness=0.0)
+    other = place_circulating(sim, 0, distance_to_merge=18.0, speed=6.0)
+    merge = sim.table.span_end[sim.route[sim.row_of(other)], 0]
+    committed_while_close = False
+    for _ in range(int(12 / sim.dt)):
+        sim.step()
+        try:
+            o = sim.row_of(other)
+            if sim.view.front[o] < merge and sim.committed[sim.row_of(entrant)]:
+                committed_while_close = True
+        except KeyError:
+            pass
+    assert not committed_while_close
+    assert sim.committed[sim.row_of(entrant)]
+    assert not sim.log.collisions
+
+
+def passage_order(train, circulating_aggressiveness):
+    """Who passes the merge point first: a creeping entrant or a circulating driver who may yield."""
+    drivers = DriverConfig(courtesy_probability=(1.0, 0.0))
+    sim = quiet_sim(train, drivers)
+    entrant = place_waiting(sim, 0, aggressiveness=0.6)  # creeps 0.6 m, critical gap 4.12 s
+    circ = place_circulating(sim, 0, distance_to_merge=20.0, speed=5.0,
+                             aggressiveness=circulating_aggressiveness, external=False)
+    sim.committed[sim.row_of(circ)] = True
+    merges = {}
+    for _ in range(int(20 / sim.dt)):
+        sim.step()
+        for vid in (entrant, circ):
+            if vid in merges:
+                continue
+            row = sim.row_of(vid)
+            if sim.view.front[row] >= sim.table.span_end[sim.route[row], 0]:
+                merges[vid] = sim.time
+    assert not sim.log.collisions
+    return merges[entrant] < merges[circ]
+
+
+def test_timid_circulating_driver_yields_to_a_creeper(train):
+    assert passage_order(train, circulating_aggressiveness=0.0) is True
+
+
+def test_aggressive_circulating_driver_does_not_yield(train):
+    assert passage_order(train, circulating_aggressiveness=1.0) is False
+
+
+def test_courtesy_is_visible_in_traffic(campus):
+    """In busy traffic courtesy yields happen often, and timid drivers give way more than aggressive ones."""
+    sim = TrafficSimulator(campus, "high", seed=1)
+    sim.run(900)
+    aggressiveness = np.array([y[2] for y in sim.log.yields])
+    assert len(aggressiveness) >= 30
+    # With p proportional to (1 - a) and a ~ U(0, 1), yielders average a = 1/3; non-yielding would be 1/2.
+    assert aggressiveness.mean() < 0.42
+    assert not sim.log.collisions
+
+
+def test_external_vehicle_follows_its_commands(train):
+    sim = quiet_sim(train)
+    vid = sim.add_vehicle(0, 10.0, 5.0, external=True)
+    sim.set_acceleration(vid, 1.0)
+    sim.run(1.0)
+    assert sim.v[sim.row_of(vid)] == pytest.approx(6.0)
+    with pytest.raises(KeyError):
+        sim.set_acceleration(999, 0.0)
+    with pytest.raises(ValueError, match="route 99"):
+        sim.add_vehicle(99, 0.0, 0.0)
+
+
+def test_bad_arguments(train):
+    with pytest.raises(ValueError, match="'rush'"):
+        TrafficSimulator(train, "rush")
+    with pytest.raises(ValueError, match="arrival_rates"):
+        TrafficSimulator(train, "low", arrival_rates=[1.0, 2.0])
+    with pytest.raises(ValueError, match="destinations"):
+        TrafficSimulator(train, "low", destinations=np.ones((3, 3)))
+
+
+def test_poses_lie_on_routes(train):
+    sim = TrafficSimulator(train, "high", seed=2)
+    sim.run(90)
+    for row in range(sim.n):
+        route = train.routes[sim.route[row]]
+        exact = route.path.points(np.array([sim.s[row]]))[0]
+        assert np.hypot(*(sim.view.xy[row] - exact)) < 0.01
+    assert len(colliding_pairs(sim.view.xy, sim.view.cos_sin, sim.length[: sim.n], sim.width[: sim.n])) == 0
