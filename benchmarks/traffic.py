@@ -34,8 +34,10 @@ def main() -> None:
         roundabout = make_scenario(name, args.seed)
         for level in roundabout.levels:
             results.append((roundabout.name, level, simulate_figures(roundabout, level, args.duration, args.seed)))
-    sections.append(f"## Flows and delays ({args.duration:.0f} s measured after 60 s warm-up, seed {args.seed})\n\n"
-                    + figures_table(results))
+    sections.append(
+        f"## Flows and delays ({args.duration:.0f} s measured after 60 s warm-up, seed {args.seed})\n\n"
+        + figures_table(results)
+    )
     print(sections[-1], "\n", flush=True)
     for name in args.scenarios:
         roundabout = make_scenario(name, args.seed)

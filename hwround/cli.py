@@ -30,8 +30,13 @@ def _simulate(args: argparse.Namespace) -> int:
         save_png(TrafficRenderer(roundabout).render_traffic(sim), args.png)
         print(f"wrote {args.png}")
     if args.capacity:
-        points = capacity_curve(roundabout, [0.0, 300.0, 600.0, 900.0, 1200.0], seed=cfg.seed,
-                                drivers=cfg.drivers, simulation=cfg.simulation)
+        points = capacity_curve(
+            roundabout,
+            [0.0, 300.0, 600.0, 900.0, 1200.0],
+            seed=cfg.seed,
+            drivers=cfg.drivers,
+            simulation=cfg.simulation,
+        )
         print(capacity_table(points))
     return 0
 

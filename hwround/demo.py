@@ -41,8 +41,15 @@ def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
     print(figures_table(results))
     print()
     print("entry capacity of leg 0 (saturated) against circulating flow:")
-    points = capacity_curve(roundabout, [0.0, 400.0, 800.0, 1200.0], duration=600.0, warmup=60.0,
-                            seed=cfg.seed, drivers=cfg.drivers, simulation=cfg.simulation)
+    points = capacity_curve(
+        roundabout,
+        [0.0, 400.0, 800.0, 1200.0],
+        duration=600.0,
+        warmup=60.0,
+        seed=cfg.seed,
+        drivers=cfg.drivers,
+        simulation=cfg.simulation,
+    )
     print(capacity_table(points))
     print()
     print(f"picture of the {cfg.level} level after {WARMUP + cfg.duration:.0f} s: {picture}")

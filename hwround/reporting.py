@@ -29,15 +29,45 @@ def figures_table(results: Sequence[tuple[str, str, TrafficFigures]]) -> str:
     rows = []
     for scenario, level, fig in results:
         flows = " / ".join(f"{f:.0f}" for f in fig.entry_flow)
-        rows.append([scenario, level, flows, float(fig.entry_flow.sum()), fig.mean_delay,
-                     fig.max_time_in_system, fig.yields_per_hour, fig.yielder_aggressiveness,
-                     fig.collisions, fig.deadlocks])
-    return table(["scenario", "level", "veh/h per entry", "veh/h total", "mean yield delay (s)",
-                  "max time in system (s)", "courtesy yields/h", "yielders' mean aggr.",
-                  "collisions", "deadlocks"], rows)
+        rows.append(
+            [
+                scenario,
+                level,
+                flows,
+                float(fig.entry_flow.sum()),
+                fig.mean_delay,
+                fig.max_time_in_system,
+                fig.yields_per_hour,
+                fig.yielder_aggressiveness,
+                fig.collisions,
+                fig.deadlocks,
+            ]
+        )
+    return table(
+        [
+            "scenario",
+            "level",
+            "veh/h per entry",
+            "veh/h total",
+            "mean yield delay (s)",
+            "max time in system (s)",
+            "courtesy yields/h",
+            "yielders' mean aggr.",
+            "collisions",
+            "deadlocks",
+        ],
+        rows,
+    )
 
 
 def capacity_table(points: Sequence[CapacityPoint]) -> str:
     rows = [[p.circulating_flow, p.entry_flow, p.hcm, p.entry_flow / p.hcm if p.hcm else float("nan")] for p in points]
-    return table(["circulating flow v_c (veh/h)", "entry capacity, simulated (veh/h)",
-                  "HCM 2010 1130*exp(-0.001 v_c)", "ratio"], [[r[0], r[1], r[2], f"{r[3]:.2f}"] for r in rows])
+    return table(
+        [
+            "circulating flow v_c (veh/h)",
+            "entry capacity, simulated (veh/h)",
+            "HCM 2010 1130*exp(-0.001 v_c)",
+            "ratio",
+        ],
+        [[r[0], r[1], r[2], f"{r[3]:.2f}"] for r in rows],
+    )

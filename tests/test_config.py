@@ -76,8 +76,14 @@ def test_reversed_range_rejected():
 
 def test_literal_choices():
     with pytest.raises(ConfigError, match=r"'ring.shape' = 'square'.*'circle', 'stadium'"):
-        from_mapping(ScenarioConfig, {"name": "x", "levels": {"a": {"max_vehicles": 1, "arrival_rate": 1.0}},
-                                      "ring": {"shape": "square", "inscribed_diameter": 30.0, "circulatory_width": 6.0}})
+        from_mapping(
+            ScenarioConfig,
+            {
+                "name": "x",
+                "levels": {"a": {"max_vehicles": 1, "arrival_rate": 1.0}},
+                "ring": {"shape": "square", "inscribed_diameter": 30.0, "circulatory_width": 6.0},
+            },
+        )
 
 
 def test_missing_required_key():
@@ -91,8 +97,14 @@ def test_cross_field_checks():
     with pytest.raises(ConfigError, match="circulatory_width"):
         from_mapping(RingConfig, {"shape": "circle", "inscribed_diameter": 12.0, "circulatory_width": 7.0})
     with pytest.raises(ConfigError, match="3 to 6 entries"):
-        from_mapping(ScenarioConfig, {"name": "x", "levels": {"a": {"max_vehicles": 1, "arrival_rate": 1.0}},
-                                      "ring": {"shape": "circle", "inscribed_diameter": 30.0, "circulatory_width": 6.0}})
+        from_mapping(
+            ScenarioConfig,
+            {
+                "name": "x",
+                "levels": {"a": {"max_vehicles": 1, "arrival_rate": 1.0}},
+                "ring": {"shape": "circle", "inscribed_diameter": 30.0, "circulatory_width": 6.0},
+            },
+        )
 
 
 def test_bad_level_and_scenario_names(tmp_path):

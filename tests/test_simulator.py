@@ -45,7 +45,7 @@ def test_cap_is_reached_under_saturated_demand(train):
     for _ in range(int(300 / sim.dt)):
         sim.step()
         counts.append(sim.n_passive)
-    assert max(counts) == 4 and np.mean(counts[len(counts) // 2:]) > 3.0
+    assert max(counts) == 4 and np.mean(counts[len(counts) // 2 :]) > 3.0
 
 
 def test_same_seed_same_trajectories(train):
@@ -124,8 +124,9 @@ def passage_order(train, circulating_aggressiveness):
     drivers = DriverConfig(courtesy_probability=(1.0, 0.0))
     sim = quiet_sim(train, drivers)
     entrant = place_waiting(sim, 0, aggressiveness=0.6)  # creeps 0.6 m, critical gap 4.12 s
-    circ = place_circulating(sim, 0, distance_to_merge=20.0, speed=5.0,
-                             aggressiveness=circulating_aggressiveness, external=False)
+    circ = place_circulating(
+        sim, 0, distance_to_merge=20.0, speed=5.0, aggressiveness=circulating_aggressiveness, external=False
+    )
     sim.committed[sim.row_of(circ)] = True
     merges = {}
     for _ in range(int(20 / sim.dt)):

@@ -13,16 +13,35 @@ from hwround.traffic.style import interpolate, sample_styles
 
 def test_idm_hand_value():
     # s* = 2 + 10*1.5 + 10*2/(2*sqrt(1*2)) = 24.0711; a = 1 - (10/20)^4 - (24.0711/20)^2 = -0.511041
-    a = idm_acceleration(np.array([10.0]), np.array([20.0]), np.array([20.0]), np.array([2.0]),
-                         np.array([1.0]), np.array([2.0]), np.array([1.5]), np.array([2.0]))
+    a = idm_acceleration(
+        np.array([10.0]),
+        np.array([20.0]),
+        np.array([20.0]),
+        np.array([2.0]),
+        np.array([1.0]),
+        np.array([2.0]),
+        np.array([1.5]),
+        np.array([2.0]),
+    )
     assert a[0] == pytest.approx(-0.5110407640, rel=1e-9)
 
 
 def test_idm_free_road_and_contact():
     one = np.array([1.0])
-    free = idm_acceleration(np.array([0.0]), np.array([10.0]), np.array([np.inf]), np.array([0.0]), 1.5 * one, 2 * one, one, 2 * one)
+    free = idm_acceleration(
+        np.array([0.0]),
+        np.array([10.0]),
+        np.array([np.inf]),
+        np.array([0.0]),
+        1.5 * one,
+        2 * one,
+        one,
+        2 * one,
+    )
     assert free[0] == pytest.approx(1.5)  # standing start on a free road: a_max
-    at_speed = idm_acceleration(np.array([10.0]), np.array([10.0]), np.array([np.inf]), np.array([0.0]), one, one, one, one)
+    at_speed = idm_acceleration(
+        np.array([10.0]), np.array([10.0]), np.array([np.inf]), np.array([0.0]), one, one, one, one
+    )
     assert at_speed[0] == pytest.approx(0.0)
     touching = idm_acceleration(np.array([5.0]), np.array([10.0]), np.array([0.0]), np.array([0.0]), one, one, one, one)
     assert touching[0] == -np.inf

@@ -59,5 +59,7 @@ def load_experiment(path: str | Path | None = None, **overrides: Any) -> Traffic
     config = from_mapping(TrafficExperimentConfig, data, source=str(path) if path else "<arguments>")
     scenario = load_scenario_config(config.scenario)
     if config.level not in scenario.levels:
-        raise ConfigError(str(path) if path else "<arguments>", "level", config.level, f"one of {list(scenario.levels)}")
+        raise ConfigError(
+            str(path) if path else "<arguments>", "level", config.level, f"one of {list(scenario.levels)}"
+        )
     return config

@@ -39,7 +39,11 @@ class RingConfig:
         if self.shape == "stadium" and self.straight_length <= 0.0:
             return "straight_length", self.straight_length, "> 0 for a stadium"
         if self.circulatory_width >= self.inscribed_diameter / 2:
-            return "circulatory_width", self.circulatory_width, f"< inscribed_diameter / 2 = {self.inscribed_diameter / 2}"
+            return (
+                "circulatory_width",
+                self.circulatory_width,
+                f"< inscribed_diameter / 2 = {self.inscribed_diameter / 2}",
+            )
         return None
 
 
@@ -52,13 +56,19 @@ class EntryConfig:
         ge=-360.0,
         le=360.0,
     )
-    approach_length: float = param(doc="length of the approach lane before the entry curve", gt=10.0, le=1000.0, unit="m")
+    approach_length: float = param(
+        doc="length of the approach lane before the entry curve", gt=10.0, le=1000.0, unit="m"
+    )
     exit_length: float = param(doc="length of the exit lane after the exit curve", gt=10.0, le=1000.0, unit="m")
     entry_radius: float = param(doc="radius of the entry curve (FHWA: 15-30 m single-lane)", gt=3.0, le=200.0, unit="m")
     exit_radius: float = param(doc="radius of the exit curve (FHWA: 15-45 m single-lane)", gt=3.0, le=200.0, unit="m")
-    bend_deg: float = param(0.0, doc="bend of the approach road, positive to the left seen from the roundabout", ge=-90.0, le=90.0)
+    bend_deg: float = param(
+        0.0, doc="bend of the approach road, positive to the left seen from the roundabout", ge=-90.0, le=90.0
+    )
     bend_radius: float = param(50.0, doc="radius of the approach road's bend", gt=5.0, le=1000.0, unit="m")
-    bend_start: float = param(25.0, doc="distance from the entry curve where the bend starts", ge=0.0, le=1000.0, unit="m")
+    bend_start: float = param(
+        25.0, doc="distance from the entry curve where the bend starts", ge=0.0, le=1000.0, unit="m"
+    )
     arc: int = param(0, doc="which half circle the leg joins (stadium: 0 east end, 1 west end; circle: 0)", ge=0, le=1)
 
 
@@ -68,7 +78,10 @@ class TrafficLevelConfig:
 
     max_vehicles: int = param(doc="maximum number of passives at once", ge=1, le=200)
     arrival_rate: float = param(
-        doc="mean arrivals per entry (Poisson); arrivals wait off-map while the cap or space forbids", gt=0.0, le=5000.0, unit="veh/h"
+        doc="mean arrivals per entry (Poisson); arrivals wait off-map while the cap or space forbids",
+        gt=0.0,
+        le=5000.0,
+        unit="veh/h",
     )
 
 
@@ -87,8 +100,15 @@ class GeneratorConfig:
     bend_radius: Pair = param((30.0, 80.0), doc="range of approach bend radii", gt=5.0, le=1000.0, unit="m")
 
     def check(self) -> tuple[str, object, str] | None:
-        for name in ("entries", "inscribed_diameter", "circulatory_width", "entry_radius", "exit_radius",
-                     "approach_length", "bend_radius"):
+        for name in (
+            "entries",
+            "inscribed_diameter",
+            "circulatory_width",
+            "entry_radius",
+            "exit_radius",
+            "approach_length",
+            "bend_radius",
+        ):
             value = getattr(self, name)
             if len(value) != 2 or value[0] > value[1]:
                 return name, list(value), "a list [min, max] with min <= max"
@@ -102,8 +122,12 @@ class ScenarioConfig:
     name: str = param(doc="scenario name")
     levels: dict[str, TrafficLevelConfig] = param(doc="traffic levels by name, e.g. low / medium / high")
     description: str = param("", doc="what the scenario models and where its dimensions come from")
-    lane_width: float = param(3.5, doc="entry and exit lane width (EU urban roads: 3.0-3.75 m)", gt=2.0, le=6.0, unit="m")
-    splitter_width: float = param(2.0, doc="width of the splitter island between entry and exit lanes", ge=0.0, le=20.0, unit="m")
+    lane_width: float = param(
+        3.5, doc="entry and exit lane width (EU urban roads: 3.0-3.75 m)", gt=2.0, le=6.0, unit="m"
+    )
+    splitter_width: float = param(
+        2.0, doc="width of the splitter island between entry and exit lanes", ge=0.0, le=20.0, unit="m"
+    )
     stop_line_setback: float = param(
         1.0, doc="yield line distance outside the circulatory roadway's outer edge", ge=0.0, le=10.0, unit="m"
     )
@@ -129,44 +153,79 @@ class DriverConfig:
 
     aggressiveness: Pair = param((0.0, 1.0), doc="range each passive's aggressiveness is drawn from", ge=-2.0, le=3.0)
     target_speed: Pair = param(
-        (8.0, 13.9), doc="range of target speeds (13.9 m/s = 50 km/h, the urban limit)", gt=0.0, le=40.0, unit="m/s"
+        (8.0, 13.9),
+        doc="range of target speeds (13.9 m/s = 50 km/h, the urban limit)",
+        gt=0.0,
+        le=40.0,
+        unit="m/s",
     )
     target_speed_style_weight: float = param(
         0.5, doc="share of the target speed set by aggressiveness (the rest is uniform noise)", ge=0.0, le=1.0
     )
     length: Pair = param((4.0, 4.8), doc="range of vehicle lengths (EU passenger cars)", gt=1.0, le=20.0, unit="m")
     width: Pair = param((1.7, 1.9), doc="range of vehicle widths", gt=0.5, le=3.0, unit="m")
-    time_headway: Pair = param((1.8, 0.9), doc="IDM desired time headway (Treiber: 1.0-2.0 s)", gt=0.1, le=5.0, unit="s")
+    time_headway: Pair = param(
+        (1.8, 0.9), doc="IDM desired time headway (Treiber: 1.0-2.0 s)", gt=0.1, le=5.0, unit="s"
+    )
     min_gap: Pair = param((2.5, 1.5), doc="IDM jam distance (Treiber: 2 m)", gt=0.2, le=10.0, unit="m")
-    max_acceleration: Pair = param((1.2, 2.0), doc="IDM maximum acceleration (Treiber: 1.0-1.5)", gt=0.1, le=6.0, unit="m/s^2")
-    comfort_deceleration: Pair = param((1.5, 2.5), doc="IDM comfortable deceleration (Treiber: 1.5-2)", gt=0.1, le=8.0, unit="m/s^2")
+    max_acceleration: Pair = param(
+        (1.2, 2.0), doc="IDM maximum acceleration (Treiber: 1.0-1.5)", gt=0.1, le=6.0, unit="m/s^2"
+    )
+    comfort_deceleration: Pair = param(
+        (1.5, 2.5), doc="IDM comfortable deceleration (Treiber: 1.5-2)", gt=0.1, le=8.0, unit="m/s^2"
+    )
     lateral_acceleration: Pair = param(
-        (2.0, 3.5), doc="lateral acceleration accepted in curves: sets the curve speed sqrt(a/kappa)", gt=0.5, le=8.0, unit="m/s^2"
+        (2.0, 3.5),
+        doc="lateral acceleration accepted in curves: sets the curve speed sqrt(a/kappa)",
+        gt=0.5,
+        le=8.0,
+        unit="m/s^2",
     )
     critical_gap: Pair = param(
-        (5.5, 3.2), doc="smallest time gap to the next circulating vehicle accepted (HCM 2010: 5.2 s)", gt=0.5, le=15.0, unit="s"
+        (5.5, 3.2),
+        doc="smallest time gap to the next circulating vehicle accepted (HCM 2010: 5.2 s)",
+        gt=0.5,
+        le=15.0,
+        unit="s",
     )
     creep_distance: Pair = param(
         (0.0, 1.0), doc="how far past the yield line a waiting driver noses in", ge=0.0, le=3.0, unit="m"
     )
     courtesy_probability: Pair = param(
-        (0.8, 0.0), doc="chance that a circulating driver slows to let a fully creeping entrant in", ge=0.0, le=1.0
+        (0.8, 0.0),
+        doc="chance that a circulating driver slows to let a fully creeping entrant in",
+        ge=0.0,
+        le=1.0,
     )
     idm_delta: float = param(4.0, doc="IDM free-road exponent (Treiber: 4)", gt=0.5, le=10.0)
     max_braking: float = param(8.0, doc="physical braking limit (dry asphalt ~0.8 g)", gt=1.0, le=12.0, unit="m/s^2")
     decision_distance: float = param(
-        25.0, doc="distance before the yield line from which a driver judges gaps (sight distance)", gt=1.0, le=200.0, unit="m"
+        25.0,
+        doc="distance before the yield line from which a driver judges gaps (sight distance)",
+        gt=1.0,
+        le=200.0,
+        unit="m",
     )
     courtesy_distance: Pair = param(
-        (6.0, 40.0), doc="a circulating driver considers yielding when the conflict zone is this far ahead", ge=0.0, le=200.0, unit="m"
+        (6.0, 40.0),
+        doc="a circulating driver considers yielding when the conflict zone is this far ahead",
+        ge=0.0,
+        le=200.0,
+        unit="m",
     )
     courtesy_trigger: float = param(
-        3.0, doc="an entrant creeps (asks to enter) when this close to its yield line, or past it, and slow", ge=0.0, le=20.0, unit="m"
+        3.0,
+        doc="an entrant creeps (asks to enter) when this close to its yield line, or past it, and slow",
+        ge=0.0,
+        le=20.0,
+        unit="m",
     )
     creep_speed: float = param(
         3.0, doc="an entrant slower than this near its yield line is creeping", gt=0.0, le=15.0, unit="m/s"
     )
-    max_yield_time: float = param(6.0, doc="a courteous driver gives up waiting after this long", gt=0.0, le=60.0, unit="s")
+    max_yield_time: float = param(
+        6.0, doc="a courteous driver gives up waiting after this long", gt=0.0, le=60.0, unit="s"
+    )
     merge_clearance: float = param(
         1.0, doc="extra space an entrant needs behind the vehicle it merges after", ge=0.0, le=20.0, unit="m"
     )
@@ -189,32 +248,64 @@ class SimulationConfig:
     """The traffic simulator's numerics."""
 
     frequency: float = param(
-        15.0, doc="simulation steps per second (highway-env's default; <= 0.1 m travel error at 15 m/s)", ge=1.0, le=200.0, unit="Hz"
+        15.0,
+        doc="simulation steps per second (highway-env's default; <= 0.1 m travel error at 15 m/s)",
+        ge=1.0,
+        le=200.0,
+        unit="Hz",
     )
     sample_spacing: float = param(
-        0.5, doc="route sampling step; linear interpolation error < 0.01 m on radii >= 5 m", gt=0.01, le=2.0, unit="m"
+        0.5,
+        doc="route sampling step; linear interpolation error < 0.01 m on radii >= 5 m",
+        gt=0.01,
+        le=2.0,
+        unit="m",
     )
     decision_frequency: float = param(
-        5.0, doc="how often passives re-judge gaps and courtesy (0.2 s: a driver's perception-reaction step)", gt=0.0, le=200.0, unit="Hz"
+        5.0,
+        doc="how often passives re-judge gaps and courtesy (0.2 s: a driver's perception-reaction step)",
+        gt=0.0,
+        le=200.0,
+        unit="Hz",
     )
     leader_horizon: float = param(80.0, doc="farthest leader a driver reacts to", gt=5.0, le=1000.0, unit="m")
     merge_lookahead: float = param(
-        40.0, doc="a committed vehicle this far before a merge already counts as a leader there", gt=0.0, le=500.0, unit="m"
+        40.0,
+        doc="a committed vehicle this far before a merge already counts as a leader there",
+        gt=0.0,
+        le=500.0,
+        unit="m",
     )
     diverge_separation: float = param(
-        2.6, doc="lanes closer than this (centre to centre) still conflict after a diverge (car width + 0.8 m)", gt=0.5, le=10.0, unit="m"
+        2.6,
+        doc="lanes closer than this (centre to centre) still conflict after a diverge (car width + 0.8 m)",
+        gt=0.5,
+        le=10.0,
+        unit="m",
     )
     diverge_clearance: float = param(
-        1.5, doc="a leader still counts this far past a diverge, beyond its own length", ge=0.0, le=50.0, unit="m"
+        1.5,
+        doc="a leader still counts this far past a diverge, beyond its own length",
+        ge=0.0,
+        le=50.0,
+        unit="m",
     )
     commit_distance: float = param(
-        1.5, doc="a vehicle this far past its yield line is entering for everyone (beyond any creep)", ge=0.0, le=20.0, unit="m"
+        1.5,
+        doc="a vehicle this far past its yield line is entering for everyone (beyond any creep)",
+        ge=0.0,
+        le=20.0,
+        unit="m",
     )
     curvature_lookahead: float = param(
         20.0, doc="drivers slow for the sharpest curve within this distance", ge=0.0, le=200.0, unit="m"
     )
     max_lifetime: float = param(
-        300.0, doc="a passive older than this counts as deadlocked (free flow takes < 60 s everywhere)", gt=10.0, le=10000.0, unit="s"
+        300.0,
+        doc="a passive older than this counts as deadlocked (free flow takes < 60 s everywhere)",
+        gt=10.0,
+        le=10000.0,
+        unit="s",
     )
 
 

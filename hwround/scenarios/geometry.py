@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Union
 
 import numpy as np
 from highway_env.road.lane import AbstractLane, CircularLane, LineType, StraightLane
@@ -155,7 +154,7 @@ class Arc:
         )
 
 
-Segment = Union[Line, Arc]
+Segment = Line | Arc
 
 
 @dataclass(frozen=True, eq=False)

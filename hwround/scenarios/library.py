@@ -48,8 +48,11 @@ def _uniform(rng: np.random.Generator, bounds: tuple[float, ...]) -> float:
 def _draw(gen: GeneratorConfig, rng: np.random.Generator) -> tuple[RingConfig, tuple[EntryConfig, ...]]:
     n = int(rng.integers(gen.entries[0], gen.entries[1] + 1))
     diameter = _uniform(rng, gen.inscribed_diameter)
-    ring = RingConfig(shape="circle", inscribed_diameter=diameter,
-                      circulatory_width=min(_uniform(rng, gen.circulatory_width), diameter / 2 - 1.0))
+    ring = RingConfig(
+        shape="circle",
+        inscribed_diameter=diameter,
+        circulatory_width=min(_uniform(rng, gen.circulatory_width), diameter / 2 - 1.0),
+    )
     # Angles: evenly spread slack above the minimum separation, in random order around the ring.
     slack = 360.0 - n * gen.min_separation_deg
     if slack < 0:
@@ -77,10 +80,10 @@ def _draw(gen: GeneratorConfig, rng: np.random.Generator) -> tuple[RingConfig, t
 
 def describe_roundabout(r: Roundabout) -> str:
     """A one-paragraph human summary of a built roundabout."""
-    legs = ", ".join(
-        f"{math.degrees(math.atan2(-(sl.center[1] - r.ring_centers[0][1]), sl.center[0] - r.ring_centers[0][0])) % 360:.0f}"
-        for sl in r.stop_lines
-    )
+    center = r.ring_centers[0]
+    # World y points down the screen: negate it to report map angles (counter-clockwise from east).
+    angles = [math.degrees(math.atan2(center[1] - sl.center[1], sl.center[0] - center[0])) % 360 for sl in r.stop_lines]
+    legs = ", ".join(f"{a:.0f}" for a in angles)
     return (
         f"{r.name}: {r.n_legs} legs (yield lines at {legs} deg), inscribed diameter {2 * r.outer_radius:.1f} m, "
         f"circulatory width {r.outer_radius - r.inner_radius:.1f} m, {len(r.routes)} routes"

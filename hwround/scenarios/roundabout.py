@@ -219,9 +219,7 @@ class _Ring:
         """Ring arc length of the point at ``angle`` on circular part ``arc``."""
         along = ccw_angle(self.arc_start_angles[arc], angle)
         if along > self.arc_spans[arc] + 1e-9:
-            raise GeometryError(
-                f"angle {math.degrees(angle):.1f} deg lies outside half circle {arc} of the stadium"
-            )
+            raise GeometryError(f"angle {math.degrees(angle):.1f} deg lies outside half circle {arc} of the stadium")
         return self.arc_starts[arc] + along * self.radius
 
 
@@ -349,8 +347,12 @@ def _make_leg(index: int, cfg: EntryConfig, scenario: ScenarioConfig, ring: _Rin
 # ----------------------------------------------------------------------------------------------- assembly
 
 
-def build_roundabout(config: ScenarioConfig, ring_cfg: RingConfig | None = None,
-                     entries: tuple[EntryConfig, ...] | None = None, name: str | None = None) -> Roundabout:
+def build_roundabout(
+    config: ScenarioConfig,
+    ring_cfg: RingConfig | None = None,
+    entries: tuple[EntryConfig, ...] | None = None,
+    name: str | None = None,
+) -> Roundabout:
     """Build a fixed roundabout from its config (``ring_cfg`` / ``entries`` override, for generators)."""
     ring_cfg = ring_cfg or config.ring
     entries = entries if entries is not None else config.entries
@@ -371,7 +373,10 @@ def build_roundabout(config: ScenarioConfig, ring_cfg: RingConfig | None = None,
     for i, leg in enumerate(legs):
         n = len(leg.inbound.segments)
         inbound_lanes.append(
-            [add(f"in{i}:{n - k}", f"in{i}:{n - k - 1}", seg, w, "approach", i) for k, seg in enumerate(leg.inbound.segments)]
+            [
+                add(f"in{i}:{n - k}", f"in{i}:{n - k - 1}", seg, w, "approach", i)
+                for k, seg in enumerate(leg.inbound.segments)
+            ]
         )
         entry_lane.append(add(f"in{i}:0", f"M{i}", leg.entry_curve, w, "entry_curve", i))
         exit_lane.append(add(f"X{i}", f"out{i}:0", leg.exit_curve, w, "exit_curve", i))
@@ -410,7 +415,9 @@ def build_roundabout(config: ScenarioConfig, ring_cfg: RingConfig | None = None,
     outer_r = ring_cfg.inscribed_diameter / 2
     inner_r = outer_r - ring_cfg.circulatory_width
     stop_lines = [_stop_line(i, leg, config, outer_r) for i, leg in enumerate(legs)]
-    zones = [_conflict_zone(i, leg, stop_lines[i], inner_r, outer_r + config.stop_line_setback) for i, leg in enumerate(legs)]
+    zones = [
+        _conflict_zone(i, leg, stop_lines[i], inner_r, outer_r + config.stop_line_setback) for i, leg in enumerate(legs)
+    ]
 
     routes: list[Route] = []
     for i in range(len(legs)):
@@ -436,7 +443,8 @@ def build_roundabout(config: ScenarioConfig, ring_cfg: RingConfig | None = None,
 def _check_ring_order(legs: list[_Leg], ring: _Ring) -> None:
     """Around the ring, each leg's diverge must come before its merge, and both before the next leg's."""
     events = sorted(
-        [(leg.diverge_sigma, "X", i) for i, leg in enumerate(legs)] + [(leg.merge_sigma, "M", i) for i, leg in enumerate(legs)]
+        [(leg.diverge_sigma, "X", i) for i, leg in enumerate(legs)]
+        + [(leg.merge_sigma, "M", i) for i, leg in enumerate(legs)]
     )
     # Rotate so that the sequence starts with the first diverge.
     first = next(k for k, e in enumerate(events) if e[1] == "X")
@@ -483,9 +491,19 @@ def _conflict_zone(i: int, leg: _Leg, stop: StopLine, inner_r: float, outer_r: f
     return ConflictZone(i, center, inner_r, outer_r, merge_angle + upstream, merge_angle)
 
 
-def _make_route(index: int, entry: int, exit_: int, seq: tuple[int, ...], lanes: list[LanePiece],
-                legs: list[_Leg], ring: _Ring, stops: list[StopLine], zones: list[ConflictZone],
-                outer_r: float, config: ScenarioConfig) -> Route:
+def _make_route(
+    index: int,
+    entry: int,
+    exit_: int,
+    seq: tuple[int, ...],
+    lanes: list[LanePiece],
+    legs: list[_Leg],
+    ring: _Ring,
+    stops: list[StopLine],
+    zones: list[ConflictZone],
+    outer_r: float,
+    config: ScenarioConfig,
+) -> Route:
     segs = tuple(lanes[k].segment for k in seq)
     path = Path(segs)
     starts = np.concatenate([[0.0], np.cumsum([s.length for s in segs])[:-1]])
@@ -509,8 +527,18 @@ def _make_route(index: int, entry: int, exit_: int, seq: tuple[int, ...], lanes:
         offset = (start_sigma - legs[entry].merge_sigma) % ring.perimeter
         if offset + zone_len <= ring_len + 1e-6:
             spans.append(ConflictSpan(z.leg, merge_s + offset, merge_s + offset + zone_len, False))
-    return Route(index, entry, exit_, seq, starts, path, stop_s, merge_s, diverge_s,
-                 tuple(sorted(spans, key=lambda c: c.s_start)))
+    return Route(
+        index,
+        entry,
+        exit_,
+        seq,
+        starts,
+        path,
+        stop_s,
+        merge_s,
+        diverge_s,
+        tuple(sorted(spans, key=lambda c: c.s_start)),
+    )
 
 
 def _along(path: Path, point: np.ndarray) -> float:

@@ -40,8 +40,12 @@ def colliding_pairs(
     ci, cj = corners[i], corners[j]  # (p, 4, 2)
     # Candidate separating axes: both edge directions of both boxes.
     axes = np.concatenate(
-        [cos_sin[i][:, None], np.stack([-cos_sin[i][:, 1], cos_sin[i][:, 0]], 1)[:, None],
-         cos_sin[j][:, None], np.stack([-cos_sin[j][:, 1], cos_sin[j][:, 0]], 1)[:, None]],
+        [
+            cos_sin[i][:, None],
+            np.stack([-cos_sin[i][:, 1], cos_sin[i][:, 0]], 1)[:, None],
+            cos_sin[j][:, None],
+            np.stack([-cos_sin[j][:, 1], cos_sin[j][:, 0]], 1)[:, None],
+        ],
         axis=1,
     )  # (p, 4, 2)
     pi = np.einsum("pac,pkc->pak", axes, ci)

@@ -55,7 +55,9 @@ class RuleBasedDriver:
             self._gap_acceptance(sim, heads)
             self._courtesy(sim, heads)
 
-        desired = np.minimum(sim.target_speed[:n], curve_speed(t.kappa_at(route, sim.s[:n]), sim.lateral_acceleration[:n]))
+        desired = np.minimum(
+            sim.target_speed[:n], curve_speed(t.kappa_at(route, sim.s[:n]), sim.lateral_acceleration[:n])
+        )
         # Virtual stopped obstacles, placed s0 beyond where the front should stop (IDM keeps s0 to a leader).
         waiting = ~sim.committed[:n]
         stop_gap = np.where(waiting, t.stop_s[route] + sim.creep_distance[:n] - front + s0, np.inf)
@@ -67,8 +69,15 @@ class RuleBasedDriver:
         gap = np.where(use_obstacle, stop_gap, view.leader_gap)
         lead_speed = np.where(use_obstacle, 0.0, view.leader_speed)
         return idm_acceleration(
-            v, np.maximum(desired, 0.1), gap, v - lead_speed, sim.max_acceleration[:n],
-            sim.comfort_deceleration[:n], sim.time_headway[:n], s0, self.config.idm_delta,
+            v,
+            np.maximum(desired, 0.1),
+            gap,
+            v - lead_speed,
+            sim.max_acceleration[:n],
+            sim.comfort_deceleration[:n],
+            sim.time_headway[:n],
+            s0,
+            self.config.idm_delta,
         )
 
     # --------------------------------------------------------------------------------------- decisions

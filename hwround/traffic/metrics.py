@@ -122,8 +122,9 @@ def capacity_curve(
         rates[upstream] = demand
         dest = (1.0 - np.eye(n)) / (n - 1)
         dest[upstream] = np.eye(n)[past]
-        sim = TrafficSimulator(roundabout, level, drivers, simulation, seed=seed + k, arrival_rates=rates,
-                               destinations=dest)
+        sim = TrafficSimulator(
+            roundabout, level, drivers, simulation, seed=seed + k, arrival_rates=rates, destinations=dest
+        )
         sim.run(warmup + duration)
         fig = traffic_figures(sim.log, n, warmup, warmup + duration)
         vc = float(fig.circulating_flow[subject])

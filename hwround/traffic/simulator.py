@@ -30,8 +30,19 @@ from hwround.traffic.routes import RouteTable, build_route_table
 from hwround.traffic.style import STYLE_FIELDS, Styles, interpolate, sample_styles
 
 _FLOAT_FIELDS = (
-    "s", "v", "a", "length", "width", "aggressiveness", "target_speed", *STYLE_FIELDS,
-    "spawn_time", "stop_time", "free_time", "external_acceleration", "yield_until",
+    "s",
+    "v",
+    "a",
+    "length",
+    "width",
+    "aggressiveness",
+    "target_speed",
+    *STYLE_FIELDS,
+    "spawn_time",
+    "stop_time",
+    "free_time",
+    "external_acceleration",
+    "yield_until",
 )
 _INT_FIELDS = ("id", "route", "yield_leg", "yield_target", "courtesy_seen")
 _BOOL_FIELDS = ("committed", "external")
@@ -117,7 +128,10 @@ class TrafficSimulator:
         #: Passives' decisions (gap acceptance, courtesy) run every this many steps.
         self.decision_every = max(1, int(round(self.config.frequency / self.config.decision_frequency)))
         self.table: RouteTable = build_route_table(
-            roundabout, self.config.sample_spacing, self.config.curvature_lookahead, self.config.diverge_separation
+            roundabout,
+            self.config.sample_spacing,
+            self.config.curvature_lookahead,
+            self.config.diverge_separation,
         )
         self.policy: DriverPolicy = policy or RuleBasedDriver(self.drivers)
         self.capacity = level.max_vehicles + extra_capacity
@@ -129,7 +143,11 @@ class TrafficSimulator:
         if destinations is None:
             destinations = (1.0 - np.eye(n_legs)) / (n_legs - 1)
         destinations = np.asarray(destinations, dtype=float)
-        if destinations.shape != (n_legs, n_legs) or (destinations < 0).any() or not np.allclose(destinations.sum(1), 1.0):
+        if (
+            destinations.shape != (n_legs, n_legs)
+            or (destinations < 0).any()
+            or not np.allclose(destinations.sum(1), 1.0)
+        ):
             raise ValueError(f"destinations must be a {n_legs}x{n_legs} matrix of probabilities with rows summing to 1")
         self.destinations = destinations
         self._route_of = np.array([[roundabout.route(e, x).index for x in range(n_legs)] for e in range(n_legs)])
@@ -156,7 +174,9 @@ class TrafficSimulator:
         with np.errstate(divide="ignore"):
             self._mean_gap = 3600.0 / self.arrival_rates  # inf where a leg has no demand
         n_legs = self.roundabout.n_legs
-        self.next_arrival = np.where(np.isfinite(self._mean_gap), self.rng.exponential(np.minimum(self._mean_gap, 1e12)), np.inf)
+        self.next_arrival = np.where(
+            np.isfinite(self._mean_gap), self.rng.exponential(np.minimum(self._mean_gap, 1e12)), np.inf
+        )
         self.pending = np.zeros(n_legs, dtype=bool)
         self.pending_since = np.full(n_legs, np.inf)
         self.log = TrafficLog()
@@ -239,8 +259,9 @@ class TrafficSimulator:
             getattr(self, name)[i] = styles.params[name][0]
         self.spawn_time[i] = self.time
         self.stop_time[i] = np.nan
-        self.free_time[i] = self._free_flow_time(route, s + self.length[i] / 2, self.target_speed[i],
-                                                 self.lateral_acceleration[i])
+        self.free_time[i] = self._free_flow_time(
+            route, s + self.length[i] / 2, self.target_speed[i], self.lateral_acceleration[i]
+        )
         self.external[i] = external
         self.external_acceleration[i] = 0.0
         self.committed[i] = s + self.length[i] / 2 > self.table.stop_s[route] + self.config.commit_distance
@@ -301,10 +322,17 @@ class TrafficSimulator:
             for r in rows:
                 if not self.external[r]:
                     rt = self.route[r]
-                    self.log.finished.append((
-                        int(self.id[r]), int(self.table.entry[rt]), int(self.table.exit[rt]),
-                        float(self.spawn_time[r]), float(self.stop_time[r]), self.time, float(self.free_time[r]),
-                    ))
+                    self.log.finished.append(
+                        (
+                            int(self.id[r]),
+                            int(self.table.entry[rt]),
+                            int(self.table.exit[rt]),
+                            float(self.spawn_time[r]),
+                            float(self.stop_time[r]),
+                            self.time,
+                            float(self.free_time[r]),
+                        )
+                    )
             self._remove_rows(rows)
 
     def _remove_rows(self, rows: np.ndarray) -> None:
@@ -373,7 +401,9 @@ class TrafficSimulator:
         leader, gap, speed = self._leaders(route, s, length)
         self.view = TrafficView(xy, cs, s + length / 2, leader, gap, speed)
 
-    def _leaders(self, route: np.ndarray, s: np.ndarray, length: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _leaders(
+        self, route: np.ndarray, s: np.ndarray, length: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n = len(route)
         if n == 0:
             empty = np.empty(0)
@@ -386,7 +416,9 @@ class TrafficSimulator:
         post = (length / 2 + cfg.diverge_clearance)[None, :, None]
         proj = ra + u
         ok = (u >= -pre) & (u <= rl + post) & (proj > s[:, None, None])
-        gap = np.where(ok, proj - s[:, None, None] - (length[:, None, None] + length[None, :, None]) / 2, np.inf).min(axis=2)
+        gap = np.where(ok, proj - s[:, None, None] - (length[:, None, None] + length[None, :, None]) / 2, np.inf).min(
+            axis=2
+        )
         np.fill_diagonal(gap, np.inf)
         gap[gap > cfg.leader_horizon] = np.inf
         # Projections through different runs can make two vehicles each other's leader: keep the closer.
