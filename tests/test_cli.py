@@ -1,0 +1,55 @@
+"""The command line: demo, simulate, validate, scenarios, and clean failures on bad input."""
+
+from pathlib import Path
+
+from hwround.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_demo_writes_a_picture_and_prints_figures(tmp_path, capsys):
+    cfg = tmp_path / "demo.yaml"
+    cfg.write_text("scenario: train\nlevel: high\nseed: 0\nduration: 30.0\n")
+    assert main(["demo", "--config", str(cfg), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "veh/h per entry" in out and "HCM 2010" in out and "low" in out and "high" in out
+    assert (tmp_path / "demo_train_high.png").stat().st_size > 1000
+
+
+def test_simulate_with_png(tmp_path, capsys):
+    png = tmp_path / "x.png"
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                "campus",
+                "--level",
+                "low",
+                "--duration",
+                "20",
+                "--warmup",
+                "10",
+                "--png",
+                str(png),
+            ]
+        )
+        == 0
+    )
+    assert png.exists() and "campus" in capsys.readouterr().out
+
+
+def test_validate_and_scenarios(capsys):
+    files = [str(p) for p in sorted((ROOT / "configs").rglob("*.yaml"))]
+    assert main(["validate", *files]) == 0
+    assert capsys.readouterr().out.count("valid") == len(files)
+    assert main(["scenarios"]) == 0
+    assert "campus" in capsys.readouterr().out
+
+
+def test_bad_config_fails_with_a_message(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("scenario: train\nduration: -5\n")
+    assert main(["simulate", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "'duration' = -5.0" in err and "> 0.0" in err
