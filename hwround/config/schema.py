@@ -319,3 +319,45 @@ class TrafficExperimentConfig:
     duration: float = param(180.0, doc="simulated time", gt=0.0, le=1e7, unit="s")
     drivers: DriverConfig = param(DriverConfig(), doc="the passive drivers")
     simulation: SimulationConfig = param(SimulationConfig(), doc="numerics")
+
+
+@dataclass(frozen=True)
+class ActionConfig:
+    """The active's three output states turned into accelerations (paper, section Output)."""
+
+    max_acceleration: float = param(
+        2.0, doc="a_max, Permitted's comfort acceleration (ISO 15622 ACC: <= 2 m/s^2)", gt=0.0, le=10.0, unit="m/s^2"
+    )
+    max_deceleration: float = param(
+        3.5, doc="d_max, the comfort deceleration limit (ISO 15622 ACC: <= 3.5 m/s^2)", gt=0.0, le=10.0, unit="m/s^2"
+    )
+    hysteresis: float = param(0.5, doc="h of Caution's speed band (paper: 0.5)", ge=0.0, le=5.0, unit="m/s")
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """The paper's reward terms (section Reward); every default is the paper's value."""
+
+    w_safety_distance: float = param(0.002, doc="w_ds, weight of the safety-distance violation", ge=0.0, le=10.0)
+    w_cut_in: float = param(0.005, doc="w_cf, weight of cutting in front of a circulating passive", ge=0.0, le=10.0)
+    safety_time: float = param(1.0, doc="safety distance = distance travelled in this time", gt=0.0, le=10.0, unit="s")
+    cut_in_time: float = param(3.0, doc="cut-in region = passive's travel in this time", gt=0.0, le=20.0, unit="s")
+    reach: float = param(1.0, doc="terminal reward for reaching the goal", ge=-10.0, le=10.0)
+    crash_base: float = param(0.2, doc="beta: crash reward is -beta - gamma * alpha", ge=0.0, le=10.0)
+    crash_alpha: float = param(1.8, doc="gamma, the weight of alpha in the crash reward", ge=0.0, le=10.0)
+    time_over: float = param(-1.0, doc="terminal reward when the available time runs out", ge=-10.0, le=10.0)
+    permitted_to_caution: float = param(-0.05, doc="r_indecision for Permitted -> Caution", ge=-10.0, le=0.0)
+    permitted_to_not_permitted: float = param(
+        -0.15, doc="r_indecision for Permitted -> Not Permitted", ge=-10.0, le=0.0
+    )
+    speed: float = param(0.0045, doc="psi, weight of speed / target speed", ge=0.0, le=10.0)
+
+
+@dataclass(frozen=True)
+class PathNoiseConfig:
+    """Bezier perturbation of the active's path (paper, section Perception-noise Injection)."""
+
+    enabled: bool = param(False, doc="perturb the active's path each episode")
+    control_sigma: float = param(
+        1.0, doc="std of the Gaussian noise on the control points P1, P2", ge=0.0, le=10.0, unit="m"
+    )

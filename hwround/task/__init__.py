@@ -1,0 +1,19 @@
+"""The active's insertion task (paper, Decision-Making Module): output states, reward terms, path noise.
+
+The gymnasium environment that assembles them is the subject of the insertion-task issue.
+"""
+
+from hwround.task.actions import OutputState, command_acceleration
+from hwround.task.path_noise import de_casteljau, perturb_polyline
+from hwround.task.reward import r_danger, r_indecision, r_speed, r_terminal
+
+__all__ = [
+    "OutputState",
+    "command_acceleration",
+    "de_casteljau",
+    "perturb_polyline",
+    "r_danger",
+    "r_indecision",
+    "r_speed",
+    "r_terminal",
+]
