@@ -1,6 +1,7 @@
 """Offscreen frames show the road, the yield lines and each vehicle where it is, in its colour."""
 
 import numpy as np
+import pytest
 
 from hwround.config import TrafficLevelConfig
 from hwround.rendering import TrafficRenderer, aggressiveness_color, save_png
@@ -45,3 +46,26 @@ def test_vehicle_pixels_appear_where_the_vehicle_is(train, tmp_path):
     path = tmp_path / "frame.png"
     save_png(frame, path)
     assert path.stat().st_size > 1000
+
+
+def test_simulator_render_mode(train):
+    sim = TrafficSimulator(train, "high", seed=0, render_mode="rgb_array")
+    sim.run(30.0)
+    frame = sim.render()
+    assert frame.shape == (720, 720, 3) and len(np.unique(frame.reshape(-1, 3), axis=0)) > 4
+    assert TrafficSimulator(train, "low").render() is None
+    with pytest.raises(ValueError, match="'human'"):
+        TrafficSimulator(train, "low", render_mode="human")
+
+
+def test_highway_env_viewer_draws_the_network(train):
+    import pygame
+    from highway_env.road.graphics import RoadGraphics, WorldSurface
+    from highway_env.road.road import Road
+
+    surface = WorldSurface((300, 300), 0, pygame.Surface((300, 300)))
+    surface.scaling = 3.0
+    surface.origin = np.array([-50.0, -50.0])
+    RoadGraphics.display(Road(network=train.road_network()), surface)
+    frame = pygame.surfarray.array3d(surface)
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) >= 2  # highway-env's lane markings on its grey

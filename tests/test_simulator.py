@@ -189,3 +189,35 @@ def test_poses_lie_on_routes(train):
         exact = route.path.points(np.array([sim.s[row]]))[0]
         assert np.hypot(*(sim.view.xy[row] - exact)) < 0.01
     assert len(colliding_pairs(sim.view.xy, sim.view.cos_sin, sim.length[: sim.n], sim.width[: sim.n])) == 0
+
+
+class ConstantSpeedPolicy:
+    """A stand-in for a learned shared policy: every passive holds its speed and commits at once."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def reset(self, sim):
+        self.calls = 0
+
+    def act(self, sim):
+        self.calls += 1
+        sim.committed[: sim.n] = True
+        return np.zeros(sim.n)
+
+
+def test_a_custom_driver_policy_plugs_in(train):
+    policy = ConstantSpeedPolicy()
+    sim = TrafficSimulator(train, "low", policy=policy, seed=0)
+    sim.run(20.0)
+    assert policy.calls > 0 and sim.n > 0
+    # Held speeds: every passive still drives at its spawn speed.
+    assert np.all(sim.a[: sim.n] == 0.0)
+
+
+def test_route_polyline(train):
+    route = train.route(0, 1)
+    pts = route.polyline(0.5)
+    np.testing.assert_allclose(pts[0], route.path.start)
+    np.testing.assert_allclose(pts[-1], route.path.end)
+    assert np.hypot(*np.diff(pts, axis=0).T).max() <= 0.5 + 1e-9

@@ -141,6 +141,11 @@ class Route:
     def length(self) -> float:
         return self.path.length
 
+    def polyline(self, spacing: float = 0.5) -> np.ndarray:
+        """The route sampled every ~``spacing`` metres, start and end included: (n, 2) world points."""
+        n = max(2, int(np.ceil(self.length / spacing)) + 1)
+        return self.path.points(np.linspace(0.0, self.length, n))
+
     def conflict_with(self, leg: int) -> ConflictSpan | None:
         for span in self.conflicts:
             if span.leg == leg:

@@ -100,7 +100,10 @@ class TrafficSimulator:
     :param arrival_rates: veh/h arriving at each leg (default: the level's rate at every leg).
     :param destinations: (legs, legs) row-stochastic matrix of exit probabilities per entry
         (default: every other exit equally likely; U-turns are not drawn).
+    :param render_mode: ``"rgb_array"`` to get frames from :meth:`render` (offscreen, no display), or None.
     """
+
+    metadata = {"render_modes": ["rgb_array"]}
 
     def __init__(
         self,
@@ -113,8 +116,14 @@ class TrafficSimulator:
         extra_capacity: int = 4,
         arrival_rates: np.ndarray | list[float] | None = None,
         destinations: np.ndarray | None = None,
+        render_mode: str | None = None,
     ) -> None:
         from hwround.traffic.drivers import RuleBasedDriver
+
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode {render_mode!r} is not supported; allowed: None, 'rgb_array'")
+        self.render_mode = render_mode
+        self._renderer = None
 
         if isinstance(level, str):
             if level not in roundabout.levels:
@@ -182,6 +191,16 @@ class TrafficSimulator:
         self.log = TrafficLog()
         self.policy.reset(self)
         self.refresh_view()
+
+    def render(self) -> np.ndarray | None:
+        """The current frame (height, width, 3) uint8 when ``render_mode="rgb_array"``, else None."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            from hwround.rendering import TrafficRenderer
+
+            self._renderer = TrafficRenderer(self.roundabout)
+        return self._renderer.render_traffic(self)
 
     @property
     def n_passive(self) -> int:
