@@ -130,3 +130,50 @@ def capacity_curve(
         vc = float(fig.circulating_flow[subject])
         points.append(CapacityPoint(vc, float(fig.entry_flow[subject]), float(hcm_capacity(vc))))
     return points
+
+
+@dataclass(frozen=True)
+class SoakResult:
+    """Safety figures of one long run: passive-passive collisions, deadlocks, the longest stay."""
+
+    scenario: str
+    level: str
+    seed: int
+    simulated: float
+    collisions: list
+    deadlocks: list
+    max_in_system: float
+    finished: int
+
+
+def soak_run(job: tuple[str, str, int, float]) -> SoakResult:
+    """Simulate ``(scenario, level, seed, seconds)`` with default drivers; picklable for worker processes.
+
+    ``max_in_system`` covers passives that left and those still on the road at the end.
+    """
+    from hwround.scenarios import make_scenario
+
+    name, level, seed, seconds = job
+    sim = TrafficSimulator(make_scenario(name, seed), level, seed=seed)
+    sim.run(seconds)
+    log = sim.log
+    ages_alive = [sim.time - sim.spawn_time[r] for r in range(sim.n)]
+    return SoakResult(
+        scenario=name,
+        level=level,
+        seed=seed,
+        simulated=sim.time,
+        collisions=[c for c in log.collisions if c[3]],
+        deadlocks=list(log.deadlocks),
+        max_in_system=max([f[5] - f[3] for f in log.finished] + ages_alive),
+        finished=len(log.finished),
+    )
+
+
+#: The soak of the test suite: every level of train, campus and random, two seeds, 3400 s each (1020 min).
+SOAK_JOBS = [
+    (name, level, seed, 3400.0)
+    for name in ("train", "campus", "random")
+    for level in ("low", "medium", "high")
+    for seed in (0, 1)
+]

@@ -1,0 +1,44 @@
+"""The safety soak of the test suite, with its figures printed: simulated minutes, passive-passive collisions,
+deadlocks, and the longest time any passive spent in the network (bound: SimulationConfig.max_lifetime).
+
+    .venv/bin/python benchmarks/soak.py
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
+
+from hwround.config import SimulationConfig
+from hwround.reporting import table
+from hwround.traffic.metrics import SOAK_JOBS, soak_run
+
+
+def main() -> None:
+    with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("forkserver")) as pool:
+        results = list(pool.map(soak_run, SOAK_JOBS))
+    rows = [
+        [
+            r.scenario,
+            r.level,
+            r.seed,
+            r.simulated / 60.0,
+            r.finished,
+            len(r.collisions),
+            len(r.deadlocks),
+            r.max_in_system,
+        ]
+        for r in results
+    ]
+    print(
+        table(["scenario", "level", "seed", "minutes", "passives", "collisions", "deadlocks", "longest stay (s)"], rows)
+    )
+    print(
+        f"\ntotal {sum(r.simulated for r in results) / 60.0:.0f} simulated minutes; "
+        f"{sum(len(r.collisions) for r in results)} collisions; {sum(len(r.deadlocks) for r in results)} deadlocks; "
+        f"longest stay {max(r.max_in_system for r in results):.1f} s (bound {SimulationConfig().max_lifetime:.0f} s)"
+    )
+
+
+if __name__ == "__main__":
+    main()
