@@ -58,6 +58,26 @@ def _validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _evaluate(args: argparse.Namespace) -> int:
+    from hwround.evaluation import evaluate, markdown, write_results
+    from hwround.evaluation.protocol import command_line
+
+    summaries, records = evaluate(
+        args.policy, args.scenario, args.episodes, args.levels, args.workers, args.seed, args.aggressiveness
+    )
+    print(markdown(summaries))
+    name = args.name or f"evaluate_{args.scenario}"
+    meta = {
+        "scenario": args.scenario,
+        "episodes_per_level": args.episodes,
+        "seed": args.seed,
+        "aggressiveness": args.aggressiveness,
+    }
+    for path in write_results(summaries, records, Path(args.out), name, command_line(), meta):
+        print(f"wrote {path}")
+    return 0
+
+
 def _demo(args: argparse.Namespace) -> int:
     from hwround.demo import run_demo
 
@@ -87,6 +107,23 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("files", nargs="+")
     val.set_defaults(func=_validate)
 
+    ev = sub.add_parser("evaluate", help="the paper's protocol: reaches / crashes / time-overs per traffic level")
+    ev.add_argument(
+        "--policy",
+        nargs="+",
+        required=True,
+        help="rule:<m>, gap:<s>, random, permitted, or a model .zip (several: one row each)",
+    )
+    ev.add_argument("--scenario", default="train")
+    ev.add_argument("--episodes", type=int, default=3000, help="episodes per traffic level")
+    ev.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
+    ev.add_argument("--workers", type=int, default=2)
+    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--aggressiveness", type=float, help="fix the active's aggressiveness (default: U[0, 1])")
+    ev.add_argument("--out", default="results")
+    ev.add_argument("--name", help="file name stem of the results (default: evaluate_<scenario>)")
+    ev.set_defaults(func=_evaluate)
+
     demo = sub.add_parser("demo", help="the main job on the embedded default (what `make demo` runs)")
     demo.add_argument("--config", default=str(Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"))
     demo.add_argument("--out", default="out")
@@ -98,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ConfigError, FileNotFoundError) as err:
+    except (ConfigError, FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
 

@@ -270,7 +270,7 @@ class SimulationConfig:
     )
     leader_horizon: float = param(80.0, doc="farthest leader a driver reacts to", gt=5.0, le=1000.0, unit="m")
     merge_lookahead: float = param(
-        40.0,
+        25.0,
         doc="a committed vehicle this far before a merge already counts as a leader there",
         gt=0.0,
         le=500.0,
@@ -332,6 +332,10 @@ class ActionConfig:
         3.5, doc="d_max, the comfort deceleration limit (ISO 15622 ACC: <= 3.5 m/s^2)", gt=0.0, le=10.0, unit="m/s^2"
     )
     hysteresis: float = param(0.5, doc="h of Caution's speed band (paper: 0.5)", ge=0.0, le=5.0, unit="m/s")
+    stop_behind_leader: bool = param(
+        True, doc="Not Permitted stops at the yield line or behind a car queued before it, whichever is nearer"
+    )
+    leader_margin: float = param(2.0, doc="where Not Permitted stops behind a queued car", ge=0.0, le=20.0, unit="m")
 
 
 @dataclass(frozen=True)
@@ -361,3 +365,79 @@ class PathNoiseConfig:
     control_sigma: float = param(
         1.0, doc="std of the Gaussian noise on the control points P1, P2", ge=0.0, le=10.0, unit="m"
     )
+
+
+@dataclass(frozen=True)
+class ObservationConfig:
+    """The active's semantic bird's-eye view (paper, section Input Space)."""
+
+    size: int = param(84, doc="pixels per side of each layer (paper: 84)", ge=36, le=256)
+    extent: float = param(50.0, doc="metres per side of the view (paper: 50 x 50 m)", gt=5.0, le=200.0, unit="m")
+    frames: int = param(4, doc="consecutive frames stacked (paper: 4)", ge=1, le=16)
+    path_width: float = param(
+        2.0, doc="width the active's path is drawn with (a car's width)", gt=0.1, le=10.0, unit="m"
+    )
+    stop_line_width: float = param(1.0, doc="thickness the stop line is drawn with", gt=0.1, le=10.0, unit="m")
+    raster_resolution: float = param(
+        0.25, doc="metres per pixel of the world raster the static layers are cut from", gt=0.02, le=2.0, unit="m"
+    )
+    speed_scale: float = param(15.0, doc="speeds in the vector are divided by this", gt=0.0, le=100.0, unit="m/s")
+
+
+@dataclass(frozen=True)
+class PerceptionNoiseConfig:
+    """Gaussian errors of the perceived passives (observation only, never the simulation)."""
+
+    enabled: bool = param(False, doc="perturb what the active perceives")
+    position_sigma: float = param(0.3, doc="std of the perceived position, per axis", ge=0.0, le=10.0, unit="m")
+    size_sigma: float = param(0.15, doc="std of the perceived length and width", ge=0.0, le=5.0, unit="m")
+    heading_sigma: float = param(0.05, doc="std of the perceived heading", ge=0.0, le=3.2, unit="rad")
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """The insertion task: where the active starts, what it wants, how long it may take, how it is judged."""
+
+    scenario: str = param("train", doc="scenario name or YAML path")
+    scenario_seed: int = param(0, doc="geometry seed of generator scenarios (random)", ge=0)
+    level: str = param("high", doc="traffic level of the scenario")
+    actives: int = param(1, doc="actives driving at once in one roundabout (each its own episode)", ge=1, le=12)
+    policy_frequency: float = param(
+        5.0,
+        doc="decisions per second (a 0.2 s perception-action cycle, as highway-env's roundabout)",
+        gt=0.0,
+        le=60.0,
+        unit="Hz",
+    )
+    time_limit: float = param(
+        40.0,
+        doc="the paper's maximum available time: twice a free-flow crossing of the longest route",
+        gt=1.0,
+        le=3600.0,
+        unit="s",
+    )
+    start_distance: Pair = param(
+        (10.0, 40.0), doc="range of the active's start distance before its stop line", ge=0.0, le=500.0, unit="m"
+    )
+    start_speed_fraction: Pair = param((0.0, 1.0), doc="start speed as a share of the target speed", ge=0.0, le=1.0)
+    target_speed: Pair = param((7.0, 12.0), doc="range of the active's target speed", gt=0.0, le=40.0, unit="m/s")
+    aggressiveness: Pair = param(
+        (0.0, 1.0), doc="range of the active's aggressiveness (paper: U[0, 1])", ge=-5.0, le=5.0
+    )
+    warmup: float = param(20.0, doc="traffic simulated before the active appears", ge=0.0, le=3600.0, unit="s")
+    length: float = param(4.5, doc="the active's length", gt=1.0, le=20.0, unit="m")
+    width: float = param(1.8, doc="the active's width", gt=0.5, le=5.0, unit="m")
+    observation: ObservationConfig = param(ObservationConfig(), doc="the semantic view")
+    action: ActionConfig = param(ActionConfig(), doc="output states to accelerations")
+    reward: RewardConfig = param(RewardConfig(), doc="reward terms")
+    perception_noise: PerceptionNoiseConfig = param(PerceptionNoiseConfig(), doc="noise on perceived passives")
+    path_noise: PathNoiseConfig = param(PathNoiseConfig(), doc="Bezier noise on the active's path")
+    drivers: DriverConfig = param(DriverConfig(), doc="the passives")
+    simulation: SimulationConfig = param(SimulationConfig(), doc="numerics")
+
+    def check(self) -> tuple[str, object, str] | None:
+        for name in ("start_distance", "start_speed_fraction", "target_speed", "aggressiveness"):
+            value = getattr(self, name)
+            if len(value) != 2 or value[0] > value[1]:
+                return name, list(value), "a list [min, max] with min <= max"
+        return None

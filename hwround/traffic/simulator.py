@@ -189,6 +189,8 @@ class TrafficSimulator:
         self.pending = np.zeros(n_legs, dtype=bool)
         self.pending_since = np.full(n_legs, np.inf)
         self.log = TrafficLog()
+        #: Drawn paths that replace some vehicles' route geometry (vehicle id -> points, headings, length).
+        self.paths: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
         self.policy.reset(self)
         self.refresh_view()
 
@@ -298,6 +300,23 @@ class TrafficSimulator:
         """Acceleration (m/s^2) an external vehicle applies from the next step on."""
         self.external_acceleration[self.row_of(vehicle_id)] = acceleration
 
+    def set_path(self, vehicle_id: int, points: np.ndarray) -> None:
+        """Make a vehicle drive the polyline ``points`` instead of its route's geometry (Bezier path noise).
+
+        The vehicle keeps its route for interactions (leaders, yield line, conflict zones); its pose, used for
+        collisions and observations, moves along ``points`` at the same fraction of the length.
+        """
+        points = np.asarray(points, dtype=float)
+        seg = np.hypot(*np.diff(points, axis=0).T)
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        grid = np.linspace(0.0, s[-1], max(2, int(s[-1] / self.config.sample_spacing) + 1))
+        xy = np.stack([np.interp(grid, s, points[:, 0]), np.interp(grid, s, points[:, 1])], axis=1)
+        d = np.gradient(xy, axis=0)
+        cs = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
+        route = self.route[self.row_of(vehicle_id)]
+        self.paths[vehicle_id] = (xy, cs, float(self.table.length[route]))
+        self.refresh_view()
+
     def remove_vehicle(self, vehicle_id: int) -> None:
         self._remove_rows(np.array([self.row_of(vehicle_id)]))
         self.refresh_view()
@@ -356,6 +375,7 @@ class TrafficSimulator:
 
     def _remove_rows(self, rows: np.ndarray) -> None:
         for r in sorted(rows.tolist(), reverse=True):
+            self.paths.pop(int(self.id[r]), None)
             last = self.n - 1
             if r != last:
                 for name in _FLOAT_FIELDS + _INT_FIELDS + _BOOL_FIELDS:
@@ -417,6 +437,10 @@ class TrafficSimulator:
         n = self.n
         route, s, length = self.route[:n], self.s[:n], self.length[:n]
         xy, cs = self.table.pose(route, s)
+        for vid, (pxy, pcs, route_length) in self.paths.items():
+            r = self.row_of(vid)
+            k = min(int(np.clip(s[r] / route_length, 0.0, 1.0) * (len(pxy) - 1)), len(pxy) - 1)
+            xy[r], cs[r] = pxy[k], pcs[k]
         leader, gap, speed = self._leaders(route, s, length)
         self.view = TrafficView(xy, cs, s + length / 2, leader, gap, speed)
 
@@ -434,7 +458,9 @@ class TrafficSimulator:
         pre = np.where(self.committed[:n], cfg.merge_lookahead, 0.0)[None, :, None]
         post = (length / 2 + cfg.diverge_clearance)[None, :, None]
         proj = ra + u
-        ok = (u >= -pre) & (u <= rl + post) & (proj > s[:, None, None])
+        # B before the join counts only while A too is within the look-ahead of that join.
+        joined_or_near = (u >= 0.0) | (s[:, None, None] >= ra - cfg.merge_lookahead)
+        ok = (u >= -pre) & (u <= rl + post) & (proj > s[:, None, None]) & joined_or_near
         gap = np.where(ok, proj - s[:, None, None] - (length[:, None, None] + length[None, :, None]) / 2, np.inf).min(
             axis=2
         )

@@ -1,0 +1,187 @@
+"""Baseline policies with the ``predict`` method of an SB3 model, usable wherever a model is.
+
+Privileged baselines read the simulator (``uses_observation = False``): ``RuleBasedPolicy`` (the paper's
+distance rule) and ``CriticalGapPolicy`` (gap acceptance as traffic engineers model it). ``RandomPolicy`` and
+``PermittedPolicy`` read nothing.
+
+*Could conflict* (both privileged rules): a passive counts if its route crosses the active's conflict zone
+(it circulates through the zone of the active's entry) and its rear has not yet passed the zone's end (the
+merge point), if it is ahead of the active on the same approach, or if it is the simulator's leader of the
+active (the vehicle ahead on its path, possibly one merging in front of it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hwround.task.actions import OutputState
+
+P, NP = int(OutputState.PERMITTED), int(OutputState.NOT_PERMITTED)
+
+
+class BaselinePolicy:
+    """Base: ``predict(obs, state, episode_start, deterministic) -> (actions, state)`` like an SB3 model."""
+
+    uses_observation = True
+    name = "baseline"
+
+    def __init__(self, env=None, seed: int = 0) -> None:
+        self.env = env.unwrapped if env is not None else None
+        self.rng = np.random.default_rng(seed)
+
+    def bind(self, env) -> BaselinePolicy:
+        self.env = env.unwrapped
+        return self
+
+    def act(self) -> int:  # pragma: no cover - every baseline overrides it
+        raise NotImplementedError
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        action = self.act()
+        batched = isinstance(observation, dict) and np.ndim(observation.get("vector")) == 2
+        return (np.array([action]) if batched else np.array(action)), state
+
+
+def _conflicting(env) -> tuple[np.ndarray, int]:
+    """Rows of passives that could conflict with the single active, and the active's row."""
+    sim, active = env.sim, env.actives[0]
+    n, t = sim.n, sim.table
+    row = env._row(active)
+    leg = active.entry
+    routes = sim.route[:n]
+    crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
+    not_cleared = sim.s[:n] - sim.length[:n] / 2 < t.span_end[routes, leg]
+    ahead_on_approach = (t.entry[routes] == leg) & (sim.s[:n] > sim.s[row])
+    mask = (crosses & not_cleared | ahead_on_approach) & ~sim.external[:n]
+    leader = sim.view.leader[row]
+    if leader >= 0:
+        mask[leader] = True
+    mask[row] = False
+    return np.flatnonzero(mask), row
+
+
+class RuleBasedPolicy(BaselinePolicy):
+    """The paper's rule (Comparison with a Rule-based Approach): Permitted only when no passive that could
+    conflict is within ``threshold`` metres (centre to centre) of the active; otherwise Not Permitted."""
+
+    uses_observation = False
+
+    def __init__(self, threshold: float, env=None, seed: int = 0) -> None:
+        super().__init__(env, seed)
+        if threshold <= 0:
+            raise ValueError(f"rule threshold must be > 0 m, got {threshold}")
+        self.threshold = threshold
+        self.name = f"rule:{threshold:g}"
+
+    def act(self) -> int:
+        env = self.env
+        rows, row = _conflicting(env)
+        if not len(rows):
+            return P
+        d = np.hypot(*(env.sim.view.xy[rows] - env.sim.view.xy[row]).T)
+        return NP if (d < self.threshold).any() else P
+
+
+class CriticalGapPolicy(BaselinePolicy):
+    """Gap acceptance (HCM): before its yield line the active enters when the next circulating vehicle needs
+    more than ``critical_gap`` seconds to reach the merge point and none is inside the zone; once past the
+    line it goes on, braking only to keep a 1 s + 2 m gap to the vehicle ahead."""
+
+    uses_observation = False
+
+    def __init__(self, critical_gap: float, env=None, seed: int = 0) -> None:
+        super().__init__(env, seed)
+        if critical_gap <= 0:
+            raise ValueError(f"critical gap must be > 0 s, got {critical_gap}")
+        self.critical_gap = critical_gap
+        self.name = f"gap:{critical_gap:g}"
+
+    def act(self) -> int:
+        env = self.env
+        sim, active, t = env.sim, env.actives[0], env.sim.table
+        row = env._row(active)
+        front = sim.view.front[row]
+        leader = sim.view.leader[row]
+        if leader >= 0 and sim.view.leader_gap[row] < sim.v[row] * 1.0 + 2.0:
+            return NP
+        if front > t.stop_s[active.route]:
+            return P
+        n, leg = sim.n, active.entry
+        routes = sim.route[:n]
+        merge = t.span_end[routes, leg]
+        crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg] & ~sim.external[:n]
+        distance = merge - sim.view.front
+        inside = crosses & (sim.view.front > t.span_start[routes, leg]) & (sim.s[:n] - sim.length[:n] / 2 < merge)
+        if inside.any():
+            return NP
+        coming = crosses & (distance > 0)
+        v = np.maximum(sim.v[:n], 1e-3)
+        lag = np.where(coming & (sim.v[:n] > 0.3), distance / v, np.inf).min(initial=np.inf)
+        return P if lag > self.critical_gap else NP
+
+
+class RandomPolicy(BaselinePolicy):
+    """Uniformly random output states (seeded)."""
+
+    uses_observation = False
+    name = "random"
+
+    def act(self) -> int:
+        return int(self.rng.integers(len(OutputState)))
+
+
+class PermittedPolicy(BaselinePolicy):
+    """Always Permitted."""
+
+    uses_observation = False
+    name = "permitted"
+
+    def act(self) -> int:
+        return P
+
+
+def make_policy(spec: str, env=None, seed: int = 0):
+    """A policy from its spec: ``rule:<m>``, ``gap:<s>``, ``random``, ``permitted``, or a saved model ``.zip``."""
+    kind, _, arg = spec.partition(":")
+    try:
+        if kind == "rule":
+            return RuleBasedPolicy(float(arg), env, seed)
+        if kind == "gap":
+            return CriticalGapPolicy(float(arg), env, seed)
+    except ValueError as err:
+        raise ValueError(f"bad policy {spec!r}: {err}") from err
+    if spec == "random":
+        return RandomPolicy(env, seed)
+    if spec == "permitted":
+        return PermittedPolicy(env, seed)
+    if spec.endswith(".zip"):
+        return load_model(spec)
+    raise ValueError(f"unknown policy {spec!r}; allowed: rule:<metres>, gap:<seconds>, random, permitted, <model>.zip")
+
+
+def load_model(path: str):
+    """Load a saved model with the first algorithm class that accepts it (SB3 PPO / A2C, sb3_dA3C when present)."""
+    from pathlib import Path
+
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"model file not found: {path}")
+    classes = []
+    try:
+        import sb3_dA3C
+
+        classes += [getattr(sb3_dA3C, name) for name in ("DA3C", "A3C") if hasattr(sb3_dA3C, name)]
+    except ImportError:  # pragma: no cover
+        pass
+    from stable_baselines3 import A2C, PPO
+
+    classes += [PPO, A2C]
+    errors = []
+    for cls in classes:
+        try:
+            model = cls.load(path, device="cpu")
+            model.uses_observation = True
+            model.name = Path(path).name
+            return model
+        except Exception as err:  # noqa: BLE001 - try the next algorithm
+            errors.append(f"{cls.__name__}: {err}")
+    raise ValueError(f"no algorithm could load {path}: " + "; ".join(errors))

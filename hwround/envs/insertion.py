@@ -1,0 +1,412 @@
+"""The roundabout insertion task as a highway-env environment (paper, section Decision-Making Module).
+
+Life cycle (highway-env's ``AbstractEnv``): ``default_config`` -> ``reset`` (``_make_road``: the scenario's
+road network and the traffic simulator, warmed up; ``_make_vehicles``: the actives) -> ``step`` (output
+states -> accelerations, ``policy_frequency`` decisions per second of ``simulation.frequency`` Hz simulation)
+-> ``_rewards`` / ``_outcome``. Passive traffic runs in :class:`~hwround.traffic.TrafficSimulator`; highway-env
+provides the road network, lanes, the life cycle and gymnasium compliance.
+
+One instance may hold several actives (``task.actives``), each with its own observation, reward and episode;
+:class:`~hwround.envs.vec.MultiActiveVecEnv` presents them as SB3 ``VecEnv`` slots. The gymnasium API
+(``reset`` / ``step``) drives a single active.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from highway_env.envs.common.abstract import AbstractEnv
+from highway_env.road.road import Road
+
+from hwround.config.schema import TaskConfig
+from hwround.config.validation import from_mapping
+from hwround.scenarios import Roundabout, make_scenario
+from hwround.task.actions import OutputState, command_acceleration
+from hwround.task.observation import EgoView, WorldRaster
+from hwround.task.path_noise import perturb_polyline
+from hwround.task.reward import (
+    cuts_in_front,
+    r_danger,
+    r_indecision,
+    r_speed,
+    r_terminal,
+    safety_distance_violated,
+)
+from hwround.traffic import TrafficSimulator
+
+#: Length of the vector observation: speed, target speed, aggressiveness, last action (one-hot of 3).
+VECTOR_SIZE = 6
+
+
+@dataclass
+class Active:
+    """One active vehicle and its episode."""
+
+    vehicle_id: int
+    route: int
+    entry: int
+    target_speed: float
+    aggressiveness: float
+    start_time: float
+    frames: deque
+    last_action: int | None = None
+    previous_action: int | None = None
+    decisions: int = 0
+    speed_sum: float = 0.0
+    stop_line_time: float = float("nan")
+    episode_return: float = 0.0
+    outcome: str | None = None
+    path: np.ndarray | None = None
+    rng: np.random.Generator = field(default_factory=np.random.default_rng)
+
+
+class RoundaboutInsertionEnv(AbstractEnv):
+    """Enter a busy roundabout: observe the semantic view, output Permitted / Not Permitted / Caution.
+
+    Config (``config={"task": {...}}``, a :class:`~hwround.config.schema.TaskConfig` or its mapping): scenario,
+    level, actives, frequencies, time limit, start ranges, observation, action, reward and noise settings.
+    ``reset(options=...)`` accepts ``aggressiveness``, ``target_speed``, ``entry`` and ``exit`` to fix this
+    episode's values, and ``keep_traffic=True`` to keep the running traffic (the evaluation protocol's
+    continuous traffic) instead of starting anew.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
+
+    @classmethod
+    def default_config(cls) -> dict:
+        config = super().default_config()
+        config.update({"task": TaskConfig(), "simulation_frequency": 15, "policy_frequency": 5})
+        return config
+
+    def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
+        self.sim: TrafficSimulator | None = None
+        self.roundabout: Roundabout | None = None
+        self.actives: list[Active] = []
+        self._scenario_key = None
+        self._renderer = None
+        self._observation_enabled = True
+        super().__init__(config, render_mode)
+
+    # ------------------------------------------------------------------------------------------ config
+
+    def configure(self, config: dict | None) -> None:
+        if config and "task" in config and isinstance(config["task"], Mapping):
+            config = {**config, "task": from_mapping(TaskConfig, config["task"], source="<env config>", prefix="task")}
+        super().configure(config)
+        task: TaskConfig = self.config["task"]
+        # One source for the frequencies: the task config; highway-env's keys mirror it.
+        self.config["simulation_frequency"] = task.simulation.frequency
+        self.config["policy_frequency"] = task.policy_frequency
+
+    @property
+    def task(self) -> TaskConfig:
+        return self.config["task"]
+
+    def define_spaces(self) -> None:
+        obs = self.task.observation
+        self.observation_space = gym.spaces.Dict(
+            {
+                "image": gym.spaces.Box(0, 255, (4 * obs.frames, obs.size, obs.size), dtype=np.uint8),
+                "vector": gym.spaces.Box(-10.0, 10.0, (VECTOR_SIZE,), dtype=np.float32),
+            }
+        )
+        self.action_space = gym.spaces.Discrete(len(OutputState))
+
+    def set_observation_enabled(self, enabled: bool) -> None:
+        """Skip rasterizing images (zeros instead) for policies that read privileged state: a speed option."""
+        self._observation_enabled = enabled
+
+    # ------------------------------------------------------------------------------------------ life cycle
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        gym.Env.reset(self, seed=seed)
+        options = dict(options or {})
+        if "config" in options:
+            self.configure(options.pop("config"))
+            self.define_spaces()
+        self.time = self.steps = 0
+        self.done = False
+        keep = options.pop("keep_traffic", False) and self.sim is not None
+        if not keep:
+            self._make_road(seed)
+        else:
+            for active in self.actives:
+                if self._row(active) is not None:
+                    self.sim.remove_vehicle(active.vehicle_id)
+        self.actives = []
+        self._make_vehicles(options)
+        return self._observe(self.actives[0]), self._info(self.actives[0], {})
+
+    def _make_road(self, seed: int | None) -> None:
+        task = self.task
+        key = (task.scenario, task.scenario_seed, task.level, task.drivers, task.simulation, task.actives)
+        if self._scenario_key != key:
+            self.roundabout = make_scenario(task.scenario, task.scenario_seed)
+            self.road = Road(network=self.roundabout.road_network(), np_random=self.np_random)
+            self.sim = TrafficSimulator(
+                self.roundabout, task.level, task.drivers, task.simulation, seed=0, extra_capacity=task.actives
+            )
+            self.raster = WorldRaster(self.roundabout, task.observation.raster_resolution)
+            self.view = EgoView(self.raster, task.observation)
+            self._scenario_key = key
+            self._renderer = None
+        traffic_seed = int(self.np_random.integers(2**31)) if seed is None else seed
+        self.sim.reset(traffic_seed)
+        self.sim.run(task.warmup)
+
+    def _make_vehicles(self, options: dict) -> None:
+        for k in range(self.task.actives):
+            entry = options.get("entry", k % self.roundabout.n_legs) if k == 0 else k % self.roundabout.n_legs
+            self.actives.append(self._spawn_active(entry, options if k == 0 else {}))
+
+    def _spawn_active(self, entry: int, options: Mapping[str, Any]) -> Active:
+        task, sim = self.task, self.sim
+        rng = np.random.default_rng(self.np_random.integers(2**63))
+        n_legs = self.roundabout.n_legs
+        exits = [x for x in range(n_legs) if x != entry]
+        exit_ = int(options.get("exit", exits[rng.integers(len(exits))]))
+        route = self.roundabout.route(entry, exit_)
+        aggressiveness = float(options.get("aggressiveness", rng.uniform(*task.aggressiveness)))
+        target = float(options.get("target_speed", rng.uniform(*task.target_speed)))
+        half = task.length / 2
+        s = route.stop_s - rng.uniform(*task.start_distance) - half
+        # Never on top of another vehicle: start behind the rearmost vehicle of this approach if needed.
+        n = sim.n
+        same = sim.table.entry[sim.route[:n]] == entry
+        space_ahead = np.inf
+        if same.any():
+            rears = sim.s[:n][same] - sim.length[:n][same] / 2
+            fronts = sim.s[:n][same] + sim.length[:n][same] / 2
+            blocking = (fronts > s - half - 2.0) & (rears < s + half + 2.0)
+            if blocking.any():
+                s = min(s, float(rears.min()) - half - 2.0)
+            ahead = rears[rears > s + half]
+            if len(ahead):
+                space_ahead = float(ahead.min()) - (s + half)
+        s = max(s, half)
+        speed = target * rng.uniform(*task.start_speed_fraction)
+        speed = min(speed, np.sqrt(max(0.0, 2.0 * task.action.max_deceleration * (space_ahead - 2.0))))
+        vid = sim.add_vehicle(
+            route.index,
+            s,
+            speed,
+            aggressiveness=aggressiveness,
+            target_speed=target,
+            length=task.length,
+            width=task.width,
+            external=True,
+        )
+        active = Active(
+            vid, route.index, entry, target, aggressiveness, sim.time, deque(maxlen=task.observation.frames), rng=rng
+        )
+        path = route.polyline(task.simulation.sample_spacing)
+        if task.path_noise.enabled:
+            stop_index = int(route.stop_s / route.length * (len(path) - 1))
+            path, _ = perturb_polyline(path, stop_index, rng, task.path_noise.control_sigma)
+            sim.set_path(vid, path)
+        active.path = path
+        self.raster.draw_episode(path, self.roundabout.stop_lines[entry], task.observation)
+        frame = self._frame(active)
+        for _ in range(task.observation.frames):
+            active.frames.append(frame)
+        return active
+
+    # ------------------------------------------------------------------------------------------ stepping
+
+    def step(self, action: int) -> tuple[dict, float, bool, bool, dict]:
+        if len(self.actives) != 1:
+            raise RuntimeError(
+                f"this env holds {len(self.actives)} actives: drive them through hwround.envs.MultiActiveVecEnv"
+            )
+        active = self.actives[0]
+        if active.outcome is not None:
+            raise RuntimeError("the episode has ended: call reset()")
+        terms = self.step_actives(np.array([action]))[0]
+        self.steps += 1
+        self.time = self.sim.time - active.start_time
+        obs = self._observe(active)
+        terminated = active.outcome in ("reach", "crash")
+        truncated = active.outcome == "time_over"
+        return obs, terms["reward"], terminated, truncated, self._info(active, terms)
+
+    def step_actives(self, actions: np.ndarray) -> list[dict]:
+        """Advance one decision for every active; returns each one's reward terms (outcomes set on them)."""
+        task, sim = self.task, self.sim
+        live = [a for a in self.actives if a.outcome is None]
+        for active, action in zip(self.actives, actions):
+            if active.outcome is None:
+                active.previous_action, active.last_action = active.last_action, int(action)
+        crashed: set[int] = set()
+        for _ in range(max(1, int(round(task.simulation.frequency / task.policy_frequency)))):
+            for active in live:
+                if active.outcome is None and active.vehicle_id not in crashed:
+                    sim.set_acceleration(active.vehicle_id, self._acceleration(active))
+            pairs = sim.step()
+            if len(pairs):
+                crashed.update(int(v) for v in pairs.ravel())
+            if any(self._row(a) is None for a in live):
+                break  # an active reached the end of its route and left the simulation
+        results = []
+        for active in self.actives:
+            if active not in live:
+                results.append({"reward": 0.0})
+                continue
+            terms = self._rewards(active, crashed)
+            active.episode_return += terms["reward"]
+            results.append(terms)
+        for active in live:
+            if active.outcome is not None and self._row(active) is not None:
+                sim.remove_vehicle(active.vehicle_id)
+        return results
+
+    def _row(self, active: Active) -> int | None:
+        rows = np.flatnonzero(self.sim.id[: self.sim.n] == active.vehicle_id)
+        return int(rows[0]) if len(rows) else None
+
+    def _acceleration(self, active: Active) -> float:
+        row = self._row(active)
+        sim, a = self.sim, self.task.action
+        front = sim.s[row] + sim.length[row] / 2
+        to_stop = float(sim.table.stop_s[active.route] - front)
+        if a.stop_behind_leader and to_stop > 0 and sim.view.leader[row] >= 0:
+            # A car queued before the yield line is where "stop at the line" has to stop.
+            to_stop = max(min(to_stop, float(sim.view.leader_gap[row]) - a.leader_margin), 1e-3)
+        return command_acceleration(
+            active.last_action,
+            float(sim.v[row]),
+            active.target_speed,
+            to_stop,
+            a.max_acceleration,
+            a.max_deceleration,
+            a.hysteresis,
+        )
+
+    # ------------------------------------------------------------------------------------------ judging
+
+    def _outcome(self, active: Active, crashed: set[int]) -> str | None:
+        if active.vehicle_id in crashed:
+            return "crash"
+        row = self._row(active)
+        if row is None or self.sim.view.front[row] >= self.sim.table.length[active.route] - 0.5:
+            return "reach"
+        if self.sim.time - active.start_time >= self.task.time_limit - 1e-9:
+            return "time_over"
+        return None
+
+    def _danger(self, active: Active, row: int) -> tuple[bool, bool]:
+        """d_s and c_f of the paper's r_danger, from the simulator's leaders (see README, Reward)."""
+        sim, cfg = self.sim, self.task.reward
+        n = sim.n
+        d_s = bool(sim.view.leader[row] >= 0 and safety_distance_violated(sim.view.leader_gap[row], sim.v[row], cfg))
+        # c_f: while the active merges (front past its yield line, rear not yet a length past the merge),
+        # a passive already in the ring has it as leader within 3 s of its own travel.
+        t = sim.table
+        front = sim.view.front[row]
+        merging = t.stop_s[active.route] <= front <= t.merge_s[active.route] + 2 * sim.length[row]
+        c_f = False
+        if merging:
+            followers = np.flatnonzero(sim.view.leader[:n] == row)
+            for f in followers:
+                inside = t.merge_s[sim.route[f]] <= sim.s[f] and not sim.external[f]
+                if inside and cuts_in_front(sim.view.leader_gap[f], sim.v[f], cfg):
+                    c_f = True
+        return d_s, c_f
+
+    def _rewards(self, active: Active, crashed: set[int]) -> dict:
+        cfg = self.task.reward
+        active.outcome = self._outcome(active, crashed)
+        row = self._row(active)
+        speed = float(self.sim.v[row]) if row is not None else active.target_speed
+        d_s, c_f = self._danger(active, row) if row is not None else (False, False)
+        if row is not None and np.isnan(active.stop_line_time):
+            if self.sim.view.front[row] >= self.sim.table.stop_s[active.route]:
+                active.stop_line_time = self.sim.time - active.start_time
+        terms = {
+            "r_danger": r_danger(active.aggressiveness, d_s, c_f, cfg),
+            "r_terminal": r_terminal(active.outcome, active.aggressiveness, cfg),
+            "r_indecision": r_indecision(active.previous_action, active.last_action, cfg)
+            if active.previous_action is not None
+            else 0.0,
+            "r_speed": r_speed(speed, active.target_speed, cfg),
+            "d_s": d_s,
+            "c_f": c_f,
+        }
+        terms["reward"] = terms["r_danger"] + terms["r_terminal"] + terms["r_indecision"] + terms["r_speed"]
+        active.decisions += 1
+        active.speed_sum += speed
+        if active.outcome is None:
+            active.frames.append(self._frame(active))
+        return terms
+
+    # ------------------------------------------------------------------------------------------ observing
+
+    def _frame(self, active: Active) -> np.ndarray:
+        obs = self.task.observation
+        if not self._observation_enabled:
+            return np.zeros((4, obs.size, obs.size), dtype=np.uint8)
+        sim = self.sim
+        row = self._row(active)
+        n = sim.n
+        boxes = np.empty((n, 5))
+        boxes[:, :2] = sim.view.xy
+        boxes[:, 2] = np.arctan2(sim.view.cos_sin[:, 1], sim.view.cos_sin[:, 0])
+        boxes[:, 3] = sim.length[:n]
+        boxes[:, 4] = sim.width[:n]
+        noise = self.task.perception_noise
+        if noise.enabled:
+            others = np.arange(n) != row  # the active knows where it is; it perceives the others
+            k = int(others.sum())
+            boxes[others, :2] += active.rng.normal(0.0, noise.position_sigma, (k, 2))
+            boxes[others, 2] += active.rng.normal(0.0, noise.heading_sigma, k)
+            boxes[others, 3:] = np.maximum(boxes[others, 3:] + active.rng.normal(0.0, noise.size_sigma, (k, 2)), 0.1)
+        return self.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes)
+
+    def _observe(self, active: Active) -> dict:
+        obs = self.task.observation
+        row = self._row(active)
+        speed = float(self.sim.v[row]) if row is not None else 0.0
+        vector = np.zeros(VECTOR_SIZE, dtype=np.float32)
+        vector[0] = speed / obs.speed_scale
+        vector[1] = active.target_speed / obs.speed_scale
+        vector[2] = active.aggressiveness
+        if active.last_action is not None:
+            vector[3 + active.last_action] = 1.0
+        return {"image": np.concatenate(list(active.frames), axis=0), "vector": np.clip(vector, -10.0, 10.0)}
+
+    def _info(self, active: Active, terms: dict) -> dict:
+        info = {k: v for k, v in terms.items() if k != "reward"}
+        info.update(
+            {
+                "outcome": active.outcome,
+                "aggressiveness": active.aggressiveness,
+                "target_speed": active.target_speed,
+                "elapsed": self.sim.time - active.start_time,
+                "mean_speed": active.speed_sum / max(active.decisions, 1),
+                # None until the yield line is crossed (NaN would break determinism checks: NaN != NaN).
+                "stop_line_time": None if np.isnan(active.stop_line_time) else active.stop_line_time,
+                "entry": active.entry,
+                "route": active.route,
+            }
+        )
+        if active.outcome is not None:
+            info["is_success"] = active.outcome == "reach"
+        return info
+
+    # ------------------------------------------------------------------------------------------ rendering
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        from hwround.rendering import TrafficRenderer
+
+        if self._renderer is None:
+            self._renderer = TrafficRenderer(self.roundabout)
+        return self._renderer.render_traffic(self.sim)
+
+    def close(self) -> None:
+        self._renderer = None

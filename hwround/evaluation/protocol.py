@@ -1,0 +1,249 @@
+"""The paper's evaluation protocol (Experiments): reaches, crashes and time-overs per traffic level.
+
+Episodes run in fixed-size *chunks* of continuous traffic: a chunk starts from an empty roundabout warmed up
+with its own seed, and each next episode inserts a new active into the running traffic (its own seed draws
+the active's entry, exit, start, target speed and aggressiveness). Chunks, not workers, are the unit of
+randomness, so the same seeds give the same table whatever the number of worker processes.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import multiprocessing as mp
+import shlex
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from hwround.reporting import table
+
+#: Episodes per chunk of continuous traffic (a protocol constant: changing it changes the table).
+CHUNK = 50
+OUTCOMES = ("reach", "crash", "time_over")
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    policy: str
+    level: str
+    chunk: int
+    episode: int
+    outcome: str
+    mean_speed: float
+    stop_line_time: float
+    episode_return: float
+    decisions: int
+    aggressiveness: float
+
+
+def _chunk_seed(seed: int, level_index: int, chunk: int) -> int:
+    return int(np.random.SeedSequence([seed, level_index, chunk]).generate_state(1)[0])
+
+
+def run_chunk(job: tuple) -> list[EpisodeRecord]:
+    """Run one chunk: ``(policy_spec, task_overrides, level, level_index, chunk, n_episodes, seed)``."""
+    import torch
+
+    torch.set_num_threads(1)
+    from hwround.baselines import make_policy
+    from hwround.envs.insertion import RoundaboutInsertionEnv
+
+    spec, task, level, level_index, chunk, n_episodes, seed = job
+    env = RoundaboutInsertionEnv(config={"task": {**task, "level": level}})
+    base = _chunk_seed(seed, level_index, chunk)
+    policy = make_policy(spec, env, seed=base)
+    env.set_observation_enabled(getattr(policy, "uses_observation", True))
+    options = {k: v for k, v in (("aggressiveness", task.get("_aggressiveness")),) if v is not None}
+    records = []
+    for k in range(n_episodes):
+        obs, info = env.reset(seed=base + k, options={"keep_traffic": k > 0, **options})
+        done = False
+        while not done:
+            action, _ = policy.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(int(np.asarray(action).reshape(-1)[0]))
+            done = terminated or truncated
+        active = env.actives[0]
+        stop = info["stop_line_time"]
+        records.append(
+            EpisodeRecord(
+                spec,
+                level,
+                chunk,
+                chunk * CHUNK + k,
+                info["outcome"],
+                info["mean_speed"],
+                float("nan") if stop is None else stop,
+                active.episode_return,
+                active.decisions,
+                active.aggressiveness,
+            )
+        )
+    env.close()
+    return records
+
+
+@dataclass(frozen=True)
+class LevelSummary:
+    policy: str
+    level: str
+    episodes: int
+    reaches: float
+    crashes: float
+    time_overs: float
+    mean_speed: float
+    mean_stop_line_time: float
+
+
+def summarize(records: list[EpisodeRecord], levels: list[str]) -> list[LevelSummary]:
+    """Rates per (policy, level), then each policy's mean over levels (the paper's Table 1 figure)."""
+    out = []
+    for policy in dict.fromkeys(r.policy for r in records):
+        rows = []
+        for level in levels:
+            rs = [r for r in records if r.policy == policy and r.level == level]
+            if not rs:
+                continue
+            outcomes = np.array([r.outcome for r in rs])
+            stop = np.array([r.stop_line_time for r in rs], dtype=float)
+            rows.append(
+                LevelSummary(
+                    policy,
+                    level,
+                    len(rs),
+                    float((outcomes == "reach").mean()),
+                    float((outcomes == "crash").mean()),
+                    float((outcomes == "time_over").mean()),
+                    float(np.mean([r.mean_speed for r in rs])),
+                    float(np.nanmean(stop)) if np.isfinite(stop).any() else float("nan"),
+                )
+            )
+        out += rows
+        out.append(
+            LevelSummary(
+                policy,
+                "mean",
+                sum(r.episodes for r in rows),
+                *(
+                    float(np.mean([getattr(r, f) for r in rows]))
+                    for f in ("reaches", "crashes", "time_overs", "mean_speed", "mean_stop_line_time")
+                ),
+            )
+        )
+    return out
+
+
+def evaluate(
+    policies: list[str],
+    scenario: str = "train",
+    episodes: int = 3000,
+    levels: list[str] | None = None,
+    workers: int = 2,
+    seed: int = 0,
+    aggressiveness: float | None = None,
+    progress: bool = True,
+) -> tuple[list[LevelSummary], list[EpisodeRecord]]:
+    """Evaluate each policy for ``episodes`` episodes per traffic level of ``scenario``."""
+    from hwround.baselines import make_policy
+    from hwround.config import load_scenario_config
+
+    scenario_cfg = load_scenario_config(scenario)
+    levels = list(levels or scenario_cfg.levels)
+    for level in levels:
+        if level not in scenario_cfg.levels:
+            raise ValueError(f"level {level!r} is not one of {list(scenario_cfg.levels)}")
+    for spec in policies:
+        if not spec.endswith(".zip"):
+            make_policy(spec)  # fail on a bad spec before starting workers
+        elif not Path(spec).is_file():
+            raise FileNotFoundError(f"model file not found: {spec}")
+    if episodes < 1 or workers < 1:
+        raise ValueError(f"episodes and workers must be >= 1, got {episodes} and {workers}")
+    task = {"scenario": scenario}
+    if aggressiveness is not None:
+        task["_aggressiveness"] = aggressiveness
+    jobs = []
+    for spec in policies:
+        for li, level in enumerate(levels):
+            for chunk in range(-(-episodes // CHUNK)):
+                n = min(CHUNK, episodes - chunk * CHUNK)
+                jobs.append(
+                    (
+                        spec,
+                        {k: v for k, v in task.items() if not k.startswith("_")}
+                        | ({"_aggressiveness": aggressiveness} if aggressiveness is not None else {}),
+                        level,
+                        li,
+                        chunk,
+                        n,
+                        seed,
+                    )
+                )
+    records: list[EpisodeRecord] = []
+    bar = tqdm(total=len(jobs) * 1, desc=f"evaluate {scenario}", unit="chunk", disable=not progress)
+    if workers == 1:
+        for job in jobs:
+            records += run_chunk(job)
+            bar.update()
+    else:
+        with mp.get_context("forkserver").Pool(workers) as pool:
+            for chunk_records in pool.imap_unordered(run_chunk, jobs):
+                records += chunk_records
+                bar.update()
+    bar.close()
+    records.sort(key=lambda r: (policies.index(r.policy), levels.index(r.level), r.episode))
+    return summarize(records, levels), records
+
+
+def markdown(summaries: list[LevelSummary]) -> str:
+    rows = [
+        [
+            s.policy,
+            s.level,
+            s.episodes,
+            f"{s.reaches:.3f}",
+            f"{s.crashes:.3f}",
+            f"{s.time_overs:.3f}",
+            f"{s.mean_speed:.2f}",
+            f"{s.mean_stop_line_time:.1f}",
+        ]
+        for s in summaries
+    ]
+    return table(
+        [
+            "policy",
+            "level",
+            "episodes",
+            "reaches",
+            "crashes",
+            "time-overs",
+            "mean speed (m/s)",
+            "mean time to stop line (s)",
+        ],
+        rows,
+    )
+
+
+def write_results(summaries, records, out: Path, name: str, command: str, meta: dict) -> list[Path]:
+    """Write ``<name>.md``, ``<name>.json``, ``<name>.csv`` (summary) and ``<name>_episodes.csv``."""
+    out.mkdir(parents=True, exist_ok=True)
+    md = out / f"{name}.md"
+    md.write_text(f"# {name}\n\nMade by `{command}`.\n\n{markdown(summaries)}\n")
+    js = out / f"{name}.json"
+    js.write_text(json.dumps({"command": command, **meta, "summary": [asdict(s) for s in summaries]}, indent=2))
+    paths = [md, js]
+    for path, rows in ((out / f"{name}.csv", summaries), (out / f"{name}_episodes.csv", records)):
+        with path.open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            fields = list(asdict(rows[0]).keys())
+            writer.writerow(fields)
+            writer.writerows([[asdict(r)[f] for f in fields] for r in rows])
+        paths.append(path)
+    return paths
+
+
+def command_line() -> str:
+    return "hwround " + " ".join(shlex.quote(a) for a in sys.argv[1:])

@@ -1,0 +1,157 @@
+"""The active's semantic observation (paper, section Input Space).
+
+Four layers per frame, each ``size x size`` pixels covering ``extent x extent`` metres centred on the active and
+rotated so that its heading points up the image: navigable space, the active's path, obstacles (every vehicle,
+the active included) and the active's stop line. Four consecutive frames are stacked: ``(16, 84, 84)`` uint8.
+
+Layers that do not change during an episode (navigable space, path, stop line) are rasterized once into a
+world-aligned raster and only *sampled* each step (one gather for all three); obstacles are rasterized each
+step, in the ego frame, from the vehicles' (possibly noised) boxes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pygame
+
+from hwround.config.schema import ObservationConfig
+from hwround.scenarios.roundabout import Roundabout, StopLine
+
+LAYERS = ("navigable", "path", "obstacles", "stop_line")
+#: Channels of the world raster (the static layers), in the order they are sampled.
+_RASTER = ("navigable", "path", "stop_line")
+ON = 255
+
+
+def strip_polygon(points: np.ndarray, width: float) -> np.ndarray:
+    """The outline (2n, 2) of a band of ``width`` metres around a polyline (n, 2)."""
+    d = np.gradient(points, axis=0)
+    d /= np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
+    normal = np.stack([-d[:, 1], d[:, 0]], axis=1) * (width / 2)
+    return np.concatenate([points + normal, (points - normal)[::-1]])
+
+
+class WorldRaster:
+    """World-aligned raster of the static layers: navigable space once, path and stop line per episode."""
+
+    def __init__(self, roundabout: Roundabout, resolution: float, margin: float = 40.0) -> None:
+        xmin, ymin, xmax, ymax = roundabout.bounds
+        self.origin = np.array([xmin - margin, ymin - margin])
+        self.resolution = resolution
+        self.shape = (
+            int(np.ceil((xmax - xmin + 2 * margin) / resolution)),
+            int(np.ceil((ymax - ymin + 2 * margin) / resolution)),
+        )
+        self.roundabout = roundabout
+        navigable = pygame.Surface(self.shape)
+        for lane in roundabout.lanes:
+            seg = lane.segment
+            s = np.linspace(0.0, seg.length, max(2, int(seg.length / 0.5) + 1))
+            self._band(navigable, seg.points(s), lane.width + 0.1, (ON, ON, ON))
+        self.layers = np.zeros((*self.shape, len(_RASTER)), dtype=np.uint8)  # indexed [x_px, y_px, channel]
+        self.layers[:, :, 0] = pygame.surfarray.pixels_red(navigable)
+        self.flat = self.layers.reshape(-1, len(_RASTER))  # a view: one gather reads all static layers
+        self._path = pygame.Surface(self.shape)
+        self._stop = pygame.Surface(self.shape)
+
+    def _pixels(self, points: np.ndarray) -> list[tuple[float, float]]:
+        return [tuple(p) for p in (points - self.origin) / self.resolution]
+
+    def _polygon(self, surface: pygame.Surface, polygon: np.ndarray, color=(ON, ON, ON)) -> None:
+        pygame.draw.polygon(surface, color, self._pixels(polygon))
+
+    def _band(self, surface: pygame.Surface, points: np.ndarray, width: float, color) -> None:
+        """A band along a polyline, drawn as one convex quad per segment (robust where it bends)."""
+        outline = strip_polygon(points, width)
+        n = len(points)
+        left, right = outline[:n], outline[n:][::-1]
+        for k in range(n - 1):
+            self._polygon(surface, np.stack([left[k], left[k + 1], right[k + 1], right[k]]), color)
+
+    def draw_episode(self, path: np.ndarray, stop_line: StopLine | None, config: ObservationConfig) -> None:
+        """Rasterize this episode's path (a polyline) and stop line."""
+        # Separate surfaces: where the stop line crosses the path, both layers keep their pixels.
+        self._path.fill((0, 0, 0))
+        self._band(self._path, path, config.path_width, (ON, ON, ON))
+        self.layers[:, :, 1] = pygame.surfarray.pixels_red(self._path)
+        self._stop.fill((0, 0, 0))
+        if stop_line is not None:
+            self._band(self._stop, stop_line.endpoints, config.stop_line_width, (ON, ON, ON))
+        self.layers[:, :, 2] = pygame.surfarray.pixels_red(self._stop)
+
+
+class EgoView:
+    """Cuts ego-centred, heading-up layers out of a :class:`WorldRaster` and draws obstacles."""
+
+    def __init__(self, raster: WorldRaster, config: ObservationConfig) -> None:
+        self.raster = raster
+        self.config = config
+        n = config.size
+        self.pixel = config.extent / n  # metres per output pixel
+        centre = (n - 1) / 2.0
+        rows, cols = np.mgrid[0:n, 0:n].astype(float)
+        # Pixel centres in the ego frame: forward up the image (row 0 is ahead), right along columns.
+        self.forward = (centre - rows) * self.pixel
+        self.right = (cols - centre) * self.pixel
+        self.centre = centre
+
+    def frame(self, position: np.ndarray, heading: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+        """One frame (4, size, size) uint8 for an active at ``position`` with heading unit vector ``heading``.
+
+        ``boxes``: (m, 5) vehicles as centre x, centre y, heading angle, length, width (world frame).
+        """
+        hx, hy = heading
+        # World y points down the screen: the vehicle's right is (-hy, hx) in world coordinates.
+        wx = position[0] + self.forward * hx - self.right * hy
+        wy = position[1] + self.forward * hy + self.right * hx
+        r = self.raster
+        # The raster's margin exceeds half the view's diagonal, so views of vehicles on the map stay inside;
+        # clipping only guards the edges.
+        ix = np.clip(((wx - r.origin[0]) * (1.0 / r.resolution)).astype(np.int64), 0, r.shape[0] - 1)
+        iy = np.clip(((wy - r.origin[1]) * (1.0 / r.resolution)).astype(np.int64), 0, r.shape[1] - 1)
+        static = r.flat[ix * r.shape[1] + iy]
+        out = np.empty((4, self.config.size, self.config.size), dtype=np.uint8)
+        out[0], out[1], out[3] = static[..., 0], static[..., 1], static[..., 2]
+        out[2] = self.obstacles(position, heading, boxes)
+        return out
+
+    def obstacles(self, position: np.ndarray, heading: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+        """The obstacle layer: pixels whose centre lies inside a vehicle's rectangle."""
+        n = self.config.size
+        layer = np.zeros((n, n), dtype=np.uint8)
+        if not len(boxes):
+            return layer
+        hx, hy = heading
+        d = boxes[:, :2] - position
+        fwd = d[:, 0] * hx + d[:, 1] * hy
+        right = -d[:, 0] * hy + d[:, 1] * hx
+        reach = 0.5 * np.hypot(boxes[:, 3], boxes[:, 4])
+        half_view = self.config.extent / 2
+        visible = (np.abs(fwd) < half_view + reach) & (np.abs(right) < half_view + reach)
+        ego_angle = np.arctan2(hy, hx)
+        for k in np.flatnonzero(visible):
+            rel = boxes[k, 2] - ego_angle  # the vehicle's heading in the ego frame (0 = same as the active)
+            c, s = np.cos(rel), np.sin(rel)
+            row_c, col_c = self.centre - fwd[k] / self.pixel, self.centre + right[k] / self.pixel
+            rad = reach[k] / self.pixel + 1
+            r0, r1 = max(int(row_c - rad), 0), min(int(row_c + rad) + 2, n)
+            c0, c1 = max(int(col_c - rad), 0), min(int(col_c + rad) + 2, n)
+            if r0 >= r1 or c0 >= c1:
+                continue
+            pf = self.forward[r0:r1, c0:c1] - fwd[k]
+            pr = self.right[r0:r1, c0:c1] - right[k]
+            # Into the vehicle's frame: along its heading (forward/right components rotate by rel).
+            along = pf * c + pr * s
+            across = -pf * s + pr * c
+            hit = (np.abs(along) <= boxes[k, 3] / 2) & (np.abs(across) <= boxes[k, 4] / 2)
+            layer[r0:r1, c0:c1][hit] = ON
+        return layer
+
+
+def layers_to_rgb(frame: np.ndarray) -> np.ndarray:
+    """The 4 layers of one frame side by side as an RGB image (size, 4 * size, 3), each in its own colour."""
+    colours = np.array([[200, 200, 200], [60, 200, 60], [230, 60, 60], [240, 240, 60]], dtype=np.float32)
+    tiles = [(frame[k][..., None].astype(np.float32) / 255.0 * colours[k]).astype(np.uint8) for k in range(4)]
+    for tile in tiles[:-1]:
+        tile[:, -1] = 255  # a white separator
+    return np.concatenate(tiles, axis=1)
