@@ -52,7 +52,7 @@ def _conflicting(env) -> tuple[np.ndarray, int]:
     crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
     not_cleared = sim.s[:n] - sim.length[:n] / 2 < t.span_end[routes, leg]
     ahead_on_approach = (t.entry[routes] == leg) & (sim.s[:n] > sim.s[row])
-    mask = (crosses & not_cleared | ahead_on_approach) & ~sim.external[:n]
+    mask = crosses & not_cleared | ahead_on_approach  # other actives count as well; the active itself not
     leader = sim.view.leader[row]
     if leader >= 0:
         mask[leader] = True
@@ -109,7 +109,8 @@ class CriticalGapPolicy(BaselinePolicy):
         n, leg = sim.n, active.entry
         routes = sim.route[:n]
         merge = t.span_end[routes, leg]
-        crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg] & ~sim.external[:n]
+        crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
+        crosses[row] = False
         distance = merge - sim.view.front
         inside = crosses & (sim.view.front > t.span_start[routes, leg]) & (sim.s[:n] - sim.length[:n] / 2 < merge)
         if inside.any():

@@ -3,6 +3,7 @@
 from gymnasium.envs.registration import register, registry
 
 from hwround.envs.insertion import RoundaboutInsertionEnv
+from hwround.envs.vec import MultiActiveVecEnv
 
 #: Registered ids, one per shipped scenario.
 ENV_IDS = {
@@ -19,4 +20,4 @@ for _scenario, _id in ENV_IDS.items():
             kwargs={"config": {"task": {"scenario": _scenario}}},
         )
 
-__all__ = ["ENV_IDS", "RoundaboutInsertionEnv"]
+__all__ = ["ENV_IDS", "MultiActiveVecEnv", "RoundaboutInsertionEnv"]

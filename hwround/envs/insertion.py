@@ -27,7 +27,7 @@ from hwround.config.schema import TaskConfig
 from hwround.config.validation import from_mapping
 from hwround.scenarios import Roundabout, make_scenario
 from hwround.task.actions import OutputState, command_acceleration
-from hwround.task.observation import EgoView, WorldRaster
+from hwround.task.observation import EgoView, WorldRaster, perceive
 from hwround.task.path_noise import perturb_polyline
 from hwround.task.reward import (
     cuts_in_front,
@@ -357,13 +357,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
         boxes[:, 2] = np.arctan2(sim.view.cos_sin[:, 1], sim.view.cos_sin[:, 0])
         boxes[:, 3] = sim.length[:n]
         boxes[:, 4] = sim.width[:n]
-        noise = self.task.perception_noise
-        if noise.enabled:
-            others = np.arange(n) != row  # the active knows where it is; it perceives the others
-            k = int(others.sum())
-            boxes[others, :2] += active.rng.normal(0.0, noise.position_sigma, (k, 2))
-            boxes[others, 2] += active.rng.normal(0.0, noise.heading_sigma, k)
-            boxes[others, 3:] = np.maximum(boxes[others, 3:] + active.rng.normal(0.0, noise.size_sigma, (k, 2)), 0.1)
+        if self.task.perception_noise.enabled:
+            boxes = perceive(boxes, row, self.task.perception_noise, active.rng)
         return self.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes)
 
     def _observe(self, active: Active) -> dict:

@@ -148,6 +148,18 @@ class EgoView:
         return layer
 
 
+def perceive(boxes: np.ndarray, own: int, noise, rng: np.random.Generator) -> np.ndarray:
+    """What the active perceives of ``boxes`` (m, 5: x, y, heading, length, width): Gaussian errors on every
+    vehicle's position, heading and size except its own row ``own`` (paper, Perception-noise Injection)."""
+    out = boxes.copy()
+    others = np.arange(len(boxes)) != own
+    k = int(others.sum())
+    out[others, :2] += rng.normal(0.0, noise.position_sigma, (k, 2))
+    out[others, 2] += rng.normal(0.0, noise.heading_sigma, k)
+    out[others, 3:] = np.maximum(out[others, 3:] + rng.normal(0.0, noise.size_sigma, (k, 2)), 0.1)
+    return out
+
+
 def layers_to_rgb(frame: np.ndarray) -> np.ndarray:
     """The 4 layers of one frame side by side as an RGB image (size, 4 * size, 3), each in its own colour."""
     colours = np.array([[200, 200, 200], [60, 200, 60], [230, 60, 60], [240, 240, 60]], dtype=np.float32)

@@ -1,0 +1,308 @@
+"""The insertion env: spaces, observation geometry with hand-placed vehicles, actions, outcomes, reward terms,
+noise, several actives, baselines and the evaluation protocol."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from hwround.baselines import CriticalGapPolicy, RuleBasedPolicy, make_policy
+from hwround.config.schema import PerceptionNoiseConfig
+from hwround.envs import ENV_IDS, MultiActiveVecEnv, RoundaboutInsertionEnv
+from hwround.task.actions import OutputState
+from hwround.task.observation import layers_to_rgb, perceive
+
+P, NP, C = int(OutputState.PERMITTED), int(OutputState.NOT_PERMITTED), int(OutputState.CAUTION)
+
+
+def make_env(**task):
+    return RoundaboutInsertionEnv(config={"task": {"scenario": "train", **task}})
+
+
+def quiet(env):
+    """No passives, no arrivals: the active alone, or with hand-placed vehicles."""
+    sim = env.sim
+    sim.arrival_rates[:] = 0.0
+    sim.next_arrival[:] = np.inf
+    sim.pending[:] = False
+    for vid in [int(v) for v, ext in zip(sim.id[: sim.n], sim.external[: sim.n]) if not ext]:
+        sim.remove_vehicle(vid)
+
+
+def place_active(env, distance_to_stop, speed=0.0):
+    sim, active = env.sim, env.actives[0]
+    row = env._row(active)
+    sim.s[row] = sim.table.stop_s[active.route] - distance_to_stop - sim.length[row] / 2
+    sim.v[row] = speed
+    sim.refresh_view()
+    return row
+
+
+@pytest.fixture
+def env():
+    e = make_env()
+    e.reset(seed=0, options={"entry": 0, "exit": 1, "aggressiveness": 0.25, "target_speed": 10.0})
+    quiet(e)
+    return e
+
+
+@pytest.mark.parametrize("env_id", list(ENV_IDS.values()))
+def test_checkers_pass_on_every_id(env_id):
+    env = gym.make(env_id).unwrapped
+    check_env(env, skip_render_check=True)
+    sb3_check_env(env, warn=True)
+
+
+def test_spaces_and_vector(env):
+    obs, info = env.reset(seed=3, options={"aggressiveness": -1.0, "target_speed": 9.0})
+    assert obs["image"].shape == (16, 84, 84) and obs["image"].dtype == np.uint8
+    assert obs["vector"].dtype == np.float32
+    assert obs["vector"][1] == pytest.approx(9.0 / 15.0) and obs["vector"][2] == pytest.approx(-1.0)
+    assert obs["vector"][3:].sum() == 0.0  # no action yet
+    obs, *_ = env.step(C)
+    assert obs["vector"][3:].tolist() == [0.0, 0.0, 1.0]
+
+
+def test_observation_geometry_with_hand_placed_vehicles(env):
+    sim, active = env.sim, env.actives[0]
+    row = place_active(env, 20.0)
+    route = sim.route[row]
+    # A passive 10 m ahead on the same approach, and one on the exit lane beside the active.
+    ahead = sim.add_vehicle(int(route), float(sim.s[row] + 10.0), 0.0, length=4.0, width=1.8, external=True)
+    exit_route = env.roundabout.route(1, 0)
+    exit_s = exit_route.length - (exit_route.length - exit_route.diverge_s) * 0.5
+    beside = sim.add_vehicle(exit_route.index, exit_s, 0.0, length=4.0, width=1.8, external=True)
+    frame = env._frame(active)
+    nav, path, obstacles, stop = frame
+    c = (84 - 1) / 2
+    px = 50.0 / 84
+    rc = int(round(c))
+    assert obstacles[rc, rc] == 255  # the active itself, at the centre
+    assert obstacles[int(round(c - 10.0 / px)), rc] == 255  # 10 m ahead: up the image
+    assert obstacles[int(round(c + 10.0 / px)), rc] == 0  # nothing behind
+    assert path[rc, rc] == 255 and path[int(round(c - 8.0 / px)), rc] == 255
+    assert nav[rc, rc] == 255 and nav[2, 2] == 0  # the corner of the view is off the road
+    # The stop line is 20 m ahead of the active's front: (20 + 2.25) m from its centre.
+    stop_row = int(round(c - 22.25 / px))
+    assert stop[stop_row - 1 : stop_row + 2, rc].max() == 255 and stop[rc, rc] == 0
+    # The oncoming exit lane is on the active's left (right-hand traffic): left half of the image only.
+    rows, cols = np.nonzero(obstacles)
+    beside_row = sim.row_of(beside)
+    d = sim.view.xy[beside_row] - sim.view.xy[row]
+    assert np.hypot(*d) < 30.0
+    left_pixels = cols < c - 2
+    assert left_pixels.any() and not (cols > c + 2).any()
+    assert ahead is not None
+
+
+def test_layers_side_by_side(env):
+    img = layers_to_rgb(env._frame(env.actives[0]))
+    assert img.shape == (84, 4 * 84, 3)
+
+
+def test_permitted_accelerates_and_not_permitted_stops_at_the_line(env):
+    sim, active = env.sim, env.actives[0]
+    place_active(env, 30.0, speed=0.0)
+    env.step(P)
+    assert sim.v[env._row(active)] == pytest.approx(2.0 * 0.2)  # a_max for one 0.2 s decision
+    # 8 m/s, 20 m before the line: d_stop_line = 64 / 40 = 1.6 m/s^2 < d_max, a stop at the line in 5 s.
+    place_active(env, 20.0, speed=8.0)
+    env.step(NP)
+    assert sim.v[env._row(active)] == pytest.approx(8.0 - 1.6 * 0.2, abs=0.02)
+    for _ in range(30):
+        env.step(NP)
+    row = env._row(active)
+    gap = sim.table.stop_s[active.route] - sim.view.front[row]
+    assert sim.v[row] < 0.3 and -0.05 < gap < 0.5
+
+
+def test_caution_holds_half_the_target_speed(env):
+    sim, active = env.sim, env.actives[0]
+    place_active(env, 40.0, speed=0.0)
+    speeds = []
+    for _ in range(40):
+        env.step(C)
+        speeds.append(float(sim.v[env._row(active)]))
+    assert max(speeds) <= 10.0 / 2 + 0.5 + 0.3  # target/2 + h, plus one step of a_max/2
+    assert speeds[-1] > 4.0
+
+
+def test_reach_outcome_and_terms(env):
+    terms_seen = set()
+    while True:
+        obs, reward, terminated, truncated, info = env.step(P)
+        terms_seen |= set(info)
+        if terminated or truncated:
+            break
+    assert info["outcome"] == "reach" and info["is_success"] and terminated and not truncated
+    assert info["r_terminal"] == 1.0
+    assert {"r_danger", "r_terminal", "r_indecision", "r_speed", "d_s", "c_f"} <= terms_seen
+    assert reward == pytest.approx(info["r_danger"] + info["r_terminal"] + info["r_indecision"] + info["r_speed"])
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(P)
+
+
+def test_time_over_outcome():
+    env = make_env(time_limit=6.0)
+    env.reset(seed=1, options={"entry": 0, "exit": 1})
+    quiet(env)
+    steps = 0
+    while True:
+        *_, terminated, truncated, info = env.step(NP)
+        steps += 1
+        if terminated or truncated:
+            break
+    assert info["outcome"] == "time_over" and truncated and not terminated and info["is_success"] is False
+    assert steps == 30 and info["r_terminal"] == -1.0
+
+
+def test_crash_outcome_modulated_by_aggressiveness(env):
+    sim, active = env.sim, env.actives[0]
+    row = place_active(env, 5.0, speed=5.0)
+    sim.add_vehicle(int(sim.route[row]), float(sim.table.merge_s[active.route] + 3.0), 0.0, external=True)
+    while True:
+        *_, terminated, truncated, info = env.step(P)
+        if terminated or truncated:
+            break
+    assert info["outcome"] == "crash" and terminated
+    assert info["r_terminal"] == pytest.approx(-0.2 - 1.8 * (1 - 0.25))
+
+
+def test_indecision_and_safety_terms(env):
+    sim, active = env.sim, env.actives[0]
+    row = place_active(env, 30.0, speed=8.0)
+    sim.add_vehicle(int(sim.route[row]), float(sim.s[row] + 10.0), 8.0, external=True)  # 5.5 m gap < 8 m
+    _, _, _, _, info = env.step(P)
+    assert info["r_indecision"] == 0.0 and info["d_s"] is True
+    assert info["r_danger"] == pytest.approx(-0.002 * 0.75)
+    _, _, _, _, info = env.step(NP)
+    assert info["r_indecision"] == -0.15
+    assert info["r_speed"] == pytest.approx(0.0045 * sim.v[env._row(active)] / 10.0)
+
+
+def test_same_seed_same_episode():
+    def run(seed):
+        env = make_env()
+        obs, _ = env.reset(seed=seed)
+        out = [obs["image"].copy()]
+        for k in range(15):
+            obs, r, term, trunc, _ = env.step(k % 3)
+            out.append(obs["image"].copy())
+            out.append(np.array([r]))
+            if term or trunc:
+                break
+        return out
+
+    a, b = run(4), run(4)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
+def test_perception_noise_has_its_sigma_and_zero_is_exact():
+    rng = np.random.default_rng(0)
+    boxes = np.tile([10.0, 5.0, 0.3, 4.5, 1.8], (4000, 1))
+    zero = PerceptionNoiseConfig(enabled=True, position_sigma=0.0, size_sigma=0.0, heading_sigma=0.0)
+    np.testing.assert_array_equal(perceive(boxes, 0, zero, rng), boxes)
+    cfg = PerceptionNoiseConfig(enabled=True, position_sigma=0.5, size_sigma=0.2, heading_sigma=0.1)
+    seen = perceive(boxes, 0, cfg, rng)
+    np.testing.assert_array_equal(seen[0], boxes[0])  # the active's own box is never noised
+    err = seen[1:] - boxes[1:]
+    assert err[:, 0].std() == pytest.approx(0.5, rel=0.05) and err[:, 1].std() == pytest.approx(0.5, rel=0.05)
+    assert err[:, 2].std() == pytest.approx(0.1, rel=0.05) and err[:, 3].std() == pytest.approx(0.2, rel=0.05)
+
+
+def test_noise_never_touches_the_simulation():
+    clean, noisy = make_env(), make_env(perception_noise={"enabled": True, "position_sigma": 1.0})
+    for e in (clean, noisy):
+        e.reset(seed=2)
+        for _ in range(10):
+            e.step(C)
+    np.testing.assert_array_equal(clean.sim.s[: clean.sim.n], noisy.sim.s[: noisy.sim.n])
+
+
+def test_path_noise_moves_the_active_along_its_bezier_path():
+    env = make_env(path_noise={"enabled": True, "control_sigma": 2.0})
+    env.reset(seed=5)
+    active = env.actives[0]
+    assert active.vehicle_id in env.sim.paths
+    route = env.roundabout.routes[active.route]
+    assert np.hypot(*(active.path[-1] - route.path.end)) < 1e-6  # the curve rejoins the route
+    deviation = []
+    for _ in range(40):
+        *_, terminated, truncated, info = env.step(P)
+        if terminated or truncated:
+            break
+        row = env._row(active)
+        exact = route.path.points(np.array([env.sim.s[row]]))[0]
+        deviation.append(np.hypot(*(env.sim.view.xy[row] - exact)))
+    assert max(deviation) > 0.05
+
+
+def test_several_actives_as_vecenv_slots():
+    venv = MultiActiveVecEnv({"task": {"scenario": "train", "actives": 3, "time_limit": 4.0}})
+    obs = venv.reset()
+    assert obs["image"].shape == (3, 16, 84, 84)
+    assert sorted(a.entry for a in venv.env.actives) == [0, 1, 2]
+    ended = 0
+    for _ in range(25):
+        obs, rewards, dones, infos = venv.step(np.array([NP, NP, NP]))
+        for done, info in zip(dones, infos):
+            if done:
+                ended += 1
+                assert "terminal_observation" in info and info["outcome"] in ("reach", "crash", "time_over")
+    assert ended >= 3 and rewards.shape == (3,)
+    assert len(venv.env.actives) == 3 and all(a.outcome is None for a in venv.env.actives)
+    with pytest.raises(RuntimeError, match="MultiActiveVecEnv"):
+        venv.env.step(P)
+
+
+def circulating(env, lag_distance, speed):
+    """A passive circulating towards the active's zone, ``lag_distance`` m before its merge point."""
+    sim, active = env.sim, env.actives[0]
+    t = sim.table
+    leg = active.entry
+    route = int(np.flatnonzero(np.isfinite(t.span_start[:, leg]) & ~t.span_entering[:, leg])[0])
+    s = t.span_end[route, leg] - lag_distance - 2.25
+    return sim.add_vehicle(route, float(s), speed, length=4.5, external=True)
+
+
+def test_rule_based_could_conflict(env):
+    place_active(env, 2.0)
+    vid = circulating(env, 15.0, 6.0)
+    assert RuleBasedPolicy(25.0, env).act() == NP
+    far = RuleBasedPolicy(5.0, env).act()
+    assert far == P
+    env.sim.remove_vehicle(vid)
+    # A passive that leaves at the active's own leg does not cross its zone: no conflict.
+    exit_route = env.roundabout.route(2, 0)
+    env.sim.add_vehicle(exit_route.index, exit_route.diverge_s - 6.0, 6.0, external=True)
+    assert RuleBasedPolicy(25.0, env).act() == P
+
+
+@pytest.mark.parametrize("lag, expected", [(3.0, NP), (8.0, P)])
+def test_critical_gap_policy(env, lag, expected):
+    place_active(env, 1.0)
+    circulating(env, 6.0 * lag, 6.0)
+    assert CriticalGapPolicy(5.0, env).act() == expected
+
+
+def test_policy_specs():
+    assert make_policy("rule:25").threshold == 25.0 and make_policy("gap:4.5").critical_gap == 4.5
+    with pytest.raises(ValueError, match="'greedy'"):
+        make_policy("greedy")
+    with pytest.raises(ValueError, match="rule:-3"):
+        make_policy("rule:-3")
+    with pytest.raises(FileNotFoundError):
+        make_policy("missing.zip")
+
+
+def test_evaluation_is_worker_independent(tmp_path):
+    from hwround.evaluation import evaluate, write_results
+
+    one = evaluate(["rule:20"], "train", episodes=3, levels=["low"], workers=1, progress=False)
+    two = evaluate(["rule:20"], "train", episodes=3, levels=["low"], workers=2, progress=False)
+    assert one[1] == two[1] and one[0][0].episodes == 3 and one[0][-1].level == "mean"
+    rates = one[0][0]
+    assert rates.reaches + rates.crashes + rates.time_overs == pytest.approx(1.0)
+    paths = write_results(*one, tmp_path, "x", "hwround evaluate ...", {})
+    assert all(p.stat().st_size > 0 for p in paths)
