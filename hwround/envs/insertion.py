@@ -265,8 +265,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         return results
 
     def _row(self, active: Active) -> int | None:
-        rows = np.flatnonzero(self.sim.id[: self.sim.n] == active.vehicle_id)
-        return int(rows[0]) if len(rows) else None
+        return self.sim._rows.get(active.vehicle_id)
 
     def _acceleration(self, active: Active) -> float:
         row = self._row(active)

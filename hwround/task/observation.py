@@ -50,7 +50,7 @@ class WorldRaster:
             self._band(navigable, seg.points(s), lane.width + 0.1, (ON, ON, ON))
         self.layers = np.zeros((*self.shape, len(_RASTER)), dtype=np.uint8)  # indexed [x_px, y_px, channel]
         self.layers[:, :, 0] = pygame.surfarray.pixels_red(navigable)
-        self.flat = self.layers.reshape(-1, len(_RASTER))  # a view: one gather reads all static layers
+        self._pack()
         self._path = pygame.Surface(self.shape)
         self._stop = pygame.Surface(self.shape)
 
@@ -78,6 +78,12 @@ class WorldRaster:
         if stop_line is not None:
             self._band(self._stop, stop_line.endpoints, config.stop_line_width, (ON, ON, ON))
         self.layers[:, :, 2] = pygame.surfarray.pixels_red(self._stop)
+        self._pack()
+
+    def _pack(self) -> None:
+        # The three static layers as bits of one byte: a view reads one byte per pixel, then unpacks.
+        on = self.layers > 0
+        self.flat = (on[..., 0] | (on[..., 1] << 1) | (on[..., 2] << 2)).astype(np.uint8).reshape(-1)
 
 
 class EgoView:
@@ -109,9 +115,11 @@ class EgoView:
         # clipping only guards the edges.
         ix = np.clip(((wx - r.origin[0]) * (1.0 / r.resolution)).astype(np.int64), 0, r.shape[0] - 1)
         iy = np.clip(((wy - r.origin[1]) * (1.0 / r.resolution)).astype(np.int64), 0, r.shape[1] - 1)
-        static = r.flat[ix * r.shape[1] + iy]
+        bits = r.flat[ix * r.shape[1] + iy]
         out = np.empty((4, self.config.size, self.config.size), dtype=np.uint8)
-        out[0], out[1], out[3] = static[..., 0], static[..., 1], static[..., 2]
+        np.multiply(bits & 1, ON, out=out[0], casting="unsafe")
+        np.multiply((bits >> 1) & 1, ON, out=out[1], casting="unsafe")
+        np.multiply((bits >> 2) & 1, ON, out=out[3], casting="unsafe")
         out[2] = self.obstacles(position, heading, boxes)
         return out
 

@@ -173,6 +173,7 @@ class TrafficSimulator:
         self.steps = 0
         self.n = 0
         self._next_id = 0
+        self._rows: dict[int, int] = {}  # vehicle id -> row, kept in step with the packed arrays
         c = self.capacity
         for name in _FLOAT_FIELDS:
             setattr(self, name, np.zeros(c))
@@ -270,6 +271,7 @@ class TrafficSimulator:
         i = self.n
         self.n += 1
         self.id[i] = self._next_id
+        self._rows[self._next_id] = i
         self._next_id += 1
         self.route[i], self.s[i], self.v[i], self.a[i] = route, s, speed, 0.0
         self.aggressiveness[i] = styles.aggressiveness[0]
@@ -291,10 +293,14 @@ class TrafficSimulator:
         return int(self.id[i])
 
     def row_of(self, vehicle_id: int) -> int:
-        rows = np.flatnonzero(self.id[: self.n] == vehicle_id)
-        if not len(rows):
-            raise KeyError(f"vehicle {vehicle_id} is not on the road")
-        return int(rows[0])
+        """The row of a vehicle in the state arrays (rows move when vehicles leave)."""
+        try:
+            return self._rows[vehicle_id]
+        except KeyError:
+            raise KeyError(f"vehicle {vehicle_id} is not on the road") from None
+
+    def has_vehicle(self, vehicle_id: int) -> bool:
+        return vehicle_id in self._rows
 
     def set_acceleration(self, vehicle_id: int, acceleration: float) -> None:
         """Acceleration (m/s^2) an external vehicle applies from the next step on."""
@@ -376,11 +382,13 @@ class TrafficSimulator:
     def _remove_rows(self, rows: np.ndarray) -> None:
         for r in sorted(rows.tolist(), reverse=True):
             self.paths.pop(int(self.id[r]), None)
+            del self._rows[int(self.id[r])]
             last = self.n - 1
             if r != last:
                 for name in _FLOAT_FIELDS + _INT_FIELDS + _BOOL_FIELDS:
                     arr = getattr(self, name)
                     arr[r] = arr[last]
+                self._rows[int(self.id[r])] = r
             self.n -= 1
 
     def _arrivals(self) -> None:
