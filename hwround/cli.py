@@ -78,6 +78,30 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _render(args: argparse.Namespace) -> int:
+    from hwround.rendering.video import record_episodes
+
+    results = record_episodes(
+        args.policy,
+        args.scenario,
+        args.level,
+        args.episodes,
+        args.seed,
+        args.out,
+        layers=args.layers,
+        gif=args.gif,
+        actives=args.actives,
+        noise=args.noise,
+    )
+    for r in results:
+        for path in r["paths"]:
+            print(
+                f"wrote {path}  ({path.stat().st_size / 1e6:.2f} MB, {r['frames']} frames, "
+                f"{r['seconds']:.1f} s, outcome: {r['outcome']})"
+            )
+    return 0
+
+
 def _demo(args: argparse.Namespace) -> int:
     from hwround.demo import run_demo
 
@@ -123,6 +147,19 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", default="results")
     ev.add_argument("--name", help="file name stem of the results (default: evaluate_<scenario>)")
     ev.set_defaults(func=_evaluate)
+
+    rd = sub.add_parser("render", help="offscreen MP4 videos of episodes, every simulated frame")
+    rd.add_argument("--policy", default="gap:5", help="rule:<m>, gap:<s>, random, permitted, or a model .zip")
+    rd.add_argument("--scenario", default="train")
+    rd.add_argument("--level", default="high")
+    rd.add_argument("--episodes", type=int, default=1)
+    rd.add_argument("--seed", type=int, default=0)
+    rd.add_argument("--out", default="videos")
+    rd.add_argument("--layers", action="store_true", help="add the 4 semantic layers of the observation")
+    rd.add_argument("--gif", action="store_true", help="write a GIF beside each MP4")
+    rd.add_argument("--actives", type=int, default=1, help="actives in the roundabout at once")
+    rd.add_argument("--noise", action="store_true", help="perception and path noise on")
+    rd.set_defaults(func=_render)
 
     demo = sub.add_parser("demo", help="the main job on the embedded default (what `make demo` runs)")
     demo.add_argument("--config", default=str(Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"))

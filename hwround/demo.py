@@ -14,6 +14,8 @@ from hwround.traffic.metrics import capacity_curve, traffic_figures
 
 #: Warm-up before measuring: the roundabout fills from empty in under a minute.
 WARMUP = 60.0
+#: The policy of the demo's video: the best available one (no trained agent is shipped yet).
+BEST_POLICY = "gap:5"
 
 
 def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
@@ -53,4 +55,12 @@ def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
     print(capacity_table(points))
     print()
     print(f"picture of the {cfg.level} level after {WARMUP + cfg.duration:.0f} s: {picture}")
+    # No trained agent ships yet: the best baseline of the evaluation (critical-gap acceptance) drives.
+    from hwround.rendering.video import record_episodes
+
+    video = record_episodes(BEST_POLICY, cfg.scenario, cfg.level, episodes=1, seed=cfg.seed, out=out, layers=True)[0]
+    print(
+        f"video of one episode ({BEST_POLICY}, outcome {video['outcome']}, {video['seconds']:.1f} s): "
+        f"{video['paths'][0]}"
+    )
     return picture

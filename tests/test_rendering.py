@@ -11,7 +11,7 @@ from hwround.traffic import TrafficSimulator
 
 def test_aggressiveness_colours():
     c = aggressiveness_color(np.array([0.0, 1.0, 2.0]))
-    assert c[0].tolist() == [40, 90, 230] and c[1].tolist() == [230, 40, 40] and c[2].tolist() == c[1].tolist()
+    assert c[0].tolist() == [40, 110, 230] and c[1].tolist() == [150, 40, 190] and c[2].tolist() == c[1].tolist()
 
 
 def test_frame_is_not_blank_and_shows_the_road(train):

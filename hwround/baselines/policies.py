@@ -33,7 +33,8 @@ class BaselinePolicy:
         self.env = env.unwrapped
         return self
 
-    def act(self) -> int:  # pragma: no cover - every baseline overrides it
+    def act(self, active: int = 0) -> int:  # pragma: no cover - every baseline overrides it
+        """The output state for the env's active number ``active``."""
         raise NotImplementedError
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
@@ -42,9 +43,9 @@ class BaselinePolicy:
         return (np.array([action]) if batched else np.array(action)), state
 
 
-def _conflicting(env) -> tuple[np.ndarray, int]:
-    """Rows of passives that could conflict with the single active, and the active's row."""
-    sim, active = env.sim, env.actives[0]
+def _conflicting(env, k: int = 0) -> tuple[np.ndarray, int]:
+    """Rows of vehicles that could conflict with active ``k``, and that active's row."""
+    sim, active = env.sim, env.actives[k]
     n, t = sim.n, sim.table
     row = env._row(active)
     leg = active.entry
@@ -73,9 +74,9 @@ class RuleBasedPolicy(BaselinePolicy):
         self.threshold = threshold
         self.name = f"rule:{threshold:g}"
 
-    def act(self) -> int:
+    def act(self, active: int = 0) -> int:
         env = self.env
-        rows, row = _conflicting(env)
+        rows, row = _conflicting(env, active)
         if not len(rows):
             return P
         d = np.hypot(*(env.sim.view.xy[rows] - env.sim.view.xy[row]).T)
@@ -96,9 +97,9 @@ class CriticalGapPolicy(BaselinePolicy):
         self.critical_gap = critical_gap
         self.name = f"gap:{critical_gap:g}"
 
-    def act(self) -> int:
+    def act(self, active: int = 0) -> int:
         env = self.env
-        sim, active, t = env.sim, env.actives[0], env.sim.table
+        sim, active, t = env.sim, env.actives[active], env.sim.table
         row = env._row(active)
         front = sim.view.front[row]
         leader = sim.view.leader[row]
@@ -127,7 +128,7 @@ class RandomPolicy(BaselinePolicy):
     uses_observation = False
     name = "random"
 
-    def act(self) -> int:
+    def act(self, active: int = 0) -> int:
         return int(self.rng.integers(len(OutputState)))
 
 
@@ -137,7 +138,7 @@ class PermittedPolicy(BaselinePolicy):
     uses_observation = False
     name = "permitted"
 
-    def act(self) -> int:
+    def act(self, active: int = 0) -> int:
         return P
 
 

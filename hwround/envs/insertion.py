@@ -90,6 +90,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
         self._scenario_key = None
         self._renderer = None
         self._observation_enabled = True
+        #: Called with the env after every simulation step (video recorders use it).
+        self.step_hooks: list = []
         super().__init__(config, render_mode)
 
     # ------------------------------------------------------------------------------------------ config
@@ -249,6 +251,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
             pairs = sim.step()
             if len(pairs):
                 crashed.update(int(v) for v in pairs.ravel())
+            for hook in self.step_hooks:
+                hook(self)
             if any(self._row(a) is None for a in live):
                 break  # an active reached the end of its route and left the simulation
         results = []

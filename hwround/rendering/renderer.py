@@ -2,7 +2,7 @@
 
 The road is drawn once per renderer with highway-env's :class:`WorldSurface` and lane graphics (asphalt
 polygons under highway-env's lane markings), then every frame blits it and draws the vehicles: passives
-coloured by aggressiveness (blue: timid, red: aggressive), external vehicles in their own colour.
+coloured by aggressiveness (blue: timid, purple: aggressive), external vehicles in their own colour.
 """
 
 from __future__ import annotations
@@ -18,13 +18,14 @@ GRASS = (96, 140, 80)
 ASPHALT = (90, 90, 90)
 MARKING = (235, 235, 235)
 OUTLINE = (20, 20, 20)
-EXTERNAL = (40, 200, 60)
-TIMID = np.array([40, 90, 230])
-AGGRESSIVE = np.array([230, 40, 40])
+EXTERNAL = (240, 240, 240)
+# Passives from blue (timid) to purple (aggressive): distinct from the active's green / yellow / red states.
+TIMID = np.array([40, 110, 230])
+AGGRESSIVE = np.array([150, 40, 190])
 
 
 def aggressiveness_color(aggressiveness: np.ndarray) -> np.ndarray:
-    """RGB (n, 3) uint8 from blue (aggressiveness 0) to red (1), clipped outside [0, 1]."""
+    """RGB (n, 3) uint8 from blue (aggressiveness 0) to purple (1), clipped outside [0, 1]."""
     a = np.clip(np.asarray(aggressiveness, dtype=float), 0.0, 1.0)[..., None]
     return (TIMID * (1.0 - a) + AGGRESSIVE * a).astype(np.uint8)
 
@@ -107,12 +108,18 @@ class TrafficRenderer:
                 pygame.draw.polygon(surf, OUTLINE, points, 1)
         return np.transpose(pygame.surfarray.array3d(surf), (1, 0, 2)).copy()
 
-    def render_traffic(self, sim) -> np.ndarray:
-        """A frame of a :class:`~hwround.traffic.TrafficSimulator`'s current state."""
+    def render_traffic(self, sim, colors: np.ndarray | None = None) -> np.ndarray:
+        """A frame of a :class:`~hwround.traffic.TrafficSimulator`'s current state (``colors``: per row)."""
         n = sim.n
-        colors = aggressiveness_color(sim.aggressiveness[:n])
-        colors[sim.external[:n]] = EXTERNAL
+        if colors is None:
+            colors = aggressiveness_color(sim.aggressiveness[:n])
+            colors[sim.external[:n]] = EXTERNAL
         return self.render(sim.view.xy, sim.view.cos_sin, sim.length[:n], sim.width[:n], colors)
+
+    @property
+    def surface(self) -> pygame.Surface:
+        """The surface of the last frame (for overlays)."""
+        return self._surface
 
 
 def save_png(frame: np.ndarray, path) -> None:
