@@ -22,7 +22,7 @@ def test_short_episode_video(tmp_path):
     assert len(recorder.frames) == simulated > 0
     assert all(frame.std() > 10 for frame in recorder.frames[::5])  # not blank
     path = recorder.write(tmp_path / "ep.mp4", fps=15)[0]
-    decoded = list(imageio.get_reader(path))
+    decoded = [f for f in imageio.get_reader(path)]  # (list() asks the stream its length: infinite)
     assert len(decoded) == simulated and decoded[0].shape == (320, 320, 3)
 
 
