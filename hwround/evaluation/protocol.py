@@ -45,19 +45,22 @@ def _chunk_seed(seed: int, level_index: int, chunk: int) -> int:
 
 
 def run_chunk(job: tuple) -> list[EpisodeRecord]:
-    """Run one chunk: ``(policy_spec, task_overrides, level, level_index, chunk, n_episodes, seed)``."""
+    """Run one chunk: ``(policy_spec, task_overrides, level, level_index, chunk, n_episodes, seed, aggressiveness)``.
+
+    ``aggressiveness`` None draws the active's aggressiveness per episode (U[0, 1]); a number fixes it.
+    """
     import torch
 
     torch.set_num_threads(1)
     from hwround.baselines import make_policy
     from hwround.envs.insertion import RoundaboutInsertionEnv
 
-    spec, task, level, level_index, chunk, n_episodes, seed = job
+    spec, task, level, level_index, chunk, n_episodes, seed, aggressiveness = job
     env = RoundaboutInsertionEnv(config={"task": {**task, "level": level}})
     base = _chunk_seed(seed, level_index, chunk)
     policy = make_policy(spec, env, seed=base)
     env.set_observation_enabled(getattr(policy, "uses_observation", True))
-    options = {k: v for k, v in (("aggressiveness", task.get("_aggressiveness")),) if v is not None}
+    options = {} if aggressiveness is None else {"aggressiveness": aggressiveness}
     records = []
     for k in range(n_episodes):
         obs, info = env.reset(seed=base + k, options={"keep_traffic": k > 0, **options})
@@ -163,27 +166,14 @@ def evaluate(
     if episodes < 1 or workers < 1:
         raise ValueError(f"episodes and workers must be >= 1, got {episodes} and {workers}")
     task = {"scenario": scenario}
-    if aggressiveness is not None:
-        task["_aggressiveness"] = aggressiveness
-    jobs = []
-    for spec in policies:
-        for li, level in enumerate(levels):
-            for chunk in range(-(-episodes // CHUNK)):
-                n = min(CHUNK, episodes - chunk * CHUNK)
-                jobs.append(
-                    (
-                        spec,
-                        {k: v for k, v in task.items() if not k.startswith("_")}
-                        | ({"_aggressiveness": aggressiveness} if aggressiveness is not None else {}),
-                        level,
-                        li,
-                        chunk,
-                        n,
-                        seed,
-                    )
-                )
+    jobs = [
+        (spec, task, level, li, chunk, min(CHUNK, episodes - chunk * CHUNK), seed, aggressiveness)
+        for spec in policies
+        for li, level in enumerate(levels)
+        for chunk in range(-(-episodes // CHUNK))
+    ]
     records: list[EpisodeRecord] = []
-    bar = tqdm(total=len(jobs) * 1, desc=f"evaluate {scenario}", unit="chunk", disable=not progress)
+    bar = tqdm(total=len(jobs), desc=f"evaluate {scenario}", unit="chunk", disable=not progress)
     if workers == 1:
         for job in jobs:
             records += run_chunk(job)
