@@ -1,0 +1,59 @@
+"""A3C (Mnih et al. 2016, "Asynchronous Methods for Deep Reinforcement Learning", Algorithm S3).
+
+The same machinery as D-A3C, exchanging with the global network every ``n_steps`` steps: each learner copies
+the global network, acts ``n_steps`` steps (or to the episode's end), computes
+R_t = r_t + gamma R_{t+1} from R = V(s_{t+n}) (0 at a terminal state), and applies the gradient of
+-log pi(a_t|s_t) (R_t - V(s_t)) + vf_coef (R_t - V(s_t))^2 - ent_coef H(pi(.|s_t)).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+
+from sb3_dA3C.common.async_algorithm import AsyncActorCritic
+
+
+class A3C(AsyncActorCritic):
+    """A3C: asynchronous learners that update the global network every ``n_steps`` steps (default 5)."""
+
+    default_n_steps = 5
+
+    def __init__(
+        self,
+        policy: str | type,
+        env: GymEnv | str | Callable[[], gym.Env] | None,
+        learning_rate: float | Schedule = 7e-4,
+        n_workers: int = 2,
+        n_steps: int = 5,
+        gamma: float = 0.99,
+        ent_coef: float = 0.01,
+        vf_coef: float = 0.5,
+        max_grad_norm: float = 40.0,
+        policy_kwargs: dict[str, Any] | None = None,
+        seed: int | None = None,
+        verbose: int = 0,
+        tensorboard_log: str | None = None,
+        device: str = "cpu",
+        _init_setup_model: bool = True,
+    ) -> None:
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            n_workers,
+            n_steps,
+            gamma,
+            ent_coef,
+            vf_coef,
+            max_grad_norm,
+            policy_kwargs,
+            seed,
+            verbose,
+            tensorboard_log,
+            device,
+            _init_setup_model,
+        )

@@ -1,0 +1,1 @@
+"""Machinery shared by D-A3C and A3C."""

@@ -1,0 +1,47 @@
+"""The actor-critic loss of A3C (Mnih et al. 2016, Algorithm S3), as D-A3C applies it to a whole episode.
+
+For a segment s_0..s_{T-1} (a whole episode for D-A3C, ``n_steps`` for A3C) with rewards r_t:
+
+    R_t = r_t + gamma * R_{t+1},   R_T = 0 if the episode terminated, V(s_T) if it was cut (truncated or
+                                   the segment ended mid-episode: A3C's bootstrap)
+    A_t = R_t - V(s_t)
+    loss = -mean_t[ log pi(a_t | s_t) * A_t ]  +  vf_coef * mean_t[ (R_t - V(s_t))^2 ]  -  ent_coef * mean_t[ H(pi(. | s_t)) ]
+
+The policy-gradient term uses A_t as a constant (no gradient through the critic).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+
+def discounted_returns(rewards: np.ndarray, gamma: float, bootstrap: float) -> np.ndarray:
+    """R_t = r_t + gamma * R_{t+1} with R_T = ``bootstrap`` (0 on termination, V(s_T) otherwise)."""
+    returns = np.empty(len(rewards), dtype=np.float64)
+    running = bootstrap
+    for t in range(len(rewards) - 1, -1, -1):
+        running = rewards[t] + gamma * running
+        returns[t] = running
+    return returns
+
+
+def actor_critic_loss(
+    log_probs: torch.Tensor,
+    values: torch.Tensor,
+    entropy: torch.Tensor,
+    returns: torch.Tensor,
+    vf_coef: float,
+    ent_coef: float,
+) -> tuple[torch.Tensor, dict[str, float]]:
+    """The loss above and its parts (policy, value, entropy), for logging."""
+    advantages = returns - values
+    policy_loss = -(log_probs * advantages.detach()).mean()
+    value_loss = advantages.pow(2).mean()
+    entropy_mean = entropy.mean()
+    loss = policy_loss + vf_coef * value_loss - ent_coef * entropy_mean
+    return loss, {
+        "policy_loss": float(policy_loss.detach()),
+        "value_loss": float(value_loss.detach()),
+        "entropy_loss": float(-entropy_mean.detach()),
+    }

@@ -1,0 +1,36 @@
+"""Returns, advantages and losses of a hand-made 3-step episode against hand-computed values."""
+
+import numpy as np
+import pytest
+import torch
+
+from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns
+
+
+def test_returns_terminated_and_bootstrapped():
+    r = np.array([1.0, 0.0, 2.0])
+    # gamma 0.5, terminated: R2 = 2, R1 = 0 + 0.5 * 2 = 1, R0 = 1 + 0.5 * 1 = 1.5
+    np.testing.assert_allclose(discounted_returns(r, 0.5, 0.0), [1.5, 1.0, 2.0])
+    # truncated, V(s_3) = 4: R2 = 2 + 0.5 * 4 = 4, R1 = 2, R0 = 2
+    np.testing.assert_allclose(discounted_returns(r, 0.5, 4.0), [2.0, 2.0, 4.0])
+
+
+def test_loss_hand_values():
+    returns = torch.tensor([1.5, 1.0, 2.0])
+    values = torch.tensor([1.0, 1.5, 1.0], requires_grad=True)
+    log_probs = torch.log(torch.tensor([0.5, 0.25, 0.5])).requires_grad_()
+    entropy = torch.tensor([0.6, 0.6, 0.9])
+    loss, parts = actor_critic_loss(log_probs, values, entropy, returns, vf_coef=0.5, ent_coef=0.01)
+    # A = [0.5, -0.5, 1.0]
+    # policy = -mean(log p * A) = -(ln .5 * .5 + ln .25 * -.5 + ln .5 * 1) / 3
+    policy = -(np.log(0.5) * 0.5 + np.log(0.25) * -0.5 + np.log(0.5) * 1.0) / 3
+    value = (0.25 + 0.25 + 1.0) / 3
+    assert parts["policy_loss"] == pytest.approx(policy)
+    assert parts["value_loss"] == pytest.approx(value)
+    assert parts["entropy_loss"] == pytest.approx(-0.7)
+    assert float(loss) == pytest.approx(policy + 0.5 * value - 0.01 * 0.7)
+    loss.backward()
+    # d loss / d V_t = vf_coef * 2 * (V_t - R_t) / T ; the policy term does not reach the critic.
+    np.testing.assert_allclose(
+        values.grad.numpy(), 0.5 * 2 * (values.detach().numpy() - returns.numpy()) / 3, rtol=1e-6
+    )
