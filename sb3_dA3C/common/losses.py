@@ -5,7 +5,9 @@ For a segment s_0..s_{T-1} (a whole episode for D-A3C, ``n_steps`` for A3C) with
     R_t = r_t + gamma * R_{t+1},   R_T = 0 if the episode terminated, V(s_T) if it was cut (truncated or
                                    the segment ended mid-episode: A3C's bootstrap)
     A_t = R_t - V(s_t)
-    loss = -mean_t[ log pi(a_t | s_t) * A_t ]  +  vf_coef * mean_t[ (R_t - V(s_t))^2 ]  -  ent_coef * mean_t[ H(pi(. | s_t)) ]
+    loss = -mean_t[ log pi(a_t | s_t) * A_t ]
+           + vf_coef * mean_t[ (R_t - V(s_t))^2 ]
+           - ent_coef * mean_t[ H(pi(. | s_t)) ]
 
 The policy-gradient term uses A_t as a constant (no gradient through the critic).
 """

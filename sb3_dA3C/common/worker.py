@@ -112,8 +112,8 @@ def run_worker(
             loss.backward()
             torch.nn.utils.clip_grad_norm_(local.parameters(), max_grad_norm)
             with lock:
-                for g, l in zip(global_policy.parameters(), local.parameters()):
-                    g.grad = None if l.grad is None else l.grad.clone()
+                for shared, own in zip(global_policy.parameters(), local.parameters()):
+                    shared.grad = None if own.grad is None else own.grad.clone()
                 lr = lr_schedule(1.0 - progress.value)
                 for group in optimizer.param_groups:
                     group["lr"] = lr
