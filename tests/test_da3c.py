@@ -96,3 +96,15 @@ def test_learns_cartpole(algo):
         if best >= 475:
             break
     assert best >= 475, f"{algo.__name__} reached only {best:.0f} in {model.num_timesteps} steps"
+
+
+def test_sb3_callbacks_and_progress_bar(tmp_path):
+    import gymnasium as gym
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0)
+    evaluation = EvalCallback(gym.make("CartPole-v1"), eval_freq=500, n_eval_episodes=2, log_path=str(tmp_path))
+    checkpoints = CheckpointCallback(save_freq=1000, save_path=str(tmp_path), name_prefix="da3c")
+    model.learn(2000, callback=[evaluation, checkpoints], progress_bar=True)
+    assert len(evaluation.evaluations_timesteps) >= 3
+    assert sorted(p.name for p in tmp_path.glob("da3c_*_steps.zip")) == ["da3c_1000_steps.zip", "da3c_2000_steps.zip"]
