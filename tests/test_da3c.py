@@ -108,3 +108,16 @@ def test_sb3_callbacks_and_progress_bar(tmp_path):
     model.learn(2000, callback=[evaluation, checkpoints], progress_bar=True)
     assert len(evaluation.evaluations_timesteps) >= 3
     assert sorted(p.name for p in tmp_path.glob("da3c_*_steps.zip")) == ["da3c_1000_steps.zip", "da3c_2000_steps.zip"]
+
+
+def test_checkpoints_and_resume(tmp_path):
+    path = tmp_path / "ckpt.zip"
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0)
+    model.learn(1500, checkpoint_every=10, checkpoint_path=str(path))
+    assert path.exists()
+    resumed = DA3C.load(path, env="CartPole-v1")
+    assert 0 < resumed.num_timesteps <= model.num_timesteps
+    resumed.learn(500, reset_num_timesteps=False)
+    assert resumed.num_timesteps >= 500
+    with pytest.raises(ValueError, match="checkpoint_path"):
+        model.learn(10, checkpoint_every=5)

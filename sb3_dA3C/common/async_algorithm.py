@@ -166,8 +166,17 @@ class AsyncActorCritic(BaseAlgorithm):
         tb_log_name: str = "DA3C",
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
+        checkpoint_every: int | None = None,
+        checkpoint_path: str | None = None,
     ):
-        """Train until ``total_timesteps`` env steps (of all learners together) have been taken."""
+        """Train until ``total_timesteps`` env steps (of all learners together) have been taken.
+
+        With ``checkpoint_every=N`` the model is saved to ``checkpoint_path`` (a ``.zip``) each time N more
+        updates have been applied; ``load(checkpoint_path, env=...)`` then ``learn(..., reset_num_timesteps=False)``
+        resumes, losing at most the work since that checkpoint.
+        """
+        if checkpoint_every is not None and (checkpoint_every < 1 or not checkpoint_path):
+            raise ValueError("checkpoint_every needs a positive number of updates and a checkpoint_path")
         if self.env_factory is None:
             raise ValueError("this model has no env: pass env= when loading it, or set_env() a registered env")
         total_timesteps, callback = self._setup_learn(
@@ -214,6 +223,7 @@ class AsyncActorCritic(BaseAlgorithm):
         callback.on_training_start(locals(), globals())
         start_steps = self.num_timesteps
         last_log = time.time()
+        next_checkpoint = checkpoint_every
         try:
             while self.num_timesteps < total_timesteps:
                 try:
@@ -227,6 +237,9 @@ class AsyncActorCritic(BaseAlgorithm):
                     break
                 progress.value = min(1.0, (self.num_timesteps - start_steps) / max(1, total_timesteps - start_steps))
                 self._current_progress_remaining = 1.0 - progress.value
+                if next_checkpoint is not None and sum(updates[:]) >= next_checkpoint:
+                    self.save(checkpoint_path)
+                    next_checkpoint += checkpoint_every
                 if log_interval and time.time() - last_log > 2.0 * log_interval / 10:
                     self._log(report, updates)
                     last_log = time.time()
