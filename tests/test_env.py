@@ -306,3 +306,12 @@ def test_evaluation_is_worker_independent(tmp_path):
     assert rates.reaches + rates.crashes + rates.time_overs == pytest.approx(1.0)
     paths = write_results(*one, tmp_path, "x", "hwround evaluate ...", {})
     assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_single_active_entry_is_drawn_per_episode():
+    env = make_env(scenario="campus")
+    entries = {env.reset(seed=s)[1]["entry"] for s in range(12)}
+    assert len(entries) >= 4  # campus has 5 legs
+    assert env.reset(seed=0, options={"entry": 3})[1]["entry"] == 3
+    with pytest.raises(ValueError, match="entry 7"):
+        env.reset(seed=0, options={"entry": 7})

@@ -162,9 +162,17 @@ class RoundaboutInsertionEnv(AbstractEnv):
         self.sim.run(task.warmup)
 
     def _make_vehicles(self, options: dict) -> None:
+        n_legs = self.roundabout.n_legs
+        if self.task.actives == 1:
+            # One active: its entry is drawn per episode (or given), so every leg gets evaluated.
+            entry = int(options.get("entry", self.np_random.integers(n_legs)))
+            if not 0 <= entry < n_legs:
+                raise ValueError(f"entry {entry} does not exist (legs 0..{n_legs - 1})")
+            self.actives.append(self._spawn_active(entry, options))
+            return
+        # Several actives: one per entry, round robin (the paper trains at every entry at once).
         for k in range(self.task.actives):
-            entry = options.get("entry", k % self.roundabout.n_legs) if k == 0 else k % self.roundabout.n_legs
-            self.actives.append(self._spawn_active(entry, options if k == 0 else {}))
+            self.actives.append(self._spawn_active(k % n_legs, options if k == 0 else {}))
 
     def _spawn_active(self, entry: int, options: Mapping[str, Any]) -> Active:
         task, sim = self.task, self.sim
