@@ -38,7 +38,7 @@ def figures_table(results: Sequence[tuple[str, str, TrafficFigures]]) -> str:
                 fig.mean_delay,
                 fig.max_time_in_system,
                 fig.yields_per_hour,
-                fig.yielder_aggressiveness,
+                "n/a" if np.isnan(fig.yielder_aggressiveness) else f"{fig.yielder_aggressiveness:.2f}",
                 fig.collisions,
                 fig.deadlocks,
             ]
