@@ -254,15 +254,15 @@ class RoundaboutInsertionEnv(AbstractEnv):
         crashed: set[int] = set()
         for _ in range(max(1, int(round(task.simulation.frequency / task.policy_frequency)))):
             for active in live:
-                if active.outcome is None and active.vehicle_id not in crashed:
+                if active.vehicle_id not in crashed and self._row(active) is not None:
                     sim.set_acceleration(active.vehicle_id, self._acceleration(active))
             pairs = sim.step()
             if len(pairs):
                 crashed.update(int(v) for v in pairs.ravel())
             for hook in self.step_hooks:
                 hook(self)
-            if any(self._row(a) is None for a in live):
-                break  # an active reached the end of its route and left the simulation
+            if all(self._row(a) is None for a in live):
+                break  # every active reached the end of its route and left the simulation
         results = []
         for active in self.actives:
             if active not in live:
