@@ -315,3 +315,15 @@ def test_single_active_entry_is_drawn_per_episode():
     assert env.reset(seed=0, options={"entry": 3})[1]["entry"] == 3
     with pytest.raises(ValueError, match="entry 7"):
         env.reset(seed=0, options={"entry": 7})
+
+
+def test_each_active_sees_its_own_path():
+    venv = MultiActiveVecEnv({"task": {"scenario": "train", "actives": 3}})
+    obs = venv.reset()
+    env = venv.env
+    c = 41
+    for k in range(len(env.actives)):
+        path_layer = obs["image"][k][-3]  # newest frame: navigable, path, obstacles, stop line
+        assert path_layer[c, c] == 255  # every active stands on its own path
+    a, b = (env._frame(x)[1] for x in env.actives[:2])
+    assert not np.array_equal(a, b)

@@ -62,6 +62,7 @@ class Active:
     episode_return: float = 0.0
     outcome: str | None = None
     path: np.ndarray | None = None
+    static: np.ndarray | None = None  # this active's packed static layers (navigable, path, stop line)
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
 
 
@@ -220,7 +221,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             path, _ = perturb_polyline(path, stop_index, rng, task.path_noise.control_sigma)
             sim.set_path(vid, path)
         active.path = path
-        self.raster.draw_episode(path, self.roundabout.stop_lines[entry], task.observation)
+        active.static = self.raster.draw_episode(path, self.roundabout.stop_lines[entry], task.observation)
         frame = self._frame(active)
         for _ in range(task.observation.frames):
             active.frames.append(frame)
@@ -370,7 +371,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         boxes[:, 4] = sim.width[:n]
         if self.task.perception_noise.enabled:
             boxes = perceive(boxes, row, self.task.perception_noise, active.rng)
-        return self.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes)
+        return self.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes, active.static)
 
     def _observe(self, active: Active) -> dict:
         obs = self.task.observation

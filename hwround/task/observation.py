@@ -68,8 +68,11 @@ class WorldRaster:
         for k in range(n - 1):
             self._polygon(surface, np.stack([left[k], left[k + 1], right[k + 1], right[k]]), color)
 
-    def draw_episode(self, path: np.ndarray, stop_line: StopLine | None, config: ObservationConfig) -> None:
-        """Rasterize this episode's path (a polyline) and stop line."""
+    def draw_episode(self, path: np.ndarray, stop_line: StopLine | None, config: ObservationConfig) -> np.ndarray:
+        """Rasterize one active's path (a polyline) and stop line; returns its packed static layers.
+
+        Every active keeps its own packed array (several actives share a roundabout, not a path).
+        """
         # Separate surfaces: where the stop line crosses the path, both layers keep their pixels.
         self._path.fill((0, 0, 0))
         self._band(self._path, path, config.path_width, (ON, ON, ON))
@@ -79,6 +82,7 @@ class WorldRaster:
             self._band(self._stop, stop_line.endpoints, config.stop_line_width, (ON, ON, ON))
         self.layers[:, :, 2] = pygame.surfarray.pixels_red(self._stop)
         self._pack()
+        return self.flat
 
     def _pack(self) -> None:
         # The three static layers as bits of one byte: a view reads one byte per pixel, then unpacks.
@@ -101,10 +105,13 @@ class EgoView:
         self.right = (cols - centre) * self.pixel
         self.centre = centre
 
-    def frame(self, position: np.ndarray, heading: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    def frame(
+        self, position: np.ndarray, heading: np.ndarray, boxes: np.ndarray, static: np.ndarray | None = None
+    ) -> np.ndarray:
         """One frame (4, size, size) uint8 for an active at ``position`` with heading unit vector ``heading``.
 
-        ``boxes``: (m, 5) vehicles as centre x, centre y, heading angle, length, width (world frame).
+        ``boxes``: (m, 5) vehicles as centre x, centre y, heading angle, length, width (world frame);
+        ``static``: the active's packed static layers from :meth:`WorldRaster.draw_episode` (default: the last drawn).
         """
         hx, hy = heading
         # World y points down the screen: the vehicle's right is (-hy, hx) in world coordinates.
@@ -115,7 +122,7 @@ class EgoView:
         # clipping only guards the edges.
         ix = np.clip(((wx - r.origin[0]) * (1.0 / r.resolution)).astype(np.int64), 0, r.shape[0] - 1)
         iy = np.clip(((wy - r.origin[1]) * (1.0 / r.resolution)).astype(np.int64), 0, r.shape[1] - 1)
-        bits = r.flat[ix * r.shape[1] + iy]
+        bits = (r.flat if static is None else static)[ix * r.shape[1] + iy]
         out = np.empty((4, self.config.size, self.config.size), dtype=np.uint8)
         np.multiply(bits & 1, ON, out=out[0], casting="unsafe")
         np.multiply((bits >> 1) & 1, ON, out=out[1], casting="unsafe")
