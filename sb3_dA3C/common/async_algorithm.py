@@ -1,39 +1,52 @@
 """The asynchronous actor-critic shared by D-A3C and A3C, with the Stable-Baselines3 interface.
 
-The global policy lives in shared memory; ``n_workers`` learner processes (``forkserver``, one torch thread
-each) build their own envs from a factory, copy the global network, act, and apply their gradients through a
-:class:`SharedAdam`. The main process counts steps, feeds every learner step to the callbacks once, logs, and
-stops the learners when ``total_timesteps`` is reached. A learner that raises or dies stops ``learn()`` with
-an error naming it and the cause.
+``n_workers`` learners (:mod:`sb3_dA3C.common.learner`) build their own envs from a factory, copy the global
+network, act, and apply their gradients to it through a shared optimizer. They run as local processes with the
+global network in shared memory (:mod:`~sb3_dA3C.common.local_backend`, the default) or as Ray actors around
+a parameter server (:mod:`~sb3_dA3C.common.ray_backend`, ``backend="ray"``). The main process counts steps,
+feeds every learner step to the callbacks once, logs, checkpoints, and stops the learners when
+``total_timesteps`` is reached. A learner that raises or dies stops ``learn()`` with an error naming it and
+the cause.
 """
 
 from __future__ import annotations
 
 import functools
-import queue
+import importlib
 import time
 from collections.abc import Callable
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
-import torch.multiprocessing as mp
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import ActorCriticCnnPolicy, ActorCriticPolicy, MultiInputActorCriticPolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import safe_mean
 from stable_baselines3.common.vec_env import VecEnv
 
+from sb3_dA3C.common.learner import LearnerSpec, WorkerReport
+from sb3_dA3C.common.local_backend import LocalBackend
+from sb3_dA3C.common.ray_backend import RayBackend, require_ray
 from sb3_dA3C.common.shared_adam import SharedAdam
-from sb3_dA3C.common.worker import WorkerReport, run_worker
 from sb3_dA3C.extractors import InsertionExtractor
 
 #: Seconds without any report before the main process checks that the learners are alive.
 POLL_SECONDS = 1.0
+BACKENDS = ("local", "ray")
+BACKEND_KWARGS: dict[str, set[str]] = {"local": set(), "ray": {"cpus_per_learner"}}
 
 
-def _make_from_id(env_id: str, kwargs: dict) -> gym.Env:
+def _make_from_id(env_id: str, kwargs: dict, module: str | None = None) -> gym.Env:
+    if module is not None and env_id not in gym.registry:
+        importlib.import_module(module)  # a fresh learner process: the module that registers the id
     return gym.make(env_id, **kwargs)
+
+
+def _registering_module(env_id: str) -> str | None:
+    entry_point = gym.spec(env_id).entry_point
+    return entry_point.split(":")[0] if isinstance(entry_point, str) else None
 
 
 def env_factory_of(env: GymEnv | str | Callable[[], gym.Env]) -> Callable[[], gym.Env]:
@@ -42,12 +55,12 @@ def env_factory_of(env: GymEnv | str | Callable[[], gym.Env]) -> Callable[[], gy
         env = env.envs[0]  # a DummyVecEnv (as load() passes it): its first env's registration
     if isinstance(env, str):
         gym.spec(env)  # raises for an unknown id, at construction
-        return functools.partial(_make_from_id, env, {})
+        return functools.partial(_make_from_id, env, {}, _registering_module(env))
     if callable(env) and not isinstance(env, gym.Env):
         return env
     spec = getattr(getattr(env, "unwrapped", env), "spec", None) or getattr(env, "spec", None)
     if spec is not None and spec.id:
-        return functools.partial(_make_from_id, spec.id, dict(spec.kwargs or {}))
+        return functools.partial(_make_from_id, spec.id, dict(spec.kwargs or {}), _registering_module(spec.id))
     raise ValueError(
         "each learner builds its own env: pass an env id, a registered gymnasium env, or a picklable factory "
         f"(got {type(env).__name__} without a spec)"
@@ -72,6 +85,10 @@ class AsyncActorCritic(BaseAlgorithm):
     :param verbose: 0 silent, 1 logs to stdout.
     :param tensorboard_log: folder of tensorboard logs.
     :param device: only ``"cpu"`` (learners share CPU memory).
+    :param backend: ``"local"``: learner processes on this machine, the global network in shared memory;
+        ``"ray"``: learner actors and a parameter-server actor on a Ray cluster (the one joined with
+        ``ray.init(address=...)`` before ``learn()``, or a local instance).
+    :param backend_kwargs: for ``"ray"``: ``cpus_per_learner`` (default 1), the Ray CPUs of each learner.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {
@@ -97,8 +114,21 @@ class AsyncActorCritic(BaseAlgorithm):
         verbose: int = 0,
         tensorboard_log: str | None = None,
         device: str = "cpu",
+        backend: str = "local",
+        backend_kwargs: dict[str, Any] | None = None,
         _init_setup_model: bool = True,
     ) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        backend_kwargs = dict(backend_kwargs or {})
+        unknown = set(backend_kwargs) - BACKEND_KWARGS[backend]
+        if unknown:
+            raise ValueError(
+                f"backend_kwargs {sorted(unknown)} unknown for backend {backend!r}; allowed: "
+                f"{sorted(BACKEND_KWARGS[backend]) or 'none'}"
+            )
+        if backend == "ray":
+            require_ray()
         if n_workers < 1:
             raise ValueError(f"n_workers must be >= 1, got {n_workers}")
         if n_steps is not None and n_steps < 1:
@@ -135,6 +165,7 @@ class AsyncActorCritic(BaseAlgorithm):
             supported_action_spaces=(gym.spaces.Discrete, gym.spaces.Box),
         )
         self.n_workers = n_workers
+        self.backend, self.backend_kwargs = backend, backend_kwargs
         self.n_steps = n_steps if n_steps is not None else self.default_n_steps
         self.gamma, self.ent_coef, self.vf_coef, self.max_grad_norm = gamma, ent_coef, vf_coef, max_grad_norm
         self.updates = np.zeros(n_workers, dtype=np.int64)  # optimizer steps applied, per learner
@@ -158,106 +189,106 @@ class AsyncActorCritic(BaseAlgorithm):
 
     # ------------------------------------------------------------------------------------------ learning
 
+    def _learner_spec(self) -> LearnerSpec:
+        return LearnerSpec(
+            env_factory=self.env_factory,
+            policy_class=self.policy_class,
+            policy_kwargs=self.policy_kwargs,
+            observation_space=self.observation_space,
+            action_space=self.action_space,
+            lr_schedule=self.lr_schedule,
+            n_steps=self.n_steps,
+            gamma=self.gamma,
+            ent_coef=self.ent_coef,
+            vf_coef=self.vf_coef,
+            max_grad_norm=self.max_grad_norm,
+            seed=self.seed,
+        )
+
+    def _make_backend(self) -> LocalBackend | RayBackend:
+        spec = self._learner_spec()
+        if self.backend == "ray":
+            return RayBackend(spec, self.policy, self.n_workers, POLL_SECONDS, **self.backend_kwargs)
+        return LocalBackend(spec, self.policy, self.n_workers, POLL_SECONDS)
+
     def learn(
         self,
         total_timesteps: int,
         callback: MaybeCallback = None,
-        log_interval: int = 10,
+        log_interval: int = 100,
         tb_log_name: str = "DA3C",
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
         checkpoint_every: int | None = None,
         checkpoint_path: str | None = None,
     ):
-        """Train until ``total_timesteps`` env steps (of all learners together) have been taken.
+        """Train until ``total_timesteps`` env steps (of all learners and slots together) have been taken.
 
-        With ``checkpoint_every=N`` the model is saved to ``checkpoint_path`` (a ``.zip``) each time N more
-        updates have been applied; ``load(checkpoint_path, env=...)`` then ``learn(..., reset_num_timesteps=False)``
-        resumes, losing at most the work since that checkpoint.
+        :param total_timesteps: env steps to take, counted over every slot of every learner.
+        :param callback: SB3 callbacks; each env step of each learner reaches ``on_step`` once.
+        :param log_interval: updates between two writes of the logger (stdout, CSV, tensorboard).
+        :param tb_log_name: name of the tensorboard run.
+        :param reset_num_timesteps: False to go on counting (and logging) from a loaded model or a checkpoint.
+        :param progress_bar: show a progress bar (tqdm and rich).
+        :param checkpoint_every: save the model to ``checkpoint_path`` (a ``.zip``) each time this many more
+            updates have been applied; ``load(checkpoint_path, env=...)`` then ``learn(...,
+            reset_num_timesteps=False)`` resumes, losing at most the work since that checkpoint.
+        :param checkpoint_path: where checkpoints go.
         """
         if checkpoint_every is not None and (checkpoint_every < 1 or not checkpoint_path):
             raise ValueError("checkpoint_every needs a positive number of updates and a checkpoint_path")
         if self.env_factory is None:
             raise ValueError("this model has no env: pass env= when loading it, or set_env() a registered env")
+        if reset_num_timesteps:
+            self.updates = np.zeros(self.n_workers, dtype=np.int64)
+            self.worker_episodes = np.zeros(self.n_workers, dtype=np.int64)
         total_timesteps, callback = self._setup_learn(
             total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
         )
         if isinstance(self.policy.optimizer, SharedAdam):
-            self.policy.optimizer.share_state()  # after load(): state dicts come back unshared
-        ctx = mp.get_context("forkserver")
-        stop, lock, reports = ctx.Event(), ctx.Lock(), ctx.Queue()
-        progress = ctx.Value("d", 0.0)
-        updates = ctx.Array("l", self.n_workers)
-        episodes = ctx.Array("l", self.n_workers)
-        workers = [
-            ctx.Process(
-                target=run_worker,
-                name=f"learner-{k}",
-                daemon=True,
-                args=(
-                    k,
-                    self.env_factory,
-                    self.policy_class,
-                    self.policy_kwargs,
-                    self.policy,
-                    self.policy.optimizer,
-                    lock,
-                    stop,
-                    progress,
-                    reports,
-                    updates,
-                    episodes,
-                    self.n_steps,
-                    self.gamma,
-                    self.ent_coef,
-                    self.vf_coef,
-                    self.max_grad_norm,
-                    self.lr_schedule,
-                    self.seed,
-                ),
-            )
-            for k in range(self.n_workers)
-        ]
-        for w in workers:
-            w.start()
+            self.policy.optimizer.share_state()  # after load() or set_parameters(): state comes back unshared
+        backend = self._make_backend()
+        backend.start()
         callback.on_training_start(locals(), globals())
-        start_steps = self.num_timesteps
-        last_log = time.time()
+        start_steps, start_updates = self.num_timesteps, self.updates.copy()
+        start_episodes = self.worker_episodes.copy()
+        updates_seen, next_log = 0, log_interval
         next_checkpoint = checkpoint_every
+        failed = True
         try:
             while self.num_timesteps < total_timesteps:
-                try:
-                    report: WorkerReport = reports.get(timeout=POLL_SECONDS)
-                except queue.Empty:
-                    self._check_alive(workers)
+                report = backend.next_report(POLL_SECONDS)
+                if report is None:
                     continue
-                if report.error is not None:
-                    raise RuntimeError(f"learner {report.worker} failed:\n{report.error}")
+                backend.refresh(self.policy)  # Ray: what the callbacks evaluate is at most a second old
                 if not self._consume(report, callback):
                     break
-                progress.value = min(1.0, (self.num_timesteps - start_steps) / max(1, total_timesteps - start_steps))
-                self._current_progress_remaining = 1.0 - progress.value
-                if next_checkpoint is not None and sum(updates[:]) >= next_checkpoint:
+                updates_seen += report.updates
+                done = (self.num_timesteps - start_steps) / max(1, total_timesteps - start_steps)
+                self._current_progress_remaining = 1.0 - min(1.0, done)
+                backend.set_progress(min(1.0, done))
+                if next_checkpoint is not None and updates_seen >= next_checkpoint:
+                    backend.refresh(self.policy, with_optimizer=True)
+                    self.updates = start_updates + updates_seen  # approximately per learner; exact at the end
                     self.save(checkpoint_path)
                     next_checkpoint += checkpoint_every
-                if log_interval and time.time() - last_log > 2.0 * log_interval / 10:
-                    self._log(report, updates)
-                    last_log = time.time()
+                if log_interval and updates_seen >= next_log:
+                    self._log(start_updates.sum() + updates_seen)
+                    next_log += log_interval
+            failed = False
         finally:
-            stop.set()
-            for w in workers:
-                w.join(timeout=10)
-                if w.is_alive():
-                    w.terminate()
-            self.updates = np.array(updates[:], dtype=np.int64)
-            self.worker_episodes = np.array(episodes[:], dtype=np.int64)
+            try:
+                updates, episodes = backend.stop(self.policy)
+            except Exception:
+                if not failed:
+                    raise  # a clean run whose stop fails must say so; a failing one keeps its own error
+            else:
+                self.updates = start_updates + updates
+                self.worker_episodes = start_episodes + episodes
+        if log_interval:
+            self._log(int(self.updates.sum()))
         callback.on_training_end()
         return self
-
-    def _check_alive(self, workers) -> None:
-        for k, w in enumerate(workers):
-            if not w.is_alive():
-                raise RuntimeError(f"learner {k} ({w.name}) died with exit code {w.exitcode}")
 
     def _consume(self, report: WorkerReport, callback: BaseCallback) -> bool:
         """Feed a learner's steps to the callbacks one by one; False when a callback asks to stop."""
@@ -266,25 +297,41 @@ class AsyncActorCritic(BaseAlgorithm):
             if done:
                 self._episode_num += 1
                 ep = info.get("episode")
-                self.ep_info_buffer.append(ep if ep is not None else {"r": np.nan, "l": np.nan})
+                if ep is not None:
+                    self.ep_info_buffer.append(ep)
                 if "is_success" in info:
                     self.ep_success_buffer.append(float(info["is_success"]))
             callback.update_locals({"rewards": np.array([reward]), "dones": np.array([done]), "infos": [info]})
             if not callback.on_step():
                 return False
-        self._last_losses = report.losses
+        if report.losses:
+            self._last_losses = report.losses
         return True
 
-    def _log(self, report: WorkerReport, updates) -> None:
+    def _log(self, updates: int) -> None:
+        """Write episode statistics, speed, losses and updates to the logger (stdout, CSV, tensorboard)."""
         elapsed = max((time.time_ns() - self.start_time) / 1e9, 1e-9)
+        if self.ep_info_buffer:
+            self.logger.record("rollout/ep_rew_mean", safe_mean([ep["r"] for ep in self.ep_info_buffer]))
+            self.logger.record("rollout/ep_len_mean", safe_mean([ep["l"] for ep in self.ep_info_buffer]))
+        if self.ep_success_buffer:
+            self.logger.record("rollout/success_rate", safe_mean(self.ep_success_buffer))
         self.logger.record("time/fps", int((self.num_timesteps - self._num_timesteps_at_start) / elapsed))
-        self.logger.record("time/total_timesteps", self.num_timesteps)
-        self.logger.record("train/updates", int(sum(updates[:])))
+        self.logger.record("time/episodes", self._episode_num)
+        self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        self.logger.record("train/updates", int(updates))
+        self.logger.record("train/learning_rate", self.lr_schedule(self._current_progress_remaining))
         for key, value in getattr(self, "_last_losses", {}).items():
             self.logger.record(f"train/{key}", value)
-        if self.ep_success_buffer:
-            self.logger.record("rollout/success_rate", float(np.mean(self.ep_success_buffer)))
         self.logger.dump(self.num_timesteps)
+
+    def set_parameters(self, load_path_or_dict, exact_match: bool = True, device="auto") -> None:
+        """SB3's ``set_parameters``, then the optimizer's state is shared again (loading unshares it)."""
+        super().set_parameters(load_path_or_dict, exact_match=exact_match, device="cpu")
+        self.policy.share_memory()
+        if isinstance(self.policy.optimizer, SharedAdam):
+            self.policy.optimizer.share_state()
 
     # ------------------------------------------------------------------------------------------ load
 

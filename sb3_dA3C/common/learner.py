@@ -1,0 +1,208 @@
+"""One asynchronous learner: copy the global network, act, compute the loss, push the gradient, repeat.
+
+``n_steps=None`` is D-A3C (paper, D-A3C Implementation): a learner keeps its copy frozen for a whole episode
+and sends its update only when the episode ends. A number is A3C (Mnih et al. 2016, Algorithm S3): an update
+every ``n_steps`` steps, bootstrapping from the critic mid-episode.
+
+The env a learner builds may be a ``VecEnv`` of several slots (hwround's ``MultiActiveVecEnv``: several actives
+in one roundabout). Each slot is then its own learner (paper, Multi-agent A3C): its own frozen copy, taken
+when its own episode starts, and its own update when its episode ends. A plain gymnasium env is one slot.
+
+The loop talks to the global network only through an :class:`Exchange`, so the same code runs in local
+processes (shared memory) and in Ray actors (a parameter server).
+"""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+
+from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns
+
+
+@dataclass
+class WorkerReport:
+    """What a learner sends after each update: the slot-steps since its last report, and the update's losses.
+
+    ``rewards``, ``dones`` and ``infos`` hold one entry per slot-step (every step of every slot, once), so the
+    main process counts steps and feeds each one to the callbacks.
+    """
+
+    worker: int
+    updates: int
+    rewards: list[float]
+    dones: list[bool]
+    infos: list[dict[str, Any]]
+    losses: dict[str, float] = field(default_factory=dict)
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """Everything a learner needs to build its env and its copies of the network (picklable)."""
+
+    env_factory: Callable[[], gym.Env | VecEnv]
+    policy_class: type[BasePolicy]
+    policy_kwargs: dict[str, Any]
+    observation_space: gym.Space
+    action_space: gym.Space
+    lr_schedule: Callable[[float], float]
+    n_steps: int | None
+    gamma: float
+    ent_coef: float
+    vf_coef: float
+    max_grad_norm: float
+    seed: int | None
+
+    def make_policy(self) -> BasePolicy:
+        return self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs)
+
+
+class Exchange(Protocol):
+    """How a learner reaches the global network (shared memory, or a Ray parameter server)."""
+
+    def pull(self, local: BasePolicy) -> None:
+        """Copy the global parameters into ``local``."""
+
+    def push(self, worker: int, grads: list[torch.Tensor | None], episodes: int) -> None:
+        """Apply ``grads`` to the global network with the shared optimizer; count ``episodes`` finished."""
+
+    def stopped(self) -> bool:
+        """Whether training is over (the learner then returns, dropping its unfinished segments)."""
+
+    def report(self, report: WorkerReport) -> None:
+        """Send a report to the main process."""
+
+
+def as_vec_env(env: gym.Env | VecEnv) -> VecEnv:
+    """A learner's env as slots: a VecEnv as it is, a gymnasium env as one Monitor-ed slot (episode stats)."""
+    if isinstance(env, VecEnv):
+        return env
+    if not isinstance(env, Monitor):
+        env = Monitor(env)
+    return DummyVecEnv([lambda: env])
+
+
+def _slot_obs(obs: Any, k: int) -> Any:
+    if isinstance(obs, dict):
+        return {key: value[k] for key, value in obs.items()}
+    return obs[k]
+
+
+def _stack(batch: list) -> Any:
+    if isinstance(batch[0], dict):
+        return {key: np.stack([b[key] for b in batch]) for key in batch[0]}
+    return np.stack(batch)
+
+
+class Slot:
+    """One learner of the paper's multi-agent scheme: a frozen copy of the network and its current segment."""
+
+    def __init__(self, policy: BasePolicy) -> None:
+        self.policy = policy
+        self.policy.set_training_mode(False)
+        self.observations: list[Any] = []
+        self.actions: list[np.ndarray] = []
+        self.rewards: list[float] = []
+
+    def act(self, obs: Any) -> np.ndarray:
+        """The frozen copy's (sampled) action for one observation, as the policy outputs it (not clipped)."""
+        with torch.no_grad():
+            tensor, _ = self.policy.obs_to_tensor(obs)
+            action, _, _ = self.policy(tensor)
+        return action.cpu().numpy()[0]
+
+    def record(self, obs: Any, action: np.ndarray, reward: float) -> None:
+        self.observations.append(obs)
+        self.actions.append(action)
+        self.rewards.append(float(reward))
+
+    def gradient(self, bootstrap_obs: Any | None, spec: LearnerSpec) -> tuple[list[torch.Tensor | None], dict]:
+        """The actor-critic gradient of the segment (see :mod:`sb3_dA3C.common.losses`), then clear it.
+
+        R_T is V(``bootstrap_obs``) when the segment was cut (time limit, or A3C's n_steps), 0 when it
+        terminated. Log-probs and values are recomputed with gradients by the same frozen parameters that
+        acted, in one batched pass.
+        """
+        policy = self.policy
+        bootstrap = 0.0
+        if bootstrap_obs is not None:
+            with torch.no_grad():
+                tensor, _ = policy.obs_to_tensor(bootstrap_obs)
+                bootstrap = float(policy.predict_values(tensor)[0, 0])
+        returns = discounted_returns(np.array(self.rewards), spec.gamma, bootstrap)
+        returns = torch.as_tensor(returns, dtype=torch.float32)
+        batch, _ = policy.obs_to_tensor(_stack(self.observations))
+        values, log_prob, entropy = policy.evaluate_actions(batch, torch.as_tensor(np.array(self.actions)))
+        if entropy is None:  # distributions without a closed-form entropy
+            entropy = -log_prob
+        loss, parts = actor_critic_loss(log_prob, values.flatten(), entropy, returns, spec.vf_coef, spec.ent_coef)
+        policy.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.parameters(), spec.max_grad_norm)
+        grads = [None if p.grad is None else p.grad.detach().clone() for p in policy.parameters()]
+        self.observations, self.actions, self.rewards = [], [], []
+        return grads, parts
+
+    def __len__(self) -> int:
+        return len(self.rewards)
+
+
+def _env_action(action: np.ndarray, space: gym.Space) -> np.ndarray:
+    # As SB3's collect_rollouts: the env gets the action clipped to its box; the loss uses the raw sample.
+    if isinstance(space, gym.spaces.Box):
+        return np.clip(action, space.low, space.high)
+    return action
+
+
+def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
+    """The learner's loop until ``exchange.stopped()``; every exception is reported with its traceback."""
+    try:
+        torch.set_num_threads(1)
+        env = as_vec_env(spec.env_factory())
+        if spec.seed is not None:
+            env.seed(spec.seed + 1000 * worker)
+        obs = env.reset()
+        slots = [Slot(spec.make_policy()) for _ in range(env.num_envs)]
+        for slot in slots:
+            exchange.pull(slot.policy)  # each slot's frozen copy for its first episode / segment
+        rewards: list[float] = []
+        dones: list[bool] = []
+        infos: list[dict] = []
+        while not exchange.stopped():
+            actions = np.stack([slot.act(_slot_obs(obs, k)) for k, slot in enumerate(slots)])
+            next_obs, step_rewards, step_dones, step_infos = env.step(_env_action(actions, spec.action_space))
+            updates, losses = 0, {}
+            for k, slot in enumerate(slots):
+                slot.record(_slot_obs(obs, k), actions[k], step_rewards[k])
+                rewards.append(float(step_rewards[k]))
+                dones.append(bool(step_dones[k]))
+                infos.append(step_infos[k])
+                if step_dones[k]:
+                    truncated = step_infos[k].get("TimeLimit.truncated", False)
+                    # Cut by a time limit: the future still has value, so bootstrap from V(s_T).
+                    bootstrap_obs = step_infos[k]["terminal_observation"] if truncated else None
+                elif spec.n_steps is not None and len(slot) >= spec.n_steps:
+                    bootstrap_obs = _slot_obs(next_obs, k)  # A3C: the segment ends mid-episode
+                else:
+                    continue
+                grads, losses = slot.gradient(bootstrap_obs, spec)
+                exchange.push(worker, grads, int(step_dones[k]))
+                exchange.pull(slot.policy)  # the next episode's (or segment's) frozen copy
+                updates += 1
+            if updates:
+                exchange.report(WorkerReport(worker, updates, rewards, dones, infos, losses))
+                rewards, dones, infos = [], [], []
+            obs = next_obs
+    except Exception:  # noqa: BLE001 - reported to the main process, which raises it
+        exchange.report(WorkerReport(worker, 0, [], [], [], error=traceback.format_exc()))
+

@@ -1,0 +1,134 @@
+"""Learners as local processes: the global network and Adam's moments in shared memory (Hogwild-style).
+
+Each learner is a ``forkserver`` process with one torch thread. It reads the global parameters without a lock
+(as in Mnih et al. 2016) and applies its gradient under a lock, so an optimizer step is never interleaved.
+"""
+
+from __future__ import annotations
+
+import queue
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+import torch.multiprocessing as mp
+from stable_baselines3.common.policies import BasePolicy
+
+from sb3_dA3C.common.learner import LearnerSpec, WorkerReport, run_learner
+
+#: Seconds a stopping learner gets to exit before it is terminated.
+JOIN_SECONDS = 10.0
+
+
+@dataclass
+class SharedMemoryExchange:
+    """The :class:`~sb3_dA3C.common.learner.Exchange` of a local learner process (picklable to it)."""
+
+    global_policy: BasePolicy
+    optimizer: torch.optim.Optimizer
+    lr_schedule: Any
+    lock: Any
+    stop_event: Any
+    progress: Any
+    reports: Any
+    updates: Any
+    episodes: Any
+
+    def pull(self, local: BasePolicy) -> None:
+        local.load_state_dict(self.global_policy.state_dict())
+
+    def push(self, worker: int, grads: list[torch.Tensor | None], episodes: int) -> None:
+        with self.lock:
+            for shared, grad in zip(self.global_policy.parameters(), grads):
+                shared.grad = grad
+            lr = self.lr_schedule(1.0 - self.progress.value)
+            for group in self.optimizer.param_groups:
+                group["lr"] = lr
+            self.optimizer.step()
+            self.updates[worker] += 1
+            self.episodes[worker] += episodes
+
+    def stopped(self) -> bool:
+        return self.stop_event.is_set()
+
+    def report(self, report: WorkerReport) -> None:
+        self.reports.put(report)
+
+
+class LocalBackend:
+    """Start, watch and stop ``n_workers`` learner processes around the shared ``policy``.
+
+    :param spec: what each learner builds.
+    :param policy: the global network (already in shared memory), with a shared optimizer.
+    :param n_workers: number of learner processes.
+    :param poll_seconds: how often the learners' liveness is checked.
+    """
+
+    def __init__(self, spec: LearnerSpec, policy: BasePolicy, n_workers: int, poll_seconds: float) -> None:
+        self.spec, self.policy, self.n_workers, self.poll_seconds = spec, policy, n_workers, poll_seconds
+        self._last_check = time.monotonic()
+
+    def start(self) -> None:
+        ctx = mp.get_context("forkserver")
+        self.exchange = SharedMemoryExchange(
+            global_policy=self.policy,
+            optimizer=self.policy.optimizer,
+            lr_schedule=self.spec.lr_schedule,
+            lock=ctx.Lock(),
+            stop_event=ctx.Event(),
+            progress=ctx.Value("d", 0.0),
+            reports=ctx.Queue(),
+            updates=ctx.Array("l", self.n_workers),
+            episodes=ctx.Array("l", self.n_workers),
+        )
+        self.processes = [
+            ctx.Process(target=run_learner, name=f"learner-{k}", daemon=True, args=(k, self.spec, self.exchange))
+            for k in range(self.n_workers)
+        ]
+        for process in self.processes:
+            process.start()
+
+    def next_report(self, timeout: float) -> WorkerReport | None:
+        """The next report, None after ``timeout`` s; raises if a learner failed or died."""
+        if time.monotonic() - self._last_check > self.poll_seconds:
+            self._check_alive()
+        try:
+            report = self.exchange.reports.get(timeout=timeout)
+        except queue.Empty:
+            self._check_alive()
+            return None
+        if report.error is not None:
+            raise RuntimeError(f"learner {report.worker} failed:\n{report.error}")
+        return report
+
+    def _check_alive(self) -> None:
+        self._last_check = time.monotonic()
+        for k, process in enumerate(self.processes):
+            if not process.is_alive():
+                raise RuntimeError(f"learner {k} ({process.name}) died with exit code {process.exitcode}")
+
+    def set_progress(self, progress: float) -> None:
+        self.exchange.progress.value = progress
+
+    def refresh(self, policy: BasePolicy, with_optimizer: bool = False) -> None:
+        """Nothing to do: the main process's policy is the shared global network."""
+
+    def stop(self, policy: BasePolicy) -> tuple[np.ndarray, np.ndarray]:
+        """Stop the learners (draining their queue so none blocks on it); the updates and episodes of each."""
+        self.exchange.stop_event.set()
+        deadline = time.monotonic() + JOIN_SECONDS
+        while any(p.is_alive() for p in self.processes) and time.monotonic() < deadline:
+            try:
+                self.exchange.reports.get(timeout=0.05)
+            except queue.Empty:
+                pass
+        for process in self.processes:
+            if process.is_alive():
+                process.terminate()
+            process.join(timeout=1.0)
+        return (
+            np.array(self.exchange.updates[:], dtype=np.int64),
+            np.array(self.exchange.episodes[:], dtype=np.int64),
+        )
