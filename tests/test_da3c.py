@@ -1,5 +1,9 @@
 """D-A3C and A3C: update counts, the frozen copy, SB3 compatibility, learning CartPole."""
 
+import functools
+import os
+
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch
@@ -50,8 +54,6 @@ def test_bad_arguments():
 
 
 def _image_env():
-    import gymnasium as gym
-
     class Img(gym.Env):
         observation_space = gym.spaces.Box(0, 255, (3, 40, 40), np.uint8)
         action_space = gym.spaces.Discrete(2)
@@ -99,7 +101,6 @@ def test_learns_cartpole(algo):
 
 
 def test_sb3_callbacks_and_progress_bar(tmp_path):
-    import gymnasium as gym
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 
     model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0)
@@ -121,3 +122,104 @@ def test_checkpoints_and_resume(tmp_path):
     assert resumed.num_timesteps >= 500
     with pytest.raises(ValueError, match="checkpoint_path"):
         model.learn(10, checkpoint_every=5)
+
+
+class _DiesAfter(gym.Wrapper):
+    """CartPole whose process exits (as a segfault or an OOM kill would end it) after a few steps."""
+
+    def step(self, action):
+        self.steps = getattr(self, "steps", 0) + 1
+        if self.steps > 50:
+            os._exit(3)
+        return self.env.step(action)
+
+
+def _dying_cartpole():
+    return _DiesAfter(gym.make("CartPole-v1"))
+
+
+def test_dead_learner_is_named_with_its_exit_code():
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0)
+    model.env_factory = _dying_cartpole
+    with pytest.raises(RuntimeError, match=r"learner \d \(learner-\d\) died with exit code 3"):
+        model.learn(100_000)
+
+
+class _Success(gym.Wrapper):
+    """CartPole that says ``is_success`` at the end of an episode (as the insertion env does)."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated:
+            info["is_success"] = truncated
+        return obs, reward, terminated, truncated, info
+
+
+def _cartpole_with_success():
+    return _Success(gym.make("CartPole-v1"))
+
+
+def test_logger_writes_csv_and_tensorboard(tmp_path):
+    from stable_baselines3.common.logger import configure
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    model = DA3C("MlpPolicy", _cartpole_with_success, n_workers=2, seed=0, tensorboard_log=str(tmp_path / "tb"))
+    model.learn(2000, log_interval=10, tb_log_name="run")
+    (run,) = (tmp_path / "tb").iterdir()
+    events = EventAccumulator(str(run)).Reload()
+    expected = {
+        "rollout/ep_rew_mean",
+        "rollout/ep_len_mean",
+        "rollout/success_rate",
+        "time/fps",
+        "train/updates",
+        "train/policy_loss",
+        "train/value_loss",
+        "train/entropy_loss",
+    }
+    assert expected <= set(events.Tags()["scalars"])
+    updates = [e.value for e in events.Scalars("train/updates")]
+    assert updates == sorted(updates) and updates[-1] == model.updates.sum()
+
+    model.set_logger(configure(str(tmp_path / "csv"), ["csv"]))
+    model.learn(1000, log_interval=10, reset_num_timesteps=False)
+    import csv
+
+    with open(tmp_path / "csv" / "progress.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert rows and expected <= set(rows[0])
+    assert float(rows[-1]["time/total_timesteps"]) == model.num_timesteps >= 3000
+
+
+def test_set_parameters_then_learn(tmp_path):
+    trained = DA3C("MlpPolicy", "CartPole-v1", n_workers=1, seed=0)
+    trained.learn(500)
+    trained.save(tmp_path / "m.zip")
+    fresh = DA3C("MlpPolicy", "CartPole-v1", n_workers=1, seed=1)
+    fresh.set_parameters(str(tmp_path / "m.zip"))
+    obs = np.random.default_rng(1).normal(size=(20, 4)).astype(np.float32)
+    assert np.array_equal(fresh.predict(obs, deterministic=True)[0], trained.predict(obs, deterministic=True)[0])
+    before = [p.detach().clone() for p in fresh.policy.parameters()]
+    fresh.learn(300)  # the learners' updates reach this model's (re-shared) parameters
+    assert any(not torch.equal(a, b) for a, b in zip(before, fresh.policy.parameters()))
+
+
+def test_unknown_backend_and_kwargs():
+    with pytest.raises(ValueError, match="backend must be one of"):
+        DA3C("MlpPolicy", "CartPole-v1", backend="mpi")
+    with pytest.raises(ValueError, match=r"backend_kwargs \['cpus_per_learner'\] unknown for backend 'local'"):
+        DA3C("MlpPolicy", "CartPole-v1", backend_kwargs={"cpus_per_learner": 1})
+
+
+def test_multi_active_env_each_active_learns():
+    """Two actives in one roundabout, one learner process: every active's episode is one update."""
+    from hwround.envs import MultiActiveVecEnv
+
+    factory = functools.partial(MultiActiveVecEnv, {"task": {"scenario": "train", "level": "low", "actives": 2}})
+    model = DA3C("CnnPolicy", factory, n_workers=1, seed=0)
+    assert model.n_envs == 2
+    counter = CountSteps()
+    model.learn(300, callback=counter, log_interval=0)
+    assert model.updates.tolist() == model.worker_episodes.tolist()
+    assert model.updates.sum() >= 2
+    assert counter.steps == model.num_timesteps >= 300

@@ -184,6 +184,10 @@ class AsyncActorCritic(BaseAlgorithm):
         self.policy.share_memory()
         self.policy.optimizer = SharedAdam(self.policy.parameters(), lr=self.lr_schedule(1.0))
 
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        # The optimizer's moments too, so that a loaded model or a checkpoint goes on exactly where it stopped.
+        return ["policy", "policy.optimizer"], []
+
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "env_factory"]
 

@@ -1,0 +1,194 @@
+"""The learner loop in-process, against a recording exchange: frozen copies, one update per episode, slots.
+
+The env perturbs the global network at every step (as other learners' updates would), so a learner that
+read the global network mid-episode would push a different gradient than the one recomputed here from the
+copy it took at the episode's start.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.utils import ConstantSchedule
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from sb3_dA3C.common.learner import LearnerSpec, Slot, run_learner
+
+
+class RecordingExchange:
+    """Global network + Adam in-process; records each pull (which copy, what parameters) and each push."""
+
+    def __init__(self, spec: LearnerSpec, max_pushes: int) -> None:
+        torch.manual_seed(0)
+        self.global_policy = spec.make_policy()
+        self.optimizer = torch.optim.Adam(self.global_policy.parameters(), lr=1e-2)
+        self.max_pushes = max_pushes
+        self.pulls: list[tuple[int, dict]] = []
+        self.pushes: list[tuple[list, int]] = []
+        self.reports = []
+
+    def pull(self, local) -> None:
+        snapshot = copy.deepcopy(self.global_policy.state_dict())
+        local.load_state_dict(snapshot)
+        self.pulls.append((id(local), snapshot))
+
+    def push(self, worker, grads, episodes) -> None:
+        self.pushes.append(([None if g is None else g.clone() for g in grads], episodes))
+        for param, grad in zip(self.global_policy.parameters(), grads):
+            param.grad = grad
+        self.optimizer.step()
+
+    def stopped(self) -> bool:
+        return len(self.pushes) >= self.max_pushes
+
+    def report(self, report) -> None:
+        assert report.error is None, report.error
+        self.reports.append(report)
+
+    def perturb(self) -> None:
+        with torch.no_grad():
+            for param in self.global_policy.parameters():
+                param.add_(0.01)
+
+
+class Recorder(gym.Wrapper):
+    """Records (observation, action, reward) per episode, and perturbs the global network at every step."""
+
+    def __init__(self, env: gym.Env, exchange: RecordingExchange) -> None:
+        super().__init__(env)
+        self.exchange = exchange
+        self.episodes: list[list[tuple]] = []
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.last_obs = obs
+        self.episodes.append([])
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.episodes[-1].append((self.last_obs, np.asarray(action), reward))
+        assert not truncated  # the recomputation below bootstraps from 0
+        self.last_obs = obs
+        self.exchange.perturb()
+        return obs, reward, terminated, truncated, info
+
+
+def _spec(n_steps=None) -> LearnerSpec:
+    env = gym.make("CartPole-v1")
+    return LearnerSpec(
+        env_factory=None,
+        policy_class=ActorCriticPolicy,
+        policy_kwargs={},
+        observation_space=env.observation_space,
+        action_space=env.action_space,
+        lr_schedule=ConstantSchedule(1e-2),
+        n_steps=n_steps,
+        gamma=0.99,
+        ent_coef=0.01,
+        vf_coef=0.5,
+        max_grad_norm=40.0,
+        seed=0,
+    )
+
+
+def _expected_grads(spec: LearnerSpec, snapshot: dict, segment: list[tuple]) -> list:
+    slot = Slot(spec.make_policy())
+    slot.policy.load_state_dict(snapshot)
+    for obs, action, reward in segment:
+        slot.record(obs, action, reward)
+    grads, _ = slot.gradient(None, spec)
+    return grads
+
+
+def _assert_same(pushed: list, expected: list) -> None:
+    assert len(pushed) == len(expected)
+    for a, b in zip(pushed, expected):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+
+
+def test_da3c_copy_stays_frozen_for_the_whole_episode():
+    spec = _spec()
+    exchange = RecordingExchange(spec, max_pushes=6)
+    recorder = Recorder(gym.make("CartPole-v1"), exchange)
+    spec = dataclasses.replace(spec, env_factory=lambda: recorder)
+    run_learner(0, spec, exchange)
+    # One pull at the start, then one after each update: never mid-episode.
+    assert len(exchange.pulls) == len(exchange.pushes) + 1 == 7
+    # One update per finished episode, each counting one episode.
+    assert [episodes for _, episodes in exchange.pushes] == [1] * 6
+    for k, (grads, _) in enumerate(exchange.pushes):
+        snapshot = exchange.pulls[k][1]
+        _assert_same(grads, _expected_grads(spec, snapshot, recorder.episodes[k]))
+        # ... while the global network moved on under it during that episode.
+        assert not torch.equal(snapshot["action_net.weight"], exchange.pulls[k + 1][1]["action_net.weight"])
+    # The main process sees every step once, one report per update.
+    assert sum(len(r.rewards) for r in exchange.reports) == sum(len(e) for e in recorder.episodes[:6])
+    assert [r.updates for r in exchange.reports] == [1] * 6
+
+
+def test_a3c_pushes_every_n_steps():
+    spec = _spec(n_steps=5)
+    exchange = RecordingExchange(spec, max_pushes=40)
+    spec = dataclasses.replace(spec, env_factory=lambda: gym.make("CartPole-v1"))
+    run_learner(0, spec, exchange)
+    lengths = [len(r.rewards) for r in exchange.reports]
+    # Every segment has exactly n_steps steps, unless the episode ended first.
+    assert all(n == 5 or (r.dones[-1] and n < 5) for n, r in zip(lengths, exchange.reports))
+    assert sum(lengths) >= 5 * 40 - 5 * sum(e for _, e in exchange.pushes)
+    assert len(exchange.pulls) == 41
+
+
+def test_each_slot_of_a_vec_env_is_its_own_learner():
+    """Two actives (slots) in one env: each keeps its own frozen copy, updated at its own episodes' ends."""
+    spec = _spec()
+    exchange = RecordingExchange(spec, max_pushes=8)
+    recorders: list[Recorder] = []
+
+    def factory():
+        def one():
+            recorders.append(Recorder(gym.make("CartPole-v1"), exchange))
+            return recorders[-1]
+
+        return DummyVecEnv([one, one])
+
+    spec = dataclasses.replace(spec, env_factory=factory)
+    run_learner(0, spec, exchange)
+    slot_of = {exchange.pulls[0][0]: 0, exchange.pulls[1][0]: 1}  # the first pull of each slot's copy
+    assert len(slot_of) == 2 and len(exchange.pulls) == 2 + len(exchange.pushes)
+    snapshots = {0: exchange.pulls[0][1], 1: exchange.pulls[1][1]}
+    finished = {0: 0, 1: 0}
+    for (grads, episodes), (copy_id, next_snapshot) in zip(exchange.pushes, exchange.pulls[2:]):
+        k = slot_of[copy_id]  # the slot that pushed is the one whose copy is refreshed right after
+        _assert_same(grads, _expected_grads(spec, snapshots[k], recorders[k].episodes[finished[k]]))
+        assert episodes == 1
+        snapshots[k] = next_snapshot
+        finished[k] += 1
+    assert finished[0] > 0 and finished[1] > 0
+
+
+def test_learner_errors_are_reported_not_raised():
+    spec = dataclasses.replace(_spec(), env_factory=_raise)
+    exchange = RecordingExchange(spec, max_pushes=1)
+    exchange.report = lambda report: exchange.reports.append(report)
+    run_learner(3, spec, exchange)
+    (report,) = exchange.reports
+    assert report.worker == 3 and "no such roundabout" in report.error
+
+
+def _raise():
+    raise FileNotFoundError("no such roundabout")
+
+
+def test_box_actions_are_clipped_for_the_env_only():
+    from sb3_dA3C.common.learner import _env_action
+
+    space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    raw = np.array([1.7, -0.25], dtype=np.float32)
+    np.testing.assert_array_equal(_env_action(raw, space), np.array([1.0, -0.25], dtype=np.float32))
+    np.testing.assert_array_equal(raw, np.array([1.7, -0.25], dtype=np.float32))  # the loss keeps the sample

@@ -1,0 +1,96 @@
+"""DA3C and A3C with ``backend="ray"`` on a local Ray instance: counts, callbacks, failures, save/load, learning."""
+
+from __future__ import annotations
+
+import os
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.evaluation import evaluate_policy
+
+from sb3_dA3C import A3C, DA3C
+
+ray = pytest.importorskip("ray")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def local_ray():
+    # The learner actors unpickle this module's env factories: they need its folder on their path.
+    here = os.path.dirname(os.path.abspath(__file__))
+    path = os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p)
+    ray.init(num_cpus=2, include_dashboard=False, runtime_env={"env_vars": {"PYTHONPATH": path}})
+    yield
+    ray.shutdown()
+
+
+def test_counts_and_callbacks():
+    from test_da3c import CountSteps
+
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, backend="ray")
+    counter = CountSteps()
+    model.learn(2000, callback=counter, log_interval=0)
+    # One update per finished episode per learner, counted by the parameter server.
+    assert model.updates.tolist() == model.worker_episodes.tolist()
+    assert model.updates.min() > 0
+    assert counter.steps == model.num_timesteps >= 2000
+
+
+def test_final_parameters_come_back_and_save_load(tmp_path):
+    model = A3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, backend="ray")
+    before = [p.detach().clone() for p in model.policy.parameters()]
+    model.learn(1000, log_interval=0)
+    assert all(not np.array_equal(a, b.detach()) for a, b in zip(before, model.policy.parameters()))
+    assert int(model.policy.optimizer.state_dict()["state"][0]["step"]) == model.updates.sum()
+    model.save(tmp_path / "m.zip")
+    loaded = A3C.load(tmp_path / "m.zip", env="CartPole-v1", backend="ray")
+    assert loaded.backend == "ray"
+    obs = np.random.default_rng(0).normal(size=(20, 4)).astype(np.float32)
+    assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+    loaded.learn(500, reset_num_timesteps=False, log_interval=0)  # the server starts from the loaded state
+    assert int(loaded.policy.optimizer.state_dict()["state"][0]["step"]) == loaded.updates.sum()
+    assert loaded.num_timesteps >= 1500
+
+
+def _raises():
+    raise OSError("no such road")
+
+
+class _DiesAfter(gym.Wrapper):
+    def step(self, action):
+        self.steps = getattr(self, "steps", 0) + 1
+        if self.steps > 50:
+            os._exit(3)
+        return self.env.step(action)
+
+
+def _dying_cartpole():
+    return _DiesAfter(gym.make("CartPole-v1"))
+
+
+def test_failing_and_dead_learners_stop_learn():
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, backend="ray")
+    model.env_factory = _raises
+    with pytest.raises(RuntimeError, match="(?s)learner [01] failed.*no such road"):
+        model.learn(1000)
+    model.env_factory = _dying_cartpole
+    with pytest.raises(RuntimeError, match=r"learner [01] \(Ray actor\) died"):
+        model.learn(100_000)
+
+
+def test_too_few_cpus_is_refused():
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=3, seed=0, backend="ray")
+    with pytest.raises(ValueError, match="the Ray cluster has 2 CPUs"):
+        model.learn(100)
+
+
+def test_learns_cartpole_on_ray():
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, learning_rate=1e-3, backend="ray")
+    best = 0.0
+    for _ in range(8):  # budget: 8 x 10k = 80k steps, as the local backend's test
+        model.learn(10_000, reset_num_timesteps=False, log_interval=0)
+        mean, _ = evaluate_policy(model, model.get_env(), n_eval_episodes=10, deterministic=True)
+        best = max(best, mean)
+        if best >= 475:
+            break
+    assert best >= 475, f"DA3C on Ray reached only {best:.0f} in {model.num_timesteps} steps"
