@@ -1,80 +1,185 @@
-"""Env frames per second of the learners on the hwround train env, with one network for all.
+"""Env frames per second of the learners on the hwround train env, with one network for all, in one run.
 
-In one run, on the insertion env (train, high), every learner uses the paper's network
-(:class:`sb3_dA3C.InsertionExtractor`):
+On the insertion env (train, high), every learner trains the paper's network (:class:`sb3_dA3C.InsertionExtractor`
+through ``"MultiInputPolicy"``):
   - DA3C, ``n_workers=2``;  A3C, ``n_workers=2, n_steps=5``;
-  - SB3 A2C with 2 envs (``n_steps=5``);  SB3 PPO with 2 envs (``n_steps=128``, 4 epochs);
-  - the compute ceiling: the network's forward + backward + Adam alone at the batch sizes used, on 2 threads.
-Targets (issue 4): DA3C >= 1.5x SB3 A2C's frames per second, and >= 70% of the compute ceiling.
+  - SB3 A2C with 2 envs (``n_steps=5``);  SB3 PPO with 2 envs (``n_steps=128``, batch 64, 4 epochs);
+  - the compute ceiling of each: the network's forward + backward (+ optimizer step) alone, at the batch sizes
+    that algorithm uses, on the same 2 cores (two 1-thread processes for the asynchronous learners, one
+    2-thread process for SB3's, as each runs). For D-A3C the update batch is the mean episode length of its run.
 
-    .venv/bin/python benchmarks/learner_speed.py [--steps 4000]
+Frames per second are counted from each run's first env step to its end, so process and env start-up is
+left out for every algorithm alike. Targets (issue 4): DA3C >= 1.5x SB3 A2C's frames per second, and
+>= 70% of its compute ceiling.
+
+    .venv/bin/python benchmarks/learner_speed.py [--steps 6000] [--out benchmarks/results/learner_speed.md]
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing as mp
+import platform
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
 from stable_baselines3 import A2C, PPO
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 
 from hwround.envs import ENV_IDS
 from sb3_dA3C import A3C, DA3C, InsertionExtractor
 
 ENV_ID = ENV_IDS["train"]
-KWARGS = {"policy_kwargs": {"features_extractor_class": InsertionExtractor}, "seed": 0, "device": "cpu"}
+POLICY_KWARGS = {"features_extractor_class": InsertionExtractor}
+COMMON = {"policy_kwargs": POLICY_KWARGS, "seed": 0, "device": "cpu"}
 
 
-def fps(model, steps: int) -> float:
-    start = time.perf_counter()
-    model.learn(steps)
-    return model.num_timesteps / (time.perf_counter() - start)
+class Clock(BaseCallback):
+    """Times a run from its first env step to its end, and keeps the episode lengths it saw."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.first: float | None = None
+        self.first_steps = 0
+        self.lengths: list[int] = []
+
+    def _on_step(self) -> bool:
+        if self.first is None:
+            self.first, self.first_steps = time.perf_counter(), self.model.num_timesteps
+        for info in self.locals.get("infos", []):
+            if "episode" in info:
+                self.lengths.append(int(info["episode"]["l"]))
+        return True
+
+    def fps(self) -> float:
+        return (self.model.num_timesteps - self.first_steps) / (time.perf_counter() - self.first)
 
 
-def ceiling(batch: int, repeats: int = 30) -> float:
-    """Frames per second of forward + backward + Adam on ``batch`` observations, 2 torch threads."""
-    torch.set_num_threads(2)
-    model = A2C("MultiInputPolicy", make_vec_env(ENV_ID, n_envs=1), **KWARGS)
-    policy = model.policy
-    obs = model.observation_space.sample()
-    batch_obs = {k: np.stack([v] * batch) for k, v in obs.items()}
-    tensor, _ = policy.obs_to_tensor(batch_obs)
-    actions = torch.zeros(batch, dtype=torch.long)
-    start = time.perf_counter()
-    for _ in range(repeats):
-        values, log_prob, entropy = policy.evaluate_actions(tensor, actions)
-        loss = -(log_prob.mean()) + values.pow(2).mean() - entropy.mean()
-        policy.optimizer.zero_grad()
-        loss.backward()
-        policy.optimizer.step()
-    return batch * repeats / (time.perf_counter() - start)
+def measure(model, steps: int) -> tuple[float, list[int]]:
+    clock = Clock()
+    # No logging: SB3's log_interval counts iterations, ours updates; a huge interval silences both.
+    model.learn(steps, callback=clock, log_interval=10**9)
+    return clock.fps(), clock.lengths
+
+
+def _policy():
+    env = make_vec_env(ENV_ID, n_envs=1)
+    model = A2C("MultiInputPolicy", env, **COMMON)
+    obs = env.reset()
+    return model.policy, {k: v[0] for k, v in obs.items()}
+
+
+def _batch(obs: dict, n: int) -> dict:
+    return {k: np.repeat(v[None], n, axis=0) for k, v in obs.items()}
+
+
+def _compute(plan: list[tuple[str, int, int]], seconds: float) -> float:
+    """Frames per second of a plan of (kind, batch, frames it serves): 'act' = forward, 'train' = fwd + bwd + Adam."""
+    policy, obs = _policy()
+    policy.set_training_mode(False)
+    tensors = {batch: policy.obs_to_tensor(_batch(obs, batch))[0] for _, batch, _ in plan}
+    optimizer = torch.optim.Adam(policy.parameters(), lr=1e-4)
+    frames, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for kind, batch, served in plan:
+            if kind == "act":
+                with torch.no_grad():
+                    policy.get_distribution(tensors[batch]).get_actions()
+            else:
+                values, log_prob, entropy = policy.evaluate_actions(
+                    tensors[batch], torch.zeros(batch, dtype=torch.long)
+                )
+                loss = -log_prob.mean() + 0.5 * values.pow(2).mean() - 0.01 * entropy.mean()
+                optimizer.zero_grad()
+                loss.backward()
+                optimizer.step()
+            frames += served
+    return frames / (time.perf_counter() - start)
+
+
+def _compute_in_process(args) -> float:
+    plan, seconds, threads = args
+    torch.set_num_threads(threads)
+    return _compute(plan, seconds)
+
+
+def ceiling(plan: list[tuple[str, int, int]], processes: int, threads: int, seconds: float) -> float:
+    """The plan's frames per second on ``processes`` concurrent processes of ``threads`` threads each, summed."""
+    with mp.get_context("forkserver").Pool(processes) as pool:
+        return float(sum(pool.map(_compute_in_process, [(plan, seconds, threads)] * processes)))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steps", type=int, default=4000, help="env steps per learner")
+    parser.add_argument("--steps", type=int, default=6000, help="env steps of each run (all workers together)")
+    parser.add_argument("--ceiling-seconds", type=float, default=8.0, help="seconds of each ceiling measurement")
+    parser.add_argument("--out", type=Path, default=None, help="also write the table (markdown) here")
     args = parser.parse_args()
-    torch.set_num_threads(1)
-    rows = {
-        "DA3C (2 learners)": fps(DA3C("MultiInputPolicy", ENV_ID, n_workers=2, **KWARGS), args.steps),
-        "A3C (2 learners, n_steps 5)": fps(
-            A3C("MultiInputPolicy", ENV_ID, n_workers=2, n_steps=5, **KWARGS), args.steps
-        ),
-        "SB3 A2C (2 envs, n_steps 5)": fps(
-            A2C("MultiInputPolicy", make_vec_env(ENV_ID, n_envs=2), n_steps=5, **KWARGS), args.steps
-        ),
-        "SB3 PPO (2 envs, n_steps 128)": fps(
-            PPO("MultiInputPolicy", make_vec_env(ENV_ID, n_envs=2), n_steps=128, batch_size=64, n_epochs=4, **KWARGS),
-            args.steps,
-        ),
-    }
-    for name, value in rows.items():
-        print(f"{name:32s} {value:8.1f} frames/s")
-    print(f"DA3C / A2C: {rows['DA3C (2 learners)'] / rows['SB3 A2C (2 envs, n_steps 5)']:.2f}x  (target >= 1.5x)")
-    for batch in (10, 100):
-        print(f"compute ceiling, batch {batch:3d}: {ceiling(batch):8.1f} frames/s")
+    cores = mp.cpu_count()
+
+    rows: list[tuple[str, float, float]] = []
+    torch.set_num_threads(1)  # the main process of the asynchronous algorithms only relays reports
+    fps, lengths = measure(DA3C("MultiInputPolicy", ENV_ID, n_workers=2, **COMMON), args.steps)
+    episode = max(1, int(round(np.mean(lengths)))) if lengths else 200
+    rows.append(
+        (
+            "DA3C (2 learners)",
+            fps,
+            ceiling([("act", 1, 1)] * episode + [("train", episode, 0)], 2, 1, args.ceiling_seconds),
+        )
+    )
+    fps, _ = measure(A3C("MultiInputPolicy", ENV_ID, n_workers=2, n_steps=5, **COMMON), args.steps)
+    rows.append(
+        (
+            "A3C (2 learners, n_steps 5)",
+            fps,
+            ceiling([("act", 1, 1)] * 5 + [("train", 5, 0)], 2, 1, args.ceiling_seconds),
+        )
+    )
+    torch.set_num_threads(cores)  # SB3's algorithms run in one process: give it every core
+    a2c = A2C("MultiInputPolicy", make_vec_env(ENV_ID, n_envs=2), n_steps=5, **COMMON)
+    fps, _ = measure(a2c, args.steps)
+    rows.append(
+        (
+            "SB3 A2C (2 envs, n_steps 5)",
+            fps,
+            ceiling([("act", 2, 2)] * 5 + [("train", 10, 0)], 1, cores, args.ceiling_seconds),
+        )
+    )
+    ppo = PPO("MultiInputPolicy", make_vec_env(ENV_ID, n_envs=2), n_steps=128, batch_size=64, n_epochs=4, **COMMON)
+    fps, _ = measure(ppo, args.steps)
+    rows.append(
+        (
+            "SB3 PPO (2 envs, n_steps 128, 4 epochs)",
+            fps,
+            ceiling([("act", 2, 2)] * 128 + [("train", 64, 0)] * 16, 1, cores, args.ceiling_seconds),
+        )
+    )
+
+    fps_of = {name: fps for name, fps, _ in rows}
+    da3c, a2c_fps = fps_of["DA3C (2 learners)"], fps_of["SB3 A2C (2 envs, n_steps 5)"]
+    lines = [
+        f"# Learner speed on {ENV_ID} (high traffic), {cores} cores, torch {torch.__version__}, "
+        f"Python {platform.python_version()}",
+        "",
+        f"Command: `.venv/bin/python benchmarks/learner_speed.py --steps {args.steps}`; D-A3C's mean episode: "
+        f"{episode} decisions.",
+        "",
+        "| learner | frames/s | compute ceiling (frames/s) | share of ceiling |",
+        "|---|---:|---:|---:|",
+        *(f"| {name} | {fps:.1f} | {ceil:.1f} | {fps / ceil:.0%} |" for name, fps, ceil in rows),
+        "",
+        f"DA3C / SB3 A2C: **{da3c / a2c_fps:.2f}x** (target >= 1.5x); DA3C / its ceiling: "
+        f"**{da3c / rows[0][2]:.0%}** (target >= 70%).",
+    ]
+    text = "\n".join(lines)
+    print(text)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text + "\n")
 
 
 if __name__ == "__main__":

@@ -327,3 +327,37 @@ def test_each_active_sees_its_own_path():
         assert path_layer[c, c] == 255  # every active stands on its own path
     a, b = (env._frame(x)[1] for x in env.actives[:2])
     assert not np.array_equal(a, b)
+
+
+def test_continuous_traffic_between_episodes():
+    env = RoundaboutInsertionEnv()
+    env.reset(seed=3)
+    warm = env.sim.time
+    assert warm == pytest.approx(env.task.warmup)
+    for _ in range(10):
+        env.step(int(OutputState.NOT_PERMITTED))
+    running = env.sim.time
+    env.reset()  # no seed: the next active enters the running traffic, no new warmup
+    assert env.sim.time == pytest.approx(running)
+    assert len(env.actives) == 1 and env.sim.n_passive > 0
+    env.reset(seed=3)  # a seed always starts anew
+    assert env.sim.time == pytest.approx(warm)
+    env.reset(options={"keep_traffic": False})
+    assert env.sim.time == pytest.approx(warm)
+
+    fresh = RoundaboutInsertionEnv(config={"task": {"continuous_traffic": False}})
+    fresh.reset(seed=3)
+    fresh.step(int(OutputState.NOT_PERMITTED))
+    fresh.reset()
+    assert fresh.sim.time == pytest.approx(fresh.task.warmup)
+
+
+def test_cached_static_layers_equal_a_fresh_rasterization():
+    env = RoundaboutInsertionEnv()
+    env.reset(seed=0, options={"entry": 1, "exit": 2})
+    first = env.actives[0].static
+    env.reset(options={"entry": 1, "exit": 2})
+    active = env.actives[0]
+    assert active.static is first  # rasterized once per route
+    drawn = env.raster.draw_episode(active.path, env.roundabout.stop_lines[1], env.task.observation)
+    np.testing.assert_array_equal(first, drawn)

@@ -425,6 +425,11 @@ class TaskConfig:
         (0.0, 1.0), doc="range of the active's aggressiveness (paper: U[0, 1])", ge=-5.0, le=5.0
     )
     warmup: float = param(20.0, doc="traffic simulated before the active appears", ge=0.0, le=3600.0, unit="s")
+    continuous_traffic: bool = param(
+        True,
+        doc="reset() without a seed lets the next active enter the running traffic (as MultiActiveVecEnv's "
+        "actives do) instead of simulating a new warmup; reset(seed=...) always starts anew",
+    )
     length: float = param(4.5, doc="the active's length", gt=1.0, le=20.0, unit="m")
     width: float = param(1.8, doc="the active's width", gt=0.5, le=5.0, unit="m")
     observation: ObservationConfig = param(ObservationConfig(), doc="the semantic view")

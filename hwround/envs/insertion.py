@@ -72,8 +72,9 @@ class RoundaboutInsertionEnv(AbstractEnv):
     Config (``config={"task": {...}}``, a :class:`~hwround.config.schema.TaskConfig` or its mapping): scenario,
     level, actives, frequencies, time limit, start ranges, observation, action, reward and noise settings.
     ``reset(options=...)`` accepts ``aggressiveness``, ``target_speed``, ``entry`` and ``exit`` to fix this
-    episode's values, and ``keep_traffic=True`` to keep the running traffic (the evaluation protocol's
-    continuous traffic) instead of starting anew.
+    episode's values, and ``keep_traffic`` to keep the running traffic (True; the evaluation protocol's
+    continuous traffic) or start anew with a warmup (False). Without it, ``reset()`` keeps the traffic when
+    ``task.continuous_traffic`` is set and no seed is given.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
@@ -134,7 +135,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
             self.define_spaces()
         self.time = self.steps = 0
         self.done = False
-        keep = options.pop("keep_traffic", False) and self.sim is not None
+        keep = options.pop("keep_traffic", seed is None and self.task.continuous_traffic)
+        keep = keep and self.sim is not None and self._scenario_key == self._traffic_key()
         if not keep:
             self._make_road(seed)
         else:
@@ -145,9 +147,13 @@ class RoundaboutInsertionEnv(AbstractEnv):
         self._make_vehicles(options)
         return self._observe(self.actives[0]), self._info(self.actives[0], {})
 
+    def _traffic_key(self) -> tuple:
+        task = self.task
+        return task.scenario, task.scenario_seed, task.level, task.drivers, task.simulation, task.actives
+
     def _make_road(self, seed: int | None) -> None:
         task = self.task
-        key = (task.scenario, task.scenario_seed, task.level, task.drivers, task.simulation, task.actives)
+        key = self._traffic_key()
         if self._scenario_key != key:
             self.roundabout = make_scenario(task.scenario, task.scenario_seed)
             self.road = Road(network=self.roundabout.road_network(), np_random=self.np_random)
@@ -157,6 +163,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             self.raster = WorldRaster(self.roundabout, task.observation.raster_resolution)
             self.view = EgoView(self.raster, task.observation)
             self._scenario_key = key
+            self._static_cache: dict[tuple, np.ndarray] = {}
             self._renderer = None
         traffic_seed = int(self.np_random.integers(2**31)) if seed is None else seed
         self.sim.reset(traffic_seed)
@@ -221,7 +228,15 @@ class RoundaboutInsertionEnv(AbstractEnv):
             path, _ = perturb_polyline(path, stop_index, rng, task.path_noise.control_sigma)
             sim.set_path(vid, path)
         active.path = path
-        active.static = self.raster.draw_episode(path, self.roundabout.stop_lines[entry], task.observation)
+        if task.path_noise.enabled:
+            active.static = self.raster.draw_episode(path, self.roundabout.stop_lines[entry], task.observation)
+        else:  # the same layers for every episode on this route: rasterize them once
+            key = (route.index, task.observation)
+            if key not in self._static_cache:
+                self._static_cache[key] = self.raster.draw_episode(
+                    path, self.roundabout.stop_lines[entry], task.observation
+                )
+            active.static = self._static_cache[key]
         frame = self._frame(active)
         for _ in range(task.observation.frames):
             active.frames.append(frame)

@@ -14,6 +14,7 @@ processes (shared memory) and in Ray actors (a parameter server).
 
 from __future__ import annotations
 
+import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -22,9 +23,8 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 import torch
-from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns
 
@@ -83,13 +83,63 @@ class Exchange(Protocol):
         """Send a report to the main process."""
 
 
-def as_vec_env(env: gym.Env | VecEnv) -> VecEnv:
-    """A learner's env as slots: a VecEnv as it is, a gymnasium env as one Monitor-ed slot (episode stats)."""
-    if isinstance(env, VecEnv):
-        return env
-    if not isinstance(env, Monitor):
-        env = Monitor(env)
-    return DummyVecEnv([lambda: env])
+class SingleEnvSlots:
+    """A gymnasium env as one slot, VecEnv-style: auto-reset, ``terminal_observation``, ``TimeLimit.truncated``
+    and Monitor's ``episode`` statistics in the info of an episode's last step.
+
+    SB3's ``DummyVecEnv`` + ``Monitor`` do the same, but copy every observation and deep-copy every info: on the
+    insertion env that is a third of an env step, and a learner steps one env at a time.
+    """
+
+    num_envs = 1
+
+    def __init__(self, env: gym.Env) -> None:
+        self.env = env
+        self._seed: int | None = None
+        self._return, self._length, self._start = 0.0, 0, time.time()
+
+    def seed(self, seed: int | None) -> None:
+        self._seed = seed
+
+    def reset(self) -> Any:
+        obs, _ = self.env.reset(seed=self._seed)
+        self._seed = None
+        self._return, self._length = 0.0, 0
+        return _batch_of_one(obs)
+
+    def step(self, actions: np.ndarray) -> tuple[Any, np.ndarray, np.ndarray, list[dict]]:
+        obs, reward, terminated, truncated, info = self.env.step(actions[0])
+        self._return += float(reward)
+        self._length += 1
+        done = terminated or truncated
+        if done:
+            info = dict(info)
+            info["terminal_observation"] = obs
+            info["TimeLimit.truncated"] = truncated and not terminated
+            info.setdefault("episode", {"r": self._return, "l": self._length, "t": time.time() - self._start})
+            obs = self.reset()
+        else:
+            obs = _batch_of_one(obs)
+        return obs, np.array([reward], dtype=np.float32), np.array([done]), [info]
+
+
+def as_slots(env: gym.Env | VecEnv) -> VecEnv | SingleEnvSlots:
+    """A learner's env as slots: a VecEnv (several actives) as it is, a gymnasium env as one slot."""
+    return env if isinstance(env, VecEnv) else SingleEnvSlots(env)
+
+
+def _batch_of_one(obs: Any) -> Any:
+    # Views with a leading axis of 1, no copy.
+    if isinstance(obs, dict):
+        return {key: np.asarray(value)[None] for key, value in obs.items()}
+    return np.asarray(obs)[None]
+
+
+def _to_tensor(obs: Any) -> Any:
+    """One observation (no batch axis) as a batch of one tensor, without SB3's per-call space checks."""
+    if isinstance(obs, dict):
+        return {key: torch.as_tensor(np.asarray(value)[None]) for key, value in obs.items()}
+    return torch.as_tensor(np.asarray(obs)[None])
 
 
 def _slot_obs(obs: Any, k: int) -> Any:
@@ -117,9 +167,8 @@ class Slot:
     def act(self, obs: Any) -> np.ndarray:
         """The frozen copy's (sampled) action for one observation, as the policy outputs it (not clipped)."""
         with torch.no_grad():
-            tensor, _ = self.policy.obs_to_tensor(obs)
-            action, _, _ = self.policy(tensor)
-        return action.cpu().numpy()[0]
+            action = self.policy.get_distribution(_to_tensor(obs)).get_actions()
+        return action.numpy()[0]
 
     def record(self, obs: Any, action: np.ndarray, reward: float) -> None:
         self.observations.append(obs)
@@ -168,7 +217,10 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
     """The learner's loop until ``exchange.stopped()``; every exception is reported with its traceback."""
     try:
         torch.set_num_threads(1)
-        env = as_vec_env(spec.env_factory())
+        # The actions are the policy's own samples: checking the distribution's arguments at every step
+        # costs more than the network's fully connected layers.
+        torch.distributions.Distribution.set_default_validate_args(False)
+        env = as_slots(spec.env_factory())
         if spec.seed is not None:
             env.seed(spec.seed + 1000 * worker)
         obs = env.reset()
