@@ -16,6 +16,7 @@ import pygame
 
 from hwround.config.schema import ObservationConfig
 from hwround.scenarios.roundabout import Roundabout, StopLine
+from hwround.traffic.kernels import fill_boxes, sample_static_layers
 
 LAYERS = ("navigable", "path", "obstacles", "stop_line")
 #: Channels of the world raster (the static layers), in the order they are sampled.
@@ -113,20 +114,26 @@ class EgoView:
         ``boxes``: (m, 5) vehicles as centre x, centre y, heading angle, length, width (world frame);
         ``static``: the active's packed static layers from :meth:`WorldRaster.draw_episode` (default: the last drawn).
         """
-        hx, hy = heading
-        # World y points down the screen: the vehicle's right is (-hy, hx) in world coordinates.
-        wx = position[0] + self.forward * hx - self.right * hy
-        wy = position[1] + self.forward * hy + self.right * hx
         r = self.raster
+        out = np.empty((4, self.config.size, self.config.size), dtype=np.uint8)
         # The raster's margin exceeds half the view's diagonal, so views of vehicles on the map stay inside;
         # clipping only guards the edges.
-        ix = np.clip(((wx - r.origin[0]) * (1.0 / r.resolution)).astype(np.int64), 0, r.shape[0] - 1)
-        iy = np.clip(((wy - r.origin[1]) * (1.0 / r.resolution)).astype(np.int64), 0, r.shape[1] - 1)
-        bits = (r.flat if static is None else static)[ix * r.shape[1] + iy]
-        out = np.empty((4, self.config.size, self.config.size), dtype=np.uint8)
-        np.multiply(bits & 1, ON, out=out[0], casting="unsafe")
-        np.multiply((bits >> 1) & 1, ON, out=out[1], casting="unsafe")
-        np.multiply((bits >> 2) & 1, ON, out=out[3], casting="unsafe")
+        sample_static_layers(
+            out,
+            r.flat if static is None else static,
+            self.forward,
+            self.right,
+            float(position[0]),
+            float(position[1]),
+            float(heading[0]),
+            float(heading[1]),
+            float(r.origin[0]),
+            float(r.origin[1]),
+            1.0 / r.resolution,
+            r.shape[0],
+            r.shape[1],
+            ON,
+        )
         out[2] = self.obstacles(position, heading, boxes)
         return out
 
@@ -143,23 +150,23 @@ class EgoView:
         reach = 0.5 * np.hypot(boxes[:, 3], boxes[:, 4])
         half_view = self.config.extent / 2
         visible = (np.abs(fwd) < half_view + reach) & (np.abs(right) < half_view + reach)
-        ego_angle = np.arctan2(hy, hx)
-        for k in np.flatnonzero(visible):
-            rel = boxes[k, 2] - ego_angle  # the vehicle's heading in the ego frame (0 = same as the active)
-            c, s = np.cos(rel), np.sin(rel)
-            row_c, col_c = self.centre - fwd[k] / self.pixel, self.centre + right[k] / self.pixel
-            rad = reach[k] / self.pixel + 1
-            r0, r1 = max(int(row_c - rad), 0), min(int(row_c + rad) + 2, n)
-            c0, c1 = max(int(col_c - rad), 0), min(int(col_c + rad) + 2, n)
-            if r0 >= r1 or c0 >= c1:
-                continue
-            pf = self.forward[r0:r1, c0:c1] - fwd[k]
-            pr = self.right[r0:r1, c0:c1] - right[k]
-            # Into the vehicle's frame: along its heading (forward/right components rotate by rel).
-            along = pf * c + pr * s
-            across = -pf * s + pr * c
-            hit = (np.abs(along) <= boxes[k, 3] / 2) & (np.abs(across) <= boxes[k, 4] / 2)
-            layer[r0:r1, c0:c1][hit] = ON
+        ks = np.flatnonzero(visible)
+        rel = boxes[ks, 2] - np.arctan2(hy, hx)  # the vehicles' headings in the ego frame (0 = the active's)
+        fill_boxes(
+            layer,
+            self.forward,
+            self.right,
+            self.centre,
+            self.pixel,
+            fwd[ks],
+            right[ks],
+            np.cos(rel),
+            np.sin(rel),
+            boxes[ks, 3] / 2,
+            boxes[ks, 4] / 2,
+            reach[ks],
+            ON,
+        )
         return layer
 
 

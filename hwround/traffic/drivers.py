@@ -23,7 +23,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hwround.config.schema import DriverConfig
-from hwround.traffic.idm import curve_speed, idm_acceleration
+from hwround.traffic.idm import idm_acceleration
+from hwround.traffic.kernels import car_following_targets
 
 if TYPE_CHECKING:
     from hwround.traffic.simulator import TrafficSimulator
@@ -55,22 +56,30 @@ class RuleBasedDriver:
             self._gap_acceptance(sim, heads)
             self._courtesy(sim, heads)
 
-        desired = np.minimum(
-            sim.target_speed[:n], curve_speed(t.kappa_at(route, sim.s[:n]), sim.lateral_acceleration[:n])
+        desired, gap, lead_speed = car_following_targets(
+            route,
+            sim.s[:n],
+            front,
+            sim.target_speed[:n],
+            sim.lateral_acceleration[:n],
+            sim.committed[:n],
+            sim.creep_distance[:n],
+            s0,
+            sim.yield_leg[:n],
+            view.leader_gap,
+            view.leader_speed,
+            t.kappa_ahead,
+            t.length,
+            t.inv_ds,
+            t.count,
+            t.offset,
+            t.stop_s,
+            t.span_start,
+            YIELD_SETBACK,
         )
-        # Virtual stopped obstacles, placed s0 beyond where the front should stop (IDM keeps s0 to a leader).
-        waiting = ~sim.committed[:n]
-        stop_gap = np.where(waiting, t.stop_s[route] + sim.creep_distance[:n] - front + s0, np.inf)
-        yielding = sim.yield_leg[:n] >= 0
-        if yielding.any():
-            zone = t.span_start[route, np.maximum(sim.yield_leg[:n], 0)]
-            stop_gap = np.minimum(stop_gap, np.where(yielding, zone - YIELD_SETBACK - front + s0, np.inf))
-        use_obstacle = stop_gap < view.leader_gap
-        gap = np.where(use_obstacle, stop_gap, view.leader_gap)
-        lead_speed = np.where(use_obstacle, 0.0, view.leader_speed)
         return idm_acceleration(
             v,
-            np.maximum(desired, 0.1),
+            desired,
             gap,
             v - lead_speed,
             sim.max_acceleration[:n],

@@ -13,6 +13,7 @@ from functools import cached_property
 import numpy as np
 
 from hwround.scenarios.roundabout import Roundabout
+from hwround.traffic.kernels import route_pose
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,16 +67,8 @@ class RouteTable:
 
     def pose(self, route: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions (n, 2) and heading unit vectors (n, 2) of vehicles at arc length ``s`` on ``route``."""
-        x = np.maximum(np.minimum(s, self.length[route]), 0.0) * self.inv_ds[route]
-        k = np.minimum(x.astype(np.int64), self.count[route] - 2)
-        frac = (x - k)[:, None]
-        i = self.offset[route] + k
-        xy = self.xy[i]
-        xy += (self.xy[i + 1] - xy) * frac
         # Samples <= 0.5 m apart on radii >= 5 m: the interpolated heading vector's norm is within 1e-3 of 1.
-        cs = self.cos_sin[i]
-        cs += (self.cos_sin[i + 1] - cs) * frac
-        return xy, cs
+        return route_pose(self.xy, self.cos_sin, self.length, self.inv_ds, self.count, self.offset, route, s)
 
     def kappa_at(self, route: np.ndarray, s: np.ndarray) -> np.ndarray:
         x = np.maximum(np.minimum(s, self.length[route]), 0.0) * self.inv_ds[route]

@@ -26,6 +26,7 @@ from hwround.config.schema import DriverConfig, SimulationConfig, TrafficLevelCo
 from hwround.scenarios.roundabout import Roundabout
 from hwround.traffic.collisions import colliding_pairs
 from hwround.traffic.idm import ballistic_step
+from hwround.traffic.kernels import leader_gaps
 from hwround.traffic.routes import RouteTable, build_route_table
 from hwround.traffic.style import STYLE_FIELDS, Styles, interpolate, sample_styles
 
@@ -459,32 +460,18 @@ class TrafficSimulator:
         if n == 0:
             empty = np.empty(0)
             return np.empty(0, dtype=np.int64), empty, empty
-        t, cfg = self.table, self.config
-        runs = t.runs[route[:, None], route[None, :]]  # (n, n, 3, K): A = row, B = column
-        ra, rb, rl = runs[:, :, 0], runs[:, :, 1], runs[:, :, 2]
-        u = s[None, :, None] - rb  # B's position along the shared run
-        pre = np.where(self.committed[:n], cfg.merge_lookahead, 0.0)[None, :, None]
-        post = (length / 2 + cfg.diverge_clearance)[None, :, None]
-        proj = ra + u
-        # B before the join counts only while A too is within the look-ahead of that join.
-        joined_or_near = (u >= 0.0) | (s[:, None, None] >= ra - cfg.merge_lookahead)
-        ok = (u >= -pre) & (u <= rl + post) & (proj > s[:, None, None]) & joined_or_near
-        gap = np.where(ok, proj - s[:, None, None] - (length[:, None, None] + length[None, :, None]) / 2, np.inf).min(
-            axis=2
+        cfg = self.config
+        return leader_gaps(
+            self.table.runs,
+            route,
+            s,
+            length,
+            self.committed[:n],
+            self.v[:n],
+            cfg.merge_lookahead,
+            cfg.diverge_clearance,
+            cfg.leader_horizon,
         )
-        np.fill_diagonal(gap, np.inf)
-        gap[gap > cfg.leader_horizon] = np.inf
-        # Projections through different runs can make two vehicles each other's leader: keep the closer.
-        mutual = np.isfinite(gap) & np.isfinite(gap.T)
-        if mutual.any():
-            drop = mutual & ((gap > gap.T) | ((gap == gap.T) & np.tri(n, k=-1, dtype=bool)))
-            gap[drop] = np.inf
-        leader = gap.argmin(axis=1)
-        lgap = gap[np.arange(n), leader]
-        none = ~np.isfinite(lgap)
-        leader[none] = -1
-        lspeed = np.where(none, self.v[:n], self.v[:n][leader])
-        return leader, lgap, lspeed
 
     def _collisions(self) -> np.ndarray:
         n = self.n
