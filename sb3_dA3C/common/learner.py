@@ -23,7 +23,7 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 import torch
-from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns
@@ -135,11 +135,13 @@ def _batch_of_one(obs: Any) -> Any:
     return np.asarray(obs)[None]
 
 
-def _to_tensor(obs: Any) -> Any:
-    """One observation (no batch axis) as a batch of one tensor, without SB3's per-call space checks."""
+def _to_tensor(obs: Any, batched: bool = False) -> Any:
+    """An observation (or a batch) as tensors sharing its memory: SB3's ``obs_to_tensor`` deep-copies it and
+    checks its space at every call, which costs a learner more than its fully connected layers."""
     if isinstance(obs, dict):
-        return {key: torch.as_tensor(np.asarray(value)[None]) for key, value in obs.items()}
-    return torch.as_tensor(np.asarray(obs)[None])
+        return {key: _to_tensor(value, batched) for key, value in obs.items()}
+    array = np.asarray(obs)
+    return torch.as_tensor(array if batched else array[None])
 
 
 def _slot_obs(obs: Any, k: int) -> Any:
@@ -160,14 +162,23 @@ class Slot:
     def __init__(self, policy: BasePolicy) -> None:
         self.policy = policy
         self.policy.set_training_mode(False)
+        # The fast path below reads an ActorCriticPolicy's parts; other policies sample through SB3's API.
+        self.discrete = isinstance(policy.action_space, gym.spaces.Discrete) and isinstance(policy, ActorCriticPolicy)
         self.observations: list[Any] = []
         self.actions: list[np.ndarray] = []
         self.rewards: list[float] = []
 
     def act(self, obs: Any) -> np.ndarray:
         """The frozen copy's (sampled) action for one observation, as the policy outputs it (not clipped)."""
+        policy = self.policy
         with torch.no_grad():
-            action = self.policy.get_distribution(_to_tensor(obs)).get_actions()
+            tensor = _to_tensor(obs)
+            if self.discrete:
+                # What CategoricalDistribution samples, without building the distribution object each step.
+                features = policy.extract_features(tensor, policy.pi_features_extractor)
+                logits = policy.action_net(policy.mlp_extractor.forward_actor(features))
+                return torch.multinomial(torch.softmax(logits, dim=-1), 1).numpy()[0, 0]
+            action = policy.get_distribution(tensor).get_actions()
         return action.numpy()[0]
 
     def record(self, obs: Any, action: np.ndarray, reward: float) -> None:
@@ -186,11 +197,11 @@ class Slot:
         bootstrap = 0.0
         if bootstrap_obs is not None:
             with torch.no_grad():
-                tensor, _ = policy.obs_to_tensor(bootstrap_obs)
+                tensor = _to_tensor(bootstrap_obs)
                 bootstrap = float(policy.predict_values(tensor)[0, 0])
         returns = discounted_returns(np.array(self.rewards), spec.gamma, bootstrap)
         returns = torch.as_tensor(returns, dtype=torch.float32)
-        batch, _ = policy.obs_to_tensor(_stack(self.observations))
+        batch = _to_tensor(_stack(self.observations), batched=True)
         values, log_prob, entropy = policy.evaluate_actions(batch, torch.as_tensor(np.array(self.actions)))
         if entropy is None:  # distributions without a closed-form entropy
             entropy = -log_prob
