@@ -3,7 +3,7 @@
 2 learners, ``learning_rate=1e-3``, a deterministic 10-episode evaluation after every ``--chunk`` steps, up to
 ``--budget`` steps; for each seed, the local backend for DA3C and A3C, and the Ray backend for DA3C.
 
-    .venv/bin/python benchmarks/cartpole_budget.py [--seeds 0 1 2] [--out benchmarks/results/cartpole_budget.md]
+    .venv/bin/python benchmarks/cartpole_budget.py [--seeds 0 1 2 3 4 5] [--out benchmarks/results/cartpole_budget.md]
 """
 
 from __future__ import annotations
@@ -36,9 +36,9 @@ def steps_to_target(algo, seed: int, backend: str, chunk: int, budget: int) -> t
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--chunk", type=int, default=10_000, help="steps between evaluations")
-    parser.add_argument("--budget", type=int, default=80_000, help="most steps per run")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4, 5])
+    parser.add_argument("--chunk", type=int, default=5_000, help="steps between evaluations")
+    parser.add_argument("--budget", type=int, default=100_000, help="most steps per run")
     parser.add_argument("--out", type=Path, default=None, help="also write the table (markdown) here")
     args = parser.parse_args()
     lines = [

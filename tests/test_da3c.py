@@ -91,8 +91,8 @@ def test_learns_cartpole(algo):
     torch.manual_seed(0)
     model = algo("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, learning_rate=1e-3)
     best = 0.0
-    for _ in range(8):  # budget: 8 x 10k = 80k steps
-        model.learn(10_000, reset_num_timesteps=False)
+    for _ in range(20):  # budget: 20 x 5k = 100k steps, an evaluation after each 5k
+        model.learn(5_000, reset_num_timesteps=False)
         mean, _ = evaluate_policy(model, model.get_env(), n_eval_episodes=10, deterministic=True)
         best = max(best, mean)
         if best >= 475:

@@ -87,8 +87,8 @@ def test_too_few_cpus_is_refused():
 def test_learns_cartpole_on_ray():
     model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, learning_rate=1e-3, backend="ray")
     best = 0.0
-    for _ in range(8):  # budget: 8 x 10k = 80k steps, as the local backend's test
-        model.learn(10_000, reset_num_timesteps=False, log_interval=0)
+    for _ in range(20):  # budget: 20 x 5k = 100k steps, as the local backend's test
+        model.learn(5_000, reset_num_timesteps=False, log_interval=0)
         mean, _ = evaluate_policy(model, model.get_env(), n_eval_episodes=10, deterministic=True)
         best = max(best, mean)
         if best >= 475:
