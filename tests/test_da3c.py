@@ -109,6 +109,21 @@ def test_sb3_callbacks_and_progress_bar(tmp_path):
     model.learn(2000, callback=[evaluation, checkpoints], progress_bar=True)
     assert len(evaluation.evaluations_timesteps) >= 3
     assert sorted(p.name for p in tmp_path.glob("da3c_*_steps.zip")) == ["da3c_1000_steps.zip", "da3c_2000_steps.zip"]
+    for saved in tmp_path.glob("da3c_*_steps.zip"):  # written while the learners update: still consistent
+        DA3C.load(saved, env="CartPole-v1")
+
+
+def test_saving_while_learning_writes_consistent_files(tmp_path):
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    # Hogwild updates change the shared tensors at any time: a save must hold them still to be readable.
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0)
+    checkpoints = CheckpointCallback(save_freq=100, save_path=str(tmp_path), name_prefix="m")
+    model.learn(4000, callback=checkpoints, log_interval=0)
+    files = sorted(tmp_path.glob("m_*_steps.zip"))
+    assert len(files) >= 30
+    for saved in files:
+        DA3C.load(saved, env="CartPole-v1")
 
 
 def test_checkpoints_and_resume(tmp_path):

@@ -11,6 +11,7 @@ the cause.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib
 import time
@@ -189,7 +190,15 @@ class AsyncActorCritic(BaseAlgorithm):
         return ["policy", "policy.optimizer"], []
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "env_factory"]
+        return [*super()._excluded_save_params(), "env_factory", "_backend"]
+
+    def save(self, path, exclude=None, include=None) -> None:
+        """SB3's ``save``; during ``learn()`` (checkpoints, ``CheckpointCallback``) the learners' updates wait, so
+        the file holds one consistent state (Hogwild updates would otherwise change tensors while they are
+        written, and the archive's checksums would not match)."""
+        backend = getattr(self, "_backend", None)
+        with backend.paused() if backend is not None else contextlib.nullcontext():
+            super().save(path, exclude=exclude, include=include)
 
     # ------------------------------------------------------------------------------------------ learning
 
@@ -251,7 +260,7 @@ class AsyncActorCritic(BaseAlgorithm):
         )
         if isinstance(self.policy.optimizer, SharedAdam):
             self.policy.optimizer.share_state()  # after load() or set_parameters(): state comes back unshared
-        backend = self._make_backend()
+        backend = self._backend = self._make_backend()
         backend.start()
         callback.on_training_start(locals(), globals())
         start_steps, start_updates = self.num_timesteps, self.updates.copy()
@@ -282,6 +291,7 @@ class AsyncActorCritic(BaseAlgorithm):
             failed = False
         finally:
             try:
+                self._backend = None
                 updates, episodes = backend.stop(self.policy)
             except Exception:
                 if not failed:

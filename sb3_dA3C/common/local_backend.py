@@ -6,8 +6,10 @@ Each learner is a ``forkserver`` process with one torch thread. It reads the glo
 
 from __future__ import annotations
 
+import contextlib
 import queue
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -114,6 +116,12 @@ class LocalBackend:
 
     def refresh(self, policy: BasePolicy, with_optimizer: bool = False) -> None:
         """Nothing to do: the main process's policy is the shared global network."""
+
+    @contextlib.contextmanager
+    def paused(self) -> Iterator[None]:
+        """No update is applied inside this block (the optimizer's lock is held)."""
+        with self.exchange.lock:
+            yield
 
     def stop(self, policy: BasePolicy) -> tuple[np.ndarray, np.ndarray]:
         """Stop the learners (draining their queue so none blocks on it); the updates and episodes of each."""

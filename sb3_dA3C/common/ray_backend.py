@@ -9,9 +9,11 @@ over it; otherwise a local Ray instance is started.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import queue
 import time
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -202,6 +204,11 @@ class RayBackend:
             if isinstance(policy.optimizer, SharedAdam):
                 policy.optimizer.share_state()
         self._last_refresh = time.monotonic()
+
+    @contextlib.contextmanager
+    def paused(self) -> Iterator[None]:
+        """Nothing to hold: the main process's policy is its own copy, which only :meth:`refresh` changes."""
+        yield
 
     def stop(self, policy: BasePolicy) -> tuple[np.ndarray, np.ndarray]:
         """Stop the server (no update is applied after this), take its final state, end the actors."""
