@@ -234,7 +234,9 @@ def test_multi_active_env_each_active_learns():
     model = DA3C("CnnPolicy", factory, n_workers=1, seed=0)
     assert model.n_envs == 2
     counter = CountSteps()
-    model.learn(300, callback=counter, log_interval=0)
+    # 1200 slot-steps = 600 decisions of each active; an episode lasts at most 200 (the 40 s time limit), so
+    # each active has finished at least two episodes.
+    model.learn(1200, callback=counter, log_interval=0)
     assert model.updates.tolist() == model.worker_episodes.tolist()
-    assert model.updates.sum() >= 2
-    assert counter.steps == model.num_timesteps >= 300
+    assert model.updates.sum() >= 4
+    assert counter.steps == model.num_timesteps >= 1200

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import os
 
-import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3.common.evaluation import evaluate_policy
+from test_da3c import CountSteps, _dying_cartpole  # the learner actors import it from tests/ too
 
 from sb3_dA3C import A3C, DA3C
 
@@ -25,8 +25,6 @@ def local_ray():
 
 
 def test_counts_and_callbacks():
-    from test_da3c import CountSteps
-
     model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, backend="ray")
     counter = CountSteps()
     model.learn(2000, callback=counter, log_interval=0)
@@ -54,18 +52,6 @@ def test_final_parameters_come_back_and_save_load(tmp_path):
 
 def _raises():
     raise OSError("no such road")
-
-
-class _DiesAfter(gym.Wrapper):
-    def step(self, action):
-        self.steps = getattr(self, "steps", 0) + 1
-        if self.steps > 50:
-            os._exit(3)
-        return self.env.step(action)
-
-
-def _dying_cartpole():
-    return _DiesAfter(gym.make("CartPole-v1"))
 
 
 def test_failing_and_dead_learners_stop_learn():

@@ -27,6 +27,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import safe_mean
 from stable_baselines3.common.vec_env import VecEnv
 
+from sb3_dA3C.common.backend import Backend
 from sb3_dA3C.common.learner import LearnerSpec, WorkerReport
 from sb3_dA3C.common.local_backend import LocalBackend
 from sb3_dA3C.common.ray_backend import RayBackend, require_ray
@@ -218,7 +219,7 @@ class AsyncActorCritic(BaseAlgorithm):
             seed=self.seed,
         )
 
-    def _make_backend(self) -> LocalBackend | RayBackend:
+    def _make_backend(self) -> Backend:
         spec = self._learner_spec()
         if self.backend == "ray":
             return RayBackend(spec, self.policy, self.n_workers, POLL_SECONDS, **self.backend_kwargs)

@@ -18,6 +18,7 @@ import torch
 import torch.multiprocessing as mp
 from stable_baselines3.common.policies import BasePolicy
 
+from sb3_dA3C.common.backend import Backend
 from sb3_dA3C.common.learner import LearnerSpec, WorkerReport, run_learner
 
 #: Seconds a stopping learner gets to exit before it is terminated.
@@ -59,7 +60,7 @@ class SharedMemoryExchange:
         self.reports.put(report)
 
 
-class LocalBackend:
+class LocalBackend(Backend):
     """Start, watch and stop ``n_workers`` learner processes around the shared ``policy``.
 
     :param spec: what each learner builds.
@@ -69,8 +70,8 @@ class LocalBackend:
     """
 
     def __init__(self, spec: LearnerSpec, policy: BasePolicy, n_workers: int, poll_seconds: float) -> None:
-        self.spec, self.policy, self.n_workers, self.poll_seconds = spec, policy, n_workers, poll_seconds
-        self._last_check = time.monotonic()
+        super().__init__(poll_seconds)
+        self.spec, self.policy, self.n_workers = spec, policy, n_workers
 
     def start(self) -> None:
         ctx = mp.get_context("forkserver")
@@ -92,21 +93,10 @@ class LocalBackend:
         for process in self.processes:
             process.start()
 
-    def next_report(self, timeout: float) -> WorkerReport | None:
-        """The next report, None after ``timeout`` s; raises if a learner failed or died."""
-        if time.monotonic() - self._last_check > self.poll_seconds:
-            self._check_alive()
-        try:
-            report = self.exchange.reports.get(timeout=timeout)
-        except queue.Empty:
-            self._check_alive()
-            return None
-        if report.error is not None:
-            raise RuntimeError(f"learner {report.worker} failed:\n{report.error}")
-        return report
+    def _get(self, timeout: float) -> WorkerReport:
+        return self.exchange.reports.get(timeout=timeout)
 
     def _check_alive(self) -> None:
-        self._last_check = time.monotonic()
         for k, process in enumerate(self.processes):
             if not process.is_alive():
                 raise RuntimeError(f"learner {k} ({process.name}) died with exit code {process.exitcode}")

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import queue
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -20,6 +19,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.policies import BasePolicy
 
+from sb3_dA3C.common.backend import Backend
 from sb3_dA3C.common.learner import LearnerSpec, WorkerReport, run_learner
 from sb3_dA3C.common.shared_adam import SharedAdam
 
@@ -117,7 +117,7 @@ class RayLearner:
         run_learner(worker, spec, ParameterServerExchange(server, reports))
 
 
-class RayBackend:
+class RayBackend(Backend):
     """Start, watch and stop ``n_workers`` learner actors and the parameter server.
 
     :param spec: what each learner builds.
@@ -131,9 +131,10 @@ class RayBackend:
     def __init__(
         self, spec: LearnerSpec, policy: BasePolicy, n_workers: int, poll_seconds: float, cpus_per_learner: float = 1.0
     ) -> None:
-        self.spec, self.policy, self.n_workers, self.poll_seconds = spec, policy, n_workers, poll_seconds
+        super().__init__(poll_seconds)
+        self.spec, self.policy, self.n_workers = spec, policy, n_workers
         self.cpus_per_learner = cpus_per_learner
-        self._last_check = self._last_refresh = time.monotonic()
+        self._last_refresh = time.monotonic()
 
     def start(self) -> None:
         ray = require_ray()
@@ -159,24 +160,11 @@ class RayBackend:
             learner.run.remote(k, self.spec, self.server, self.reports): k for k, learner in enumerate(self.learners)
         }
 
-    def next_report(self, timeout: float) -> WorkerReport | None:
-        """The next report, None after ``timeout`` s; raises if a learner failed or its actor died."""
-        from ray.util.queue import Empty
-
-        if time.monotonic() - self._last_check > self.poll_seconds:
-            self._check_alive()
-        try:
-            report = self.reports.get(block=True, timeout=timeout)
-        except (Empty, queue.Empty):
-            self._check_alive()
-            return None
-        if report.error is not None:
-            raise RuntimeError(f"learner {report.worker} failed:\n{report.error}")
-        return report
+    def _get(self, timeout: float) -> WorkerReport:
+        return self.reports.get(block=True, timeout=timeout)  # ray's Empty is a queue.Empty
 
     def _check_alive(self) -> None:
         ray = require_ray()
-        self._last_check = time.monotonic()
         ready, _ = ray.wait(list(self.runs), num_returns=len(self.runs), timeout=0)
         for ref in ready:
             k = self.runs[ref]
