@@ -2,14 +2,9 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
 
-
-@lru_cache(maxsize=256)
-def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
-    return np.triu_indices(n, 1)
+from hwround.traffic.kernels import near_pairs
 
 
 def box_corners(xy: np.ndarray, cos_sin: np.ndarray, length: np.ndarray, width: np.ndarray) -> np.ndarray:
@@ -30,12 +25,9 @@ def colliding_pairs(
     if n < 2:
         return np.empty((0, 2), dtype=int)
     radius = 0.5 * np.hypot(length, width) + margin
-    i, j = _pairs(n)
-    d = xy[i] - xy[j]
-    near = (d[:, 0] ** 2 + d[:, 1] ** 2) < (radius[i] + radius[j]) ** 2
-    if not near.any():
+    i, j = near_pairs(np.ascontiguousarray(xy, dtype=float), radius)
+    if not len(i):
         return np.empty((0, 2), dtype=int)
-    i, j = i[near], j[near]
     corners = box_corners(xy, cos_sin, length + 2 * margin, width + 2 * margin)
     ci, cj = corners[i], corners[j]  # (p, 4, 2)
     # Candidate separating axes: both edge directions of both boxes.

@@ -7,6 +7,7 @@ simulations", Phys. Rev. E 62, eq. (1)-(2).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 def idm_acceleration(
@@ -41,14 +42,24 @@ def curve_speed(curvature: np.ndarray, lateral_acceleration: np.ndarray) -> np.n
     return np.sqrt(lateral_acceleration / np.maximum(np.abs(curvature), 1e-12))
 
 
+@njit(cache=True)
+def ballistic_rule(speed: float, acceleration: float, dt: float) -> tuple[float, float]:
+    """One vehicle's ``(new_speed, distance)`` after ``dt`` at constant acceleration (see :func:`ballistic_step`)."""
+    new_speed = speed + acceleration * dt
+    if new_speed < 0.0:
+        return 0.0, speed * speed / (-2.0 * min(acceleration, -1e-9))
+    return new_speed, (speed + new_speed) * 0.5 * dt
+
+
+@njit(cache=True)
 def ballistic_step(speed: np.ndarray, acceleration: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Advance speed and travelled distance by ``dt`` at constant acceleration, never reversing.
 
     Returns ``(new_speed, distance)``. A vehicle that would stop within the step stops where it stops:
     distance ``v^2 / (2|a|)``, so a stop-line target is never overshot.
     """
-    new_speed = speed + acceleration * dt
-    stopping = new_speed < 0.0
-    stop_distance = np.where(stopping, speed * speed / (-2.0 * np.minimum(acceleration, -1e-9)), 0.0)
-    distance = np.where(stopping, stop_distance, (speed + new_speed) * 0.5 * dt)
-    return np.maximum(new_speed, 0.0), distance
+    new_speed = np.empty(len(speed))
+    distance = np.empty(len(speed))
+    for q in range(len(speed)):
+        new_speed[q], distance[q] = ballistic_rule(speed[q], acceleration[q], dt)
+    return new_speed, distance

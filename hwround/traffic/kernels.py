@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from hwround.traffic.idm import ballistic_rule
+
 
 @njit(cache=True)
 def leader_gaps(
@@ -238,3 +240,63 @@ def car_following_targets(
         else:
             gap[q], speed[q] = leader_gap[q], leader_speed[q]
     return desired, gap, speed
+
+
+@njit(cache=True)
+def advance_vehicles(
+    s: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    committed: np.ndarray,
+    length: np.ndarray,
+    route: np.ndarray,
+    acceleration: np.ndarray,
+    dt: float,
+    stop_s: np.ndarray,
+    span_start: np.ndarray,
+    span_entering: np.ndarray,
+    commit_distance: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Move every vehicle one step (:func:`~hwround.traffic.idm.ballistic_rule`), in place; mark commitments.
+
+    Returns which fronts crossed their yield line during the step (n,) and which entered the conflict zone
+    of each leg while circulating (n, legs), for the traffic log. A vehicle commits once its front is
+    ``commit_distance`` past its yield line.
+    """
+    n = len(s)
+    legs = span_start.shape[1]
+    crossed = np.zeros(n, dtype=np.bool_)
+    entered = np.zeros((n, legs), dtype=np.bool_)
+    for q in range(n):
+        new_speed, distance = ballistic_rule(v[q], acceleration[q], dt)
+        half = length[q] / 2
+        before = s[q] + half
+        s[q] += distance
+        v[q] = new_speed
+        a[q] = acceleration[q]
+        after = s[q] + half
+        r = route[q]
+        crossed[q] = before < stop_s[r] and after >= stop_s[r]
+        if after > stop_s[r] + commit_distance:
+            committed[q] = True
+        for leg in range(legs):
+            zone = span_start[r, leg]
+            entered[q, leg] = before < zone and after >= zone and not span_entering[r, leg]
+    return crossed, entered
+
+
+@njit(cache=True)
+def near_pairs(xy: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs ``i < j`` (in ``np.triu_indices`` order) whose circles of ``radius`` around ``xy`` overlap."""
+    n = len(xy)
+    first = np.empty(n * (n - 1) // 2, dtype=np.int64)
+    second = np.empty(n * (n - 1) // 2, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx = xy[i, 0] - xy[j, 0]
+            dy = xy[i, 1] - xy[j, 1]
+            if dx**2 + dy**2 < (radius[i] + radius[j]) ** 2:
+                first[m], second[m] = i, j
+                m += 1
+    return first[:m], second[:m]

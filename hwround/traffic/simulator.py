@@ -25,8 +25,7 @@ import numpy as np
 from hwround.config.schema import DriverConfig, SimulationConfig, TrafficLevelConfig
 from hwround.scenarios.roundabout import Roundabout
 from hwround.traffic.collisions import colliding_pairs
-from hwround.traffic.idm import ballistic_step
-from hwround.traffic.kernels import leader_gaps
+from hwround.traffic.kernels import advance_vehicles, leader_gaps
 from hwround.traffic.routes import RouteTable, build_route_table
 from hwround.traffic.style import STYLE_FIELDS, Styles, interpolate, sample_styles
 
@@ -331,25 +330,26 @@ class TrafficSimulator:
     # ------------------------------------------------------------------------------------------ internals
 
     def _advance(self, acc: np.ndarray) -> None:
-        n = self.n
-        v_new, dist = ballistic_step(self.v[:n], acc, self.dt)
-        half = self.length[:n] / 2
-        before = self.s[:n] + half
-        self.s[:n] += dist
-        self.v[:n] = v_new
-        self.a[:n] = acc
-        after = self.s[:n] + half
-        t = self.table
+        n, t = self.n, self.table
         route = self.route[:n]
-        stop = t.stop_s[route]
-        crossed = (before < stop) & (after >= stop)
+        crossed, entered = advance_vehicles(
+            self.s[:n],
+            self.v[:n],
+            self.a[:n],
+            self.committed[:n],
+            self.length[:n],
+            route,
+            acc,
+            self.dt,
+            t.stop_s,
+            t.span_start,
+            t.span_entering,
+            self.config.commit_distance,
+        )
         if crossed.any():
             rows = np.flatnonzero(crossed)
             self.stop_time[rows] = self.time + self.dt
             self.log.entries.extend((self.time + self.dt, int(t.entry[route[r]])) for r in rows)
-        self.committed[:n] |= after > stop + self.config.commit_distance
-        zone = t.span_start[route]
-        entered = (before[:, None] < zone) & (after[:, None] >= zone) & ~t.span_entering[route]
         if entered.any():
             rows, legs = np.nonzero(entered)
             self.log.circulating.extend((self.time + self.dt, int(leg)) for leg in legs)
