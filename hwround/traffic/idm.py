@@ -1,4 +1,5 @@
-"""Car-following and curve-speed rules: small pure, vectorized functions.
+"""Car-following, curve-speed and integration rules: small pure functions (vectorized numpy, or compiled with
+numba where the simulator's kernels call them vehicle by vehicle: :func:`ballistic_rule`).
 
 IDM: Treiber, Hennecke & Helbing (2000), "Congested traffic states in empirical observations and microscopic
 simulations", Phys. Rev. E 62, eq. (1)-(2).
