@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import torch
+from report import write_report
 from stable_baselines3.common.evaluation import evaluate_policy
 
 from sb3_dA3C import A3C, DA3C
@@ -55,11 +56,7 @@ def main() -> None:
             reached = f"{steps:,}" if steps is not None else f"not within {args.budget:,}"
             lines.append(f"| {algo.__name__} | {backend} | {seed} | {reached} | {best:.1f} | {wall:.0f} |")
             print(lines[-1], flush=True)
-    text = "\n".join(lines)
-    print(text)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+    write_report(lines, args.out)
 
 
 if __name__ == "__main__":

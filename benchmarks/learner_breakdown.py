@@ -18,6 +18,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 from learner_speed import COMMON, ENV_ID, measure
+from report import write_report
 
 from sb3_dA3C import DA3C
 
@@ -84,11 +85,7 @@ def main() -> None:
         )
         lines.append(f"| {name} | {n_workers} | {fps:.1f} | {n_workers / fps * 1e3:.2f} |")
         print(lines[-1], flush=True)
-    text = "\n".join(lines)
-    print(text)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+    write_report(lines, args.out)
 
 
 if __name__ == "__main__":

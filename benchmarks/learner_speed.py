@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from report import write_report
 from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -175,11 +176,7 @@ def main() -> None:
         f"DA3C / SB3 A2C: **{da3c / a2c_fps:.2f}x** (target >= 1.5x); DA3C / its ceiling: "
         f"**{da3c / rows[0][2]:.0%}** (target >= 70%).",
     ]
-    text = "\n".join(lines)
-    print(text)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+    write_report(lines, args.out)
 
 
 if __name__ == "__main__":
