@@ -242,11 +242,12 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
         dones: list[bool] = []
         infos: list[dict] = []
         while not exchange.stopped():
-            actions = np.stack([slot.act(_slot_obs(obs, k)) for k, slot in enumerate(slots)])
+            slot_obs = [_slot_obs(obs, k) for k in range(len(slots))]
+            actions = np.stack([slot.act(o) for slot, o in zip(slots, slot_obs)])
             next_obs, step_rewards, step_dones, step_infos = env.step(_env_action(actions, spec.action_space))
             updates, losses = 0, {}
             for k, slot in enumerate(slots):
-                slot.record(_slot_obs(obs, k), actions[k], step_rewards[k])
+                slot.record(slot_obs[k], actions[k], step_rewards[k])
                 rewards.append(float(step_rewards[k]))
                 dones.append(bool(step_dones[k]))
                 infos.append(step_infos[k])
