@@ -3,12 +3,57 @@
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 from pathlib import Path
 
-from hwround.config import ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
+from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig
 from hwround.config.validation import from_mapping
+
+# ------------------------------------------------------------------------------------------ argument checks
+
+
+def _bounded(kind: type, low: float, strict: bool = False):
+    """An argparse type: a finite ``kind`` (int or float) >= ``low`` (> ``low`` when ``strict``)."""
+    symbol = ">" if strict else ">="
+    noun = "an integer" if kind is int else "a number"
+
+    def convert(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {noun}") from None
+        if not math.isfinite(value) or (value <= low if strict else value < low):
+            raise argparse.ArgumentTypeError(f"{text} is not allowed; allowed: {noun} {symbol} {low:g}")
+        return value
+
+    convert.__name__ = kind.__name__  # argparse names the type in its messages
+    return convert
+
+
+def writable_dir(path: str | Path, _named: Path | None = None) -> Path:
+    """``path`` as a folder that exists or can be made and written to; raises before any work is done."""
+    path = Path(path)
+    named = _named or path
+    probe = path
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise ValueError(f"cannot write to {named}: {probe} is a file, not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write to {named}: {probe} is not writable")
+    return path
+
+
+def writable_file(path: str | Path) -> Path:
+    """``path`` as a file that can be written (its folder exists or can be made); raises before any work."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"cannot write to {path}: it is a folder")
+    writable_dir(path.parent, _named=path)
+    return path
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -19,6 +64,8 @@ def _simulate(args: argparse.Namespace) -> int:
     from hwround.traffic.metrics import capacity_curve, traffic_figures
 
     cfg = load_experiment(args.config, scenario=args.scenario, level=args.level, seed=args.seed, duration=args.duration)
+    if args.png:
+        writable_file(args.png)
     roundabout = make_scenario(cfg.scenario, cfg.seed)
     print(describe_roundabout(roundabout))
     sim = TrafficSimulator(roundabout, cfg.level, cfg.drivers, cfg.simulation, seed=cfg.seed)
@@ -49,19 +96,35 @@ def _scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def validate_file(path: str | Path) -> str:
+    """Check one config file as what it holds (scenario or experiment); returns the kind, raises on a problem."""
+    from hwround.scenarios import make_scenario
+
+    data = load_yaml(path)
+    if "levels" in data:
+        from_mapping(ScenarioConfig, data, source=str(path))
+        make_scenario(str(path))  # the geometry must build, too
+        return ScenarioConfig.__name__
+    load_experiment(path)  # the scenario it names must exist, with the level it names
+    return TrafficExperimentConfig.__name__
+
+
 def _validate(args: argparse.Namespace) -> int:
+    failed = 0
     for path in args.files:
-        data = load_yaml(path)
-        kind = ScenarioConfig if "levels" in data else TrafficExperimentConfig
-        from_mapping(kind, data, source=str(path))
-        print(f"{path}: valid {kind.__name__}")
-    return 0
+        try:
+            print(f"{path}: valid {validate_file(path)}")
+        except (ConfigError, FileNotFoundError, ValueError) as err:
+            print(f"error: {err}", file=sys.stderr)
+            failed += 1
+    return 2 if failed else 0
 
 
 def _evaluate(args: argparse.Namespace) -> int:
     from hwround.evaluation import evaluate, markdown, write_results
     from hwround.evaluation.protocol import command_line
 
+    writable_dir(args.out)
     summaries, records = evaluate(
         args.policy, args.scenario, args.episodes, args.levels, args.workers, args.seed, args.aggressiveness
     )
@@ -81,6 +144,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 def _render(args: argparse.Namespace) -> int:
     from hwround.rendering.video import record_episodes
 
+    writable_dir(args.out)
     results = record_episodes(
         args.policy,
         args.scenario,
@@ -105,21 +169,23 @@ def _render(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from hwround.demo import run_demo
 
+    writable_dir(args.out)
     run_demo(args.config, args.out)
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="hwround", description="Roundabout insertion: scenarios, traffic, agents.")
-    sub = parser.add_subparsers(dest="command", required=True)
+    # Not required=True: argparse would then report a missing command before an unknown flag.
+    sub = parser.add_subparsers(dest="command", metavar="command")
 
     sim = sub.add_parser("simulate", help="simulate passive traffic and print its figures")
     sim.add_argument("--config", help="experiment YAML (defaults: see hwround.config.schema)")
     sim.add_argument("--scenario", help="train, campus, random, or a scenario YAML path")
     sim.add_argument("--level", help="traffic level, e.g. low / medium / high")
-    sim.add_argument("--seed", type=int, help="seed of traffic (and of the geometry of random scenarios)")
-    sim.add_argument("--duration", type=float, help="measured simulated seconds")
-    sim.add_argument("--warmup", type=float, default=60.0, help="simulated seconds before measuring")
+    sim.add_argument("--seed", type=_bounded(int, 0), help="seed of traffic (and of the geometry of random scenarios)")
+    sim.add_argument("--duration", type=_bounded(float, 0.0, strict=True), help="measured simulated seconds")
+    sim.add_argument("--warmup", type=_bounded(float, 0.0), default=60.0, help="simulated seconds before measuring")
     sim.add_argument("--png", help="write a picture of the final state here")
     sim.add_argument("--capacity", action="store_true", help="also measure the entry-capacity curve of leg 0")
     sim.set_defaults(func=_simulate)
@@ -139,11 +205,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="rule:<m>, gap:<s>, random, permitted, or a model .zip (several: one row each)",
     )
     ev.add_argument("--scenario", default="train")
-    ev.add_argument("--episodes", type=int, default=3000, help="episodes per traffic level")
+    ev.add_argument("--episodes", type=_bounded(int, 1), default=3000, help="episodes per traffic level")
     ev.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
-    ev.add_argument("--workers", type=int, default=2)
-    ev.add_argument("--seed", type=int, default=0)
-    ev.add_argument("--aggressiveness", type=float, help="fix the active's aggressiveness (default: U[0, 1])")
+    ev.add_argument("--workers", type=_bounded(int, 1), default=2)
+    ev.add_argument("--seed", type=_bounded(int, 0), default=0)
+    ev.add_argument(
+        "--aggressiveness", type=_bounded(float, -5.0), help="fix the active's aggressiveness (default: U[0, 1])"
+    )
     ev.add_argument("--out", default="results")
     ev.add_argument("--name", help="file name stem of the results (default: evaluate_<scenario>)")
     ev.set_defaults(func=_evaluate)
@@ -152,24 +220,28 @@ def build_parser() -> argparse.ArgumentParser:
     rd.add_argument("--policy", default="gap:5", help="rule:<m>, gap:<s>, random, permitted, or a model .zip")
     rd.add_argument("--scenario", default="train")
     rd.add_argument("--level", default="high")
-    rd.add_argument("--episodes", type=int, default=1)
-    rd.add_argument("--seed", type=int, default=0)
+    rd.add_argument("--episodes", type=_bounded(int, 1), default=1)
+    rd.add_argument("--seed", type=_bounded(int, 0), default=0)
     rd.add_argument("--out", default="videos")
     rd.add_argument("--layers", action="store_true", help="add the 4 semantic layers of the observation")
     rd.add_argument("--gif", action="store_true", help="write a GIF beside each MP4")
-    rd.add_argument("--actives", type=int, default=1, help="actives in the roundabout at once")
+    rd.add_argument("--actives", type=_bounded(int, 1), default=1, help="actives in the roundabout at once")
     rd.add_argument("--noise", action="store_true", help="perception and path noise on")
     rd.set_defaults(func=_render)
 
     demo = sub.add_parser("demo", help="the main job on the embedded default (what `make demo` runs)")
-    demo.add_argument("--config", default=str(Path(__file__).resolve().parents[1] / "configs" / "demo.yaml"))
+    demo.add_argument("--config", default=str(CONFIG_DIR / "demo.yaml"))
     demo.add_argument("--out", default="out")
     demo.set_defaults(func=_demo)
+    parser.commands = list(sub.choices)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.error(f"a command is required: one of {', '.join(parser.commands)}")
     try:
         return args.func(args)
     except (ConfigError, FileNotFoundError, ValueError) as err:

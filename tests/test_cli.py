@@ -40,7 +40,7 @@ def test_simulate_with_png(tmp_path, capsys):
 
 
 def test_validate_and_scenarios(capsys):
-    files = [str(p) for p in sorted((ROOT / "configs").rglob("*.yaml"))]
+    files = [str(p) for p in sorted((ROOT / "hwround" / "configs").rglob("*.yaml"))]
     assert main(["validate", *files]) == 0
     assert capsys.readouterr().out.count("valid") == len(files)
     assert main(["scenarios"]) == 0

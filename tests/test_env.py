@@ -93,7 +93,8 @@ def test_observation_geometry_with_hand_placed_vehicles(env):
     assert np.hypot(*d) < 30.0
     left_pixels = cols < c - 2
     assert left_pixels.any() and not (cols > c + 2).any()
-    assert ahead is not None
+    # The vehicle ahead is the block of obstacle pixels 10 m up the image (its own id, not the active's).
+    assert sim.view.xy[sim.row_of(ahead)] == pytest.approx(sim.view.xy[row] + 10.0 * sim.view.cos_sin[row], abs=0.05)
 
 
 def test_layers_side_by_side(env):

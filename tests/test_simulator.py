@@ -25,9 +25,11 @@ def test_spawns_never_overlap_and_respect_the_cap(train):
     sim = TrafficSimulator(train, "high", seed=3)
     cap = train.levels["high"].max_vehicles
     seen = set()
+    peak = 0
     for _ in range(int(600 / sim.dt)):
         sim.step()
         assert sim.n_passive <= cap
+        peak = max(peak, sim.n_passive)
         for row in range(sim.n):
             vid = int(sim.id[row])
             if vid not in seen:
@@ -35,7 +37,7 @@ def test_spawns_never_overlap_and_respect_the_cap(train):
                 # A new vehicle keeps at least its jam distance to whoever is ahead of it.
                 assert sim.view.leader_gap[row] >= sim.min_gap[row]
     assert sim.log.spawned == len(seen) > 100
-    assert max(sim.n_passive for _ in [0]) == cap or sim.log.spawned > 0
+    assert peak == cap  # demand saturates the cap
     assert not sim.log.collisions
 
 

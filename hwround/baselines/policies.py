@@ -69,8 +69,8 @@ class RuleBasedPolicy(BaselinePolicy):
 
     def __init__(self, threshold: float, env=None, seed: int = 0) -> None:
         super().__init__(env, seed)
-        if threshold <= 0:
-            raise ValueError(f"rule threshold must be > 0 m, got {threshold}")
+        if not np.isfinite(threshold) or threshold <= 0:
+            raise ValueError(f"rule threshold {threshold} is not allowed; allowed: a finite number > 0 (metres)")
         self.threshold = threshold
         self.name = f"rule:{threshold:g}"
 
@@ -92,8 +92,8 @@ class CriticalGapPolicy(BaselinePolicy):
 
     def __init__(self, critical_gap: float, env=None, seed: int = 0) -> None:
         super().__init__(env, seed)
-        if critical_gap <= 0:
-            raise ValueError(f"critical gap must be > 0 s, got {critical_gap}")
+        if not np.isfinite(critical_gap) or critical_gap <= 0:
+            raise ValueError(f"critical gap {critical_gap} is not allowed; allowed: a finite number > 0 (seconds)")
         self.critical_gap = critical_gap
         self.name = f"gap:{critical_gap:g}"
 

@@ -11,21 +11,64 @@ import yaml
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig
 from hwround.config.validation import ConfigError, from_mapping
 
-#: The repository's configs/ folder; ``HWROUND_CONFIG_DIR`` points elsewhere.
-CONFIG_DIR = Path(os.environ.get("HWROUND_CONFIG_DIR", Path(__file__).resolve().parents[2] / "configs"))
+#: The shipped configs (package data, so an installed wheel has them too); ``HWROUND_CONFIG_DIR`` points elsewhere.
+PACKAGE_CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
+CONFIG_DIR = Path(os.environ.get("HWROUND_CONFIG_DIR", PACKAGE_CONFIG_DIR))
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, except that a key given twice in one mapping is an error (PyYAML keeps the last)."""
+
+
+class _DuplicateKey(yaml.YAMLError):
+    def __init__(self, key: Any, first_line: int, line: int) -> None:
+        super().__init__(f"key {key!r} on lines {first_line} and {line}")
+        self.key, self.first_line, self.line = key, first_line, line
+
+
+def _mapping_without_duplicates(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise _DuplicateKey(key, seen[key] + 1, key_node.start_mark.line + 1)
+        seen[key] = key_node.start_mark.line
+    return loader.construct_mapping(node, deep=deep)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Parse a YAML file into a mapping, with errors that name the file."""
+    """Parse a YAML file into a mapping, with errors that name the file.
+
+    Refused: a missing file, a file that is not UTF-8 text, invalid YAML, a key given twice, a file with no
+    settings (empty, or only comments), and a top level that is not a mapping.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"config file not found: {path}")
     try:
-        data = yaml.safe_load(path.read_text())
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(
+            str(path),
+            "<file>",
+            f"bytes that are not UTF-8 ({err.reason} at byte {err.start})",
+            "a UTF-8 YAML text file",
+        ) from err
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except _DuplicateKey as err:
+        raise ConfigError(
+            str(path), str(err.key), f"given twice (lines {err.first_line} and {err.line})", "each key once"
+        ) from err
     except yaml.YAMLError as err:
         raise ConfigError(str(path), "<file>", "invalid YAML", f"valid YAML ({err})") from err
     if data is None:
-        data = {}
+        raise ConfigError(
+            str(path), "<file>", "no settings (the file is empty or holds only comments)", "a mapping of keys to values"
+        )
     if not isinstance(data, dict):
         raise ConfigError(str(path), "<root>", data, "a mapping of keys to values")
     return data
@@ -56,10 +99,14 @@ def load_experiment(path: str | Path | None = None, **overrides: Any) -> Traffic
     """Load a traffic experiment config (defaults when ``path`` is None); ``overrides`` replace top-level keys."""
     data: dict[str, Any] = load_yaml(path) if path is not None else {}
     data.update({k: v for k, v in overrides.items() if v is not None})
-    config = from_mapping(TrafficExperimentConfig, data, source=str(path) if path else "<arguments>")
-    scenario = load_scenario_config(config.scenario)
+    source = str(path) if path else "<arguments>"
+    config = from_mapping(TrafficExperimentConfig, data, source=source)
+    try:
+        scenario = load_scenario_config(config.scenario)
+    except ConfigError as err:
+        if err.key != "scenario":
+            raise  # a problem inside the scenario's own file: that file is named
+        raise ConfigError(source, "scenario", err.value, err.allowed) from None
     if config.level not in scenario.levels:
-        raise ConfigError(
-            str(path) if path else "<arguments>", "level", config.level, f"one of {list(scenario.levels)}"
-        )
+        raise ConfigError(source, "level", config.level, f"one of {list(scenario.levels)}")
     return config

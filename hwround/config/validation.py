@@ -13,6 +13,8 @@ import typing
 from collections.abc import Mapping
 from typing import Any, Literal, TypeVar, Union, get_args, get_origin
 
+import numpy as np
+
 T = TypeVar("T")
 _MISSING = dataclasses.MISSING
 
@@ -113,12 +115,12 @@ def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(source, key, value, _with_bounds("an integer", meta))
+            raise ConfigError(source, key, value, _with_bounds("an integer", meta) + _text_number_hint(value))
         _check_bounds(value, source, key, meta, "an integer")
         return value
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(source, key, value, _with_bounds("a number", meta))
+            raise ConfigError(source, key, value, _with_bounds("a number", meta) + _text_number_hint(value))
         value = float(value)
         if value != value:  # NaN
             raise ConfigError(source, key, value, _with_bounds("a number", meta))
@@ -129,6 +131,17 @@ def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]
             raise ConfigError(source, key, value, "a string")
         return value
     raise TypeError(f"unsupported config type {tp!r} for '{key}'")
+
+
+def _text_number_hint(value: Any) -> str:
+    """Why a number written in a YAML file can arrive as text: YAML 1.1 reads ``1e3`` (no dot) as a string."""
+    if isinstance(value, str):
+        try:
+            number = float(value)
+        except ValueError:
+            return ""
+        return f" (YAML reads {value!r} as text, not a number: write it as {number!r})"
+    return ""
 
 
 def _with_bounds(kind: str, meta: Mapping[str, Any]) -> str:
@@ -172,6 +185,28 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], *, source: str = "<confi
             key, value, allowed = problem
             raise ConfigError(source, dotted + key, value, allowed)
     return obj
+
+
+def check_scalar(cls: type, name: str, value: Any, kind: type = float, *, source: str = "<arguments>") -> Any:
+    """``value`` checked against the bounds of field ``name`` of config class ``cls`` (for a pair, the bounds
+    of each element), as ``kind`` (float or int; numpy scalars accepted); raises :class:`ConfigError`."""
+    meta = {f.name: f for f in dataclasses.fields(cls)}[name].metadata
+    if kind is int and isinstance(value, np.integer):
+        value = int(value)
+    if kind is float and isinstance(value, (np.floating, np.integer)):
+        value = float(value)
+    return _convert(kind, value, source, name, meta)
+
+
+def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` with ``override`` merged in: nested mappings key by key, any other value replaced."""
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 def to_mapping(obj: Any) -> Any:

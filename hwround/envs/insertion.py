@@ -24,7 +24,7 @@ from highway_env.envs.common.abstract import AbstractEnv
 from highway_env.road.road import Road
 
 from hwround.config.schema import TaskConfig
-from hwround.config.validation import from_mapping
+from hwround.config.validation import check_scalar, deep_merge, from_mapping, to_mapping
 from hwround.scenarios import Roundabout, make_scenario
 from hwround.task.actions import OutputState, command_acceleration
 from hwround.task.observation import EgoView, WorldRaster, perceive
@@ -66,6 +66,24 @@ class Active:
     rng: np.random.Generator = field(default_factory=np.random.default_rng)
 
 
+def check_action(action: Any) -> int:
+    """An output state as an int: an integer (Python or numpy, or an integer array of one element) in 0..2.
+
+    Floats and booleans are refused rather than truncated (1.5 is not an output state).
+    """
+    value = action
+    if isinstance(value, np.ndarray) and value.size == 1:
+        value = value.reshape(())[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(
+            f"action {action!r} is not allowed; allowed: an integer output state "
+            f"{', '.join(f'{s.value} ({s.name})' for s in OutputState)}"
+        )
+    if not 0 <= int(value) < len(OutputState):
+        raise ValueError(f"action {int(value)} is not an output state; allowed: 0..{len(OutputState) - 1}")
+    return int(value)
+
+
 class RoundaboutInsertionEnv(AbstractEnv):
     """Enter a busy roundabout: observe the semantic view, output Permitted / Not Permitted / Caution.
 
@@ -85,8 +103,21 @@ class RoundaboutInsertionEnv(AbstractEnv):
         config.update({"task": TaskConfig(), "simulation_frequency": 15, "policy_frequency": 5})
         return config
 
-    def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
+    def __init__(self, config: dict | None = None, render_mode: str | None = None, scenario: str | None = None) -> None:
+        """:param config: highway-env config; its ``task`` (a mapping) is merged over the defaults.
+        :param render_mode: ``"rgb_array"`` or None.
+        :param scenario: the default scenario (the registered ids set it); ``config["task"]["scenario"]`` wins.
+        """
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode {render_mode!r} is not supported; allowed: None, 'rgb_array'")
+        if scenario is not None:
+            config = dict(config or {})
+            task = config.get("task", {})
+            if isinstance(task, Mapping):
+                config["task"] = {"scenario": scenario, **task}
         self.sim: TrafficSimulator | None = None
+        #: False until a reset() has completed (and again while one runs): step() needs a finished reset.
+        self._ready = False
         self.roundabout: Roundabout | None = None
         self.actives: list[Active] = []
         self._scenario_key = None
@@ -99,8 +130,12 @@ class RoundaboutInsertionEnv(AbstractEnv):
     # ------------------------------------------------------------------------------------------ config
 
     def configure(self, config: dict | None) -> None:
+        """highway-env's ``configure``; a ``task`` mapping is merged key by key over the current task config."""
         if config and "task" in config and isinstance(config["task"], Mapping):
-            config = {**config, "task": from_mapping(TaskConfig, config["task"], source="<env config>", prefix="task")}
+            current = self.config.get("task") if hasattr(self, "config") else None
+            base = to_mapping(current) if isinstance(current, TaskConfig) else {}
+            merged = deep_merge(base, config["task"])
+            config = {**config, "task": from_mapping(TaskConfig, merged, source="<env config>", prefix="task")}
         super().configure(config)
         task: TaskConfig = self.config["task"]
         # One source for the frequencies: the task config; highway-env's keys mirror it.
@@ -128,11 +163,13 @@ class RoundaboutInsertionEnv(AbstractEnv):
     # ------------------------------------------------------------------------------------------ life cycle
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        gym.Env.reset(self, seed=seed)
+        self._ready = False
         options = dict(options or {})
         if "config" in options:
             self.configure(options.pop("config"))
             self.define_spaces()
+        options = self._checked_options(options)
+        gym.Env.reset(self, seed=seed)
         self.time = self.steps = 0
         self.done = False
         keep = options.pop("keep_traffic", seed is None and self.task.continuous_traffic)
@@ -145,7 +182,32 @@ class RoundaboutInsertionEnv(AbstractEnv):
                     self.sim.remove_vehicle(active.vehicle_id)
         self.actives = []
         self._make_vehicles(options)
+        self._ready = True
         return self._observe(self.actives[0]), self._info(self.actives[0], {})
+
+    #: What ``reset(options=...)`` accepts.
+    RESET_OPTIONS = ("aggressiveness", "target_speed", "entry", "exit", "keep_traffic", "config")
+
+    def _checked_options(self, options: dict) -> dict:
+        """The episode options, validated before anything changes (bounds from :class:`TaskConfig`)."""
+        unknown = set(options) - set(self.RESET_OPTIONS)
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: {', '.join(self.RESET_OPTIONS)}")
+        out = dict(options)
+        for name in ("aggressiveness", "target_speed"):
+            if name in out:
+                out[name] = check_scalar(TaskConfig, name, out[name], float, source="reset(options)")
+        for name in ("entry", "exit"):
+            if name in out:
+                value = out[name]
+                if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+                    raise ValueError(f"reset option {name} = {value!r} is not allowed; allowed: an integer leg index")
+                out[name] = int(value)
+        if "keep_traffic" in out and not isinstance(out["keep_traffic"], (bool, np.bool_)):
+            raise ValueError(
+                f"reset option keep_traffic = {out['keep_traffic']!r} is not allowed; allowed: True, False"
+            )
+        return out
 
     def _traffic_key(self) -> tuple:
         task = self.task
@@ -188,6 +250,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
         n_legs = self.roundabout.n_legs
         exits = [x for x in range(n_legs) if x != entry]
         exit_ = int(options.get("exit", exits[rng.integers(len(exits))]))
+        if not 0 <= exit_ < n_legs:
+            raise ValueError(f"exit {exit_} does not exist (legs 0..{n_legs - 1})")
         route = self.roundabout.route(entry, exit_)
         aggressiveness = float(options.get("aggressiveness", rng.uniform(*task.aggressiveness)))
         target = float(options.get("target_speed", rng.uniform(*task.target_speed)))
@@ -245,6 +309,9 @@ class RoundaboutInsertionEnv(AbstractEnv):
     # ------------------------------------------------------------------------------------------ stepping
 
     def step(self, action: int) -> tuple[dict, float, bool, bool, dict]:
+        if not self._ready:
+            raise RuntimeError("call reset() before step() (no reset() has completed since the env was made or failed)")
+        action = check_action(action)
         if len(self.actives) != 1:
             raise RuntimeError(
                 f"this env holds {len(self.actives)} actives: drive them through hwround.envs.MultiActiveVecEnv"
@@ -262,6 +329,13 @@ class RoundaboutInsertionEnv(AbstractEnv):
 
     def step_actives(self, actions: np.ndarray) -> list[dict]:
         """Advance one decision for every active; returns each one's reward terms (outcomes set on them)."""
+        if not self._ready:
+            raise RuntimeError(
+                "call reset() before stepping (no reset() has completed since the env was made or failed)"
+            )
+        actions = [check_action(a) for a in np.asarray(actions).reshape(-1)]
+        if len(actions) != len(self.actives):
+            raise ValueError(f"{len(actions)} actions for {len(self.actives)} actives")
         task, sim = self.task, self.sim
         live = [a for a in self.actives if a.outcome is None]
         for active, action in zip(self.actives, actions):

@@ -14,8 +14,15 @@ from __future__ import annotations
 import contextlib
 import functools
 import importlib
+import json
+import math
+import os
+import sys
+import tempfile
 import time
+import zipfile
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -40,6 +47,16 @@ BACKENDS = ("local", "ray")
 BACKEND_KWARGS: dict[str, set[str]] = {"local": set(), "ray": {"cpus_per_learner"}}
 
 
+def ensure_registered(env_id: str) -> None:
+    """Import the package named by a namespaced id (``hwround/...`` imports ``hwround``) when gymnasium does
+    not know the id yet, as ``gym.make("module:id")`` would; gymnasium's own error stands if that fails."""
+    namespace, _, _ = env_id.rpartition("/")
+    if not namespace or env_id in gym.registry:
+        return
+    with contextlib.suppress(ImportError):
+        importlib.import_module(namespace)
+
+
 def _make_from_id(env_id: str, kwargs: dict, module: str | None = None) -> gym.Env:
     if module is not None and env_id not in gym.registry:
         importlib.import_module(module)  # a fresh learner process: the module that registers the id
@@ -56,6 +73,7 @@ def env_factory_of(env: GymEnv | str | Callable[[], gym.Env]) -> Callable[[], gy
     if isinstance(env, VecEnv) and hasattr(env, "envs"):
         env = env.envs[0]  # a DummyVecEnv (as load() passes it): its first env's registration
     if isinstance(env, str):
+        ensure_registered(env)
         gym.spec(env)  # raises for an unknown id, at construction
         return functools.partial(_make_from_id, env, {}, _registering_module(env))
     if callable(env) and not isinstance(env, gym.Env):
@@ -67,6 +85,54 @@ def env_factory_of(env: GymEnv | str | Callable[[], gym.Env]) -> Callable[[], gy
         "each learner builds its own env: pass an env id, a registered gymnasium env, or a picklable factory "
         f"(got {type(env).__name__} without a spec)"
     )
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+def _check_hyperparameters(
+    n_workers: Any,
+    n_steps: Any,
+    learning_rate: Any,
+    gamma: Any,
+    ent_coef: Any,
+    vf_coef: Any,
+    max_grad_norm: Any,
+) -> None:
+    """Refuse values that would train on nonsense, naming the value and what is allowed."""
+    if not _is_int(n_workers) or n_workers < 1:
+        raise ValueError(f"n_workers = {n_workers!r} is not allowed; allowed: an integer >= 1")
+    if n_steps is not None and (not _is_int(n_steps) or n_steps < 1):
+        raise ValueError(f"n_steps = {n_steps!r} is not allowed; allowed: an integer >= 1 (or None: whole episodes)")
+    if not callable(learning_rate) and (not _is_number(learning_rate) or not 0 < learning_rate < math.inf):
+        raise ValueError(f"learning_rate = {learning_rate!r} is not allowed; allowed: a number > 0 or a schedule")
+    checks = (
+        ("gamma", gamma, lambda x: 0.0 <= x <= 1.0, "a number in [0, 1]"),
+        ("ent_coef", ent_coef, lambda x: 0.0 <= x < math.inf, "a finite number >= 0"),
+        ("vf_coef", vf_coef, lambda x: 0.0 <= x < math.inf, "a finite number >= 0"),
+        ("max_grad_norm", max_grad_norm, lambda x: x > 0.0, "a number > 0 (inf: no clipping)"),
+    )
+    for name, value, ok, allowed in checks:
+        if not _is_number(value) or not ok(float(value)):
+            raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
+
+
+def saved_algorithm(path: str | os.PathLike) -> str | None:
+    """Which sb3_dA3C algorithm saved the model file at ``path``: ``"DA3C"`` (whole-episode updates, no
+    ``n_steps``), ``"A3C"``, or None for a file of another library or no model file at all."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return None
+    if "n_workers" not in data:
+        return None
+    return "DA3C" if data.get("n_steps") is None else "A3C"
 
 
 class AsyncActorCritic(BaseAlgorithm):
@@ -131,10 +197,7 @@ class AsyncActorCritic(BaseAlgorithm):
             )
         if backend == "ray":
             require_ray()
-        if n_workers < 1:
-            raise ValueError(f"n_workers must be >= 1, got {n_workers}")
-        if n_steps is not None and n_steps < 1:
-            raise ValueError(f"n_steps must be >= 1 (or None for whole episodes), got {n_steps}")
+        _check_hyperparameters(n_workers, n_steps, learning_rate, gamma, ent_coef, vf_coef, max_grad_norm)
         if str(device) != "cpu":
             raise ValueError(f"learners share CPU memory: device must be 'cpu', got {device!r}")
         self.env_factory = env_factory_of(env) if env is not None else None
@@ -194,12 +257,35 @@ class AsyncActorCritic(BaseAlgorithm):
         return [*super()._excluded_save_params(), "env_factory", "_backend"]
 
     def save(self, path, exclude=None, include=None) -> None:
-        """SB3's ``save``; during ``learn()`` (checkpoints, ``CheckpointCallback``) the learners' updates wait, so
-        the file holds one consistent state (Hogwild updates would otherwise change tensors while they are
-        written, and the archive's checksums would not match)."""
+        """SB3's ``save``, written to a temporary file beside ``path`` and then renamed onto it, so a crash
+        mid-write never leaves a half-written file in place of the last good one (checkpoints).
+
+        During ``learn()`` (checkpoints, ``CheckpointCallback``) the learners' updates wait, so the file holds
+        one consistent state (Hogwild updates would otherwise change tensors while they are written, and the
+        archive's checksums would not match). As SB3, a path without a suffix gets ``.zip``.
+        """
         backend = getattr(self, "_backend", None)
-        with backend.paused() if backend is not None else contextlib.nullcontext():
-            super().save(path, exclude=exclude, include=include)
+        paused = backend.paused() if backend is not None else contextlib.nullcontext()
+        if not isinstance(path, (str, os.PathLike)):  # an open file: SB3 writes into it
+            with paused:
+                super().save(path, exclude=exclude, include=include)
+            return
+        target = Path(path)
+        if target.suffix == "":
+            target = target.with_suffix(".zip")
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        except OSError as err:
+            raise OSError(f"cannot write a model to {target}: {err.strerror or err}") from err
+        try:
+            with os.fdopen(fd, "wb") as fh, paused:
+                super().save(fh, exclude=exclude, include=include)
+            os.replace(tmp, target)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
 
     # ------------------------------------------------------------------------------------------ learning
 
@@ -266,6 +352,9 @@ class AsyncActorCritic(BaseAlgorithm):
         callback.on_training_start(locals(), globals())
         start_steps, start_updates = self.num_timesteps, self.updates.copy()
         start_episodes = self.worker_episodes.copy()
+        # Per learner, from the reports: what checkpoints record (the backend's exact counts come at the end).
+        seen_updates = np.zeros(self.n_workers, dtype=np.int64)
+        seen_episodes = np.zeros(self.n_workers, dtype=np.int64)
         updates_seen, next_log = 0, log_interval
         next_checkpoint = checkpoint_every
         failed = True
@@ -278,18 +367,24 @@ class AsyncActorCritic(BaseAlgorithm):
                 if not self._consume(report, callback):
                     break
                 updates_seen += report.updates
+                seen_updates[report.worker] += report.updates
+                seen_episodes[report.worker] += sum(report.dones)
                 done = (self.num_timesteps - start_steps) / max(1, total_timesteps - start_steps)
                 self._current_progress_remaining = 1.0 - min(1.0, done)
                 backend.set_progress(min(1.0, done))
                 if next_checkpoint is not None and updates_seen >= next_checkpoint:
                     backend.refresh(self.policy, with_optimizer=True)
-                    self.updates = start_updates + updates_seen  # approximately per learner; exact at the end
+                    self.updates = start_updates + seen_updates
+                    self.worker_episodes = start_episodes + seen_episodes
                     self.save(checkpoint_path)
                     next_checkpoint += checkpoint_every
                 if log_interval and updates_seen >= next_log:
                     self._log(start_updates.sum() + updates_seen)
                     next_log += log_interval
             failed = False
+        except KeyboardInterrupt:
+            print(f"learn() interrupted after {self.num_timesteps} steps: stopping the learners", file=sys.stderr)
+            raise
         finally:
             try:
                 self._backend = None
@@ -354,6 +449,20 @@ class AsyncActorCritic(BaseAlgorithm):
     def load(
         cls, path, env=None, device="cpu", custom_objects=None, print_system_info=False, force_reset=True, **kwargs
     ):
+        """SB3's ``load``, refusing files of another algorithm: a D-A3C file loads only with :class:`DA3C`, an
+        A3C file only with :class:`A3C`, an SB3 file (PPO, A2C, ...) with neither."""
+        if isinstance(path, (str, os.PathLike)):
+            path = Path(path)
+            if not path.is_file() and path.suffix == "" and path.with_suffix(".zip").is_file():
+                path = path.with_suffix(".zip")  # as SB3: a path without a suffix may mean its .zip
+            if not path.is_file():
+                raise FileNotFoundError(f"no model file at {path}")
+            saved, family = saved_algorithm(path), "DA3C" if cls.default_n_steps is None else "A3C"
+            if saved != family:
+                what = f"a {saved} model" if saved else "a model of another library (not sb3_dA3C: PPO, A2C, ...)"
+                how = f"{saved}.load" if saved else "the algorithm class that saved it"
+                raise ValueError(f"{path} holds {what}; {cls.__name__}.load cannot load it: use {how}")
+            path = str(path)
         factory = env_factory_of(env) if env is not None else None
         instance = factory() if factory is not None and not isinstance(env, gym.Env) else env
         model = super().load(

@@ -269,4 +269,3 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
             obs = next_obs
     except Exception:  # noqa: BLE001 - reported to the main process, which raises it
         exchange.report(WorkerReport(worker, 0, [], [], [], error=traceback.format_exc()))
-

@@ -6,11 +6,15 @@ Each learner is a ``forkserver`` process with one torch thread. It reads the glo
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import queue
+import signal
+import sys
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -60,6 +64,54 @@ class SharedMemoryExchange:
         self.reports.put(report)
 
 
+GUARD_ADVICE = (
+    "learn() with the local backend starts learner processes by forkserver, which import the main script "
+    'again: put the code that calls learn() under `if __name__ == "__main__":`'
+)
+
+
+def _call_line_unguarded() -> tuple[str, int] | None:
+    """Where the main script calls into ``learn()`` from its top level outside an ``if __name__ ==
+    "__main__":`` block, as (file, line); None when it does not (or when that cannot be told: no file)."""
+    main = sys.modules.get("__main__")
+    filename = getattr(main, "__file__", None)
+    if filename is None:
+        return None  # an interactive session or `python -c`: forkserver does not import it again
+    frame = sys._getframe()
+    while frame is not None:
+        if frame.f_code.co_name == "<module>" and frame.f_globals.get("__name__") == "__main__":
+            break
+        frame = frame.f_back
+    if frame is None:
+        return None
+    line = frame.f_lineno
+    try:
+        tree = ast.parse(Path(frame.f_code.co_filename).read_text())
+    except (OSError, SyntaxError, ValueError):
+        return None
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and _is_main_guard(node.test):
+            if node.body[0].lineno <= line <= (node.body[-1].end_lineno or node.body[-1].lineno):
+                return None
+    return frame.f_code.co_filename, line
+
+
+def _is_main_guard(test: ast.expr) -> bool:
+    if not (isinstance(test, ast.Compare) and len(test.ops) == 1 and isinstance(test.ops[0], ast.Eq)):
+        return False
+    sides = [test.left, test.comparators[0]]
+    names = [s.id for s in sides if isinstance(s, ast.Name)]
+    texts = [s.value for s in sides if isinstance(s, ast.Constant)]
+    return names == ["__name__"] and texts == ["__main__"]
+
+
+def _learner_process(worker: int, spec: LearnerSpec, exchange: SharedMemoryExchange) -> None:
+    # Ctrl-C reaches every process of the terminal's group: the main process stops the learners, so they
+    # ignore it rather than print one KeyboardInterrupt traceback each.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    run_learner(worker, spec, exchange)
+
+
 class LocalBackend(Backend):
     """Start, watch and stop ``n_workers`` learner processes around the shared ``policy``.
 
@@ -74,6 +126,9 @@ class LocalBackend(Backend):
         self.spec, self.policy, self.n_workers = spec, policy, n_workers
 
     def start(self) -> None:
+        unguarded = _call_line_unguarded()
+        if unguarded is not None:
+            raise RuntimeError(f"{unguarded[0]}, line {unguarded[1]}: {GUARD_ADVICE}")
         ctx = mp.get_context("forkserver")
         self.exchange = SharedMemoryExchange(
             global_policy=self.policy,
@@ -87,11 +142,16 @@ class LocalBackend(Backend):
             episodes=ctx.Array("l", self.n_workers),
         )
         self.processes = [
-            ctx.Process(target=run_learner, name=f"learner-{k}", daemon=True, args=(k, self.spec, self.exchange))
+            ctx.Process(target=_learner_process, name=f"learner-{k}", daemon=True, args=(k, self.spec, self.exchange))
             for k in range(self.n_workers)
         ]
-        for process in self.processes:
-            process.start()
+        try:
+            for process in self.processes:
+                process.start()
+        except (BrokenPipeError, EOFError, ConnectionResetError) as err:
+            # A learner died while starting: most often it imported the main script, which called learn() again.
+            self.processes = [p for p in self.processes if p.pid is not None]
+            raise RuntimeError(f"a learner process failed to start ({type(err).__name__}). {GUARD_ADVICE}") from None
 
     def _get(self, timeout: float) -> WorkerReport:
         return self.exchange.reports.get(timeout=timeout)
