@@ -8,6 +8,7 @@ import os
 import sys
 from pathlib import Path
 
+from hwround.baselines.policies import SPECS
 from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig
 from hwround.config.validation import from_mapping
@@ -202,7 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--policy",
         nargs="+",
         required=True,
-        help="rule:<m>, gap:<s>, random, permitted, or a model .zip (several: one row each)",
+        help=f"{SPECS} (several: one row each)",
     )
     ev.add_argument("--scenario", default="train")
     ev.add_argument("--episodes", type=_bounded(int, 1), default=3000, help="episodes per traffic level")
@@ -217,7 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.set_defaults(func=_evaluate)
 
     rd = sub.add_parser("render", help="offscreen MP4 videos of episodes, every simulated frame")
-    rd.add_argument("--policy", default="gap:5", help="rule:<m>, gap:<s>, random, permitted, or a model .zip")
+    rd.add_argument("--policy", default="gap:5", help=SPECS)
     rd.add_argument("--scenario", default="train")
     rd.add_argument("--level", default="high")
     rd.add_argument("--episodes", type=_bounded(int, 1), default=1)

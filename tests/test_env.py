@@ -7,7 +7,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from hwround.baselines import CriticalGapPolicy, RuleBasedPolicy, make_policy
+from hwround.baselines import ConflictRulePolicy, CriticalGapPolicy, RuleBasedPolicy, make_policy
 from hwround.config.schema import PerceptionNoiseConfig
 from hwround.envs import ENV_IDS, MultiActiveVecEnv, RoundaboutInsertionEnv
 from hwround.task.actions import OutputState
@@ -154,7 +154,8 @@ def test_time_over_outcome():
         steps += 1
         if terminated or truncated:
             break
-    assert info["outcome"] == "time_over" and truncated and not terminated and info["is_success"] is False
+    # The paper's available time is part of the task: a time-over is terminal (r_terminal = -1, no bootstrap).
+    assert info["outcome"] == "time_over" and terminated and not truncated and info["is_success"] is False
     assert steps == 30 and info["r_terminal"] == -1.0
 
 
@@ -267,17 +268,43 @@ def circulating(env, lag_distance, speed):
     return sim.add_vehicle(route, float(s), speed, length=4.5, external=True)
 
 
-def test_rule_based_could_conflict(env):
+def test_conflict_rule_watches_only_what_could_conflict(env):
     place_active(env, 2.0)
     vid = circulating(env, 15.0, 6.0)
-    assert RuleBasedPolicy(25.0, env).act() == NP
-    far = RuleBasedPolicy(5.0, env).act()
+    assert ConflictRulePolicy(25.0, env).act() == NP
+    far = ConflictRulePolicy(5.0, env).act()
     assert far == P
     env.sim.remove_vehicle(vid)
     # A passive that leaves at the active's own leg does not cross its zone: no conflict.
     exit_route = env.roundabout.route(2, 0)
     env.sim.add_vehicle(exit_route.index, exit_route.diverge_s - 6.0, 6.0, external=True)
+    assert ConflictRulePolicy(25.0, env).act() == P
+    assert RuleBasedPolicy(25.0, env).act() == NP  # the paper's rule: any vehicle near
+
+
+def test_paper_rule_any_vehicle_within_the_distance_until_the_yield_line(env):
+    sim = env.sim
+    row = place_active(env, 5.0)
+    # A car leaving at another leg, 12 m away: no conflict, but the paper's rule waits for a free roundabout.
+    other = env.roundabout.route(1, 2)
+    vid = sim.add_vehicle(other.index, other.length - 30.0, 0.0, external=True)
+    d = float(np.hypot(*(sim.view.xy[sim.row_of(vid)] - sim.view.xy[row])))
+    assert RuleBasedPolicy(d + 0.5, env).act() == NP and RuleBasedPolicy(d - 0.5, env).act() == P
+    # A car queued behind on the active's own approach does not count.
+    sim.remove_vehicle(vid)
+    sim.add_vehicle(int(sim.route[row]), float(sim.s[row]) - 6.0, 0.0, external=True)
     assert RuleBasedPolicy(25.0, env).act() == P
+    # Past the yield line the maneuver has started: Permitted whatever is near.
+    circulating(env, 3.0, 6.0)
+    assert RuleBasedPolicy(25.0, env).act() == NP
+    place_active(env, -0.5)
+    assert RuleBasedPolicy(25.0, env).act() == P
+
+
+@pytest.mark.parametrize("spec, state", [("permitted", P), ("caution", C), ("wait", NP)])
+def test_constant_policies(env, spec, state):
+    policy = make_policy(spec, env)
+    assert {policy.act() for _ in range(5)} == {state}
 
 
 @pytest.mark.parametrize("lag, expected", [(3.0, NP), (8.0, P)])

@@ -11,7 +11,7 @@ from hwround.task.actions import (
     not_permitted_acceleration,
     permitted_acceleration,
 )
-from hwround.task.path_noise import de_casteljau, draw_bezier, perturb_polyline
+from hwround.task.path_noise import de_casteljau, draw_bezier, frenet_to_xy, perturb_polyline
 from hwround.task.reward import (
     cuts_in_front,
     r_danger,
@@ -101,10 +101,32 @@ def test_zero_noise_is_exact_and_joins_without_jump():
 
 def test_noise_has_the_configured_sigma():
     rng = np.random.default_rng(1)
-    offsets = np.concatenate(
-        [(d.controls[1:3] - d.anchors).ravel() for d in (draw_bezier(straight(), 50, rng, 0.8) for _ in range(3000))]
-    )
+    offsets = np.concatenate([draw_bezier(straight(), 50, rng, 0.8).controls[1:3, 1] for _ in range(3000)])
     assert offsets.std() == pytest.approx(0.8, rel=0.03) and abs(offsets.mean()) < 0.03
+
+
+def test_offsets_are_clipped_and_the_curve_stays_within_them():
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        new, draw = perturb_polyline(straight(), 50, rng, sigma=3.0, max_offset=0.8)
+        assert np.abs(draw.controls[:, 1]).max() <= 0.8
+        assert np.abs(new[:, 1]).max() <= 0.8 + 1e-12  # the path is the x axis: y is the offset
+
+
+def test_the_curve_follows_a_bend():
+    # A quarter circle of radius 20 m: offsets in its frame are radial, so every point stays within the clip
+    # of the radius (the chord of the bend would pass up to 5.9 m inside it).
+    phi = np.linspace(0.0, np.pi / 2, 200)
+    arc = 20.0 * np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        new, _ = perturb_polyline(arc, 100, rng, sigma=1.0, max_offset=0.8)
+        assert np.abs(np.hypot(new[:, 0], new[:, 1]) - 20.0).max() <= 0.8 + 1e-3
+
+
+def test_frenet_hand_value():
+    # 3 m along the x axis and 1 m to its left is (3, 1).
+    np.testing.assert_allclose(frenet_to_xy(straight(), np.array([[3.0, 1.0]])), [[3.0, 1.0]])
 
 
 def test_bad_stop_index():

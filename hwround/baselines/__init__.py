@@ -1,12 +1,32 @@
-"""Baseline policies: the paper's distance rule, critical-gap acceptance, random, always Permitted."""
+"""Baseline policies: the paper's distance rule, a conflict-aware rule, critical-gap acceptance, random and
+constant policies (always Permitted, always Caution, always wait)."""
 
 from hwround.baselines.policies import (
+    CONSTANT_POLICIES,
+    SPECS,
+    CautionPolicy,
+    ConflictRulePolicy,
+    ConstantPolicy,
     CriticalGapPolicy,
     PermittedPolicy,
     RandomPolicy,
     RuleBasedPolicy,
+    WaitPolicy,
     load_model,
     make_policy,
 )
 
-__all__ = ["CriticalGapPolicy", "PermittedPolicy", "RandomPolicy", "RuleBasedPolicy", "load_model", "make_policy"]
+__all__ = [
+    "CONSTANT_POLICIES",
+    "SPECS",
+    "CautionPolicy",
+    "ConflictRulePolicy",
+    "ConstantPolicy",
+    "CriticalGapPolicy",
+    "PermittedPolicy",
+    "RandomPolicy",
+    "RuleBasedPolicy",
+    "WaitPolicy",
+    "load_model",
+    "make_policy",
+]

@@ -1,13 +1,21 @@
 """Baseline policies with the ``predict`` method of an SB3 model, usable wherever a model is.
 
-Privileged baselines read the simulator (``uses_observation = False``): ``RuleBasedPolicy`` (the paper's
-distance rule) and ``CriticalGapPolicy`` (gap acceptance as traffic engineers model it). ``RandomPolicy`` and
-``PermittedPolicy`` read nothing.
+Privileged baselines read the simulator (``uses_observation = False``):
 
-*Could conflict* (both privileged rules): a passive counts if its route crosses the active's conflict zone
-(it circulates through the zone of the active's entry) and its rear has not yet passed the zone's end (the
-merge point), if it is ahead of the active on the same approach, or if it is the simulator's leader of the
-active (the vehicle ahead on its path, possibly one merging in front of it).
+* ``rule:<m>``, the paper's rule (Comparison with a Rule-based Approach): Not Permitted while any other
+  vehicle is within m metres of the active, centre to centre, until the active's front crosses its yield line;
+  Permitted from then on. Vehicles behind the active on its own approach do not count (they are not in its
+  way, and would hold it forever).
+* ``conflict:<m>``: the same distance, but only for vehicles that *could conflict* (below), and judged all the
+  way, so it also brakes for a car ahead after the line.
+* ``gap:<s>``: gap acceptance as traffic engineers model it.
+
+*Could conflict*: a vehicle whose route crosses the active's conflict zone (it circulates through the zone of
+the active's entry) and whose rear has not yet passed the zone's end (the merge point), a vehicle ahead of the
+active on the same approach, or the active's leader (:meth:`RoundaboutInsertionEnv.active_leader`).
+
+Constant policies read nothing: ``permitted``, ``caution``, ``wait`` (always Not Permitted); ``random`` draws
+uniformly (seeded).
 """
 
 from __future__ import annotations
@@ -29,10 +37,6 @@ class BaselinePolicy:
         self.env = env.unwrapped if env is not None else None
         self.rng = np.random.default_rng(seed)
 
-    def bind(self, env) -> BaselinePolicy:
-        self.env = env.unwrapped
-        return self
-
     def act(self, active: int = 0) -> int:  # pragma: no cover - every baseline overrides it
         """The output state for the env's active number ``active``."""
         raise NotImplementedError
@@ -41,6 +45,18 @@ class BaselinePolicy:
         action = self.act()
         batched = isinstance(observation, dict) and np.ndim(observation.get("vector")) == 2
         return (np.array([action]) if batched else np.array(action)), state
+
+
+def _vehicles_around(env, k: int = 0) -> tuple[np.ndarray, int]:
+    """Rows of the vehicles that count for the paper's rule (every other vehicle, passive or active, but those
+    behind active ``k`` on its own approach), and that active's row."""
+    sim, active = env.sim, env.actives[k]
+    n, t = sim.n, sim.table
+    row = env._row(active)
+    behind = (t.entry[sim.route[:n]] == active.entry) & (sim.s[:n] < sim.s[row])
+    mask = ~behind
+    mask[row] = False
+    return np.flatnonzero(mask), row
 
 
 def _conflicting(env, k: int = 0) -> tuple[np.ndarray, int]:
@@ -54,7 +70,7 @@ def _conflicting(env, k: int = 0) -> tuple[np.ndarray, int]:
     not_cleared = sim.s[:n] - sim.length[:n] / 2 < t.span_end[routes, leg]
     ahead_on_approach = (t.entry[routes] == leg) & (sim.s[:n] > sim.s[row])
     mask = crosses & not_cleared | ahead_on_approach  # other actives count as well; the active itself not
-    leader = sim.view.leader[row]
+    leader, _ = env.active_leader(active)
     if leader >= 0:
         mask[leader] = True
     mask[row] = False
@@ -62,25 +78,48 @@ def _conflicting(env, k: int = 0) -> tuple[np.ndarray, int]:
 
 
 class RuleBasedPolicy(BaselinePolicy):
-    """The paper's rule (Comparison with a Rule-based Approach): Permitted only when no passive that could
-    conflict is within ``threshold`` metres (centre to centre) of the active; otherwise Not Permitted."""
+    """The paper's rule: Not Permitted while any passive is within ``threshold`` metres (centre to centre)
+    and the active has not crossed its yield line; Permitted otherwise (see the module's docstring)."""
 
     uses_observation = False
+    kind = "rule"
 
     def __init__(self, threshold: float, env=None, seed: int = 0) -> None:
         super().__init__(env, seed)
         if not np.isfinite(threshold) or threshold <= 0:
             raise ValueError(f"rule threshold {threshold} is not allowed; allowed: a finite number > 0 (metres)")
         self.threshold = threshold
-        self.name = f"rule:{threshold:g}"
+        self.name = f"{self.kind}:{threshold:g}"
+
+    def _watched(self, active: int) -> tuple[np.ndarray, int] | None:
+        """The rows this rule watches and the active's row; None once the rule no longer applies."""
+        env = self.env
+        sim, a = env.sim, env.actives[active]
+        row = env._row(a)
+        if sim.view.front[row] >= sim.table.stop_s[a.route]:
+            return None  # the entering maneuver has started
+        return _vehicles_around(env, active)
 
     def act(self, active: int = 0) -> int:
-        env = self.env
-        rows, row = _conflicting(env, active)
+        watched = self._watched(active)
+        if watched is None:
+            return P
+        rows, row = watched
         if not len(rows):
             return P
-        d = np.hypot(*(env.sim.view.xy[rows] - env.sim.view.xy[row]).T)
+        xy = self.env.sim.view.xy
+        d = np.hypot(*(xy[rows] - xy[row]).T)
         return NP if (d < self.threshold).any() else P
+
+
+class ConflictRulePolicy(RuleBasedPolicy):
+    """A distance rule that reads conflicts: Not Permitted while a vehicle that could conflict with the active
+    is within ``threshold`` metres (centre to centre), before and after the yield line."""
+
+    kind = "conflict"
+
+    def _watched(self, active: int) -> tuple[np.ndarray, int]:
+        return _conflicting(self.env, active)
 
 
 class CriticalGapPolicy(BaselinePolicy):
@@ -102,8 +141,8 @@ class CriticalGapPolicy(BaselinePolicy):
         sim, active, t = env.sim, env.actives[active], env.sim.table
         row = env._row(active)
         front = sim.view.front[row]
-        leader = sim.view.leader[row]
-        if leader >= 0 and sim.view.leader_gap[row] < sim.v[row] * 1.0 + 2.0:
+        leader, gap = env.active_leader(active)
+        if leader >= 0 and gap < sim.v[row] * 1.0 + 2.0:
             return NP
         if front > t.stop_s[active.route]:
             return P
@@ -132,33 +171,60 @@ class RandomPolicy(BaselinePolicy):
         return int(self.rng.integers(len(OutputState)))
 
 
-class PermittedPolicy(BaselinePolicy):
-    """Always Permitted."""
+class ConstantPolicy(BaselinePolicy):
+    """The same output state at every decision, whatever the traffic: what a learner that does not read
+    the observation can do at best."""
 
     uses_observation = False
-    name = "permitted"
+    state = P
 
     def act(self, active: int = 0) -> int:
-        return P
+        return self.state
+
+
+class PermittedPolicy(ConstantPolicy):
+    """Always Permitted."""
+
+    name = "permitted"
+    state = P
+
+
+class CautionPolicy(ConstantPolicy):
+    """Always Caution: approach and enter at half the target speed, never looking."""
+
+    name = "caution"
+    state = int(OutputState.CAUTION)
+
+
+class WaitPolicy(ConstantPolicy):
+    """Always Not Permitted: stop at the yield line (or behind a queue) and wait there."""
+
+    name = "wait"
+    state = NP
+
+
+CONSTANT_POLICIES = {cls.name: cls for cls in (PermittedPolicy, CautionPolicy, WaitPolicy)}
+
+
+SPECS = "rule:<metres>, conflict:<metres>, gap:<seconds>, random, permitted, caution, wait, <model>.zip"
 
 
 def make_policy(spec: str, env=None, seed: int = 0):
-    """A policy from its spec: ``rule:<m>``, ``gap:<s>``, ``random``, ``permitted``, or a saved model ``.zip``."""
+    """A policy from its spec (see :data:`SPECS`)."""
     kind, _, arg = spec.partition(":")
-    try:
-        if kind == "rule":
-            return RuleBasedPolicy(float(arg), env, seed)
-        if kind == "gap":
-            return CriticalGapPolicy(float(arg), env, seed)
-    except ValueError as err:
-        raise ValueError(f"bad policy {spec!r}: {err}") from err
+    classes = {"rule": RuleBasedPolicy, "conflict": ConflictRulePolicy, "gap": CriticalGapPolicy}
+    if kind in classes and arg:
+        try:
+            return classes[kind](float(arg), env, seed)
+        except ValueError as err:
+            raise ValueError(f"bad policy {spec!r}: {err}") from err
     if spec == "random":
         return RandomPolicy(env, seed)
-    if spec == "permitted":
-        return PermittedPolicy(env, seed)
+    if spec in CONSTANT_POLICIES:
+        return CONSTANT_POLICIES[spec](env, seed)
     if spec.endswith(".zip"):
         return load_model(spec)
-    raise ValueError(f"unknown policy {spec!r}; allowed: rule:<metres>, gap:<seconds>, random, permitted, <model>.zip")
+    raise ValueError(f"unknown policy {spec!r}; allowed: {SPECS}")
 
 
 def load_model(path: str):

@@ -363,7 +363,18 @@ class PathNoiseConfig:
 
     enabled: bool = param(False, doc="perturb the active's path each episode")
     control_sigma: float = param(
-        1.0, doc="std of the Gaussian noise on the control points P1, P2", ge=0.0, le=10.0, unit="m"
+        0.5,
+        doc="std of the sideways Gaussian noise on the control points P1, P2 (a lane-keeping error of a few dm)",
+        ge=0.0,
+        le=10.0,
+        unit="m",
+    )
+    max_offset: float = param(
+        0.8,
+        doc="largest sideways offset of the curve from the path ((3.5 m lane - 1.8 m car) / 2: the car stays in lane)",
+        ge=0.0,
+        le=5.0,
+        unit="m",
     )
 
 
@@ -395,6 +406,58 @@ class PerceptionNoiseConfig:
 
 
 @dataclass(frozen=True)
+class StartConfig:
+    """Where and how fast the active appears: only where it fits (:mod:`hwround.task.spawn`)."""
+
+    distance: Pair = param(
+        (10.0, 40.0),
+        doc="range of the active's start distance (its front) before its yield line",
+        ge=0.0,
+        le=500.0,
+        unit="m",
+    )
+    speed_fraction: Pair = param(
+        (0.0, 1.0), doc="start speed as a share of the target speed, before the fit clips it", ge=0.0, le=1.0
+    )
+    margin: float = param(
+        2.0,
+        doc="clearance kept to the vehicles ahead and behind at the start (a queue's jam gap)",
+        ge=0.0,
+        le=20.0,
+        unit="m",
+    )
+    follower_reaction_time: float = param(
+        1.0,
+        doc="a follower's perception-reaction time to the active braking (Green 2000: 0.7-1.5 s, expected event)",
+        ge=0.0,
+        le=5.0,
+        unit="s",
+    )
+    follower_braking: float = param(
+        3.0,
+        doc="the comfortable braking a follower must manage to stop behind the active (AASHTO: 3.4 m/s^2)",
+        gt=0.0,
+        le=3.0,
+        unit="m/s^2",
+    )
+    attempts: int = param(20, doc="draws of distance and speed before the active waits for room", ge=1, le=1000)
+    max_wait: float = param(
+        300.0,
+        doc="longest the traffic may run before a start fits (a jammed approach clears long before)",
+        gt=0.0,
+        le=3600.0,
+        unit="s",
+    )
+
+    def check(self) -> tuple[str, object, str] | None:
+        for name in ("distance", "speed_fraction"):
+            value = getattr(self, name)
+            if len(value) != 2 or value[0] > value[1]:
+                return name, list(value), "a list [min, max] with min <= max"
+        return None
+
+
+@dataclass(frozen=True)
 class TaskConfig:
     """The insertion task: where the active starts, what it wants, how long it may take, how it is judged."""
 
@@ -416,10 +479,7 @@ class TaskConfig:
         le=3600.0,
         unit="s",
     )
-    start_distance: Pair = param(
-        (10.0, 40.0), doc="range of the active's start distance before its stop line", ge=0.0, le=500.0, unit="m"
-    )
-    start_speed_fraction: Pair = param((0.0, 1.0), doc="start speed as a share of the target speed", ge=0.0, le=1.0)
+    start: StartConfig = param(StartConfig(), doc="where and how fast the active appears")
     target_speed: Pair = param((7.0, 12.0), doc="range of the active's target speed", gt=0.0, le=40.0, unit="m/s")
     aggressiveness: Pair = param(
         (0.0, 1.0), doc="range of the active's aggressiveness (paper: U[0, 1])", ge=-5.0, le=5.0
@@ -441,7 +501,7 @@ class TaskConfig:
     simulation: SimulationConfig = param(SimulationConfig(), doc="numerics")
 
     def check(self) -> tuple[str, object, str] | None:
-        for name in ("start_distance", "start_speed_fraction", "target_speed", "aggressiveness"):
+        for name in ("target_speed", "aggressiveness"):
             value = getattr(self, name)
             if len(value) != 2 or value[0] > value[1]:
                 return name, list(value), "a list [min, max] with min <= max"

@@ -23,7 +23,7 @@ import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
 from highway_env.road.road import Road
 
-from hwround.config.schema import TaskConfig
+from hwround.config.schema import StartConfig, TaskConfig
 from hwround.config.validation import check_scalar, deep_merge, from_mapping, to_mapping
 from hwround.scenarios import Roundabout, make_scenario
 from hwround.task.actions import OutputState, command_acceleration
@@ -37,8 +37,12 @@ from hwround.task.reward import (
     r_terminal,
     safety_distance_violated,
 )
+from hwround.task.spawn import Start, find_start
 from hwround.traffic import TrafficSimulator
+from hwround.traffic.kernels import lane_leader
 
+#: Spacing (m) of the places a new active among driving ones may take when no drawn start fits.
+SCAN_STEP = 0.5
 #: Length of the vector observation: speed, target speed, aggressiveness, last action (one-hot of 3).
 VECTOR_SIZE = 6
 
@@ -53,7 +57,7 @@ class Active:
     target_speed: float
     aggressiveness: float
     start_time: float
-    frames: deque
+    frames: deque = field(repr=False)
     last_action: int | None = None
     previous_action: int | None = None
     decisions: int = 0
@@ -61,9 +65,10 @@ class Active:
     stop_line_time: float = float("nan")
     episode_return: float = 0.0
     outcome: str | None = None
-    path: np.ndarray | None = None
-    static: np.ndarray | None = None  # this active's packed static layers (navigable, path, stop line)
-    rng: np.random.Generator = field(default_factory=np.random.default_rng)
+    path: np.ndarray | None = field(default=None, repr=False)
+    # this active's packed static layers (navigable, path, stop line)
+    static: np.ndarray | None = field(default=None, repr=False)
+    rng: np.random.Generator = field(default_factory=np.random.default_rng, repr=False)
 
 
 def check_action(action: Any) -> int:
@@ -240,11 +245,28 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 raise ValueError(f"entry {entry} does not exist (legs 0..{n_legs - 1})")
             self.actives.append(self._spawn_active(entry, options))
             return
-        # Several actives: one per entry, round robin (the paper trains at every entry at once).
+        # Several actives: one per entry, round robin (the paper trains at every entry at once). Only the first
+        # may wait for room: running the traffic on would move the ones already placed without a decision.
         for k in range(self.task.actives):
-            self.actives.append(self._spawn_active(k % n_legs, options if k == 0 else {}))
+            self.actives.append(self._spawn_active(k % n_legs, options if k == 0 else {}, wait=k == 0))
 
-    def _spawn_active(self, entry: int, options: Mapping[str, Any]) -> Active:
+    def respawn(self, k: int) -> None:
+        """Replace active ``k``, whose episode has ended, by a new one at the same entry in the running traffic
+        (the others drive on undisturbed: it does not wait for room, see :meth:`_spawn_active`)."""
+        old = self.actives[k]
+        if old.outcome is None:
+            raise RuntimeError(f"active {k} is still driving: only an ended episode makes room for a new active")
+        if self._row(old) is not None:
+            self.sim.remove_vehicle(old.vehicle_id)
+        self.actives[k] = self._spawn_active(old.entry, {}, wait=False)
+
+    def _spawn_active(self, entry: int, options: Mapping[str, Any], wait: bool = True) -> Active:
+        """A new active at ``entry``, placed only where it fits (:mod:`hwround.task.spawn`).
+
+        With ``wait`` (a single active, at reset) the traffic runs on, a decision period at a time, until a
+        start fits; without (a new active among others that are driving) the search widens to the whole
+        approach at standstill before giving up.
+        """
         task, sim = self.task, self.sim
         rng = np.random.default_rng(self.np_random.integers(2**63))
         n_legs = self.roundabout.n_legs
@@ -255,24 +277,26 @@ class RoundaboutInsertionEnv(AbstractEnv):
         route = self.roundabout.route(entry, exit_)
         aggressiveness = float(options.get("aggressiveness", rng.uniform(*task.aggressiveness)))
         target = float(options.get("target_speed", rng.uniform(*task.target_speed)))
-        half = task.length / 2
-        s = route.stop_s - rng.uniform(*task.start_distance) - half
-        # Never on top of another vehicle: start behind the rearmost vehicle of this approach if needed.
-        n = sim.n
-        same = sim.table.entry[sim.route[:n]] == entry
-        space_ahead = np.inf
-        if same.any():
-            rears = sim.s[:n][same] - sim.length[:n][same] / 2
-            fronts = sim.s[:n][same] + sim.length[:n][same] / 2
-            blocking = (fronts > s - half - 2.0) & (rears < s + half + 2.0)
-            if blocking.any():
-                s = min(s, float(rears.min()) - half - 2.0)
-            ahead = rears[rears > s + half]
-            if len(ahead):
-                space_ahead = float(ahead.min()) - (s + half)
-        s = max(s, half)
-        speed = target * rng.uniform(*task.start_speed_fraction)
-        speed = min(speed, np.sqrt(max(0.0, 2.0 * task.action.max_deceleration * (space_ahead - 2.0))))
+        start = self._fit_start(route, entry, target, rng, task.start)
+        waited = 0.0
+        while start is None and wait:
+            if waited >= task.start.max_wait:
+                raise RuntimeError(
+                    f"no start fits at entry {entry} after {waited:.0f} s of traffic (task.start.max_wait): "
+                    "its approach stays jammed"
+                )
+            for _ in range(self._substeps()):
+                sim.step()
+            waited += 1.0 / task.policy_frequency
+            start = self._fit_start(route, entry, target, rng, task.start)
+        if start is None:  # any free place on the approach, nearest to the drawn range first, at standstill
+            farthest = route.stop_s - task.length - task.start.margin
+            scan = np.arange(0.0, farthest, SCAN_STEP)
+            scan = scan[np.argsort(np.abs(scan - np.mean(task.start.distance)), kind="stable")]
+            start = self._fit_start(route, entry, target, rng, task.start, scan)
+        if start is None:
+            raise RuntimeError(f"entry {entry}'s approach is full to its start: no room for another active")
+        s, speed = start.s, start.speed
         vid = sim.add_vehicle(
             route.index,
             s,
@@ -289,7 +313,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
         path = route.polyline(task.simulation.sample_spacing)
         if task.path_noise.enabled:
             stop_index = int(route.stop_s / route.length * (len(path) - 1))
-            path, _ = perturb_polyline(path, stop_index, rng, task.path_noise.control_sigma)
+            noise = task.path_noise
+            path, _ = perturb_polyline(path, stop_index, rng, noise.control_sigma, noise.max_offset)
             sim.set_path(vid, path)
         active.path = path
         if task.path_noise.enabled:
@@ -323,8 +348,10 @@ class RoundaboutInsertionEnv(AbstractEnv):
         self.steps += 1
         self.time = self.sim.time - active.start_time
         obs = self._observe(active)
-        terminated = active.outcome in ("reach", "crash")
-        truncated = active.outcome == "time_over"
+        # A time-over ends the task (paper, Reward: r_terminal = -1 "if the time available ... expires"): it is
+        # terminal, not a truncation, so learners do not bootstrap past it (the observation has no clock).
+        terminated = active.outcome is not None
+        truncated = False
         return obs, terms["reward"], terminated, truncated, self._info(active, terms)
 
     def step_actives(self, actions: np.ndarray) -> list[dict]:
@@ -336,13 +363,13 @@ class RoundaboutInsertionEnv(AbstractEnv):
         actions = [check_action(a) for a in np.asarray(actions).reshape(-1)]
         if len(actions) != len(self.actives):
             raise ValueError(f"{len(actions)} actions for {len(self.actives)} actives")
-        task, sim = self.task, self.sim
+        sim = self.sim
         live = [a for a in self.actives if a.outcome is None]
         for active, action in zip(self.actives, actions):
             if active.outcome is None:
                 active.previous_action, active.last_action = active.last_action, int(action)
         crashed: set[int] = set()
-        for _ in range(max(1, int(round(task.simulation.frequency / task.policy_frequency)))):
+        for _ in range(self._substeps()):
             for active in live:
                 if active.vehicle_id not in crashed and self._row(active) is not None:
                     sim.set_acceleration(active.vehicle_id, self._acceleration(active))
@@ -366,17 +393,64 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 sim.remove_vehicle(active.vehicle_id)
         return results
 
+    def _fit_start(
+        self,
+        route,
+        entry: int,
+        target_speed: float,
+        rng: np.random.Generator,
+        cfg: StartConfig,
+        scan: np.ndarray | None = None,
+    ) -> Start | None:
+        sim = self.sim
+        n = sim.n
+        lane = sim.table.entry[sim.route[:n]] == entry  # every route from this entry shares its approach
+        half = sim.length[:n][lane] / 2
+        s = sim.s[:n][lane]
+        return find_start(
+            route.stop_s,
+            self.task.length,
+            target_speed,
+            s + half,
+            s - half,
+            sim.v[:n][lane],
+            rng,
+            cfg,
+            self.task.action.max_deceleration,
+            scan,
+        )
+
+    def _substeps(self) -> int:
+        """Simulation steps per decision."""
+        return max(1, int(round(self.task.simulation.frequency / self.task.policy_frequency)))
+
     def _row(self, active: Active) -> int | None:
         return self.sim._rows.get(active.vehicle_id)
+
+    def active_leader(self, active: Active) -> tuple[int, float]:
+        """The row of the vehicle ahead of ``active`` and the bumper-to-bumper gap (-1, inf: none).
+
+        Before its yield line, only a vehicle physically ahead on its own lane (a queue): a circulating vehicle
+        near its merge point is a conflict there, not a leader. Past the line, the simulator's leader, which
+        includes a vehicle it merges behind.
+        """
+        sim, row = self.sim, self._row(active)
+        if sim.view.front[row] >= sim.table.stop_s[active.route]:
+            return int(sim.view.leader[row]), float(sim.view.leader_gap[row])
+        n = sim.n
+        leader, gap = lane_leader(sim.table.runs, sim.route[:n], sim.s[:n], sim.length[:n], row)
+        return int(leader), float(gap)
 
     def _acceleration(self, active: Active) -> float:
         row = self._row(active)
         sim, a = self.sim, self.task.action
         front = sim.s[row] + sim.length[row] / 2
         to_stop = float(sim.table.stop_s[active.route] - front)
-        if a.stop_behind_leader and to_stop > 0 and sim.view.leader[row] >= 0:
-            # A car queued before the yield line is where "stop at the line" has to stop.
-            to_stop = max(min(to_stop, float(sim.view.leader_gap[row]) - a.leader_margin), 1e-3)
+        if a.stop_behind_leader and to_stop > 0:
+            leader, gap = self.active_leader(active)
+            if leader >= 0:
+                # A car queued before the yield line is where "stop at the line" has to stop.
+                to_stop = max(min(to_stop, gap - a.leader_margin), 1e-3)
         return command_acceleration(
             active.last_action,
             float(sim.v[row]),
@@ -403,7 +477,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
         """d_s and c_f of the paper's r_danger, from the simulator's leaders (see README, Reward)."""
         sim, cfg = self.sim, self.task.reward
         n = sim.n
-        d_s = bool(sim.view.leader[row] >= 0 and safety_distance_violated(sim.view.leader_gap[row], sim.v[row], cfg))
+        leader, gap = self.active_leader(active)
+        d_s = bool(leader >= 0 and safety_distance_violated(gap, sim.v[row], cfg))
         # c_f: while the active merges (front past its yield line, rear not yet a length past the merge),
         # a passive already in the ring has it as leader within 3 s of its own travel.
         t = sim.table

@@ -48,9 +48,9 @@ class MultiActiveVecEnv(VecEnv):
             if active.outcome is not None:
                 dones[k] = True
                 info["terminal_observation"] = current
-                info["TimeLimit.truncated"] = active.outcome == "time_over"
+                info["TimeLimit.truncated"] = False  # a time-over is terminal (the paper's task)
                 info["episode"] = {"r": active.episode_return, "l": active.decisions, "t": env.sim.time}
-                env.actives[k] = env._spawn_active(active.entry, {})
+                env.respawn(k)
                 current = env._observe(env.actives[k])
             obs.append(current)
             infos.append(info)

@@ -300,3 +300,30 @@ def near_pairs(xy: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarr
                 first[m], second[m] = i, j
                 m += 1
     return first[:m], second[:m]
+
+
+@njit(cache=True)
+def lane_leader(runs: np.ndarray, route: np.ndarray, s: np.ndarray, length: np.ndarray, a: int) -> tuple[int, float]:
+    """The vehicle physically ahead of row ``a`` on its own lane, and the bumper-to-bumper gap (-1, inf: none).
+
+    Unlike :func:`leader_gaps`, no virtual leaders: B leads A only through a shared run that both have already
+    joined (a circulating vehicle ahead of A's merge point is not A's leader while A is still before it), B
+    ahead of A, with a positive gap.
+    """
+    best_row = -1
+    best = np.inf
+    sa = s[a]
+    for b in range(len(route)):
+        if b == a:
+            continue
+        for k in range(runs.shape[3]):
+            ra = runs[route[a], route[b], 0, k]
+            rb = runs[route[a], route[b], 1, k]
+            rl = runs[route[a], route[b], 2, k]
+            u = s[b] - rb  # B along the run
+            if u >= 0.0 and u <= rl and sa >= ra and sa - ra <= rl:
+                g = (ra + u) - sa - (length[a] + length[b]) / 2
+                if g > 0.0 and g < best:
+                    best = g
+                    best_row = b
+    return best_row, best
