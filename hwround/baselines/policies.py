@@ -3,8 +3,9 @@
 Privileged baselines read the simulator (``uses_observation = False``):
 
 * ``rule:<m>``, the paper's rule (Comparison with a Rule-based Approach): Not Permitted while any other
-  vehicle is within m metres of the active, centre to centre, until the active's front crosses its yield line;
-  Permitted from then on. Vehicles behind the active on its own approach do not count (they are not in its
+  vehicle is within m metres of the active, centre to centre, until the active has entered (its front
+  ``simulation.commit_distance`` past its yield line); Permitted from then on. Vehicles behind the active on
+  its own approach do not count (they are not in its
   way, and would hold it forever).
 * ``conflict:<m>``: the same distance, but only for vehicles that *could conflict* (below), and judged all the
   way, so it also brakes for a car ahead after the line.
@@ -94,9 +95,7 @@ class RuleBasedPolicy(BaselinePolicy):
     def _watched(self, active: int) -> tuple[np.ndarray, int] | None:
         """The rows this rule watches and the active's row; None once the rule no longer applies."""
         env = self.env
-        sim, a = env.sim, env.actives[active]
-        row = env._row(a)
-        if sim.view.front[row] >= sim.table.stop_s[a.route]:
+        if env.has_entered(env.actives[active]):
             return None  # the entering maneuver has started
         return _vehicles_around(env, active)
 

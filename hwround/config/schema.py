@@ -226,6 +226,14 @@ class DriverConfig:
     max_yield_time: float = param(
         6.0, doc="a courteous driver gives up waiting after this long", gt=0.0, le=60.0, unit="s"
     )
+    intruder_reaction_time: float = param(
+        1.0,
+        doc="perception-reaction time to an external vehicle (the active) that becomes one's leader: cutting in "
+        "or appearing ahead is unexpected (Green 2000: 0.7 s expected, 1.25 s unexpected, 1.5 s surprise)",
+        ge=0.0,
+        le=5.0,
+        unit="s",
+    )
     merge_clearance: float = param(
         1.0, doc="extra space an entrant needs behind the vehicle it merges after", ge=0.0, le=20.0, unit="m"
     )
@@ -332,6 +340,14 @@ class ActionConfig:
         3.5, doc="d_max, the comfort deceleration limit (ISO 15622 ACC: <= 3.5 m/s^2)", gt=0.0, le=10.0, unit="m/s^2"
     )
     hysteresis: float = param(0.5, doc="h of Caution's speed band (paper: 0.5)", ge=0.0, le=5.0, unit="m/s")
+    lateral_acceleration: float = param(
+        2.0,
+        doc="the active's comfort lateral acceleration: Permitted and Caution speeds are capped at "
+        "sqrt(a_lat / kappa) of the sharpest curve ahead (the passives' timid value; ISO 15622: 2-3 m/s^2)",
+        gt=0.1,
+        le=10.0,
+        unit="m/s^2",
+    )
     stop_behind_leader: bool = param(
         True, doc="Not Permitted stops at the yield line or behind a car queued before it, whichever is nearer"
     )

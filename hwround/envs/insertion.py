@@ -26,7 +26,7 @@ from highway_env.road.road import Road
 from hwround.config.schema import StartConfig, TaskConfig
 from hwround.config.validation import check_scalar, deep_merge, from_mapping, to_mapping
 from hwround.scenarios import Roundabout, make_scenario
-from hwround.task.actions import OutputState, command_acceleration
+from hwround.task.actions import OutputState, command_acceleration, curve_speed
 from hwround.task.observation import EgoView, WorldRaster, perceive
 from hwround.task.path_noise import perturb_polyline
 from hwround.task.reward import (
@@ -427,15 +427,21 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def _row(self, active: Active) -> int | None:
         return self.sim._rows.get(active.vehicle_id)
 
+    def has_entered(self, active: Active) -> bool:
+        """Whether ``active`` has started its entry: its front is ``simulation.commit_distance`` past its yield
+        line (stopped at the line, it has not)."""
+        return bool(self.sim.committed[self._row(active)])
+
     def active_leader(self, active: Active) -> tuple[int, float]:
         """The row of the vehicle ahead of ``active`` and the bumper-to-bumper gap (-1, inf: none).
 
-        Before its yield line, only a vehicle physically ahead on its own lane (a queue): a circulating vehicle
-        near its merge point is a conflict there, not a leader. Past the line, the simulator's leader, which
-        includes a vehicle it merges behind.
+        Until it enters (its front ``simulation.commit_distance`` past its yield line, as the passives judge it),
+        only a vehicle physically ahead on its own lane (a queue): a circulating vehicle near its merge point is
+        a conflict there, not a leader. Once it enters, the simulator's leader, which includes a vehicle it
+        merges behind.
         """
         sim, row = self.sim, self._row(active)
-        if sim.view.front[row] >= sim.table.stop_s[active.route]:
+        if self.has_entered(active):
             return int(sim.view.leader[row]), float(sim.view.leader_gap[row])
         n = sim.n
         leader, gap = lane_leader(sim.table.runs, sim.route[:n], sim.s[:n], sim.length[:n], row)
@@ -451,6 +457,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             if leader >= 0:
                 # A car queued before the yield line is where "stop at the line" has to stop.
                 to_stop = max(min(to_stop, gap - a.leader_margin), 1e-3)
+        curvature = float(sim.table.kappa_at(sim.route[row : row + 1], sim.s[row : row + 1])[0])
         return command_acceleration(
             active.last_action,
             float(sim.v[row]),
@@ -459,6 +466,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             a.max_acceleration,
             a.max_deceleration,
             a.hysteresis,
+            curve_speed(curvature, a.lateral_acceleration),
         )
 
     # ------------------------------------------------------------------------------------------ judging

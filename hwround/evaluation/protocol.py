@@ -148,8 +148,13 @@ def evaluate(
     seed: int = 0,
     aggressiveness: float | None = None,
     progress: bool = True,
+    task: dict | None = None,
 ) -> tuple[list[LevelSummary], list[EpisodeRecord]]:
-    """Evaluate each policy for ``episodes`` episodes per traffic level of ``scenario``."""
+    """Evaluate each policy for ``episodes`` episodes per traffic level of ``scenario``.
+
+    ``task`` overrides :class:`~hwround.config.schema.TaskConfig` keys (a mapping, merged over the defaults):
+    a variant of the task, e.g. noise on, or another time limit.
+    """
     from hwround.baselines import make_policy
     from hwround.config import load_scenario_config
 
@@ -165,7 +170,7 @@ def evaluate(
             raise FileNotFoundError(f"model file not found: {spec}")
     if episodes < 1 or workers < 1:
         raise ValueError(f"episodes and workers must be >= 1, got {episodes} and {workers}")
-    task = {"scenario": scenario}
+    task = {**(task or {}), "scenario": scenario}
     jobs = [
         (spec, task, level, li, chunk, min(CHUNK, episodes - chunk * CHUNK), seed, aggressiveness)
         for spec in policies

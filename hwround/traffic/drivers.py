@@ -25,6 +25,7 @@ import numpy as np
 from hwround.config.schema import DriverConfig
 from hwround.traffic.idm import idm_acceleration
 from hwround.traffic.kernels import car_following_targets
+from hwround.traffic.simulator import FIRST_LOOK
 
 if TYPE_CHECKING:
     from hwround.traffic.simulator import TrafficSimulator
@@ -56,6 +57,7 @@ class RuleBasedDriver:
             self._gap_acceptance(sim, heads)
             self._courtesy(sim, heads)
 
+        leader_gap = self._seen_leader_gaps(sim)
         desired, gap, lead_speed = car_following_targets(
             route,
             sim.s[:n],
@@ -66,7 +68,7 @@ class RuleBasedDriver:
             sim.creep_distance[:n],
             s0,
             sim.yield_leg[:n],
-            view.leader_gap,
+            leader_gap,
             view.leader_speed,
             t.kappa_ahead,
             t.length,
@@ -88,6 +90,24 @@ class RuleBasedDriver:
             s0,
             self.config.idm_delta,
         )
+
+    def _seen_leader_gaps(self, sim: TrafficSimulator) -> np.ndarray:
+        """The leader gaps each driver reacts to: an external vehicle (the active) that becomes a driver's
+        leader for the first time, cutting in or appearing ahead, is not seen for ``intruder_reaction_time`` s.
+
+        Each driver remembers the last external vehicle it has seen as its leader, so one that stays in view
+        (a leader that alternates with a merging car) is not a new surprise each time.
+        """
+        n, view = sim.n, sim.view
+        leader = np.maximum(view.leader, 0)
+        intruder = (view.leader >= 0) & sim.external[leader] & ~sim.external[:n]
+        first_look = sim.known_intruder[:n] == FIRST_LOOK
+        new = intruder & (sim.id[leader] != sim.known_intruder[:n])
+        sim.intruder_since[:n][new] = np.where(first_look[new], -np.inf, sim.time)
+        sim.known_intruder[:n][new] = sim.id[leader][new]
+        sim.known_intruder[:n][first_look & ~intruder] = -1
+        unseen = intruder & (sim.time - sim.intruder_since[:n] < self.config.intruder_reaction_time)
+        return np.where(unseen, np.inf, view.leader_gap) if unseen.any() else view.leader_gap
 
     # --------------------------------------------------------------------------------------- decisions
 

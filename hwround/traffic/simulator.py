@@ -43,9 +43,14 @@ _FLOAT_FIELDS = (
     "free_time",
     "external_acceleration",
     "yield_until",
+    "intruder_since",
 )
-_INT_FIELDS = ("id", "route", "yield_leg", "yield_target", "courtesy_seen")
+_INT_FIELDS = ("id", "route", "yield_leg", "yield_target", "courtesy_seen", "known_intruder")
 _BOOL_FIELDS = ("committed", "external")
+
+
+#: ``known_intruder`` of a vehicle that has not looked ahead yet: an external leader it has then is no surprise.
+FIRST_LOOK = -2
 
 
 class DriverPolicy(Protocol):
@@ -290,6 +295,9 @@ class TrafficSimulator:
         self.committed[i] = s + self.length[i] / 2 > self.table.stop_s[route] + self.config.commit_distance
         self.yield_leg[i] = self.yield_target[i] = self.courtesy_seen[i] = -1
         self.yield_until[i] = 0.0
+        # An external vehicle ahead when it appears is known to it (a driver arriving sees the road ahead).
+        self.known_intruder[i] = FIRST_LOOK
+        self.intruder_since[i] = -np.inf
         return int(self.id[i])
 
     def row_of(self, vehicle_id: int) -> int:
