@@ -150,14 +150,14 @@ def test_after_entering_the_leader_includes_the_car_it_merges_behind():
 
 def test_time_over_is_terminal_in_the_vec_env():
     venv = MultiActiveVecEnv({"task": {"scenario": "train", "level": "low", "actives": 2, "time_limit": 2.0}})
+    venv.seed(0)
     venv.reset()
-    for _ in range(12):
+    time_overs = []
+    for _ in range(25):
         _, _, dones, infos = venv.step(np.array([NP, NP]))
-        for done, info in zip(dones, infos):
-            if done and info["outcome"] == "time_over":
-                assert info["TimeLimit.truncated"] is False and info["r_terminal"] == -1.0
-                return
-    pytest.fail("no time-over in 12 decisions of 2 s episodes")
+        time_overs += [info for done, info in zip(dones, infos) if done and info["outcome"] == "time_over"]
+    assert time_overs
+    assert all(info["TimeLimit.truncated"] is False and info["r_terminal"] == -1.0 for info in time_overs)
 
 
 # ------------------------------------------------------------------------------------------ speeds

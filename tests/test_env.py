@@ -294,10 +294,14 @@ def test_paper_rule_any_vehicle_within_the_distance_until_the_yield_line(env):
     sim.remove_vehicle(vid)
     sim.add_vehicle(int(sim.route[row]), float(sim.s[row]) - 6.0, 0.0, external=True)
     assert RuleBasedPolicy(25.0, env).act() == P
-    # Past the yield line the maneuver has started: Permitted whatever is near.
+    # Stopped at the line it still waits; once it has entered, the maneuver has started: Permitted whatever
+    # is near.
     circulating(env, 3.0, 6.0)
     assert RuleBasedPolicy(25.0, env).act() == NP
     place_active(env, -0.5)
+    assert RuleBasedPolicy(25.0, env).act() == NP
+    row = place_active(env, -env.task.simulation.commit_distance - 0.5)
+    sim.committed[row] = True
     assert RuleBasedPolicy(25.0, env).act() == P
 
 

@@ -153,7 +153,8 @@ def test_aggressive_circulating_driver_does_not_yield(train):
 
 def test_courtesy_is_visible_in_traffic(campus):
     """In busy traffic courtesy yields happen often, and timid drivers give way more than aggressive ones."""
-    sim = TrafficSimulator(campus, "high", seed=1)
+    # Saturated demand at every entry (the shipped campus levels are calibrated lower).
+    sim = TrafficSimulator(campus, "high", seed=1, arrival_rates=[900.0] * campus.n_legs)
     sim.run(900)
     aggressiveness = np.array([y[2] for y in sim.log.yields])
     assert len(aggressiveness) >= 30

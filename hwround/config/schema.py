@@ -131,6 +131,14 @@ class ScenarioConfig:
     stop_line_setback: float = param(
         1.0, doc="yield line distance outside the circulatory roadway's outer edge", ge=0.0, le=10.0, unit="m"
     )
+    time_limit: float = param(
+        40.0,
+        doc="the active's available time on this roundabout (the paper's maximum available time; "
+        "the task's time_limit overrides it)",
+        gt=1.0,
+        le=3600.0,
+        unit="s",
+    )
     ring: RingConfig | None = param(None, doc="the circulatory roadway (fixed scenarios)")
     entries: tuple[EntryConfig, ...] = param((), doc="the legs, counter-clockwise (fixed scenarios)")
     generator: GeneratorConfig | None = param(None, doc="procedural ranges (random scenarios)")
@@ -488,9 +496,9 @@ class TaskConfig:
         le=60.0,
         unit="Hz",
     )
-    time_limit: float = param(
-        40.0,
-        doc="the paper's maximum available time: twice a free-flow crossing of the longest route",
+    time_limit: float | None = param(
+        None,
+        doc="the paper's maximum available time; None: the scenario's own (``time_limit`` in its YAML)",
         gt=1.0,
         le=3600.0,
         unit="s",

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import gymnasium as gym
@@ -62,6 +62,7 @@ class Active:
     previous_action: int | None = None
     decisions: int = 0
     speed_sum: float = 0.0
+    passives_sum: int = 0  # passives present, summed over decisions (the traffic it met)
     stop_line_time: float = float("nan")
     episode_return: float = 0.0
     outcome: str | None = None
@@ -150,6 +151,13 @@ class RoundaboutInsertionEnv(AbstractEnv):
     @property
     def task(self) -> TaskConfig:
         return self.config["task"]
+
+    @property
+    def time_limit(self) -> float:
+        """The active's available time (s): the task's ``time_limit``, or else the scenario's."""
+        if self.task.time_limit is not None:
+            return self.task.time_limit
+        return self.roundabout.config.time_limit
 
     def define_spaces(self) -> None:
         obs = self.task.observation
@@ -245,8 +253,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 raise ValueError(f"entry {entry} does not exist (legs 0..{n_legs - 1})")
             self.actives.append(self._spawn_active(entry, options))
             return
-        # Several actives: one per entry, round robin (the paper trains at every entry at once). Only the first
-        # may wait for room: running the traffic on would move the ones already placed without a decision.
+        # Several actives: one per entry, round robin (the paper trains at every entry at once). The later ones
+        # look harder for room before waiting: the ones already placed would wait with them.
         for k in range(self.task.actives):
             self.actives.append(self._spawn_active(k % n_legs, options if k == 0 else {}, wait=k == 0))
 
@@ -263,9 +271,10 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def _spawn_active(self, entry: int, options: Mapping[str, Any], wait: bool = True) -> Active:
         """A new active at ``entry``, placed only where it fits (:mod:`hwround.task.spawn`).
 
-        With ``wait`` (a single active, at reset) the traffic runs on, a decision period at a time, until a
-        start fits; without (a new active among others that are driving) the search widens to the whole
-        approach at standstill before giving up.
+        When no drawn start fits, the traffic runs on, a decision period at a time, until one does. Without
+        ``wait`` (a new active among others that are driving) the search first widens to the whole approach, as
+        slow as fits, with followers allowed their hardest braking: the others drive on undisturbed unless the
+        approach is jammed.
         """
         task, sim = self.task, self.sim
         rng = np.random.default_rng(self.np_random.integers(2**63))
@@ -278,24 +287,30 @@ class RoundaboutInsertionEnv(AbstractEnv):
         aggressiveness = float(options.get("aggressiveness", rng.uniform(*task.aggressiveness)))
         target = float(options.get("target_speed", rng.uniform(*task.target_speed)))
         start = self._fit_start(route, entry, target, rng, task.start)
+        if start is None and not wait:
+            # Any free place on the approach, nearest to the drawn range first, as slow as fits; a follower
+            # may have to brake as hard as it can (drivers.max_braking) rather than comfortably.
+            farthest = route.stop_s - task.length - task.start.margin
+            scan = np.arange(0.0, farthest, SCAN_STEP)
+            scan = scan[np.argsort(np.abs(scan - np.mean(task.start.distance)), kind="stable")]
+            hard = replace(task.start, follower_braking=task.drivers.max_braking)
+            start = self._fit_start(route, entry, target, rng, hard, scan)
         waited = 0.0
-        while start is None and wait:
+        while start is None:
+            # Wait for room: the traffic runs on a decision period; actives already driving keep their last
+            # output state (Not Permitted before their first decision).
             if waited >= task.start.max_wait:
                 raise RuntimeError(
                     f"no start fits at entry {entry} after {waited:.0f} s of traffic (task.start.max_wait): "
                     "its approach stays jammed"
                 )
             for _ in range(self._substeps()):
+                for other in self.actives:
+                    if other.outcome is None and self._row(other) is not None:
+                        sim.set_acceleration(other.vehicle_id, self._acceleration(other))
                 sim.step()
             waited += 1.0 / task.policy_frequency
             start = self._fit_start(route, entry, target, rng, task.start)
-        if start is None:  # any free place on the approach, nearest to the drawn range first, at standstill
-            farthest = route.stop_s - task.length - task.start.margin
-            scan = np.arange(0.0, farthest, SCAN_STEP)
-            scan = scan[np.argsort(np.abs(scan - np.mean(task.start.distance)), kind="stable")]
-            start = self._fit_start(route, entry, target, rng, task.start, scan)
-        if start is None:
-            raise RuntimeError(f"entry {entry}'s approach is full to its start: no room for another active")
         s, speed = start.s, start.speed
         vid = sim.add_vehicle(
             route.index,
@@ -458,8 +473,9 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 # A car queued before the yield line is where "stop at the line" has to stop.
                 to_stop = max(min(to_stop, gap - a.leader_margin), 1e-3)
         curvature = float(sim.table.kappa_at(sim.route[row : row + 1], sim.s[row : row + 1])[0])
+        state = OutputState.NOT_PERMITTED if active.last_action is None else active.last_action
         return command_acceleration(
-            active.last_action,
+            state,
             float(sim.v[row]),
             active.target_speed,
             to_stop,
@@ -477,7 +493,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         row = self._row(active)
         if row is None or self.sim.view.front[row] >= self.sim.table.length[active.route] - 0.5:
             return "reach"
-        if self.sim.time - active.start_time >= self.task.time_limit - 1e-9:
+        if self.sim.time - active.start_time >= self.time_limit - 1e-9:
             return "time_over"
         return None
 
@@ -523,6 +539,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         terms["reward"] = terms["r_danger"] + terms["r_terminal"] + terms["r_indecision"] + terms["r_speed"]
         active.decisions += 1
         active.speed_sum += speed
+        active.passives_sum += self.sim.n_passive
         if active.outcome is None:
             active.frames.append(self._frame(active))
         return terms
@@ -566,6 +583,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 "target_speed": active.target_speed,
                 "elapsed": self.sim.time - active.start_time,
                 "mean_speed": active.speed_sum / max(active.decisions, 1),
+                "mean_passives": active.passives_sum / max(active.decisions, 1),
                 # None until the yield line is crossed (NaN would break determinism checks: NaN != NaN).
                 "stop_line_time": None if np.isnan(active.stop_line_time) else active.stop_line_time,
                 "entry": active.entry,

@@ -34,6 +34,7 @@ class EpisodeRecord:
     episode: int
     outcome: str
     mean_speed: float
+    mean_passives: float
     stop_line_time: float
     episode_return: float
     decisions: int
@@ -79,6 +80,7 @@ def run_chunk(job: tuple) -> list[EpisodeRecord]:
                 chunk * CHUNK + k,
                 info["outcome"],
                 info["mean_speed"],
+                info["mean_passives"],
                 float("nan") if stop is None else stop,
                 active.episode_return,
                 active.decisions,
@@ -99,6 +101,7 @@ class LevelSummary:
     time_overs: float
     mean_speed: float
     mean_stop_line_time: float
+    mean_passives: float
 
 
 def summarize(records: list[EpisodeRecord], levels: list[str]) -> list[LevelSummary]:
@@ -122,6 +125,7 @@ def summarize(records: list[EpisodeRecord], levels: list[str]) -> list[LevelSumm
                     float((outcomes == "time_over").mean()),
                     float(np.mean([r.mean_speed for r in rs])),
                     float(np.nanmean(stop)) if np.isfinite(stop).any() else float("nan"),
+                    float(np.mean([r.mean_passives for r in rs])),
                 )
             )
         out += rows
@@ -132,7 +136,7 @@ def summarize(records: list[EpisodeRecord], levels: list[str]) -> list[LevelSumm
                 sum(r.episodes for r in rows),
                 *(
                     float(np.mean([getattr(r, f) for r in rows]))
-                    for f in ("reaches", "crashes", "time_overs", "mean_speed", "mean_stop_line_time")
+                    for f in ("reaches", "crashes", "time_overs", "mean_speed", "mean_stop_line_time", "mean_passives")
                 ),
             )
         )
@@ -204,6 +208,7 @@ def markdown(summaries: list[LevelSummary]) -> str:
             f"{s.time_overs:.3f}",
             f"{s.mean_speed:.2f}",
             f"{s.mean_stop_line_time:.1f}",
+            f"{s.mean_passives:.2f}",
         ]
         for s in summaries
     ]
@@ -217,6 +222,7 @@ def markdown(summaries: list[LevelSummary]) -> str:
             "time-overs",
             "mean speed (m/s)",
             "mean time to stop line (s)",
+            "mean passives present",
         ],
         rows,
     )

@@ -92,7 +92,7 @@ class EpisodeRecorder:
             self._text(
                 surf,
                 f"{label}{STATE_NAMES[active.last_action]}  {speed:4.1f} / {active.target_speed:4.1f} m/s"
-                f"  aggr {active.aggressiveness:+.2f}  t {elapsed:4.1f} / {env.task.time_limit:.0f} s",
+                f"  aggr {active.aggressiveness:+.2f}  t {elapsed:4.1f} / {env.time_limit:.0f} s",
                 (8, y),
             )
             y += line

@@ -25,7 +25,6 @@ import numpy as np
 from hwround.config.schema import DriverConfig
 from hwround.traffic.idm import idm_acceleration
 from hwround.traffic.kernels import car_following_targets
-from hwround.traffic.simulator import FIRST_LOOK
 
 if TYPE_CHECKING:
     from hwround.traffic.simulator import TrafficSimulator
@@ -101,7 +100,7 @@ class RuleBasedDriver:
         n, view = sim.n, sim.view
         leader = np.maximum(view.leader, 0)
         intruder = (view.leader >= 0) & sim.external[leader] & ~sim.external[:n]
-        first_look = sim.known_intruder[:n] == FIRST_LOOK
+        first_look = sim.known_intruder[:n] == sim.FIRST_LOOK
         new = intruder & (sim.id[leader] != sim.known_intruder[:n])
         sim.intruder_since[:n][new] = np.where(first_look[new], -np.inf, sim.time)
         sim.known_intruder[:n][new] = sim.id[leader][new]

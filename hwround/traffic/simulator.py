@@ -49,10 +49,6 @@ _INT_FIELDS = ("id", "route", "yield_leg", "yield_target", "courtesy_seen", "kno
 _BOOL_FIELDS = ("committed", "external")
 
 
-#: ``known_intruder`` of a vehicle that has not looked ahead yet: an external leader it has then is no surprise.
-FIRST_LOOK = -2
-
-
 class DriverPolicy(Protocol):
     """What drives the passives. A rule-based driver implements it; a learned shared policy can too.
 
@@ -109,6 +105,8 @@ class TrafficSimulator:
     """
 
     metadata = {"render_modes": ["rgb_array"]}
+    #: ``known_intruder`` of a vehicle that has not looked ahead yet: an external leader it has then is no surprise.
+    FIRST_LOOK = -2
 
     def __init__(
         self,
@@ -296,7 +294,7 @@ class TrafficSimulator:
         self.yield_leg[i] = self.yield_target[i] = self.courtesy_seen[i] = -1
         self.yield_until[i] = 0.0
         # An external vehicle ahead when it appears is known to it (a driver arriving sees the road ahead).
-        self.known_intruder[i] = FIRST_LOOK
+        self.known_intruder[i] = self.FIRST_LOOK
         self.intruder_since[i] = -np.inf
         return int(self.id[i])
 

@@ -25,8 +25,15 @@ entries:
   - {angle_deg: 155.0, arc: 1, approach_length: 55.0, exit_length: 45.0, entry_radius: 12.0, exit_radius: 15.0,
      bend_deg: 25.0, bend_radius: 60.0, bend_start: 30.0}
   - {angle_deg: 235.0, arc: 1, approach_length: 55.0, exit_length: 45.0, entry_radius: 12.0, exit_radius: 15.0}
-# Paper, Table 2: low / medium / high traffic = at most 10 / 15 / 20 passives at once.
+# The active's available time (calibrated, see results/calibration.md): the paper's random policy times out
+# 4.6 % of its episodes here. Ours (a uniform draw every 0.2 s) needs about 3x always-Permitted's time (median
+# 68 s against 25 s on these longer routes), so the limit is long: 130 s gives 5.5 % time-overs.
+time_limit: 130.0
+# Paper, Table 2: low / medium / high traffic = at most 10 / 15 / 20 passives at once. Demand (calibrated) is
+# 200 veh/h per entry, below what the caps admit at medium and high: at 900 veh/h (the cap held at its maximum)
+# entering blindly crashed 60 % of the time against the paper's 32 % (always Permitted). 200 veh/h per entry,
+# 1000 veh/h in all, is a busy single-lane roundabout (HCM 2010: ~1100 veh/h entry capacity at no conflict).
 levels:
-  low:    {max_vehicles: 10, arrival_rate: 900.0}
-  medium: {max_vehicles: 15, arrival_rate: 900.0}
-  high:   {max_vehicles: 20, arrival_rate: 900.0}
+  low:    {max_vehicles: 10, arrival_rate: 200.0}
+  medium: {max_vehicles: 15, arrival_rate: 200.0}
+  high:   {max_vehicles: 20, arrival_rate: 200.0}
