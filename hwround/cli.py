@@ -167,6 +167,21 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train(args: argparse.Namespace) -> int:
+    from hwround.training import load_train_config, train
+    from hwround.training.run import with_frames
+
+    cfg = with_frames(load_train_config(args.config), args.frames)
+    writable_dir(args.out)
+    try:
+        folder = train(cfg, args.out, resume=args.resume, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"interrupted: the run goes on with `hwround train --config {args.config} --out {args.out} --resume`")
+        return 130
+    print(f"wrote {folder}: model.zip, best.zip, evals.csv, curve.png, meta.json")
+    return 0
+
+
 def _demo(args: argparse.Namespace) -> int:
     from hwround.demo import run_demo
 
@@ -229,6 +244,14 @@ def build_parser() -> argparse.ArgumentParser:
     rd.add_argument("--actives", type=_bounded(int, 1), default=1, help="actives in the roundabout at once")
     rd.add_argument("--noise", action="store_true", help="perception and path noise on")
     rd.set_defaults(func=_render)
+
+    tr = sub.add_parser("train", help="train an agent: a run folder with model, config, curve; resumable")
+    tr.add_argument("--config", required=True, help="a training YAML, or the name of one in hwround/configs/train")
+    tr.add_argument("--out", default="runs", help="the run goes to OUT/<name of the config>")
+    tr.add_argument("--resume", action="store_true", help="go on from the run folder's checkpoint")
+    tr.add_argument("--frames", type=_bounded(int, 1), help="override the config's frame budget")
+    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    tr.set_defaults(func=_train)
 
     demo = sub.add_parser("demo", help="the main job on the embedded default (what `make demo` runs)")
     demo.add_argument("--config", default=str(CONFIG_DIR / "demo.yaml"))

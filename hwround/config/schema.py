@@ -530,3 +530,79 @@ class TaskConfig:
             if len(value) != 2 or value[0] > value[1]:
                 return name, list(value), "a list [min, max] with min <= max"
         return None
+
+
+# ---------------------------------------------------------------------------------------------- training
+
+
+@dataclass(frozen=True)
+class AlgorithmConfig:
+    """The learning algorithm and its hyperparameters (one set for every algorithm; each uses what it has)."""
+
+    name: Literal["da3c", "a3c", "a2c", "ppo"] = param(
+        "da3c", doc="da3c and a3c from sb3_dA3C; a2c and ppo from Stable-Baselines3"
+    )
+    learners: int = param(
+        2, doc="asynchronous learners (da3c, a3c) or envs stepped together (a2c, ppo): one per core here", ge=1, le=256
+    )
+    learning_rate: float = param(1e-4, doc="Adam's (RMSprop's for SB3 A2C) step size", gt=0.0, le=1.0)
+    linear_decay: bool = param(False, doc="decay the learning rate linearly to 0 over the frame budget")
+    gamma: float = param(0.99, doc="discount per decision (0.2 s)", ge=0.0, le=1.0)
+    ent_coef: float = param(0.01, doc="weight of the entropy bonus", ge=0.0, le=10.0)
+    vf_coef: float = param(0.5, doc="weight of the value loss", ge=0.0, le=100.0)
+    max_grad_norm: float = param(0.5, doc="gradient clipping norm of each update", gt=0.0, le=1e6)
+    n_steps: int | None = param(
+        None, doc="steps between updates: None for da3c (whole episodes); A3C's paper 5; PPO 128", ge=1, le=100_000
+    )
+    gae_lambda: float = param(1.0, doc="GAE lambda (a2c, ppo); 1.0 is the plain n-step return", ge=0.0, le=1.0)
+    batch_size: int = param(64, doc="PPO's minibatch size", ge=1, le=100_000)
+    n_epochs: int = param(4, doc="PPO's epochs per rollout", ge=1, le=100)
+    clip_range: float = param(0.2, doc="PPO's clip range", gt=0.0, le=10.0)
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """The one network every algorithm trains: the paper's CNN + vector (sb3_dA3C.InsertionExtractor), then heads."""
+
+    features_dim: int = param(256, doc="width of the shared features (after the vector joins the CNN)", ge=8, le=4096)
+    cnn_features: int = param(256, doc="width of the FC layer on the CNN's output", ge=8, le=4096)
+    heads: tuple[int, ...] = param(
+        (),
+        doc="hidden layers of the policy and value heads on the shared features; () is A3C's network: linear "
+        "policy and value heads (Mnih et al. 2016; the paper gives no sizes)",
+        ge=1,
+        le=4096,
+    )
+
+
+@dataclass(frozen=True)
+class TrainEvaluationConfig:
+    """The periodic evaluation during training: the protocol's own code, a deterministic policy, held-out seeds."""
+
+    every: int = param(50_000, doc="frames between two evaluations", ge=1, le=10**9)
+    episodes: int = param(100, doc="episodes per traffic level", ge=1, le=100_000)
+    levels: tuple[str, ...] = param(("medium",), doc="traffic levels evaluated (the best model is kept by their mean)")
+    seed: int = param(
+        1_000_003, doc="protocol seed of these evaluations: not the reported tables' seed (0) nor training's", ge=0
+    )
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A training run: what learns, on which task, for how long, how it is judged and kept."""
+
+    name: str = param(doc="name of the run (its folder under the --out folder)")
+    description: str = param("", doc="what the run is for")
+    algorithm: AlgorithmConfig = param(AlgorithmConfig(), doc="the algorithm")
+    network: NetworkConfig = param(NetworkConfig(), doc="the network")
+    task: TaskConfig = param(TaskConfig(), doc="the task learned (scenario, levels via level_mix, noise, ...)")
+    level_mix: tuple[str, ...] = param(
+        ("low", "medium", "high"),
+        doc="traffic levels the learners train in, one per learner in turn (the paper trains across levels)",
+    )
+    frames: int = param(400_000, doc="frame (decision) budget over all learners", ge=1, le=10**10)
+    seed: int = param(0, doc="seed of the network and of the learners' traffic", ge=0)
+    checkpoint_every: int = param(
+        25_000, doc="frames between checkpoints (a killed run resumes from the last)", ge=1, le=10**10
+    )
+    evaluation: TrainEvaluationConfig = param(TrainEvaluationConfig(), doc="periodic evaluation")

@@ -588,6 +588,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 "stop_line_time": None if np.isnan(active.stop_line_time) else active.stop_line_time,
                 "entry": active.entry,
                 "route": active.route,
+                "output_state": active.last_action,
             }
         )
         if active.outcome is not None:

@@ -1,0 +1,93 @@
+"""The algorithm registry of ``hwround train``: every algorithm trains the same network on the same envs.
+
+``da3c`` and ``a3c`` come from :mod:`sb3_dA3C` (asynchronous learners, one process each); ``a2c`` and ``ppo``
+from Stable-Baselines3 (``learners`` envs stepped together in the main process). The network is
+:class:`sb3_dA3C.InsertionExtractor` (the paper's CNN and vector) with the heads of :class:`NetworkConfig`:
+by default none, i.e. linear policy and value heads on the shared features, as A3C's network.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from typing import Any
+
+from stable_baselines3 import A2C, PPO
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from hwround.config.schema import TrainConfig
+from hwround.config.validation import to_mapping
+from hwround.training.envs import make_training_env
+from sb3_dA3C import A3C, DA3C, InsertionExtractor
+
+#: Algorithm name -> its class.
+ALGORITHMS: dict[str, type] = {"da3c": DA3C, "a3c": A3C, "a2c": A2C, "ppo": PPO}
+#: n_steps when the config leaves it unset: whole episodes (D-A3C), A3C's paper, SB3's A2C default, PPO.
+DEFAULT_N_STEPS = {"da3c": None, "a3c": 5, "a2c": 5, "ppo": 128}
+
+
+def policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    net = cfg.network
+    return {
+        "features_extractor_class": InsertionExtractor,
+        "features_extractor_kwargs": {"features_dim": net.features_dim, "cnn_features": net.cnn_features},
+        "net_arch": list(net.heads),
+    }
+
+
+def env_factory(cfg: TrainConfig) -> Callable:
+    """A picklable factory of one learner's env."""
+    return functools.partial(make_training_env, to_mapping(cfg.task), cfg.level_mix)
+
+
+def learning_rate(cfg: TrainConfig) -> float | Callable[[float], float]:
+    lr = cfg.algorithm.learning_rate
+    return functools.partial(_linear, lr) if cfg.algorithm.linear_decay else lr
+
+
+def _linear(start: float, progress_remaining: float) -> float:
+    return start * progress_remaining
+
+
+def build_model(cfg: TrainConfig, tensorboard_log: str | None = None):
+    """A new model for ``cfg``."""
+    a = cfg.algorithm
+    n_steps = a.n_steps if a.n_steps is not None else DEFAULT_N_STEPS[a.name]
+    common = dict(
+        learning_rate=learning_rate(cfg),
+        gamma=a.gamma,
+        ent_coef=a.ent_coef,
+        vf_coef=a.vf_coef,
+        max_grad_norm=a.max_grad_norm,
+        policy_kwargs=policy_kwargs(cfg),
+        seed=cfg.seed,
+        tensorboard_log=tensorboard_log,
+        verbose=0,
+        device="cpu",
+    )
+    if a.name in ("da3c", "a3c"):
+        extra = {} if a.name == "da3c" else {"n_steps": n_steps}
+        return ALGORITHMS[a.name]("MultiInputPolicy", env_factory(cfg), n_workers=a.learners, **common, **extra)
+    venv = DummyVecEnv([env_factory(cfg)] * a.learners)
+    venv.seed(cfg.seed)
+    if a.name == "a2c":
+        return A2C("MultiInputPolicy", venv, n_steps=n_steps, gae_lambda=a.gae_lambda, **common)
+    return PPO(
+        "MultiInputPolicy",
+        venv,
+        n_steps=n_steps,
+        batch_size=a.batch_size,
+        n_epochs=a.n_epochs,
+        gae_lambda=a.gae_lambda,
+        clip_range=a.clip_range,
+        **common,
+    )
+
+
+def load_for_resume(cfg: TrainConfig, path: str):
+    """The model of a checkpoint, ready to learn on (its env rebuilt from ``cfg``)."""
+    cls = ALGORITHMS[cfg.algorithm.name]
+    if cfg.algorithm.name in ("da3c", "a3c"):
+        return cls.load(path, env=env_factory(cfg))
+    venv = DummyVecEnv([env_factory(cfg)] * cfg.algorithm.learners)
+    return cls.load(path, env=venv, device="cpu")

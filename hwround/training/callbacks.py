@@ -1,0 +1,169 @@
+"""What a training run watches while it learns: the protocol's evaluation, the output states it uses, and how
+much its policy moves on a fixed set of observations (a collapse shows in both before the success rate drops).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import shutil
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.callbacks import BaseCallback
+
+from hwround.evaluation import evaluate
+from hwround.task.actions import OutputState
+
+STATE_NAMES = {int(s): s.name.lower() for s in OutputState}
+
+
+class OutputStateShares(BaseCallback):
+    """Logs, every ``every`` frames, the share of each output state the learners chose since the last log
+    (``rollout/share_permitted``, ``share_not_permitted``, ``share_caution``)."""
+
+    def __init__(self, every: int) -> None:
+        super().__init__()
+        self.every = every
+        self.counts: Counter = Counter()
+        self.next = every
+
+    def _on_step(self) -> bool:
+        for info in self.locals.get("infos", []):
+            state = info.get("output_state")
+            if state is not None:
+                self.counts[int(state)] += 1
+        if self.num_timesteps >= self.next:
+            total = max(sum(self.counts.values()), 1)
+            for state, name in STATE_NAMES.items():
+                self.logger.record(f"rollout/share_{name}", self.counts[state] / total)
+            self.counts.clear()
+            self.next += self.every
+        return True
+
+
+def policy_probabilities(policy, observations: dict[str, np.ndarray]) -> np.ndarray:
+    """The policy's output-state probabilities (n, 3) on a batch of raw observations (SB3 scales the images)."""
+    with torch.no_grad():
+        obs = {k: torch.as_tensor(v) for k, v in observations.items()}
+        return policy.get_distribution(obs).distribution.probs.numpy()
+
+
+class ProtocolEvaluation(BaseCallback):
+    """Every ``every`` frames: the evaluation protocol's own episodes (deterministic policy, held-out seed) on
+    ``levels``, a row in ``evals.csv``, the best model kept as ``best.zip``; and the policy's drift on the
+    probe observations (mean KL to the previous evaluation's probabilities, share of each greedy state).
+
+    :param run_dir: the run's folder.
+    :param scenario, task: what is evaluated (the training task's scenario and overrides).
+    :param every, episodes, levels, seed: when, how many episodes per level, which levels, the protocol seed.
+    :param probes: a fixed batch of observations (dict of arrays) to measure the policy's drift on.
+    :param start_wall: wall seconds already spent by earlier sessions of this run (a resumed run).
+    """
+
+    FIELDS = [
+        "frames",
+        "wall_s",
+        "reach",
+        "crash",
+        "time_over",
+        "probe_kl",
+        "probe_greedy_permitted",
+        "probe_greedy_not_permitted",
+        "probe_greedy_caution",
+    ]
+
+    def __init__(
+        self,
+        run_dir: Path,
+        scenario: str,
+        task: dict[str, Any],
+        every: int,
+        episodes: int,
+        levels: list[str],
+        seed: int,
+        probes: dict[str, np.ndarray] | None,
+        start_wall: float = 0.0,
+        best_reach: float = -math.inf,
+        next_at: int | None = None,
+    ) -> None:
+        super().__init__()
+        self.run_dir, self.scenario, self.task = run_dir, scenario, task
+        self.every, self.episodes, self.levels, self.seed = every, episodes, levels, seed
+        self.probes = probes
+        self.start_wall = start_wall
+        self.best_reach = best_reach
+        self.next_at = next_at
+        self.last_probs: np.ndarray | None = None
+        self.path = run_dir / "evals.csv"
+
+    def _on_training_start(self) -> None:
+        self.t0 = time.time()
+        if self.next_at is None:
+            self.next_at = self.num_timesteps + self.every
+
+    def wall(self) -> float:
+        return self.start_wall + time.time() - self.t0
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self.next_at:
+            self.evaluate_now()
+            self.next_at += self.every
+        return True
+
+    def evaluate_now(self) -> dict[str, float]:
+        """Evaluate the current policy, log and record it, keep it if it is the best so far."""
+        snapshot = self.run_dir / "evaluated.zip"
+        self.model.save(snapshot)
+        summaries, _ = evaluate(
+            [str(snapshot)],
+            self.scenario,
+            self.episodes,
+            levels=self.levels,
+            workers=1,
+            seed=self.seed,
+            progress=False,
+            task=self.task,
+        )
+        mean = next(s for s in summaries if s.level == "mean")
+        row = {
+            "frames": self.num_timesteps,
+            "wall_s": round(self.wall(), 1),
+            "reach": mean.reaches,
+            "crash": mean.crashes,
+            "time_over": mean.time_overs,
+        }
+        row.update(self._probe())
+        self._write(row)
+        for key in ("reach", "crash", "time_over", "probe_kl"):
+            self.logger.record(f"eval/{key}", row[key])
+        for name in ("permitted", "not_permitted", "caution"):
+            self.logger.record(f"eval/probe_greedy_{name}", row[f"probe_greedy_{name}"])
+        if mean.reaches > self.best_reach:
+            self.best_reach = mean.reaches
+            shutil.copyfile(snapshot, self.run_dir / "best.zip")
+        snapshot.unlink()
+        return row
+
+    def _probe(self) -> dict[str, float]:
+        if self.probes is None:
+            return {"probe_kl": float("nan"), **{f"probe_greedy_{n}": float("nan") for n in STATE_NAMES.values()}}
+        probs = policy_probabilities(self.model.policy, self.probes)
+        kl = float("nan")
+        if self.last_probs is not None:
+            kl = float(np.mean(np.sum(probs * (np.log(probs + 1e-12) - np.log(self.last_probs + 1e-12)), axis=1)))
+        self.last_probs = probs
+        greedy = np.bincount(probs.argmax(axis=1), minlength=3) / len(probs)
+        return {"probe_kl": kl, **{f"probe_greedy_{STATE_NAMES[k]}": float(greedy[k]) for k in range(3)}}
+
+    def _write(self, row: dict[str, float]) -> None:
+        new = not self.path.exists()
+        with self.path.open("a", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=self.FIELDS)
+            if new:
+                writer.writeheader()
+            writer.writerow(row)

@@ -1,0 +1,280 @@
+"""``hwround train``: one training run in its own folder, resumable after a kill.
+
+A run folder holds everything needed to trust and repeat it:
+
+* ``config.yaml``: the exact config (every default written out); ``meta.json``: the command, the git commit,
+  the seed, frames and wall time so far, the best evaluation;
+* ``model.zip`` (the end of the run), ``best.zip`` (the best periodic evaluation), ``checkpoint.zip`` (the
+  latest checkpoint: ``--resume`` goes on from it);
+* ``evals.csv`` (the periodic evaluations), ``progress*.csv`` and ``tb/`` (the learner's logs: one CSV per
+  session of the run), ``curve.png`` (the learning curve).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import configure
+
+from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_yaml
+from hwround.config.schema import TrainConfig
+from hwround.config.validation import from_mapping, to_mapping
+from hwround.training.algorithms import build_model, load_for_resume
+from hwround.training.callbacks import OutputStateShares, ProtocolEvaluation
+from hwround.training.curves import plot_run
+
+#: Frames between two writes of the learner's log (stdout-free: CSV and tensorboard).
+LOG_EVERY = 5_000
+#: Observations in the probe set (the policy's drift is measured on them at every evaluation).
+PROBES = 256
+
+
+def resolve_config_path(name_or_path: str | Path) -> Path:
+    """A training config by path, or by name in the shipped ``configs/train`` folder."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        return path
+    shipped = CONFIG_DIR / "train" / f"{name_or_path}.yaml"
+    if shipped.is_file():
+        return shipped
+    names = sorted(p.stem for p in (CONFIG_DIR / "train").glob("*.yaml"))
+    raise ConfigError("<arguments>", "config", str(name_or_path), f"a YAML path or one of {names}")
+
+
+def load_train_config(path: str | Path) -> TrainConfig:
+    """Load and check a training config (the levels it trains and evaluates must exist in its scenario)."""
+    path = resolve_config_path(path)
+    cfg = from_mapping(TrainConfig, load_yaml(path), source=str(path))
+    levels = load_scenario_config(cfg.task.scenario).levels
+    for key, names in (("level_mix", cfg.level_mix), ("evaluation.levels", cfg.evaluation.levels)):
+        for name in names:
+            if name not in levels:
+                raise ConfigError(str(path), key, name, f"levels of {cfg.task.scenario}: {list(levels)}")
+    if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
+        raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
+    return cfg
+
+
+def git_commit() -> dict[str, Any]:
+    """The commit of the code that trains, and whether the checkout had uncommitted changes."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return {"git_commit": "unknown", "git_dirty": None}
+    return {"git_commit": commit.stdout.strip(), "git_dirty": bool(dirty.stdout.strip())}
+
+
+def collect_probes(cfg: TrainConfig, n: int = PROBES, seed: int = 7) -> dict[str, np.ndarray]:
+    """A fixed set of observations of the training task, from episodes driven by the constant and the
+    critical-gap policies at every trained level (the situations a collapse changes the policy on)."""
+    from hwround.baselines import make_policy
+    from hwround.envs.insertion import RoundaboutInsertionEnv
+
+    task = to_mapping(cfg.task)
+    seen: list[dict[str, np.ndarray]] = []
+    for k, level in enumerate(cfg.level_mix):
+        env = RoundaboutInsertionEnv(config={"task": {**task, "level": level}})
+        for j, spec in enumerate(("caution", "wait", "gap:5")):
+            policy = make_policy(spec, env, seed=seed)
+            obs, _ = env.reset(seed=seed + 100 * k + j)
+            done = False
+            while not done:
+                seen.append(obs)
+                obs, _, terminated, truncated, _ = env.step(policy.act())
+                done = terminated or truncated
+        env.close()
+    pick = np.linspace(0, len(seen) - 1, min(n, len(seen))).astype(int)
+    return {key: np.stack([seen[i][key] for i in pick]) for key in seen[0]}
+
+
+class Checkpoints(BaseCallback):
+    """Every ``every`` frames: ``checkpoint.zip`` (written beside, then renamed) and ``meta.json`` updated."""
+
+    def __init__(self, every: int, run: Run) -> None:
+        super().__init__()
+        self.every, self.run = every, run
+        self.next_at: int | None = None
+
+    def _on_training_start(self) -> None:
+        self.next_at = self.num_timesteps + self.every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self.next_at:
+            self.run.checkpoint(self.model)
+            self.next_at += self.every
+        return True
+
+
+def atomic_save(model, path: Path) -> None:
+    """Save ``model`` to ``path`` through a temporary file in the same folder (a crash keeps the old file)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        model.save(tmp)
+        os.replace(tmp if Path(tmp).exists() else f"{tmp}.zip", path)
+    finally:
+        for leftover in (tmp, f"{tmp}.zip"):
+            if Path(leftover).exists():
+                os.unlink(leftover)
+
+
+class Run:
+    """A run folder: its config, metadata and files."""
+
+    def __init__(self, cfg: TrainConfig, folder: Path) -> None:
+        self.cfg, self.folder = cfg, folder
+        self.meta_path = folder / "meta.json"
+        self.meta: dict[str, Any] = json.loads(self.meta_path.read_text()) if self.meta_path.exists() else {}
+        self.session_start = time.time()
+        self.wall_before = float(self.meta.get("wall_s", 0.0))
+
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.folder / "checkpoint.zip"
+
+    def wall(self) -> float:
+        return self.wall_before + time.time() - self.session_start
+
+    def start(self, resume: bool) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        (self.folder / "config.yaml").write_text(yaml.safe_dump(to_mapping(self.cfg), sort_keys=False))
+        command = "hwround " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else None
+        sessions = self.meta.get("sessions", [])
+        sessions.append({"command": command, "started": time.strftime("%Y-%m-%d %H:%M:%S"), **git_commit()})
+        self.meta.update(
+            {
+                "name": self.cfg.name,
+                "algorithm": self.cfg.algorithm.name,
+                "seed": self.cfg.seed,
+                "frames_budget": self.cfg.frames,
+                "command": self.meta.get("command") or command,
+                "sessions": sessions,
+            }
+        )
+        self.meta.setdefault("frames", 0)
+        self.meta.setdefault("wall_s", 0.0)
+        self.write_meta()
+
+    def write_meta(self) -> None:
+        self.meta_path.write_text(json.dumps(self.meta, indent=2))
+
+    def checkpoint(self, model) -> None:
+        atomic_save(model, self.checkpoint_path)
+        self.meta.update({"frames": int(model.num_timesteps), "wall_s": round(self.wall(), 1)})
+        self.write_meta()
+
+
+def train(cfg: TrainConfig, out: str | Path = "runs", resume: bool = False, progress: bool = True) -> Path:
+    """Run (or resume) the training ``cfg`` describes in ``out/<name>``; returns the run folder."""
+    folder = Path(out) / cfg.name
+    if not resume and folder.exists() and any(folder.iterdir()):
+        raise ValueError(f"run folder {folder} exists: pass --resume to go on with it, or choose another --out")
+    run = Run(cfg, folder)
+    if resume and not run.checkpoint_path.exists():
+        raise FileNotFoundError(f"nothing to resume in {folder}: no checkpoint.zip")
+    run.start(resume)
+
+    if resume:
+        model = load_for_resume(cfg, str(run.checkpoint_path))
+        if model.num_timesteps >= cfg.frames:
+            print(f"{folder}: already trained {model.num_timesteps} of {cfg.frames} frames")
+    else:
+        model = build_model(cfg)
+    sessions = len(run.meta["sessions"])
+    # One CSV per session (SB3's CSV writer starts its file anew); tensorboard appends.
+    model.set_logger(configure(str(folder), ["csv", "tensorboard"]))
+    if sessions > 1 and (folder / "progress.csv").exists():
+        os.replace(folder / "progress.csv", folder / f"progress.{sessions - 1}.csv")
+        model.set_logger(configure(str(folder), ["csv", "tensorboard"]))
+
+    evaluation = cfg.evaluation
+    evals = _previous_evals(folder)
+    evaluator = ProtocolEvaluation(
+        folder,
+        cfg.task.scenario,
+        {k: v for k, v in to_mapping(cfg.task).items() if k not in ("scenario", "level")},
+        evaluation.every,
+        evaluation.episodes,
+        list(evaluation.levels),
+        evaluation.seed,
+        collect_probes(cfg),
+        start_wall=run.wall_before,
+        best_reach=max((e["reach"] for e in evals), default=-np.inf),
+        next_at=(int(evals[-1]["frames"]) + evaluation.every) if evals else None,
+    )
+    callbacks = CallbackList([evaluator, OutputStateShares(LOG_EVERY), Checkpoints(cfg.checkpoint_every, run)])
+    try:
+        model.learn(
+            total_timesteps=cfg.frames,
+            callback=callbacks,
+            log_interval=_log_interval(cfg),
+            reset_num_timesteps=not resume,
+            progress_bar=progress,
+        )
+    finally:
+        run.checkpoint(model)  # a Ctrl-C or a failing learner keeps what was learned
+    done = _previous_evals(folder)
+    if not done or done[-1]["frames"] < model.num_timesteps - evaluation.every // 10:
+        evaluator.evaluate_now()  # the end of the run, unless an evaluation was just made
+    atomic_save(model, folder / "model.zip")
+    best = max(_previous_evals(folder), key=lambda e: e["reach"])
+    run.meta.update(
+        {
+            "frames": int(model.num_timesteps),
+            "wall_s": round(run.wall(), 1),
+            "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
+            "best": {
+                "frames": int(best["frames"]),
+                "reach": best["reach"],
+                "crash": best["crash"],
+                "time_over": best["time_over"],
+            },
+        }
+    )
+    run.write_meta()
+    plot_run(folder)
+    return folder
+
+
+def _previous_evals(folder: Path) -> list[dict[str, float]]:
+    path = folder / "evals.csv"
+    if not path.exists():
+        return []
+    import csv
+
+    with path.open() as fh:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def _log_interval(cfg: TrainConfig) -> int:
+    """The learner's log interval in its own unit (updates for D-A3C, iterations for the others)."""
+    a = cfg.algorithm
+    if a.name == "da3c":
+        return max(1, LOG_EVERY // 100)  # about 100 decisions an episode
+    n_steps = {"a3c": 5, "a2c": 5, "ppo": 128}[a.name] if a.n_steps is None else a.n_steps
+    per_iteration = n_steps if a.name == "a3c" else n_steps * a.learners
+    return max(1, LOG_EVERY // per_iteration)
+
+
+def with_frames(cfg: TrainConfig, frames: int | None) -> TrainConfig:
+    return cfg if frames is None else replace(cfg, frames=frames)
