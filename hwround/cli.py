@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shlex
 import sys
 from pathlib import Path
 
@@ -123,7 +124,6 @@ def _validate(args: argparse.Namespace) -> int:
 
 def _evaluate(args: argparse.Namespace) -> int:
     from hwround.evaluation import evaluate, markdown, write_results
-    from hwround.evaluation.protocol import command_line
 
     writable_dir(args.out)
     summaries, records = evaluate(
@@ -137,7 +137,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "aggressiveness": args.aggressiveness,
     }
-    for path in write_results(summaries, records, Path(args.out), name, command_line(), meta):
+    for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
         print(f"wrote {path}")
     return 0
 
@@ -174,7 +174,7 @@ def _train(args: argparse.Namespace) -> int:
     cfg = with_frames(load_train_config(args.config), args.frames)
     writable_dir(args.out)
     try:
-        folder = train(cfg, args.out, resume=args.resume, progress=not args.no_progress)
+        folder = train(cfg, args.out, resume=args.resume, progress=not args.no_progress, command=args.command_line)
     except KeyboardInterrupt:
         print(f"interrupted: the run goes on with `hwround train --config {args.config} --out {args.out} --resume`")
         return 130
@@ -264,6 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    # What results files name as the command that made them.
+    args.command_line = "hwround " + shlex.join(sys.argv[1:] if argv is None else argv)
     if args.command is None:
         parser.error(f"a command is required: one of {', '.join(parser.commands)}")
     try:

@@ -11,8 +11,6 @@ from __future__ import annotations
 import csv
 import json
 import multiprocessing as mp
-import shlex
-import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -244,7 +242,3 @@ def write_results(summaries, records, out: Path, name: str, command: str, meta: 
             writer.writerows([[asdict(r)[f] for f in fields] for r in rows])
         paths.append(path)
     return paths
-
-
-def command_line() -> str:
-    return "hwround " + " ".join(shlex.quote(a) for a in sys.argv[1:])

@@ -155,10 +155,9 @@ class Run:
     def wall(self) -> float:
         return self.wall_before + time.time() - self.session_start
 
-    def start(self, resume: bool) -> None:
+    def start(self, command: str) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
         (self.folder / "config.yaml").write_text(yaml.safe_dump(to_mapping(self.cfg), sort_keys=False))
-        command = "hwround " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else None
         sessions = self.meta.get("sessions", [])
         sessions.append({"command": command, "started": time.strftime("%Y-%m-%d %H:%M:%S"), **git_commit()})
         self.meta.update(
@@ -184,15 +183,24 @@ class Run:
         self.write_meta()
 
 
-def train(cfg: TrainConfig, out: str | Path = "runs", resume: bool = False, progress: bool = True) -> Path:
-    """Run (or resume) the training ``cfg`` describes in ``out/<name>``; returns the run folder."""
+def train(
+    cfg: TrainConfig,
+    out: str | Path = "runs",
+    resume: bool = False,
+    progress: bool = True,
+    command: str | None = None,
+) -> Path:
+    """Run (or resume) the training ``cfg`` describes in ``out/<name>``; returns the run folder.
+
+    ``command`` is what the run's metadata names as the command that trains it (default: this process's).
+    """
     folder = Path(out) / cfg.name
     if not resume and folder.exists() and any(folder.iterdir()):
         raise ValueError(f"run folder {folder} exists: pass --resume to go on with it, or choose another --out")
     run = Run(cfg, folder)
     if resume and not run.checkpoint_path.exists():
         raise FileNotFoundError(f"nothing to resume in {folder}: no checkpoint.zip")
-    run.start(resume)
+    run.start(command or "hwround " + " ".join(shlex.quote(a) for a in sys.argv[1:]))
 
     if resume:
         model = load_for_resume(cfg, str(run.checkpoint_path))

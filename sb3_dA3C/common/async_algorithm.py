@@ -200,7 +200,12 @@ class AsyncActorCritic(BaseAlgorithm):
         _check_hyperparameters(n_workers, n_steps, learning_rate, gamma, ent_coef, vf_coef, max_grad_norm)
         if str(device) != "cpu":
             raise ValueError(f"learners share CPU memory: device must be 'cpu', got {device!r}")
-        self.env_factory = env_factory_of(env) if env is not None else None
+        try:
+            self.env_factory = env_factory_of(env) if env is not None else None
+        except ValueError:
+            if _init_setup_model:
+                raise
+            self.env_factory = None  # load(): SB3 passes the env it wrapped; load() sets the factory it was given
         probe = self.env_factory() if isinstance(env, str) or (callable(env) and not isinstance(env, gym.Env)) else env
         policy_kwargs = dict(policy_kwargs or {})
         space = getattr(probe, "observation_space", None)  # None when load() rebuilds the model
