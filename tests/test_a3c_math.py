@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns
+from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns, lambda_returns
 
 
 def test_returns_terminated_and_bootstrapped():
@@ -34,3 +34,15 @@ def test_loss_hand_values():
     np.testing.assert_allclose(
         values.grad.numpy(), 0.5 * 2 * (values.detach().numpy() - returns.numpy()) / 3, rtol=1e-6
     )
+
+
+def test_lambda_returns_hand_values():
+    r = np.array([1.0, 0.0, 2.0])
+    v = np.array([0.5, 1.0, 1.5])
+    # gamma 0.5, lambda 0.5, terminated: deltas 1 + 0.5 * 1 - 0.5 = 1.0, 0 + 0.5 * 1.5 - 1 = -0.25, 2 - 1.5 = 0.5
+    # A2 = 0.5, A1 = -0.25 + 0.25 * 0.5 = -0.125, A0 = 1.0 + 0.25 * -0.125 = 0.96875; R = A + V
+    np.testing.assert_allclose(lambda_returns(r, v, 0.5, 0.5, 0.0), [1.46875, 0.875, 2.0])
+    # lambda 1 is the discounted return, whatever the critic says
+    np.testing.assert_allclose(lambda_returns(r, v, 0.5, 1.0, 4.0), discounted_returns(r, 0.5, 4.0))
+    # lambda 0 is the one-step TD target r + gamma V(s')
+    np.testing.assert_allclose(lambda_returns(r, v, 0.5, 0.0, 0.0), [1.5, 0.75, 2.0])

@@ -554,7 +554,12 @@ class AlgorithmConfig:
     n_steps: int | None = param(
         None, doc="steps between updates: None for da3c (whole episodes); A3C's paper 5; PPO 128", ge=1, le=100_000
     )
-    gae_lambda: float = param(1.0, doc="GAE lambda (a2c, ppo); 1.0 is the plain n-step return", ge=0.0, le=1.0)
+    gae_lambda: float = param(
+        1.0,
+        doc="lambda of the TD(lambda) targets and GAE advantages; 1.0 is the plain discounted return",
+        ge=0.0,
+        le=1.0,
+    )
     batch_size: int = param(64, doc="PPO's minibatch size", ge=1, le=100_000)
     n_epochs: int = param(4, doc="PPO's epochs per rollout", ge=1, le=100)
     clip_range: float = param(0.2, doc="PPO's clip range", gt=0.0, le=10.0)

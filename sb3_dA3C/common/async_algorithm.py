@@ -100,6 +100,7 @@ def _check_hyperparameters(
     n_steps: Any,
     learning_rate: Any,
     gamma: Any,
+    gae_lambda: Any,
     ent_coef: Any,
     vf_coef: Any,
     max_grad_norm: Any,
@@ -113,6 +114,7 @@ def _check_hyperparameters(
         raise ValueError(f"learning_rate = {learning_rate!r} is not allowed; allowed: a number > 0 or a schedule")
     checks = (
         ("gamma", gamma, lambda x: 0.0 <= x <= 1.0, "a number in [0, 1]"),
+        ("gae_lambda", gae_lambda, lambda x: 0.0 <= x <= 1.0, "a number in [0, 1]"),
         ("ent_coef", ent_coef, lambda x: 0.0 <= x < math.inf, "a finite number >= 0"),
         ("vf_coef", vf_coef, lambda x: 0.0 <= x < math.inf, "a finite number >= 0"),
         ("max_grad_norm", max_grad_norm, lambda x: x > 0.0, "a number > 0 (inf: no clipping)"),
@@ -145,6 +147,8 @@ class AsyncActorCritic(BaseAlgorithm):
     :param n_workers: number of asynchronous learners (processes).
     :param n_steps: steps between updates (A3C); None updates at each episode's end (D-A3C).
     :param gamma: discount factor.
+    :param gae_lambda: lambda of the TD(lambda) targets and generalized advantages; 1.0 (default) is the plain
+        discounted return of A3C and of the paper.
     :param ent_coef: entropy bonus weight.
     :param vf_coef: value loss weight.
     :param max_grad_norm: gradient clipping norm of each learner's update.
@@ -174,6 +178,7 @@ class AsyncActorCritic(BaseAlgorithm):
         n_workers: int = 2,
         n_steps: int | None = None,
         gamma: float = 0.99,
+        gae_lambda: float = 1.0,
         ent_coef: float = 0.01,
         vf_coef: float = 0.5,
         max_grad_norm: float = 40.0,
@@ -197,7 +202,7 @@ class AsyncActorCritic(BaseAlgorithm):
             )
         if backend == "ray":
             require_ray()
-        _check_hyperparameters(n_workers, n_steps, learning_rate, gamma, ent_coef, vf_coef, max_grad_norm)
+        _check_hyperparameters(n_workers, n_steps, learning_rate, gamma, gae_lambda, ent_coef, vf_coef, max_grad_norm)
         if str(device) != "cpu":
             raise ValueError(f"learners share CPU memory: device must be 'cpu', got {device!r}")
         try:
@@ -238,6 +243,7 @@ class AsyncActorCritic(BaseAlgorithm):
         self.backend, self.backend_kwargs = backend, backend_kwargs
         self.n_steps = n_steps if n_steps is not None else self.default_n_steps
         self.gamma, self.ent_coef, self.vf_coef, self.max_grad_norm = gamma, ent_coef, vf_coef, max_grad_norm
+        self.gae_lambda = gae_lambda
         self.updates = np.zeros(n_workers, dtype=np.int64)  # optimizer steps applied, per learner
         self.worker_episodes = np.zeros(n_workers, dtype=np.int64)  # episodes finished, per learner
         if _init_setup_model:
@@ -304,6 +310,7 @@ class AsyncActorCritic(BaseAlgorithm):
             lr_schedule=self.lr_schedule,
             n_steps=self.n_steps,
             gamma=self.gamma,
+            gae_lambda=self.gae_lambda,
             ent_coef=self.ent_coef,
             vf_coef=self.vf_coef,
             max_grad_norm=self.max_grad_norm,

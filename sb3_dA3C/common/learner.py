@@ -26,7 +26,7 @@ import torch
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns
+from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns, lambda_returns
 
 
 @dataclass
@@ -62,6 +62,7 @@ class LearnerSpec:
     vf_coef: float
     max_grad_norm: float
     seed: int | None
+    gae_lambda: float = 1.0
 
     def make_policy(self) -> BasePolicy:
         return self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs)
@@ -199,10 +200,15 @@ class Slot:
             with torch.no_grad():
                 tensor = _to_tensor(bootstrap_obs)
                 bootstrap = float(policy.predict_values(tensor)[0, 0])
-        returns = discounted_returns(np.array(self.rewards), spec.gamma, bootstrap)
-        returns = torch.as_tensor(returns, dtype=torch.float32)
         batch = _to_tensor(_stack(self.observations), batched=True)
         values, log_prob, entropy = policy.evaluate_actions(batch, torch.as_tensor(np.array(self.actions)))
+        rewards = np.array(self.rewards)
+        if spec.gae_lambda == 1.0:
+            returns = discounted_returns(rewards, spec.gamma, bootstrap)
+        else:
+            critic = values.detach().flatten().numpy().astype(np.float64)
+            returns = lambda_returns(rewards, critic, spec.gamma, spec.gae_lambda, bootstrap)
+        returns = torch.as_tensor(returns, dtype=torch.float32)
         if entropy is None:  # distributions without a closed-form entropy
             entropy = -log_prob
         loss, parts = actor_critic_loss(log_prob, values.flatten(), entropy, returns, spec.vf_coef, spec.ent_coef)

@@ -9,7 +9,9 @@ For a segment s_0..s_{T-1} (a whole episode for D-A3C, ``n_steps`` for A3C) with
            + vf_coef * mean_t[ (R_t - V(s_t))^2 ]
            - ent_coef * mean_t[ H(pi(. | s_t)) ]
 
-The policy-gradient term uses A_t as a constant (no gradient through the critic).
+The policy-gradient term uses A_t as a constant (no gradient through the critic). With ``gae_lambda`` < 1 the
+targets R_t are TD(lambda) returns instead (:func:`lambda_returns`), and A_t = R_t - V(s_t) is then the
+generalized advantage.
 """
 
 from __future__ import annotations
@@ -26,6 +28,26 @@ def discounted_returns(rewards: np.ndarray, gamma: float, bootstrap: float) -> n
         running = rewards[t] + gamma * running
         returns[t] = running
     return returns
+
+
+def lambda_returns(rewards: np.ndarray, values: np.ndarray, gamma: float, lam: float, bootstrap: float) -> np.ndarray:
+    """The TD(lambda) targets R^lambda_t = A_t + V(s_t), with A_t the generalized advantage (Schulman et al. 2016):
+
+        delta_t = r_t + gamma * V(s_{t+1}) - V(s_t),   V(s_T) = ``bootstrap`` (0 on termination)
+        A_t     = delta_t + gamma * lambda * A_{t+1},  A_T = 0
+
+    lambda = 1 gives the discounted returns above (A3C's, the paper's); smaller lambdas lean on the critic:
+    less variance, more bias.
+    """
+    advantages = np.empty(len(rewards), dtype=np.float64)
+    running = 0.0
+    next_value = bootstrap
+    for t in range(len(rewards) - 1, -1, -1):
+        delta = rewards[t] + gamma * next_value - values[t]
+        running = delta + gamma * lam * running
+        advantages[t] = running
+        next_value = values[t]
+    return advantages + values
 
 
 def actor_critic_loss(
