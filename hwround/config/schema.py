@@ -603,7 +603,13 @@ class TrainConfig:
     task: TaskConfig = param(TaskConfig(), doc="the task learned (scenario, levels via level_mix, noise, ...)")
     level_mix: tuple[str, ...] = param(
         ("low", "medium", "high"),
-        doc="traffic levels the learners train in, one per learner in turn (the paper trains across levels)",
+        doc="traffic levels the learners train in, drawn every 20 episodes (the paper reports all three)",
+    )
+    scenario_seeds: int = param(
+        1,
+        doc="procedural scenarios (random): how many roundabouts (seeds 0..n-1) the learners draw from",
+        ge=1,
+        le=10**6,
     )
     frames: int = param(400_000, doc="frame (decision) budget over all learners", ge=1, le=10**10)
     seed: int = param(0, doc="seed of the network and of the learners' traffic", ge=0)

@@ -63,6 +63,7 @@ class Active:
     decisions: int = 0
     speed_sum: float = 0.0
     passives_sum: int = 0  # passives present, summed over decisions (the traffic it met)
+    state_counts: list[int] = field(default_factory=lambda: [0, 0, 0])  # decisions per output state
     stop_line_time: float = float("nan")
     episode_return: float = 0.0
     outcome: str | None = None
@@ -383,6 +384,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         for active, action in zip(self.actives, actions):
             if active.outcome is None:
                 active.previous_action, active.last_action = active.last_action, int(action)
+                active.state_counts[int(action)] += 1
         crashed: set[int] = set()
         for _ in range(self._substeps()):
             for active in live:
@@ -589,6 +591,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 "entry": active.entry,
                 "route": active.route,
                 "output_state": active.last_action,
+                "state_counts": tuple(active.state_counts),
             }
         )
         if active.outcome is not None:

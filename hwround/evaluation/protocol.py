@@ -37,6 +37,9 @@ class EpisodeRecord:
     episode_return: float
     decisions: int
     aggressiveness: float
+    permitted: int  # decisions in each output state
+    not_permitted: int
+    caution: int
 
 
 def _chunk_seed(seed: int, level_index: int, chunk: int) -> int:
@@ -83,6 +86,7 @@ def run_chunk(job: tuple) -> list[EpisodeRecord]:
                 active.episode_return,
                 active.decisions,
                 active.aggressiveness,
+                *active.state_counts,
             )
         )
     env.close()
@@ -100,6 +104,15 @@ class LevelSummary:
     mean_speed: float
     mean_stop_line_time: float
     mean_passives: float
+    share_permitted: float  # of all decisions: the agreement with always-Permitted, -Not Permitted, -Caution
+    share_not_permitted: float
+    share_caution: float
+
+
+def _shares(records: list[EpisodeRecord]) -> tuple[float, float, float]:
+    counts = np.array([[r.permitted, r.not_permitted, r.caution] for r in records], dtype=float).sum(axis=0)
+    total = max(counts.sum(), 1.0)
+    return tuple(float(c / total) for c in counts)
 
 
 def summarize(records: list[EpisodeRecord], levels: list[str]) -> list[LevelSummary]:
@@ -124,6 +137,7 @@ def summarize(records: list[EpisodeRecord], levels: list[str]) -> list[LevelSumm
                     float(np.mean([r.mean_speed for r in rs])),
                     float(np.nanmean(stop)) if np.isfinite(stop).any() else float("nan"),
                     float(np.mean([r.mean_passives for r in rs])),
+                    *_shares(rs),
                 )
             )
         out += rows
@@ -134,7 +148,17 @@ def summarize(records: list[EpisodeRecord], levels: list[str]) -> list[LevelSumm
                 sum(r.episodes for r in rows),
                 *(
                     float(np.mean([getattr(r, f) for r in rows]))
-                    for f in ("reaches", "crashes", "time_overs", "mean_speed", "mean_stop_line_time", "mean_passives")
+                    for f in (
+                        "reaches",
+                        "crashes",
+                        "time_overs",
+                        "mean_speed",
+                        "mean_stop_line_time",
+                        "mean_passives",
+                        "share_permitted",
+                        "share_not_permitted",
+                        "share_caution",
+                    )
                 ),
             )
         )
@@ -207,6 +231,7 @@ def markdown(summaries: list[LevelSummary]) -> str:
             f"{s.mean_speed:.2f}",
             f"{s.mean_stop_line_time:.1f}",
             f"{s.mean_passives:.2f}",
+            f"{s.share_permitted:.2f} / {s.share_not_permitted:.2f} / {s.share_caution:.2f}",
         ]
         for s in summaries
     ]
@@ -221,6 +246,7 @@ def markdown(summaries: list[LevelSummary]) -> str:
             "mean speed (m/s)",
             "mean time to stop line (s)",
             "mean passives present",
+            "decisions P / NP / C",
         ],
         rows,
     )

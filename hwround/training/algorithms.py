@@ -37,7 +37,7 @@ def policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
 
 def env_factory(cfg: TrainConfig) -> Callable:
     """A picklable factory of one learner's env."""
-    return functools.partial(make_training_env, to_mapping(cfg.task), cfg.level_mix)
+    return functools.partial(make_training_env, to_mapping(cfg.task), cfg.level_mix, cfg.scenario_seeds)
 
 
 def learning_rate(cfg: TrainConfig) -> float | Callable[[float], float]:

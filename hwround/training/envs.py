@@ -11,24 +11,27 @@ import numpy as np
 from hwround.envs.insertion import RoundaboutInsertionEnv
 
 
-class LevelMix(gym.Wrapper):
-    """Draws the traffic level every ``switch_every`` episodes from ``levels`` (seeded by the first seeded reset),
-    so one learner sees every level; between switches the traffic runs on (continuous traffic)."""
+class TaskMix(gym.Wrapper):
+    """Every ``switch_every`` episodes, draws the traffic level from ``levels`` and, for a procedural scenario,
+    the roundabout from ``scenario_seeds`` of them (seeded by the first seeded reset), so one learner sees every
+    level and many roundabouts; between switches the traffic runs on (continuous traffic)."""
 
-    def __init__(self, env: gym.Env, levels: Sequence[str], switch_every: int) -> None:
+    def __init__(self, env: gym.Env, levels: Sequence[str], switch_every: int, scenario_seeds: int = 1) -> None:
         super().__init__(env)
         if not levels:
-            raise ValueError("LevelMix needs at least one traffic level")
-        self.levels, self.switch_every = tuple(levels), switch_every
+            raise ValueError("TaskMix needs at least one traffic level")
+        self.levels, self.switch_every, self.scenario_seeds = tuple(levels), switch_every, scenario_seeds
         self.rng = np.random.default_rng(0)
         self.episodes = 0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         if seed is not None:
             self.rng = np.random.default_rng(seed)
-        if self.episodes % self.switch_every == 0 and len(self.levels) > 1:
-            level = self.levels[int(self.rng.integers(len(self.levels)))]
-            options = {**(options or {}), "config": {"task": {"level": level}}}
+        if self.episodes % self.switch_every == 0:
+            task = {"level": self.levels[int(self.rng.integers(len(self.levels)))]}
+            if self.scenario_seeds > 1:
+                task["scenario_seed"] = int(self.rng.integers(self.scenario_seeds))
+            options = {**(options or {}), "config": {"task": task}}
         self.episodes += 1
         return self.env.reset(seed=seed, options=options)
 
@@ -37,7 +40,10 @@ class LevelMix(gym.Wrapper):
 SWITCH_EVERY = 20
 
 
-def make_training_env(task: Mapping[str, Any], levels: Sequence[str]) -> gym.Env:
-    """The insertion env for ``task`` (a TaskConfig mapping) at a mix of ``levels`` (picklable via partial)."""
+def make_training_env(task: Mapping[str, Any], levels: Sequence[str], scenario_seeds: int = 1) -> gym.Env:
+    """The insertion env for ``task`` (a TaskConfig mapping) at a mix of ``levels`` and, for a procedural
+    scenario, of ``scenario_seeds`` roundabouts (picklable via partial)."""
     env = RoundaboutInsertionEnv(config={"task": {**task, "level": levels[0]}})
-    return LevelMix(env, levels, SWITCH_EVERY) if len(levels) > 1 else env
+    if len(levels) > 1 or scenario_seeds > 1:
+        return TaskMix(env, levels, SWITCH_EVERY, scenario_seeds)
+    return env
