@@ -15,6 +15,15 @@ from hwround.config.validation import param
 Pair = tuple[float, ...]
 
 
+def _range_problem(config: object, names: tuple[str, ...]) -> tuple[str, object, str] | None:
+    """The first of ``names`` whose value is not a [min, max] pair with min <= max (a ``check()`` answer)."""
+    for name in names:
+        value = getattr(config, name)
+        if len(value) != 2 or value[0] > value[1]:
+            return name, list(value), "a list [min, max] with min <= max"
+    return None
+
+
 def _pair_problem(name: str, value: tuple) -> tuple[str, object, str] | None:
     if len(value) != 2:
         return name, list(value), "a list of exactly 2 numbers"
@@ -100,19 +109,8 @@ class GeneratorConfig:
     bend_radius: Pair = param((30.0, 80.0), doc="range of approach bend radii", gt=5.0, le=1000.0, unit="m")
 
     def check(self) -> tuple[str, object, str] | None:
-        for name in (
-            "entries",
-            "inscribed_diameter",
-            "circulatory_width",
-            "entry_radius",
-            "exit_radius",
-            "approach_length",
-            "bend_radius",
-        ):
-            value = getattr(self, name)
-            if len(value) != 2 or value[0] > value[1]:
-                return name, list(value), "a list [min, max] with min <= max"
-        return None
+        names = ("entries", "inscribed_diameter", "circulatory_width", "entry_radius", "exit_radius")
+        return _range_problem(self, (*names, "approach_length", "bend_radius"))
 
 
 @dataclass(frozen=True)
@@ -474,11 +472,7 @@ class StartConfig:
     )
 
     def check(self) -> tuple[str, object, str] | None:
-        for name in ("distance", "speed_fraction"):
-            value = getattr(self, name)
-            if len(value) != 2 or value[0] > value[1]:
-                return name, list(value), "a list [min, max] with min <= max"
-        return None
+        return _range_problem(self, ("distance", "speed_fraction"))
 
 
 @dataclass(frozen=True)
@@ -525,11 +519,7 @@ class TaskConfig:
     simulation: SimulationConfig = param(SimulationConfig(), doc="numerics")
 
     def check(self) -> tuple[str, object, str] | None:
-        for name in ("target_speed", "aggressiveness"):
-            value = getattr(self, name)
-            if len(value) != 2 or value[0] > value[1]:
-                return name, list(value), "a list [min, max] with min <= max"
-        return None
+        return _range_problem(self, ("target_speed", "aggressiveness"))
 
 
 # ---------------------------------------------------------------------------------------------- training
@@ -610,6 +600,9 @@ class TrainConfig:
         doc="procedural scenarios (random): how many roundabouts (seeds 0..n-1) the learners draw from",
         ge=1,
         le=10**6,
+    )
+    init_from: str | None = param(
+        None, doc="a model .zip whose network starts this run (a curriculum stage); None: a fresh network"
     )
     frames: int = param(400_000, doc="frame (decision) budget over all learners", ge=1, le=10**10)
     seed: int = param(0, doc="seed of the network and of the learners' traffic", ge=0)

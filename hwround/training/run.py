@@ -208,6 +208,10 @@ def train(
             print(f"{folder}: already trained {model.num_timesteps} of {cfg.frames} frames")
     else:
         model = build_model(cfg)
+        if cfg.init_from is not None:
+            if not Path(cfg.init_from).is_file():
+                raise FileNotFoundError(f"init_from: no model file at {cfg.init_from}")
+            model.set_parameters(cfg.init_from, exact_match=False)
     sessions = len(run.meta["sessions"])
     # One CSV per session (SB3's CSV writer starts its file anew); tensorboard appends.
     model.set_logger(configure(str(folder), ["csv", "tensorboard"]))
