@@ -11,8 +11,11 @@ from pathlib import Path
 
 from hwround.baselines.policies import SPECS
 from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
-from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig
+from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig, TrainConfig
 from hwround.config.validation import from_mapping
+
+# Keys only a training config has (a traffic experiment and a scenario have none of them).
+TRAIN_KEYS = frozenset({"algorithm", "frames", "network", "level_mix", "init_from"})
 
 # ------------------------------------------------------------------------------------------ argument checks
 
@@ -99,10 +102,18 @@ def _scenarios(args: argparse.Namespace) -> int:
 
 
 def validate_file(path: str | Path) -> str:
-    """Check one config file as what it holds (scenario or experiment); returns the kind, raises on a problem."""
+    """Check one config file as what it holds (scenario, training run or traffic experiment).
+
+    Returns the kind's name; raises ConfigError (naming the file, key and what is allowed) on a problem.
+    """
     from hwround.scenarios import make_scenario
 
     data = load_yaml(path)
+    if TRAIN_KEYS & set(data):
+        from hwround.training.run import load_train_config
+
+        load_train_config(path)  # also checks its scenario and levels exist
+        return TrainConfig.__name__
     if "levels" in data:
         from_mapping(ScenarioConfig, data, source=str(path))
         make_scenario(str(path))  # the geometry must build, too

@@ -4,6 +4,7 @@ path noise on the road, the passives' late reaction to an intruder. Hand-placed 
 import numpy as np
 import pytest
 
+from hwround.baselines.policies import safe_following_gap
 from hwround.config.schema import StartConfig
 from hwround.envs import MultiActiveVecEnv, RoundaboutInsertionEnv
 from hwround.scenarios import make_scenario
@@ -61,7 +62,7 @@ def test_starts_fit_in_running_traffic(level):
     for k in range(60):
         env.reset(seed=k if k % 20 == 0 else None)
         sim, active = env.sim, env.actives[0]
-        row = env._row(active)
+        row = env.row(active)
         front = sim.view.front[row]
         assert sim.v[row] ** 2 / (2 * d_max) <= sim.table.stop_s[active.route] - front + 1e-9
         lane = np.flatnonzero(sim.table.entry[sim.route[: sim.n]] == active.entry)
@@ -87,7 +88,7 @@ def quiet_env(**task):
 
 def place(env, distance_to_line, speed):
     sim, active = env.sim, env.actives[0]
-    row = env._row(active)
+    row = env.row(active)
     sim.s[row] = sim.table.stop_s[active.route] - distance_to_line - sim.length[row] / 2
     sim.v[row] = speed
     sim.committed[row] = False
@@ -116,7 +117,7 @@ def test_a_circulating_car_at_the_merge_is_no_leader_before_the_line():
     row = place(env, 10.0, 6.0)
     before = float(env.sim.v[row])
     env.step(NP)
-    decel = (before - float(env.sim.v[env._row(env.actives[0])])) / 0.2
+    decel = (before - float(env.sim.v[env.row(env.actives[0])])) / 0.2
     assert decel == pytest.approx(6.0**2 / (2 * 10.0), rel=0.08)  # 1.8 m/s^2, not d_max = 3.5
 
 
@@ -131,7 +132,7 @@ def test_a_queued_car_ahead_is_the_leader_and_not_permitted_stops_behind_it():
     assert leader == sim.row_of(queued) and gap == pytest.approx(25.0 - 4.5, abs=0.01)
     for _ in range(60):
         env.step(NP)
-    row = env._row(active)
+    row = env.row(active)
     assert sim.v[row] < 0.3
     assert env.active_leader(active)[1] == pytest.approx(env.task.action.leader_margin, abs=0.5)
 
@@ -251,3 +252,11 @@ def test_a_passive_arriving_behind_the_active_sees_it_at_once(train):
     behind = sim.add_vehicle(route.index, 10.0, 8.0, aggressiveness=0.5)  # arrives with the active ahead
     sim.step()
     assert sim.a[sim.row_of(behind)] < -1.0
+
+
+def test_safe_following_gap_hand_values():
+    # 9 m/s behind a standing car, 0.2 s decisions, a_max 2, d_max 3.5, margin 2:
+    # 2 + 9*0.2 + 0.5*2*0.04 + (9.4^2 - 0) / 7 = 2 + 1.8 + 0.04 + 12.6229 = 16.4629
+    assert safe_following_gap(9.0, 0.0, 0.2, 2.0, 3.5, 2.0) == pytest.approx(16.462857, abs=1e-6)
+    # a leader faster than the active after the decision needs only the margin and the distance covered
+    assert safe_following_gap(5.0, 8.0, 0.2, 2.0, 3.5, 2.0) == pytest.approx(2 + 1.0 + 0.04)

@@ -32,7 +32,7 @@ def quiet(env):
 
 def place_active(env, distance_to_stop, speed=0.0):
     sim, active = env.sim, env.actives[0]
-    row = env._row(active)
+    row = env.row(active)
     sim.s[row] = sim.table.stop_s[active.route] - distance_to_stop - sim.length[row] / 2
     sim.v[row] = speed
     sim.refresh_view()
@@ -106,14 +106,14 @@ def test_permitted_accelerates_and_not_permitted_stops_at_the_line(env):
     sim, active = env.sim, env.actives[0]
     place_active(env, 30.0, speed=0.0)
     env.step(P)
-    assert sim.v[env._row(active)] == pytest.approx(2.0 * 0.2)  # a_max for one 0.2 s decision
+    assert sim.v[env.row(active)] == pytest.approx(2.0 * 0.2)  # a_max for one 0.2 s decision
     # 8 m/s, 20 m before the line: d_stop_line = 64 / 40 = 1.6 m/s^2 < d_max, a stop at the line in 5 s.
     place_active(env, 20.0, speed=8.0)
     env.step(NP)
-    assert sim.v[env._row(active)] == pytest.approx(8.0 - 1.6 * 0.2, abs=0.02)
+    assert sim.v[env.row(active)] == pytest.approx(8.0 - 1.6 * 0.2, abs=0.02)
     for _ in range(30):
         env.step(NP)
-    row = env._row(active)
+    row = env.row(active)
     gap = sim.table.stop_s[active.route] - sim.view.front[row]
     assert sim.v[row] < 0.3 and -0.05 < gap < 0.5
 
@@ -124,7 +124,7 @@ def test_caution_holds_half_the_target_speed(env):
     speeds = []
     for _ in range(40):
         env.step(C)
-        speeds.append(float(sim.v[env._row(active)]))
+        speeds.append(float(sim.v[env.row(active)]))
     assert max(speeds) <= 10.0 / 2 + 0.5 + 0.3  # target/2 + h, plus one step of a_max/2
     assert speeds[-1] > 4.0
 
@@ -180,7 +180,7 @@ def test_indecision_and_safety_terms(env):
     assert info["r_danger"] == pytest.approx(-0.002 * 0.75)
     _, _, _, _, info = env.step(NP)
     assert info["r_indecision"] == -0.15
-    assert info["r_speed"] == pytest.approx(0.0045 * sim.v[env._row(active)] / 10.0)
+    assert info["r_speed"] == pytest.approx(0.0045 * sim.v[env.row(active)] / 10.0)
 
 
 def test_same_seed_same_episode():
@@ -234,7 +234,7 @@ def test_path_noise_moves_the_active_along_its_bezier_path():
         *_, terminated, truncated, info = env.step(P)
         if terminated or truncated:
             break
-        row = env._row(active)
+        row = env.row(active)
         exact = route.path.points(np.array([env.sim.s[row]]))[0]
         deviation.append(np.hypot(*(env.sim.view.xy[row] - exact)))
     assert max(deviation) > 0.05

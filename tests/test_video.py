@@ -34,7 +34,7 @@ def test_active_colour_matches_its_state(tmp_path):
     for a in [0, 0, 2, 2, 1, 1, 0, 2]:
         env.step(a)
         frame = recorder.frames[-1]
-        row = env._row(env.actives[0])
+        row = env.row(env.actives[0])
         if row is None:
             break
         col, r = recorder._renderer.world_to_pixel(env.sim.view.xy[row])[0]

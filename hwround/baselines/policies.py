@@ -26,6 +26,8 @@ import numpy as np
 from hwround.task.actions import OutputState
 
 P, NP = int(OutputState.PERMITTED), int(OutputState.NOT_PERMITTED)
+#: Time headway (s) gap acceptance keeps to the vehicle ahead (the usual 1 s rule of car following).
+HEADWAY = 1.0
 
 
 class BaselinePolicy:
@@ -48,12 +50,31 @@ class BaselinePolicy:
         return (np.array([action]) if batched else np.array(action)), state
 
 
+def safe_following_gap(
+    speed: float,
+    leader_speed: float,
+    decision_period: float,
+    max_acceleration: float,
+    max_deceleration: float,
+    margin: float,
+) -> float:
+    """The smallest bumper-to-bumper gap (m) at which one more decision of Permitted still lets Not Permitted
+    stop behind a leader that brakes as hard as the active can.
+
+    One decision period at full acceleration covers ``v T + a T^2 / 2`` and ends at ``v' = v + a T``; braking
+    at ``d_max`` from there needs ``(v'^2 - v_l^2) / (2 d_max)`` more than the leader needs to stop.
+    """
+    t, a, d = decision_period, max_acceleration, max_deceleration
+    faster = speed + a * t
+    return margin + speed * t + 0.5 * a * t * t + max(faster**2 - leader_speed**2, 0.0) / (2.0 * d)
+
+
 def _vehicles_around(env, k: int = 0) -> tuple[np.ndarray, int]:
     """Rows of the vehicles that count for the paper's rule (every other vehicle, passive or active, but those
     behind active ``k`` on its own approach), and that active's row."""
     sim, active = env.sim, env.actives[k]
     n, t = sim.n, sim.table
-    row = env._row(active)
+    row = env.row(active)
     behind = (t.entry[sim.route[:n]] == active.entry) & (sim.s[:n] < sim.s[row])
     mask = ~behind
     mask[row] = False
@@ -64,7 +85,7 @@ def _conflicting(env, k: int = 0) -> tuple[np.ndarray, int]:
     """Rows of vehicles that could conflict with active ``k``, and that active's row."""
     sim, active = env.sim, env.actives[k]
     n, t = sim.n, sim.table
-    row = env._row(active)
+    row = env.row(active)
     leg = active.entry
     routes = sim.route[:n]
     crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
@@ -124,7 +145,9 @@ class ConflictRulePolicy(RuleBasedPolicy):
 class CriticalGapPolicy(BaselinePolicy):
     """Gap acceptance (HCM): before its yield line the active enters when the next circulating vehicle needs
     more than ``critical_gap`` seconds to reach the merge point and none is inside the zone; once past the
-    line it goes on, braking only to keep a 1 s + 2 m gap to the vehicle ahead."""
+    line it goes on. Before and after the line it brakes for the vehicle ahead when the gap is under a 1 s
+    headway + ``action.leader_margin`` or under :func:`safe_following_gap` (a queue at the line, standing
+    still, is closer than a headway can tell)."""
 
     uses_observation = False
 
@@ -135,13 +158,21 @@ class CriticalGapPolicy(BaselinePolicy):
         self.critical_gap = critical_gap
         self.name = f"gap:{critical_gap:g}"
 
+    def _following_gap(self, speed: float, leader_speed: float) -> float:
+        task = self.env.task
+        a = task.action
+        safe = safe_following_gap(
+            speed, leader_speed, 1.0 / task.policy_frequency, a.max_acceleration, a.max_deceleration, a.leader_margin
+        )
+        return max(speed * HEADWAY + a.leader_margin, safe)
+
     def act(self, active: int = 0) -> int:
         env = self.env
         sim, active, t = env.sim, env.actives[active], env.sim.table
-        row = env._row(active)
+        row = env.row(active)
         front = sim.view.front[row]
         leader, gap = env.active_leader(active)
-        if leader >= 0 and gap < sim.v[row] * 1.0 + 2.0:
+        if leader >= 0 and gap < self._following_gap(float(sim.v[row]), float(sim.v[leader])):
             return NP
         if front > t.stop_s[active.route]:
             return P

@@ -192,12 +192,12 @@ class RoundaboutInsertionEnv(AbstractEnv):
             self._make_road(seed)
         else:
             for active in self.actives:
-                if self._row(active) is not None:
+                if self.row(active) is not None:
                     self.sim.remove_vehicle(active.vehicle_id)
         self.actives = []
         self._make_vehicles(options)
         self._ready = True
-        return self._observe(self.actives[0]), self._info(self.actives[0], {})
+        return self.observation(self.actives[0]), self.info_for(self.actives[0], {})
 
     #: What ``reset(options=...)`` accepts.
     RESET_OPTIONS = ("aggressiveness", "target_speed", "entry", "exit", "keep_traffic", "config")
@@ -265,7 +265,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         old = self.actives[k]
         if old.outcome is None:
             raise RuntimeError(f"active {k} is still driving: only an ended episode makes room for a new active")
-        if self._row(old) is not None:
+        if self.row(old) is not None:
             self.sim.remove_vehicle(old.vehicle_id)
         self.actives[k] = self._spawn_active(old.entry, {}, wait=False)
 
@@ -307,7 +307,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 )
             for _ in range(self._substeps()):
                 for other in self.actives:
-                    if other.outcome is None and self._row(other) is not None:
+                    if other.outcome is None and self.row(other) is not None:
                         sim.set_acceleration(other.vehicle_id, self._acceleration(other))
                 sim.step()
             waited += 1.0 / task.policy_frequency
@@ -363,12 +363,12 @@ class RoundaboutInsertionEnv(AbstractEnv):
         terms = self.step_actives(np.array([action]))[0]
         self.steps += 1
         self.time = self.sim.time - active.start_time
-        obs = self._observe(active)
+        obs = self.observation(active)
         # A time-over ends the task (paper, Reward: r_terminal = -1 "if the time available ... expires"): it is
         # terminal, not a truncation, so learners do not bootstrap past it (the observation has no clock).
         terminated = active.outcome is not None
         truncated = False
-        return obs, terms["reward"], terminated, truncated, self._info(active, terms)
+        return obs, terms["reward"], terminated, truncated, self.info_for(active, terms)
 
     def step_actives(self, actions: np.ndarray) -> list[dict]:
         """Advance one decision for every active; returns each one's reward terms (outcomes set on them)."""
@@ -388,14 +388,14 @@ class RoundaboutInsertionEnv(AbstractEnv):
         crashed: set[int] = set()
         for _ in range(self._substeps()):
             for active in live:
-                if active.vehicle_id not in crashed and self._row(active) is not None:
+                if active.vehicle_id not in crashed and self.row(active) is not None:
                     sim.set_acceleration(active.vehicle_id, self._acceleration(active))
             pairs = sim.step()
             if len(pairs):
                 crashed.update(int(v) for v in pairs.ravel())
             for hook in self.step_hooks:
                 hook(self)
-            if all(self._row(a) is None for a in live):
+            if all(self.row(a) is None for a in live):
                 break  # every active reached the end of its route and left the simulation
         results = []
         for active in self.actives:
@@ -406,7 +406,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             active.episode_return += terms["reward"]
             results.append(terms)
         for active in live:
-            if active.outcome is not None and self._row(active) is not None:
+            if active.outcome is not None and self.row(active) is not None:
                 sim.remove_vehicle(active.vehicle_id)
         return results
 
@@ -441,13 +441,14 @@ class RoundaboutInsertionEnv(AbstractEnv):
         """Simulation steps per decision."""
         return max(1, int(round(self.task.simulation.frequency / self.task.policy_frequency)))
 
-    def _row(self, active: Active) -> int | None:
-        return self.sim._rows.get(active.vehicle_id)
+    def row(self, active: Active) -> int | None:
+        """The row of ``active`` in the simulator's state arrays (None once it has left the road)."""
+        return self.sim.find_row(active.vehicle_id)
 
     def has_entered(self, active: Active) -> bool:
         """Whether ``active`` has started its entry: its front is ``simulation.commit_distance`` past its yield
         line (stopped at the line, it has not)."""
-        return bool(self.sim.committed[self._row(active)])
+        return bool(self.sim.committed[self.row(active)])
 
     def active_leader(self, active: Active) -> tuple[int, float]:
         """The row of the vehicle ahead of ``active`` and the bumper-to-bumper gap (-1, inf: none).
@@ -457,7 +458,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         a conflict there, not a leader. Once it enters, the simulator's leader, which includes a vehicle it
         merges behind.
         """
-        sim, row = self.sim, self._row(active)
+        sim, row = self.sim, self.row(active)
         if self.has_entered(active):
             return int(sim.view.leader[row]), float(sim.view.leader_gap[row])
         n = sim.n
@@ -465,7 +466,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         return int(leader), float(gap)
 
     def _acceleration(self, active: Active) -> float:
-        row = self._row(active)
+        row = self.row(active)
         sim, a = self.sim, self.task.action
         front = sim.s[row] + sim.length[row] / 2
         to_stop = float(sim.table.stop_s[active.route] - front)
@@ -492,7 +493,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def _outcome(self, active: Active, crashed: set[int]) -> str | None:
         if active.vehicle_id in crashed:
             return "crash"
-        row = self._row(active)
+        row = self.row(active)
         if row is None or self.sim.view.front[row] >= self.sim.table.length[active.route] - 0.5:
             return "reach"
         if self.sim.time - active.start_time >= self.time_limit - 1e-9:
@@ -522,7 +523,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def _rewards(self, active: Active, crashed: set[int]) -> dict:
         cfg = self.task.reward
         active.outcome = self._outcome(active, crashed)
-        row = self._row(active)
+        row = self.row(active)
         speed = float(self.sim.v[row]) if row is not None else active.target_speed
         d_s, c_f = self._danger(active, row) if row is not None else (False, False)
         if row is not None and np.isnan(active.stop_line_time):
@@ -553,7 +554,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         if not self._observation_enabled:
             return np.zeros((4, obs.size, obs.size), dtype=np.uint8)
         sim = self.sim
-        row = self._row(active)
+        row = self.row(active)
         n = sim.n
         boxes = np.empty((n, 5))
         boxes[:, :2] = sim.view.xy
@@ -564,9 +565,9 @@ class RoundaboutInsertionEnv(AbstractEnv):
             boxes = perceive(boxes, row, self.task.perception_noise, active.rng)
         return self.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes, active.static)
 
-    def _observe(self, active: Active) -> dict:
+    def observation(self, active: Active) -> dict:
         obs = self.task.observation
-        row = self._row(active)
+        row = self.row(active)
         speed = float(self.sim.v[row]) if row is not None else 0.0
         vector = np.zeros(VECTOR_SIZE, dtype=np.float32)
         vector[0] = speed / obs.speed_scale
@@ -576,7 +577,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             vector[3 + active.last_action] = 1.0
         return {"image": np.concatenate(list(active.frames), axis=0), "vector": np.clip(vector, -10.0, 10.0)}
 
-    def _info(self, active: Active, terms: dict) -> dict:
+    def info_for(self, active: Active, terms: dict) -> dict:
         info = {k: v for k, v in terms.items() if k != "reward"}
         info.update(
             {

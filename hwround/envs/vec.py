@@ -32,7 +32,7 @@ class MultiActiveVecEnv(VecEnv):
     def reset(self) -> dict[str, np.ndarray]:
         self.env.reset(seed=self._seed)
         self._seed = None
-        return self._stack([self.env._observe(a) for a in self.env.actives])
+        return self._stack([self.env.observation(a) for a in self.env.actives])
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions).reshape(self.num_envs)
@@ -43,15 +43,15 @@ class MultiActiveVecEnv(VecEnv):
         obs, rewards, dones, infos = [], np.zeros(self.num_envs, dtype=np.float32), np.zeros(self.num_envs, bool), []
         for k, (active, t) in enumerate(zip(env.actives, terms)):
             rewards[k] = t["reward"]
-            info = env._info(active, t)
-            current = env._observe(active)
+            info = env.info_for(active, t)
+            current = env.observation(active)
             if active.outcome is not None:
                 dones[k] = True
                 info["terminal_observation"] = current
                 info["TimeLimit.truncated"] = False  # a time-over is terminal (the paper's task)
                 info["episode"] = {"r": active.episode_return, "l": active.decisions, "t": env.sim.time}
                 env.respawn(k)
-                current = env._observe(env.actives[k])
+                current = env.observation(env.actives[k])
             obs.append(current)
             infos.append(info)
         return self._stack(obs), rewards, dones, infos

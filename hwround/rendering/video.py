@@ -57,7 +57,7 @@ class EpisodeRecorder:
         colors = aggressiveness_color(sim.aggressiveness[: sim.n])
         states = []
         for active in self.env.actives:
-            row = self.env._row(active)
+            row = self.env.row(active)
             states.append(active.last_action if active.outcome is None else None)
             if row is not None:
                 colors[row] = STATE_COLORS[active.last_action]
@@ -85,7 +85,7 @@ class EpisodeRecorder:
         line = self._font.get_linesize()
         y = 6
         for k, active in enumerate(env.actives):
-            row = env._row(active)
+            row = env.row(active)
             speed = float(sim.v[row]) if row is not None else 0.0
             elapsed = sim.time - active.start_time
             label = f"#{k} " if len(env.actives) > 1 else ""
@@ -176,7 +176,7 @@ def record_episodes(
             else:
                 actions = np.array(
                     [
-                        int(np.asarray(policy.predict(env._observe(a), deterministic=True)[0]).ravel()[0])
+                        int(np.asarray(policy.predict(env.observation(a), deterministic=True)[0]).ravel()[0])
                         for a in env.actives
                     ]
                 )

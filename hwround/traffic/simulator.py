@@ -305,6 +305,10 @@ class TrafficSimulator:
         except KeyError:
             raise KeyError(f"vehicle {vehicle_id} is not on the road") from None
 
+    def find_row(self, vehicle_id: int) -> int | None:
+        """The row of a vehicle, or None when it is not on the road."""
+        return self._rows.get(vehicle_id)
+
     def has_vehicle(self, vehicle_id: int) -> bool:
         return vehicle_id in self._rows
 
