@@ -4,7 +4,7 @@ Reads the tables that ``hwround evaluate`` wrote (every row 3,000 episodes per l
 
     hwround evaluate --policy rule:25 rule:20 rule:15 rule:10 conflict:20 gap:5 random permitted caution wait \
         --scenario train --episodes 3000 --out results --name table1_train
-    hwround evaluate --policy random permitted caution wait gap:5 rule:20 \
+    hwround evaluate --policy random permitted caution gap:5 rule:20 \
         --scenario campus --episodes 3000 --out results --name table2_campus
 
 and writes ``results/calibration.md``: each target of the calibration (reaches within +-0.07 of the paper's,

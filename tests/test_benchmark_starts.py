@@ -1,8 +1,8 @@
 """No start that no policy survives: over the protocol's own episodes, an active that always waits never
 crashes, and critical-gap acceptance never crashes in the first 2 s of an episode.
 
-The episodes are cut short (a 6 s or 2 s available time) so that 1,000 per level (the protocol's first 1,000)
-fit in ``make test``: what an unsurvivable start does (an overlap, a follower too close or too fast, a start too
+The episodes are cut short (a 4 s or 2 s available time) so that 3,000 per level (the protocol's own) fit in
+``make test``: what an unsurvivable start does (an overlap, a follower too close or too fast, a start too
 fast to stop at the line) happens in the first seconds; before the fixes of issue 9 it happened in about 2 % of
 the episodes at high traffic. ``results/table1_train.md`` holds ``wait`` over the full available time (0 crashes
 in 9,000 episodes).
@@ -12,12 +12,12 @@ import pytest
 
 from hwround.evaluation import evaluate
 
-EPISODES = 1000
+EPISODES = 3000
 
 
 @pytest.mark.parametrize("scenario", ["train", "campus"])
 def test_an_active_that_always_waits_never_crashes(scenario):
-    summaries, records = evaluate(["wait"], scenario, EPISODES, progress=False, task={"time_limit": 6.0})
+    summaries, records = evaluate(["wait"], scenario, EPISODES, progress=False, task={"time_limit": 4.0})
     assert len(records) == 3 * EPISODES
     crashes = [(r.level, r.episode) for r in records if r.outcome == "crash"]
     assert crashes == []

@@ -30,7 +30,7 @@ def test_a_run_folder_holds_model_config_metadata_and_curve(run):
     assert config["algorithm"]["name"] == "da3c" and config["task"]["scenario"] == "train"
     with (run / "evals.csv").open() as fh:
         evals = list(csv.DictReader(fh))
-    assert [int(e["frames"]) >= 1000 for e in evals] and 0.0 <= float(evals[-1]["reach"]) <= 1.0
+    assert evals and all(int(e["frames"]) >= 1000 for e in evals) and 0.0 <= float(evals[-1]["reach"]) <= 1.0
 
 
 def test_the_trained_model_is_evaluated_by_the_protocol_and_loads(run, tmp_path, capsys):

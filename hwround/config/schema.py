@@ -583,6 +583,35 @@ class TrainEvaluationConfig:
 
 
 @dataclass(frozen=True)
+class ImitationConfig:
+    """A warm start before reinforcement learning: the network imitates a privileged baseline's decisions
+    (hwround.training.imitation; a documented deviation: the paper trains from scratch)."""
+
+    teacher: str | None = param(
+        None, doc="baseline spec whose decisions are imitated (e.g. gap:5); None: no warm start (the paper's way)"
+    )
+    decisions: int = param(30_000, doc="decisions recorded from the teacher", ge=100, le=1_000_000)
+    other_share: float = param(
+        0.1,
+        doc="share of the decisions after the active has entered that are recorded (Not Permitted always is)",
+        ge=0.0,
+        le=1.0,
+    )
+    dagger_rounds: int = param(
+        0,
+        doc="DAgger rounds after cloning: the network drives, the teacher labels the states it reaches, and the "
+        "network is fitted again to all decisions so far (Ross et al. 2011); 0: behaviour cloning only",
+        ge=0,
+        le=100,
+    )
+    dagger_decisions: int = param(10_000, doc="decisions recorded per DAgger round", ge=100, le=1_000_000)
+    epochs: int = param(3, doc="passes over the recorded decisions (after each round)", ge=1, le=100)
+    learning_rate: float = param(3e-4, doc="Adam's step size while imitating", gt=0.0, le=1.0)
+    batch_size: int = param(64, doc="decisions per gradient step", ge=1, le=100_000)
+    seed: int = param(0, doc="seed of the recorded traffic and of the sampling", ge=0)
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """A training run: what learns, on which task, for how long, how it is judged and kept."""
 
@@ -604,6 +633,7 @@ class TrainConfig:
     init_from: str | None = param(
         None, doc="a model .zip whose network starts this run (a curriculum stage); None: a fresh network"
     )
+    imitation: ImitationConfig = param(ImitationConfig(), doc="warm start by imitation (off by default)")
     frames: int = param(400_000, doc="frame (decision) budget over all learners", ge=1, le=10**10)
     seed: int = param(0, doc="seed of the network and of the learners' traffic", ge=0)
     checkpoint_every: int = param(

@@ -90,8 +90,10 @@ class ProtocolEvaluation(BaseCallback):
         start_wall: float = 0.0,
         best_reach: float = -math.inf,
         next_at: int | None = None,
+        evaluate_first: bool = False,
     ) -> None:
         super().__init__()
+        self.evaluate_first = evaluate_first
         self.run_dir, self.scenario, self.task = run_dir, scenario, task
         self.every, self.episodes, self.levels, self.seed = every, episodes, levels, seed
         self.probes = probes
@@ -105,6 +107,9 @@ class ProtocolEvaluation(BaseCallback):
         self.t0 = time.time()
         if self.next_at is None:
             self.next_at = self.num_timesteps + self.every
+        if self.evaluate_first:  # the network the run starts from (an imitation's warm start)
+            self.evaluate_first = False
+            self.evaluate_now()
 
     def wall(self) -> float:
         return self.start_wall + time.time() - self.t0

@@ -31,7 +31,7 @@ from stable_baselines3.common.logger import configure
 from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_yaml
 from hwround.config.schema import TrainConfig
 from hwround.config.validation import from_mapping, to_mapping
-from hwround.training.algorithms import build_model, load_for_resume
+from hwround.training.algorithms import build_model, env_factory, load_for_resume
 from hwround.training.callbacks import OutputStateShares, ProtocolEvaluation
 from hwround.training.curves import plot_run
 
@@ -62,6 +62,21 @@ def load_train_config(path: str | Path) -> TrainConfig:
         for name in names:
             if name not in levels:
                 raise ConfigError(str(path), key, name, f"levels of {cfg.task.scenario}: {list(levels)}")
+    teacher = cfg.imitation.teacher
+    if teacher is not None:
+        from hwround.baselines import make_policy
+
+        try:
+            if teacher.endswith(".zip"):
+                raise ValueError("a model file")
+            make_policy(teacher)
+        except ValueError:
+            raise ConfigError(
+                str(path),
+                "imitation.teacher",
+                teacher,
+                "a baseline (rule:<metres>, conflict:<metres>, gap:<seconds>, random, permitted, caution, wait)",
+            ) from None
     if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
         raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
     return cfg
@@ -212,6 +227,8 @@ def train(
             if not Path(cfg.init_from).is_file():
                 raise FileNotFoundError(f"init_from: no model file at {cfg.init_from}")
             model.set_parameters(cfg.init_from, exact_match=False)
+        if cfg.imitation.teacher is not None:
+            _warm_start(cfg, model, run, progress)
     sessions = len(run.meta["sessions"])
     # One CSV per session (SB3's CSV writer starts its file anew); tensorboard appends.
     model.set_logger(configure(str(folder), ["csv", "tensorboard"]))
@@ -233,6 +250,7 @@ def train(
         start_wall=run.wall_before,
         best_reach=max((e["reach"] for e in evals), default=-np.inf),
         next_at=(int(evals[-1]["frames"]) + evaluation.every) if evals else None,
+        evaluate_first=not evals and (cfg.imitation.teacher is not None or cfg.init_from is not None),
     )
     callbacks = CallbackList([evaluator, OutputStateShares(LOG_EVERY), Checkpoints(cfg.checkpoint_every, run)])
     try:
@@ -266,6 +284,40 @@ def train(
     run.write_meta()
     plot_run(folder)
     return folder
+
+
+def _warm_start(cfg: TrainConfig, model, run: Run, progress: bool) -> None:
+    """Imitate ``cfg.imitation.teacher`` (see :mod:`hwround.training.imitation`): behaviour cloning, then the
+    DAgger rounds; the metrics of each go to ``imitation.json``, and its wall time into the run's."""
+    from hwround.training.imitation import clone, collect_demonstrations
+
+    im = cfg.imitation
+    t0 = time.time()
+    env = env_factory(cfg)()
+    demos = collect_demonstrations(env, im, cfg.algorithm.gamma, progress)
+    rounds = [{"round": 0, "driver": im.teacher, "decisions": len(demos), "episodes": demos.episodes}]
+    rounds[0]["epochs"] = clone(model.policy, demos, im, cfg.algorithm.vf_coef, progress)
+    for k in range(1, im.dagger_rounds + 1):
+        new = collect_demonstrations(
+            env, im, cfg.algorithm.gamma, progress, decisions=im.dagger_decisions, actor=model, seed=im.seed + k
+        )
+        demos = demos + new
+        rounds.append({"round": k, "driver": "network", "decisions": len(new), "episodes": new.episodes})
+        rounds[-1]["epochs"] = clone(model.policy, demos, im, cfg.algorithm.vf_coef, progress)
+    env.close()
+    summary = {
+        "teacher": im.teacher,
+        "decisions": len(demos),
+        "share_per_state": (np.bincount(demos.action, minlength=3) / len(demos)).round(4).tolist(),
+        "wall_s": round(time.time() - t0, 1),
+        "rounds": rounds,
+    }
+    (run.folder / "imitation.json").write_text(json.dumps(summary, indent=2))
+    last = rounds[-1]["epochs"][-1]
+    print(
+        f"imitation of {im.teacher}: {len(demos)} decisions, {im.dagger_rounds} DAgger rounds, held-out accuracy "
+        f"{last['accuracy']:.3f}, Not Permitted recall {last['np_recall']:.3f} ({summary['wall_s']:.0f} s)"
+    )
 
 
 def _previous_evals(folder: Path) -> list[dict[str, float]]:
