@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hwround.baselines import make_policy
-from hwround.config.schema import ImitationConfig, TrainConfig, TrainEvaluationConfig
+from hwround.config.schema import AlgorithmConfig, ImitationConfig, TrainConfig, TrainEvaluationConfig
 from hwround.task.actions import OutputState
 from hwround.training import build_model
 from hwround.training.algorithms import env_factory
@@ -64,6 +64,7 @@ def test_cloning_a_teacher_makes_the_network_decide_as_it_does(small_task):
 def test_a_run_with_a_warm_start_evaluates_it_first(tmp_path):
     cfg = TrainConfig(
         name="warm",
+        algorithm=AlgorithmConfig(learners=1),
         level_mix=("low",),
         frames=300,
         checkpoint_every=1000,

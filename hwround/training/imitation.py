@@ -100,6 +100,8 @@ def collect_demonstrations(
     vector = np.empty((decisions, *space["vector"].shape), dtype=np.float32)
     action = np.empty(decisions, dtype=np.int64)
     returns = np.empty(decisions, dtype=np.float32)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # one decision at a time: extra threads only fight the learners for the cores
     n, episodes = 0, 0
     who = cfg.teacher if actor is None else f"the network, labelled by {cfg.teacher}"
     bar = tqdm(total=decisions, desc=f"decisions of {who}", disable=not progress, unit="dec")
@@ -129,6 +131,7 @@ def collect_demonstrations(
         episodes += 1
         obs, _ = env.reset()
     bar.close()
+    torch.set_num_threads(threads)
     return Demonstrations(image, vector, action, returns, episodes)
 
 

@@ -1,9 +1,12 @@
-# D-A3C on the training roundabout after a warm start that imitates critical-gap acceptance (gap:5, which
+# D-A3C on the training roundabout after a warm start that imitates critical-gap acceptance (gap:3, which
 # reads the simulator): a documented deviation from the paper (hwround/training/imitation.py says why).
+# gap:3 rather than gap:5: a vehicle 3 s from the merge point (~25 m) is inside the 50 m view, one 5 s away
+# often is not, so gap:5 asks for decisions the observation cannot explain; and gap:3 reaches more
+# (300 held-out episodes at medium: 0.987 / 0.007 / 0.007 against gap:5's 0.957 / 0.000 / 0.043).
 # The paper's reward, task and network; every traffic level mixed. Train it again with
 #   hwround train --config da3c_train_imitation
 name: da3c_train_imitation
-description: D-A3C on train, warm-started by imitating gap:5
+description: D-A3C on train, warm-started by imitating gap:3
 algorithm:
   name: da3c
   learners: 2            # one per core of the 2-core machines this project trains on
@@ -18,7 +21,7 @@ task:
   scenario: train
 level_mix: [low, medium, high]
 imitation:
-  teacher: gap:5
+  teacher: gap:3
   decisions: 20000
   dagger_rounds: 3       # cloning alone reached 0.54 at medium (time-overs 0.37): its own mistakes lead
   dagger_decisions: 10000  # to states the teacher never shows; DAgger labels those
