@@ -1,4 +1,5 @@
-"""``make demo``: simulate traffic on the training roundabout, print its figures, write a picture of it."""
+"""``make demo``: simulate traffic on the training roundabout, print its figures, write a picture of it and a
+video of one episode of the shipped agent."""
 
 from __future__ import annotations
 
@@ -14,8 +15,15 @@ from hwround.traffic.metrics import capacity_curve, traffic_figures
 
 #: Warm-up before measuring: the roundabout fills from empty in under a minute.
 WARMUP = 60.0
-#: The policy of the demo's video: the best available one (no trained agent is shipped yet).
-BEST_POLICY = "gap:5"
+#: The shipped agent (in a clone of the repository; a wheel does not carry models/), and the baseline that
+#: drives the demo's video when it is absent.
+SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "train_dagger_gap3.zip"
+FALLBACK_POLICY = "gap:5"
+
+
+def demo_policy() -> str:
+    """The policy of the demo's video: the shipped agent when present, else critical-gap acceptance."""
+    return str(SHIPPED_MODEL) if SHIPPED_MODEL.is_file() else FALLBACK_POLICY
 
 
 def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
@@ -55,12 +63,12 @@ def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
     print(capacity_table(points))
     print()
     print(f"picture of the {cfg.level} level after {WARMUP + cfg.duration:.0f} s: {picture}")
-    # No trained agent ships yet: the best baseline of the evaluation (critical-gap acceptance) drives.
     from hwround.rendering.video import record_episodes
 
-    video = record_episodes(BEST_POLICY, cfg.scenario, cfg.level, episodes=1, seed=cfg.seed, out=out, layers=True)[0]
+    policy = demo_policy()
+    video = record_episodes(policy, cfg.scenario, cfg.level, episodes=1, seed=cfg.seed, out=out, layers=True)[0]
     print(
-        f"video of one episode ({BEST_POLICY}, outcome {video['outcome']}, {video['seconds']:.1f} s): "
+        f"video of one episode ({Path(policy).name}, outcome {video['outcome']}, {video['seconds']:.1f} s): "
         f"{video['paths'][0]}"
     )
     return picture

@@ -186,7 +186,8 @@ def record_episodes(
         simulated = len(recorder.frames)
         outcome = env.actives[0].outcome if actives == 1 else ", ".join(a.outcome for a in env.actives)
         recorder.finish(env.actives[0].outcome if actives == 1 else None, hold=int(hold_seconds * fps))
-        name = f"{scenario}_{level}_{policy_spec.replace(':', '').replace('/', '_')}_seed{seed + k}.mp4"
+        label = Path(policy_spec).stem if policy_spec.endswith(".zip") else policy_spec.replace(":", "")
+        name = f"{scenario}_{level}_{label}_seed{seed + k}.mp4"
         paths = recorder.write(Path(out) / name, fps, gif)
         results.append(
             {
