@@ -153,6 +153,18 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _aggressiveness(args: argparse.Namespace) -> int:
+    from hwround.evaluation.aggressiveness import PAPER_VALUES, markdown, sweep, write_sweep
+
+    writable_dir(args.out)
+    values = tuple(args.values) if args.values else PAPER_VALUES
+    rows = sweep(args.policy, args.scenario, values, args.episodes, args.levels, args.workers, args.seed)
+    print(markdown(rows))
+    for path in write_sweep(rows, Path(args.out), args.name or f"aggressiveness_{args.scenario}", args.command_line):
+        print(f"wrote {path}")
+    return 0
+
+
 def _render(args: argparse.Namespace) -> int:
     from hwround.rendering.video import record_episodes
 
@@ -242,6 +254,25 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", default="results")
     ev.add_argument("--name", help="file name stem of the results (default: evaluate_<scenario>)")
     ev.set_defaults(func=_evaluate)
+
+    ag = sub.add_parser(
+        "aggressiveness", help="the paper's aggressiveness experiment: one policy at fixed aggressiveness values"
+    )
+    ag.add_argument("--policy", required=True, help=SPECS)
+    ag.add_argument("--scenario", default="train")
+    ag.add_argument(
+        "--values",
+        nargs="+",
+        type=_bounded(float, -5.0),
+        help="aggressiveness values (default: the paper's -1 ... 2 in steps of 0.25)",
+    )
+    ag.add_argument("--episodes", type=_bounded(int, 1), default=300, help="episodes per traffic level and value")
+    ag.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
+    ag.add_argument("--workers", type=_bounded(int, 1), default=2)
+    ag.add_argument("--seed", type=_bounded(int, 0), default=0)
+    ag.add_argument("--out", default="results")
+    ag.add_argument("--name", help="file name stem (default: aggressiveness_<scenario>)")
+    ag.set_defaults(func=_aggressiveness)
 
     rd = sub.add_parser("render", help="offscreen MP4 videos of episodes, every simulated frame")
     rd.add_argument("--policy", default="gap:5", help=SPECS)

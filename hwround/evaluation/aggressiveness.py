@@ -1,0 +1,120 @@
+"""The paper's aggressiveness experiment: one policy with the active's aggressiveness fixed at each of a range
+of values (the paper uses values outside [0, 1] too), the protocol's episodes at each; mean speed, reaches,
+crashes and time-overs per value, as a table and a plot.
+
+Each value runs the protocol's own episodes (same seeds, same traffic), so the values differ only in what the
+policy is told (the vector's aggressiveness entry) and in what the task makes of it (the reward's alpha).
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from hwround.evaluation.protocol import evaluate
+from hwround.reporting import table
+
+#: The paper's sweep: -1 ... 2 in steps of 0.25.
+PAPER_VALUES = tuple(float(v) for v in np.round(np.arange(-1.0, 2.0 + 1e-9, 0.25), 2))
+
+
+@dataclass(frozen=True)
+class AggressivenessRow:
+    aggressiveness: float
+    episodes: int
+    reaches: float
+    crashes: float
+    time_overs: float
+    mean_speed: float
+    share_permitted: float
+    share_not_permitted: float
+    share_caution: float
+
+
+def sweep(
+    policy: str,
+    scenario: str = "train",
+    values: tuple[float, ...] = PAPER_VALUES,
+    episodes: int = 300,
+    levels: list[str] | None = None,
+    workers: int = 2,
+    seed: int = 0,
+    progress: bool = True,
+) -> list[AggressivenessRow]:
+    """Evaluate ``policy`` at each aggressiveness of ``values``; one row each (the mean over ``levels``)."""
+    rows = []
+    for value in tqdm(values, desc=f"aggressiveness of {Path(policy).name}", disable=not progress, unit="value"):
+        summaries, _ = evaluate([policy], scenario, episodes, levels, workers, seed, value, progress=False)
+        m = next(s for s in summaries if s.level == "mean")
+        rows.append(
+            AggressivenessRow(
+                value,
+                m.episodes,
+                m.reaches,
+                m.crashes,
+                m.time_overs,
+                m.mean_speed,
+                m.share_permitted,
+                m.share_not_permitted,
+                m.share_caution,
+            )
+        )
+    return rows
+
+
+def markdown(rows: list[AggressivenessRow]) -> str:
+    return table(
+        ["aggressiveness", "episodes", "reaches", "crashes", "time-overs", "mean speed (m/s)", "decisions P / NP / C"],
+        [
+            [
+                f"{r.aggressiveness:g}",
+                r.episodes,
+                f"{r.reaches:.3f}",
+                f"{r.crashes:.3f}",
+                f"{r.time_overs:.3f}",
+                f"{r.mean_speed:.2f}",
+                f"{r.share_permitted:.2f} / {r.share_not_permitted:.2f} / {r.share_caution:.2f}",
+            ]
+            for r in rows
+        ],
+    )
+
+
+def plot(rows: list[AggressivenessRow], path: Path, title: str) -> Path:
+    """Two panels against aggressiveness: mean speed; reaches, crashes and time-overs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    a = [r.aggressiveness for r in rows]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    left.plot(a, [r.mean_speed for r in rows], "o-")
+    left.set(xlabel="aggressiveness", ylabel="mean speed (m/s)", title="speed")
+    for key, label in (("reaches", "reach"), ("crashes", "crash"), ("time_overs", "time-over")):
+        right.plot(a, [getattr(r, key) for r in rows], "o-", label=label)
+    right.set(xlabel="aggressiveness", ylabel="share of episodes", ylim=(0, 1), title="outcomes")
+    right.legend()
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def write_sweep(rows: list[AggressivenessRow], out: Path, name: str, command: str) -> list[Path]:
+    """Write ``<name>.md`` (the command and the table), ``<name>.csv`` and ``<name>.png``."""
+    out.mkdir(parents=True, exist_ok=True)
+    md = out / f"{name}.md"
+    md.write_text(f"# {name}\n\nMade by `{command}`.\n\n{markdown(rows)}\n\nPlot: `{name}.png`.\n")
+    path = out / f"{name}.csv"
+    with path.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))
+        writer.writeheader()
+        writer.writerows(asdict(r) for r in rows)
+    png = plot(rows, out / f"{name}.png", name)
+    return [md, path, png]
