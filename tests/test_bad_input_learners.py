@@ -128,8 +128,12 @@ def test_ctrl_c_stops_learn_with_one_message(tmp_path):
         tmp_path,
         f"""
         import pathlib
+        import signal
         from stable_baselines3.common.callbacks import BaseCallback
         from sb3_dA3C import DA3C
+
+        # As in a terminal: a test runner started in the background of a script inherits SIGINT ignored.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
         class Started(BaseCallback):
             def _on_step(self):
