@@ -2,6 +2,7 @@
 constant policies (always Permitted, always Caution, always wait)."""
 
 from hwround.baselines.policies import (
+    BASELINE_SPECS,
     CONSTANT_POLICIES,
     SPECS,
     CautionPolicy,
@@ -17,6 +18,7 @@ from hwround.baselines.policies import (
 )
 
 __all__ = [
+    "BASELINE_SPECS",
     "CONSTANT_POLICIES",
     "SPECS",
     "CautionPolicy",

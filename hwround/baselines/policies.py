@@ -236,7 +236,9 @@ class WaitPolicy(ConstantPolicy):
 CONSTANT_POLICIES = {cls.name: cls for cls in (PermittedPolicy, CautionPolicy, WaitPolicy)}
 
 
-SPECS = "rule:<metres>, conflict:<metres>, gap:<seconds>, random, permitted, caution, wait, <model>.zip"
+#: The baselines (they read the simulator or nothing), then every policy spec (a saved model too).
+BASELINE_SPECS = "rule:<metres>, conflict:<metres>, gap:<seconds>, random, permitted, caution, wait"
+SPECS = f"{BASELINE_SPECS}, <model>.zip"
 
 
 def make_policy(spec: str, env=None, seed: int = 0):

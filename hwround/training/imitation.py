@@ -102,36 +102,40 @@ def collect_demonstrations(
     returns = np.empty(decisions, dtype=np.float32)
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # one decision at a time: extra threads only fight the learners for the cores
-    n, episodes = 0, 0
-    who = cfg.teacher if actor is None else f"the network, labelled by {cfg.teacher}"
-    bar = tqdm(total=decisions, desc=f"decisions of {who}", disable=not progress, unit="dec")
-    obs, _ = env.reset(seed=seed)
-    while n < decisions:
-        kept, rewards, rows = [], [], []
-        done = False
-        while not done:
-            a = teacher.act()
-            keep = (
-                not base.has_entered(base.actives[0])
-                or a == int(OutputState.NOT_PERMITTED)
-                or rng.random() < cfg.other_share
-            )
-            if keep and n + len(kept) < decisions:
-                kept.append(len(rewards))
-                rows.append((obs["image"], obs["vector"], a))
-            taken = a if actor is None else int(np.asarray(actor.predict(obs, deterministic=True)[0]).reshape(-1)[0])
-            obs, reward, terminated, truncated, _ = env.step(taken)
-            rewards.append(reward)
-            done = terminated or truncated
-        g = discounted_returns(np.asarray(rewards), gamma)
-        for t, (img, vec, a) in zip(kept, rows):
-            image[n], vector[n], action[n], returns[n] = img, vec, a, g[t]
-            n += 1
-        bar.update(len(kept))
-        episodes += 1
-        obs, _ = env.reset()
-    bar.close()
-    torch.set_num_threads(threads)
+    try:
+        n, episodes = 0, 0
+        who = cfg.teacher if actor is None else f"the network, labelled by {cfg.teacher}"
+        bar = tqdm(total=decisions, desc=f"decisions of {who}", disable=not progress, unit="dec")
+        obs, _ = env.reset(seed=seed)
+        while n < decisions:
+            kept, rewards, rows = [], [], []
+            done = False
+            while not done:
+                a = teacher.act()
+                keep = (
+                    not base.has_entered(base.actives[0])
+                    or a == int(OutputState.NOT_PERMITTED)
+                    or rng.random() < cfg.other_share
+                )
+                if keep and n + len(kept) < decisions:
+                    kept.append(len(rewards))
+                    rows.append((obs["image"], obs["vector"], a))
+                taken = (
+                    a if actor is None else int(np.asarray(actor.predict(obs, deterministic=True)[0]).reshape(-1)[0])
+                )
+                obs, reward, terminated, truncated, _ = env.step(taken)
+                rewards.append(reward)
+                done = terminated or truncated
+            g = discounted_returns(np.asarray(rewards), gamma)
+            for t, (img, vec, a) in zip(kept, rows):
+                image[n], vector[n], action[n], returns[n] = img, vec, a, g[t]
+                n += 1
+            bar.update(len(kept))
+            episodes += 1
+            obs, _ = env.reset()
+        bar.close()
+    finally:
+        torch.set_num_threads(threads)
     return Demonstrations(image, vector, action, returns, episodes)
 
 

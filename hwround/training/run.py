@@ -64,7 +64,7 @@ def load_train_config(path: str | Path) -> TrainConfig:
                 raise ConfigError(str(path), key, name, f"levels of {cfg.task.scenario}: {list(levels)}")
     teacher = cfg.imitation.teacher
     if teacher is not None:
-        from hwround.baselines import make_policy
+        from hwround.baselines import BASELINE_SPECS, make_policy
 
         try:
             if teacher.endswith(".zip"):
@@ -75,7 +75,7 @@ def load_train_config(path: str | Path) -> TrainConfig:
                 str(path),
                 "imitation.teacher",
                 teacher,
-                "a baseline (rule:<metres>, conflict:<metres>, gap:<seconds>, random, permitted, caution, wait)",
+                f"a baseline ({BASELINE_SPECS})",
             ) from None
     if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
         raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
