@@ -44,6 +44,7 @@ class DA3C(AsyncActorCritic):
         device: str = "cpu",
         backend: str = "local",
         backend_kwargs: dict[str, Any] | None = None,
+        anchor_coef: float = 0.0,
         _init_setup_model: bool = True,
     ) -> None:
         super().__init__(
@@ -64,5 +65,6 @@ class DA3C(AsyncActorCritic):
             device=device,
             backend=backend,
             backend_kwargs=backend_kwargs,
+            anchor_coef=anchor_coef,
             _init_setup_model=_init_setup_model,
         )

@@ -46,3 +46,26 @@ def test_lambda_returns_hand_values():
     np.testing.assert_allclose(lambda_returns(r, v, 0.5, 1.0, 4.0), discounted_returns(r, 0.5, 4.0))
     # lambda 0 is the one-step TD target r + gamma V(s')
     np.testing.assert_allclose(lambda_returns(r, v, 0.5, 0.0, 0.0), [1.5, 0.75, 2.0])
+
+
+def test_categorical_kl_hand_values():
+    from sb3_dA3C.common.losses import categorical_kl
+
+    p0 = torch.log(torch.tensor([[0.5, 0.5, 0.0 + 1e-12], [1 / 3, 1 / 3, 1 / 3]]))
+    p = torch.log(torch.tensor([[0.25, 0.75, 1e-12], [1 / 3, 1 / 3, 1 / 3]]))
+    kl = categorical_kl(p0, p)
+    # 0.5 ln(0.5/0.25) + 0.5 ln(0.5/0.75) = 0.5 ln 2 + 0.5 ln(2/3); identical rows: 0
+    assert float(kl[0]) == pytest.approx(0.5 * np.log(2) + 0.5 * np.log(2 / 3), abs=1e-6)
+    assert float(kl[1]) == pytest.approx(0.0, abs=1e-7)
+
+
+def test_loss_with_anchor_adds_its_weighted_kl():
+    returns = torch.tensor([1.0, 0.0])
+    values = torch.tensor([0.5, 0.5])
+    log_probs = torch.log(torch.tensor([0.5, 0.5]))
+    entropy = torch.tensor([0.7, 0.7])
+    plain, _ = actor_critic_loss(log_probs, values, entropy, returns, vf_coef=0.5, ent_coef=0.01)
+    kl = torch.tensor([0.2, 0.4])
+    anchored, parts = actor_critic_loss(log_probs, values, entropy, returns, 0.5, 0.01, kl, anchor_coef=0.5)
+    assert parts["anchor_kl"] == pytest.approx(0.3)
+    assert float(anchored) == pytest.approx(float(plain) + 0.5 * 0.3)

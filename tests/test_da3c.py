@@ -240,3 +240,32 @@ def test_multi_active_env_each_active_learns():
     assert model.updates.tolist() == model.worker_episodes.tolist()
     assert model.updates.sum() >= 4
     assert counter.steps == model.num_timesteps >= 1200
+
+
+def test_anchor_is_the_warm_start_and_survives_save_and_resume(tmp_path):
+    warm = DA3C("MlpPolicy", "CartPole-v1", n_workers=1, seed=0)
+    warm.learn(400)
+    warm.save(tmp_path / "warm.zip")
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=1, seed=1, anchor_coef=0.5)
+    model.set_parameters(str(tmp_path / "warm.zip"), exact_match=False)  # a warm start has no anchor
+    model.learn(300)  # the anchor is taken when learning first starts: the warm start
+    assert model.anchor_set
+    reference = dict(warm.policy.state_dict())
+    for name, value in model.anchor_policy.state_dict().items():
+        assert torch.equal(value, reference[name]), name
+    assert any(not torch.equal(a, b) for a, b in zip(model.policy.parameters(), warm.policy.parameters()))
+    model.save(tmp_path / "anchored.zip")
+    resumed = DA3C.load(tmp_path / "anchored.zip", env="CartPole-v1")
+    assert resumed.anchor_coef == 0.5 and resumed.anchor_set
+    resumed.learn(200, reset_num_timesteps=False)  # keeps pulling towards the warm start, not the checkpoint
+    for name, value in resumed.anchor_policy.state_dict().items():
+        assert torch.equal(value, reference[name]), name
+
+
+def test_bad_anchor():
+    with pytest.raises(ValueError, match="anchor_coef = -1"):
+        DA3C("MlpPolicy", "CartPole-v1", anchor_coef=-1)
+    with pytest.raises(ValueError, match="anchor_coef > 0 needs a Discrete"):
+        DA3C("MlpPolicy", "Pendulum-v1", anchor_coef=0.1)
+    with pytest.raises(ValueError, match="no anchor to set"):
+        DA3C("MlpPolicy", "CartPole-v1").set_anchor()

@@ -12,6 +12,7 @@ import dataclasses
 
 import gymnasium as gym
 import numpy as np
+import pytest
 import torch
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.utils import ConstantSchedule
@@ -192,3 +193,51 @@ def test_box_actions_are_clipped_for_the_env_only():
     raw = np.array([1.7, -0.25], dtype=np.float32)
     np.testing.assert_array_equal(_env_action(raw, space), np.array([1.0, -0.25], dtype=np.float32))
     np.testing.assert_array_equal(raw, np.array([1.7, -0.25], dtype=np.float32))  # the loss keeps the sample
+
+
+def test_anchor_pulls_the_gradient_towards_the_reference_policy():
+    """With only the anchor term (no reward signal, no critic, no entropy), a step down the pushed gradient
+    brings the policy's action probabilities closer to the reference's, on the states of the episode."""
+    spec = dataclasses.replace(_spec(), ent_coef=0.0, vf_coef=0.0)
+    torch.manual_seed(1)
+    reference = spec.make_policy()
+    with torch.no_grad():  # SB3 starts the action head near 0: make the reference clearly prefer some actions
+        reference.action_net.weight.normal_(0.0, 1.0)
+    policy = spec.make_policy()
+    spec = dataclasses.replace(spec, anchor_coef=1.0, anchor_state=reference.state_dict())
+    slot = Slot(policy, spec.make_anchor())
+    env = gym.make("CartPole-v1")
+    obs, _ = env.reset(seed=0)
+    for _ in range(20):
+        action = slot.act(obs)
+        slot.record(obs, action, 0.0)  # zero rewards and returns: the policy-gradient term is -log p * (0 - V)
+        obs, *_ = env.step(int(action))
+    states = torch.as_tensor(np.stack(slot.observations))
+    policy_only = dataclasses.replace(spec, anchor_coef=0.0)
+
+    def kl() -> float:
+        with torch.no_grad():
+            p0 = reference.get_distribution(states).distribution.probs
+            p = policy.get_distribution(states).distribution.probs
+        return float((p0 * (p0.log() - p.log())).sum(-1).mean())
+
+    before = kl()
+    observations, actions = list(slot.observations), list(slot.actions)
+    grads, parts = slot.gradient(None, spec)
+    assert parts["anchor_kl"] == pytest.approx(before, rel=1e-5)
+    # The same segment without the anchor: the difference of the two gradients is the anchor's alone.
+    slot.observations, slot.actions, slot.rewards = observations, actions, [0.0] * len(actions)
+    plain, _ = slot.gradient(None, policy_only)
+    with torch.no_grad():
+        for p, g, g0 in zip(policy.parameters(), grads, plain):
+            p.sub_(0.5 * (g - g0))
+    assert kl() < before
+
+
+def test_an_anchor_needs_a_reference_and_a_weight():
+    spec = _spec()
+    assert spec.make_anchor() is None
+    reference = spec.make_policy()
+    assert dataclasses.replace(spec, anchor_state=reference.state_dict()).make_anchor() is None  # weight 0
+    anchor = dataclasses.replace(spec, anchor_coef=0.1, anchor_state=reference.state_dict()).make_anchor()
+    assert all(not p.requires_grad for p in anchor.parameters())

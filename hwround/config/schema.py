@@ -553,6 +553,18 @@ class AlgorithmConfig:
     batch_size: int = param(64, doc="PPO's minibatch size", ge=1, le=100_000)
     n_epochs: int = param(4, doc="PPO's epochs per rollout", ge=1, le=100)
     clip_range: float = param(0.2, doc="PPO's clip range", gt=0.0, le=10.0)
+    anchor_coef: float = param(
+        0.0,
+        doc="da3c, a3c: weight of KL(pi_0 || pi) to the network at the start of RL (after init_from or the "
+        "imitation warm start), so that the policy gradient refines the warm start instead of replacing it; 0: off",
+        ge=0.0,
+        le=100.0,
+    )
+
+    def check(self) -> tuple[str, object, str] | None:
+        if self.anchor_coef > 0 and self.name not in ("da3c", "a3c"):
+            return "anchor_coef", self.anchor_coef, f"0 for {self.name} (the anchor is sb3_dA3C's: da3c, a3c)"
+        return None
 
 
 @dataclass(frozen=True)

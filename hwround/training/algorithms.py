@@ -66,7 +66,9 @@ def build_model(cfg: TrainConfig, tensorboard_log: str | None = None):
         device="cpu",
     )
     if a.name in ("da3c", "a3c"):
-        extra = {"gae_lambda": a.gae_lambda} if a.name == "da3c" else {"n_steps": n_steps, "gae_lambda": a.gae_lambda}
+        extra = {"gae_lambda": a.gae_lambda, "anchor_coef": a.anchor_coef}
+        if a.name == "a3c":
+            extra["n_steps"] = n_steps
         return ALGORITHMS[a.name]("MultiInputPolicy", env_factory(cfg), n_workers=a.learners, **common, **extra)
     venv = DummyVecEnv([env_factory(cfg)] * a.learners)
     venv.seed(cfg.seed)

@@ -9,6 +9,7 @@ import math
 import shutil
 import time
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -62,7 +63,8 @@ class ProtocolEvaluation(BaseCallback):
     :param scenario, task: what is evaluated (the training task's scenario and overrides).
     :param every, episodes, levels, seed: when, how many episodes per level, which levels, the protocol seed.
     :param probes: a fixed batch of observations (dict of arrays) to measure the policy's drift on.
-    :param start_wall: wall seconds already spent by earlier sessions of this run (a resumed run).
+    :param clock: the run's wall clock in seconds (earlier sessions and the warm start included); None: seconds
+        since training started.
     """
 
     FIELDS = [
@@ -87,7 +89,7 @@ class ProtocolEvaluation(BaseCallback):
         levels: list[str],
         seed: int,
         probes: dict[str, np.ndarray] | None,
-        start_wall: float = 0.0,
+        clock: Callable[[], float] | None = None,
         best_reach: float = -math.inf,
         next_at: int | None = None,
         evaluate_first: bool = False,
@@ -97,7 +99,7 @@ class ProtocolEvaluation(BaseCallback):
         self.run_dir, self.scenario, self.task = run_dir, scenario, task
         self.every, self.episodes, self.levels, self.seed = every, episodes, levels, seed
         self.probes = probes
-        self.start_wall = start_wall
+        self.clock = clock
         self.best_reach = best_reach
         self.next_at = next_at
         self.last_probs: np.ndarray | None = None
@@ -112,7 +114,7 @@ class ProtocolEvaluation(BaseCallback):
             self.evaluate_now()
 
     def wall(self) -> float:
-        return self.start_wall + time.time() - self.t0
+        return self.clock() if self.clock is not None else time.time() - self.t0
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self.next_at:

@@ -229,6 +229,8 @@ def train(
             model.set_parameters(cfg.init_from, exact_match=False)
         if cfg.imitation.teacher is not None:
             _warm_start(cfg, model, run, progress)
+        if cfg.algorithm.anchor_coef > 0:
+            model.set_anchor()  # pi_0 of the anchor: the warm start (a resumed run loads its own)
     sessions = len(run.meta["sessions"])
     # One CSV per session (SB3's CSV writer starts its file anew); tensorboard appends.
     model.set_logger(configure(str(folder), ["csv", "tensorboard"]))
@@ -247,7 +249,7 @@ def train(
         list(evaluation.levels),
         evaluation.seed,
         collect_probes(cfg),
-        start_wall=run.wall_before,
+        clock=run.wall,
         best_reach=max((e["reach"] for e in evals), default=-np.inf),
         next_at=(int(evals[-1]["frames"]) + evaluation.every) if evals else None,
         evaluate_first=not evals and (cfg.imitation.teacher is not None or cfg.init_from is not None),

@@ -161,6 +161,9 @@ class AsyncActorCritic(BaseAlgorithm):
         ``"ray"``: learner actors and a parameter-server actor on a Ray cluster (the one joined with
         ``ray.init(address=...)`` before ``learn()``, or a local instance).
     :param backend_kwargs: for ``"ray"``: ``cpus_per_learner`` (default 1), the Ray CPUs of each learner.
+    :param anchor_coef: weight of KL(pi_0 || pi) on the visited states (:mod:`sb3_dA3C.common.losses`), pi_0 a
+        frozen copy of the network taken by :meth:`set_anchor` (or when ``learn()`` first runs): fine-tuning that
+        refines a warm start instead of replacing it. 0 (default): no anchor. Discrete actions only.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {
@@ -189,6 +192,7 @@ class AsyncActorCritic(BaseAlgorithm):
         device: str = "cpu",
         backend: str = "local",
         backend_kwargs: dict[str, Any] | None = None,
+        anchor_coef: float = 0.0,
         _init_setup_model: bool = True,
     ) -> None:
         if backend not in BACKENDS:
@@ -203,6 +207,8 @@ class AsyncActorCritic(BaseAlgorithm):
         if backend == "ray":
             require_ray()
         _check_hyperparameters(n_workers, n_steps, learning_rate, gamma, gae_lambda, ent_coef, vf_coef, max_grad_norm)
+        if not _is_number(anchor_coef) or not 0.0 <= float(anchor_coef) < math.inf:
+            raise ValueError(f"anchor_coef = {anchor_coef!r} is not allowed; allowed: a finite number >= 0")
         if str(device) != "cpu":
             raise ValueError(f"learners share CPU memory: device must be 'cpu', got {device!r}")
         try:
@@ -244,6 +250,10 @@ class AsyncActorCritic(BaseAlgorithm):
         self.n_steps = n_steps if n_steps is not None else self.default_n_steps
         self.gamma, self.ent_coef, self.vf_coef, self.max_grad_norm = gamma, ent_coef, vf_coef, max_grad_norm
         self.gae_lambda = gae_lambda
+        self.anchor_coef = float(anchor_coef)
+        self.anchor_set = False  # whether anchor_policy holds a reference yet (saved with the model)
+        if self.anchor_coef > 0 and not isinstance(self.action_space, gym.spaces.Discrete):
+            raise ValueError(f"anchor_coef > 0 needs a Discrete action space, got {self.action_space}")
         self.updates = np.zeros(n_workers, dtype=np.int64)  # optimizer steps applied, per learner
         self.worker_episodes = np.zeros(n_workers, dtype=np.int64)  # episodes finished, per learner
         if _init_setup_model:
@@ -259,10 +269,26 @@ class AsyncActorCritic(BaseAlgorithm):
         )
         self.policy.share_memory()
         self.policy.optimizer = SharedAdam(self.policy.parameters(), lr=self.lr_schedule(1.0))
+        self.anchor_policy = None
+        if self.anchor_coef > 0:
+            self.anchor_policy = self.policy_class(
+                self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs
+            )
+            self.anchor_policy.load_state_dict(self.policy.state_dict())
+            self.anchor_policy.set_training_mode(False)
+
+    def set_anchor(self) -> None:
+        """Take the network as it is now as the anchor's reference pi_0 (after loading a warm start, say)."""
+        if self.anchor_policy is None:
+            raise ValueError("this model has anchor_coef = 0: there is no anchor to set")
+        self.anchor_policy.load_state_dict(self.policy.state_dict())
+        self.anchor_set = True
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        # The optimizer's moments too, so that a loaded model or a checkpoint goes on exactly where it stopped.
-        return ["policy", "policy.optimizer"], []
+        # The optimizer's moments too, so that a loaded model or a checkpoint goes on exactly where it stopped;
+        # and the anchor's reference, so that a resumed run keeps pulling towards the same policy.
+        names = ["policy", "policy.optimizer"]
+        return ([*names, "anchor_policy"] if getattr(self, "anchor_policy", None) is not None else names), []
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "env_factory", "_backend"]
@@ -315,6 +341,8 @@ class AsyncActorCritic(BaseAlgorithm):
             vf_coef=self.vf_coef,
             max_grad_norm=self.max_grad_norm,
             seed=self.seed,
+            anchor_coef=self.anchor_coef,
+            anchor_state=None if self.anchor_policy is None else self.anchor_policy.state_dict(),
         )
 
     def _make_backend(self) -> Backend:
@@ -359,6 +387,8 @@ class AsyncActorCritic(BaseAlgorithm):
         )
         if isinstance(self.policy.optimizer, SharedAdam):
             self.policy.optimizer.share_state()  # after load() or set_parameters(): state comes back unshared
+        if self.anchor_policy is not None and not self.anchor_set:
+            self.set_anchor()
         backend = self._backend = self._make_backend()
         backend.start()
         callback.on_training_start(locals(), globals())

@@ -26,7 +26,7 @@ import torch
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns, lambda_returns
+from sb3_dA3C.common.losses import actor_critic_loss, categorical_kl, discounted_returns, lambda_returns
 
 
 @dataclass
@@ -63,9 +63,22 @@ class LearnerSpec:
     max_grad_norm: float
     seed: int | None
     gae_lambda: float = 1.0
+    anchor_coef: float = 0.0
+    anchor_state: dict[str, torch.Tensor] | None = None  # the reference policy's parameters (None: no anchor)
 
     def make_policy(self) -> BasePolicy:
         return self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs)
+
+    def make_anchor(self) -> BasePolicy | None:
+        """The frozen reference policy of the anchor term, or None without one."""
+        if self.anchor_state is None or self.anchor_coef == 0.0:
+            return None
+        anchor = self.make_policy()
+        anchor.load_state_dict(self.anchor_state)
+        anchor.set_training_mode(False)
+        for p in anchor.parameters():
+            p.requires_grad_(False)
+        return anchor
 
 
 class Exchange(Protocol):
@@ -160,8 +173,9 @@ def _stack(batch: list) -> Any:
 class Slot:
     """One learner of the paper's multi-agent scheme: a frozen copy of the network and its current segment."""
 
-    def __init__(self, policy: BasePolicy) -> None:
+    def __init__(self, policy: BasePolicy, anchor: BasePolicy | None = None) -> None:
         self.policy = policy
+        self.anchor = anchor
         self.policy.set_training_mode(False)
         # The fast path below reads an ActorCriticPolicy's parts; other policies sample through SB3's API.
         self.discrete = isinstance(policy.action_space, gym.spaces.Discrete) and isinstance(policy, ActorCriticPolicy)
@@ -201,7 +215,15 @@ class Slot:
                 tensor = _to_tensor(bootstrap_obs)
                 bootstrap = float(policy.predict_values(tensor)[0, 0])
         batch = _to_tensor(_stack(self.observations), batched=True)
-        values, log_prob, entropy = policy.evaluate_actions(batch, torch.as_tensor(np.array(self.actions)))
+        actions = torch.as_tensor(np.array(self.actions))
+        anchor_kl = None
+        if self.anchor is None:
+            values, log_prob, entropy = policy.evaluate_actions(batch, actions)
+        else:
+            values, log_prob, entropy, all_log_probs = _evaluate_discrete(policy, batch, actions)
+            with torch.no_grad():
+                reference = torch.log_softmax(_logits(self.anchor, batch), dim=-1)
+            anchor_kl = categorical_kl(reference, all_log_probs)
         rewards = np.array(self.rewards)
         if spec.gae_lambda == 1.0:
             returns = discounted_returns(rewards, spec.gamma, bootstrap)
@@ -211,7 +233,9 @@ class Slot:
         returns = torch.as_tensor(returns, dtype=torch.float32)
         if entropy is None:  # distributions without a closed-form entropy
             entropy = -log_prob
-        loss, parts = actor_critic_loss(log_prob, values.flatten(), entropy, returns, spec.vf_coef, spec.ent_coef)
+        loss, parts = actor_critic_loss(
+            log_prob, values.flatten(), entropy, returns, spec.vf_coef, spec.ent_coef, anchor_kl, spec.anchor_coef
+        )
         policy.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(policy.parameters(), spec.max_grad_norm)
@@ -221,6 +245,29 @@ class Slot:
 
     def __len__(self) -> int:
         return len(self.rewards)
+
+
+def _logits(policy: ActorCriticPolicy, obs: Any) -> torch.Tensor:
+    features = policy.extract_features(obs, policy.pi_features_extractor)
+    return policy.action_net(policy.mlp_extractor.forward_actor(features))
+
+
+def _evaluate_discrete(
+    policy: ActorCriticPolicy, obs: Any, actions: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """``evaluate_actions`` of a Discrete ActorCriticPolicy (values, log pi(a_t | s_t), entropy), plus the
+    log-probabilities of every action, which the anchor's KL needs, from one pass through the network."""
+    features = policy.extract_features(obs)
+    if policy.share_features_extractor:
+        latent_pi, latent_vf = policy.mlp_extractor(features)
+    else:
+        pi_features, vf_features = features
+        latent_pi = policy.mlp_extractor.forward_actor(pi_features)
+        latent_vf = policy.mlp_extractor.forward_critic(vf_features)
+    all_log_probs = torch.log_softmax(policy.action_net(latent_pi), dim=-1)
+    log_prob = all_log_probs.gather(1, actions.long().reshape(-1, 1)).squeeze(1)
+    entropy = -(all_log_probs.exp() * all_log_probs).sum(dim=-1)
+    return policy.value_net(latent_vf), log_prob, entropy, all_log_probs
 
 
 def _env_action(action: np.ndarray, space: gym.Space) -> np.ndarray:
@@ -241,7 +288,8 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
         if spec.seed is not None:
             env.seed(spec.seed + 1000 * worker)
         obs = env.reset()
-        slots = [Slot(spec.make_policy()) for _ in range(env.num_envs)]
+        anchor = spec.make_anchor()  # frozen: one copy serves every slot
+        slots = [Slot(spec.make_policy(), anchor) for _ in range(env.num_envs)]
         for slot in slots:
             exchange.pull(slot.policy)  # each slot's frozen copy for its first episode / segment
         rewards: list[float] = []

@@ -12,6 +12,14 @@ For a segment s_0..s_{T-1} (a whole episode for D-A3C, ``n_steps`` for A3C) with
 The policy-gradient term uses A_t as a constant (no gradient through the critic). With ``gae_lambda`` < 1 the
 targets R_t are TD(lambda) returns instead (:func:`lambda_returns`), and A_t = R_t - V(s_t) is then the
 generalized advantage.
+
+With an anchor (a frozen reference policy pi_0, for example a warm start by imitation) the loss gains
+
+           + anchor_coef * mean_t[ KL(pi_0(. | s_t) || pi(. | s_t)) ]
+
+on the states the learner visited: a pull back towards what pi_0 does where pi drifts from it, as the
+behaviour-cloning term of DAPG (Rajeswaran et al. 2018) or the KL penalty of KL-regularised RL (Jaques et al.
+2019), so that the policy gradient refines the reference policy rather than replacing it.
 """
 
 from __future__ import annotations
@@ -50,6 +58,12 @@ def lambda_returns(rewards: np.ndarray, values: np.ndarray, gamma: float, lam: f
     return advantages + values
 
 
+def categorical_kl(reference_log_probs: torch.Tensor, log_probs: torch.Tensor) -> torch.Tensor:
+    """KL(p_0 || p) = sum_a p_0(a) * (log p_0(a) - log p(a)) per row, from the log-probabilities of every action
+    (rows: states; columns: actions)."""
+    return (reference_log_probs.exp() * (reference_log_probs - log_probs)).sum(dim=-1)
+
+
 def actor_critic_loss(
     log_probs: torch.Tensor,
     values: torch.Tensor,
@@ -57,15 +71,25 @@ def actor_critic_loss(
     returns: torch.Tensor,
     vf_coef: float,
     ent_coef: float,
+    anchor_kl: torch.Tensor | None = None,
+    anchor_coef: float = 0.0,
 ) -> tuple[torch.Tensor, dict[str, float]]:
-    """The loss above and its parts (policy, value, entropy), for logging."""
+    """The loss above and its parts (policy, value, entropy, and the anchor's KL when given), for logging.
+
+    ``anchor_kl`` holds KL(pi_0(. | s_t) || pi(. | s_t)) per step (:func:`categorical_kl`).
+    """
     advantages = returns - values
     policy_loss = -(log_probs * advantages.detach()).mean()
     value_loss = advantages.pow(2).mean()
     entropy_mean = entropy.mean()
     loss = policy_loss + vf_coef * value_loss - ent_coef * entropy_mean
-    return loss, {
+    parts = {
         "policy_loss": float(policy_loss.detach()),
         "value_loss": float(value_loss.detach()),
         "entropy_loss": float(-entropy_mean.detach()),
     }
+    if anchor_kl is not None:
+        kl_mean = anchor_kl.mean()
+        loss = loss + anchor_coef * kl_mean
+        parts["anchor_kl"] = float(kl_mean.detach())
+    return loss, parts
