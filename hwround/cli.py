@@ -192,14 +192,15 @@ def _render(args: argparse.Namespace) -> int:
 
 def _train(args: argparse.Namespace) -> int:
     from hwround.training import load_train_config, train
-    from hwround.training.run import with_frames
+    from hwround.training.run import with_frames, with_seed
 
-    cfg = with_frames(load_train_config(args.config), args.frames)
+    cfg = with_seed(with_frames(load_train_config(args.config), args.frames), args.seed)
     writable_dir(args.out)
     try:
         folder = train(cfg, args.out, resume=args.resume, progress=not args.no_progress, command=args.command_line)
     except KeyboardInterrupt:
-        print(f"interrupted: the run goes on with `hwround train --config {args.config} --out {args.out} --resume`")
+        seed = "" if args.seed is None else f" --seed {args.seed}"
+        print(f"interrupted: the run goes on with `hwround train --config {args.config}{seed} --out {args.out} --resume`")
         return 130
     print(f"wrote {folder}: model.zip, best.zip, evals.csv, curve.png, meta.json")
     return 0
@@ -292,6 +293,11 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--out", default="runs", help="the run goes to OUT/<name of the config>")
     tr.add_argument("--resume", action="store_true", help="go on from the run folder's checkpoint")
     tr.add_argument("--frames", type=_bounded(int, 1), help="override the config's frame budget")
+    tr.add_argument(
+        "--seed",
+        type=_bounded(int, 0),
+        help="override the config's seed; the run is then OUT/<name>_seed<SEED> (one folder per seed)",
+    )
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=_train)
 

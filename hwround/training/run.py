@@ -344,3 +344,8 @@ def _log_interval(cfg: TrainConfig) -> int:
 
 def with_frames(cfg: TrainConfig, frames: int | None) -> TrainConfig:
     return cfg if frames is None else replace(cfg, frames=frames)
+
+
+def with_seed(cfg: TrainConfig, seed: int | None) -> TrainConfig:
+    """``cfg`` with another seed, named ``<name>_seed<seed>`` so that each seed has its own run folder."""
+    return cfg if seed is None else replace(cfg, seed=seed, name=f"{cfg.name}_seed{seed}")
