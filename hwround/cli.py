@@ -200,9 +200,19 @@ def _train(args: argparse.Namespace) -> int:
         folder = train(cfg, args.out, resume=args.resume, progress=not args.no_progress, command=args.command_line)
     except KeyboardInterrupt:
         seed = "" if args.seed is None else f" --seed {args.seed}"
-        print(f"interrupted: the run goes on with `hwround train --config {args.config}{seed} --out {args.out} --resume`")
+        print(
+            f"interrupted: the run goes on with `hwround train --config {args.config}{seed} --out {args.out} --resume`"
+        )
         return 130
     print(f"wrote {folder}: model.zip, best.zip, evals.csv, curve.png, meta.json")
+    return 0
+
+
+def _ship(args: argparse.Namespace) -> int:
+    from hwround.training.run import ship
+
+    model, card = ship(args.run, args.to, args.which, args.note)
+    print(f"wrote {model} and its card {card}")
     return 0
 
 
@@ -300,6 +310,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=_train)
+
+    sh = sub.add_parser("ship", help="copy a run's model to models/ with its card (command, config, seed, frames, ...)")
+    sh.add_argument("--run", required=True, help="a run folder of hwround train")
+    sh.add_argument("--to", required=True, help="the model file to write, e.g. models/train_da3c.zip")
+    sh.add_argument("--which", choices=("best", "model"), default="best", help="best.zip (default) or model.zip")
+    sh.add_argument("--note", default="", help="what the model is, in a sentence (goes on the card)")
+    sh.set_defaults(func=_ship)
 
     demo = sub.add_parser("demo", help="the main job on the embedded default (what `make demo` runs)")
     demo.add_argument("--config", default=str(CONFIG_DIR / "demo.yaml"))

@@ -9,6 +9,7 @@ import yaml
 
 from hwround.cli import main
 from hwround.config import ConfigError
+from hwround.evaluation import evaluate
 from hwround.training import load_train_config
 from sb3_dA3C import DA3C
 
@@ -82,3 +83,57 @@ def test_bad_training_configs(tmp_path):
         load_train_config(path)
     with pytest.raises(ConfigError, match="one of"):
         load_train_config("no_such_config")
+
+
+def test_an_anchored_run_from_a_model_then_shipped_with_its_card(run, tmp_path, capsys, monkeypatch):
+    """init_from + anchor_coef: the anchor is the network the run starts from, kept in the run's models; --seed
+    gives the run its own folder; ``hwround ship`` copies its best model beside a card that says how to make it."""
+    config = tmp_path / "anchored.yaml"
+    config.write_text(
+        yaml.safe_dump(
+            {
+                "name": "anchored",
+                "algorithm": {"name": "da3c", "learners": 2, "anchor_coef": 0.5},
+                "init_from": str(run / "model.zip"),
+                "frames": 600,
+                "checkpoint_every": 600,
+                "evaluation": {"every": 600, "episodes": 2, "levels": ["low"]},
+            }
+        )
+    )
+    out = tmp_path / "runs"
+    import hwround.training.callbacks as callbacks
+
+    evaluated = []
+
+    def recording_evaluate(policies, *args, **kwargs):
+        evaluated.append(DA3C.load(policies[0]).policy.state_dict())
+        return evaluate(policies, *args, **kwargs)
+
+    monkeypatch.setattr(callbacks, "evaluate", recording_evaluate)
+    assert main(["train", "--config", str(config), "--seed", "3", "--out", str(out), "--no-progress"]) == 0
+    folder = out / "anchored_seed3"
+    assert json.loads((folder / "meta.json").read_text())["seed"] == 3
+    start, trained = DA3C.load(run / "model.zip"), DA3C.load(folder / "model.zip")
+    assert trained.anchor_set and trained.anchor_coef == 0.5
+    reference = start.policy.state_dict()
+    for name, value in trained.anchor_policy.state_dict().items():
+        assert value.equal(reference[name]), name
+    with (folder / "evals.csv").open() as fh:
+        first = next(csv.DictReader(fh))
+    # The network it starts from is evaluated first, before any learner could update it: the same episodes as
+    # the protocol's evaluation of the init_from file.
+    assert int(first["frames"]) == 0
+    for name, value in evaluated[0].items():  # not a network a fast learner had already updated
+        assert value.equal(reference[name]), name
+    summaries, records = evaluate([str(run / "model.zip")], "train", 2, levels=["low"], workers=1, seed=1_000_003)
+    assert float(first["reach"]) == summaries[-1].reaches and float(first["crash"]) == summaries[-1].crashes
+    target = tmp_path / "models" / "agent.zip"
+    assert main(["ship", "--run", str(folder), "--to", str(target), "--note", "a test agent"]) == 0
+    card = json.loads(target.with_suffix(".json").read_text())
+    assert card["command"].startswith("hwround train --config") and "--seed 3" in card["command"]
+    assert card["seed"] == 3 and card["config"]["algorithm"]["anchor_coef"] == 0.5 and card["what"] == "a test agent"
+    assert card["run_frames"] >= 600 and card["evaluations_of_the_run"]
+    assert DA3C.load(target).anchor_set
+    assert main(["ship", "--run", str(tmp_path), "--to", str(target)]) == 2
+    assert "not a finished run" in capsys.readouterr().err

@@ -105,7 +105,9 @@ class ProtocolEvaluation(BaseCallback):
         self.last_probs: np.ndarray | None = None
         self.path = run_dir / "evals.csv"
 
-    def _on_training_start(self) -> None:
+    def _init_callback(self) -> None:
+        # Before the learners start (learn() starts them between init_callback and on_training_start): the
+        # first evaluation must see the network the run starts from, not one a fast learner already updated.
         self.t0 = time.time()
         if self.next_at is None:
             self.next_at = self.num_timesteps + self.every

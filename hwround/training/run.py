@@ -349,3 +349,55 @@ def with_frames(cfg: TrainConfig, frames: int | None) -> TrainConfig:
 def with_seed(cfg: TrainConfig, seed: int | None) -> TrainConfig:
     """``cfg`` with another seed, named ``<name>_seed<seed>`` so that each seed has its own run folder."""
     return cfg if seed is None else replace(cfg, seed=seed, name=f"{cfg.name}_seed{seed}")
+
+
+#: Files of a run folder that ``ship`` may copy: the best periodic evaluation, or the run's last network.
+SHIPPABLE = ("best", "model")
+
+
+def ship(run_folder: str | Path, target: str | Path, which: str = "best", note: str = "") -> tuple[Path, Path]:
+    """Copy a run's ``best.zip`` (or ``model.zip``) to ``target`` and write its card beside it (``.json``): the
+    command that trains it again, its exact config, seed, frames, wall time, git commits and every evaluation of
+    the run. Returns the model's and the card's paths."""
+    import csv
+    import shutil
+
+    if which not in SHIPPABLE:
+        raise ValueError(f"which = {which!r} is not allowed; allowed: {SHIPPABLE}")
+    folder = Path(run_folder)
+    source = folder / f"{which}.zip"
+    for needed in (source, folder / "meta.json", folder / "config.yaml"):
+        if not needed.is_file():
+            raise FileNotFoundError(f"{folder} is not a finished run of hwround train: no {needed.name}")
+    target = Path(target)
+    if target.suffix != ".zip":
+        raise ValueError(f"target {target} is not allowed; allowed: a path ending in .zip")
+    meta = json.loads((folder / "meta.json").read_text())
+    with (folder / "evals.csv").open() as fh:
+        evals = list(csv.DictReader(fh))
+    if which == "best":
+        best = meta.get("best") or max(evals, key=lambda e: float(e["reach"]))
+        frames = int(float(best["frames"]))
+    else:
+        frames = int(meta["frames"])
+    imitation = folder / "imitation.json"
+    card = {
+        "model": str(target),
+        "what": note,
+        "from_run": str(folder),
+        "file_of_run": source.name,
+        "command": meta["command"],
+        "seed": meta["seed"],
+        "rl_frames": frames,
+        "run_frames": meta["frames"],
+        "run_wall_s": meta["wall_s"],
+        "git_commits": [{"commit": s["git_commit"], "dirty": s["git_dirty"]} for s in meta["sessions"]],
+        "imitation": json.loads(imitation.read_text()) if imitation.exists() else None,
+        "evaluations_of_the_run": evals,
+        "config": yaml.safe_load((folder / "config.yaml").read_text()),
+    }
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(source, target)
+    card_path = target.with_suffix(".json")
+    card_path.write_text(json.dumps(card, indent=2) + "\n")
+    return target, card_path
