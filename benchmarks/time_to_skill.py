@@ -5,7 +5,11 @@ held-out seeds, the levels of its config) carry the run's wall clock, warm start
 goal (trained-agents issue): <= 1 hour on the 2 cores of the machines this project trains on.
 
     .venv/bin/python benchmarks/time_to_skill.py --config da3c_train_anchored --out runs/time_to_skill
-    .venv/bin/python benchmarks/time_to_skill.py --run runs/da3c_train_anchored      # an existing run, no training
+    .venv/bin/python benchmarks/time_to_skill.py --run runs/da3c_train_anchored_seed0 \
+        --stages models/train_dagger_gap3.json models/train_warm_start.json   # a run, and the stages before it
+
+A run that starts from another stage's model (``init_from``) names the model cards of those stages with
+``--stages``: their wall time (the imitation's, or the whole run's) is added to the run's own.
 
 Writes ``results/time_to_skill.md`` and ``.json`` (``--results``, ``--name``). Training is resumed when its
 folder already holds a checkpoint, so a killed benchmark goes on where it stopped.
@@ -37,8 +41,20 @@ def read_evals(run: Path) -> list[dict[str, float]]:
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
 
 
-def report(run: Path, threshold: float) -> dict:
+def stage_wall(card_path: Path) -> dict:
+    """The wall time of an earlier stage from its model card: its imitation's, else its whole run's."""
+    card = json.loads(card_path.read_text())
+    imitation = card.get("imitation") or {}
+    wall = imitation.get("wall_s", card.get("imitation_wall_s", card.get("run_wall_s")))
+    if wall is None:
+        raise ValueError(f"{card_path}: a model card without a wall time")
+    return {"card": str(card_path), "wall_s": float(wall), "note": card.get("imitation_wall_note", "")}
+
+
+def report(run: Path, threshold: float, stages: list[Path] = ()) -> dict:
     meta = json.loads((run / "meta.json").read_text())
+    before = [stage_wall(p) for p in stages]
+    before_s = sum(b["wall_s"] for b in before)
     evals = read_evals(run)
     hit = first_at(evals, threshold)
     imitation = run / "imitation.json"
@@ -49,7 +65,9 @@ def report(run: Path, threshold: float) -> dict:
         "git": [s.get("git_commit") for s in meta.get("sessions", [])],
         "threshold": threshold,
         "reached": hit is not None,
-        "wall_s": None if hit is None else hit["wall_s"],
+        "wall_s": None if hit is None else before_s + hit["wall_s"],
+        "run_wall_at_hit_s": None if hit is None else hit["wall_s"],
+        "stages": before,
         "frames": None if hit is None else int(hit["frames"]),
         "warm_start_wall_s": warm,
         "evaluations": evals,
@@ -66,9 +84,11 @@ def markdown(r: dict) -> str:
         verdict = "met" if r["wall_s"] <= GOAL_S else "not met"
         lines.append(
             f"First evaluation at reach >= {r['threshold']}: **{r['wall_s'] / 60:.1f} min** of wall-clock after "
-            f"{r['frames']:,} frames (goal <= {GOAL_S / 60:.0f} min: {verdict}); the warm start took "
-            f"{r['warm_start_wall_s'] / 60:.1f} min of it."
+            f"{r['frames']:,} frames of the run (goal <= {GOAL_S / 60:.0f} min: {verdict}); the run's own warm "
+            f"start took {r['warm_start_wall_s'] / 60:.1f} min of it."
         )
+        for b in r["stages"]:
+            lines.append(f"- earlier stage `{b['card']}`: {b['wall_s'] / 60:.1f} min {b['note']}".rstrip())
     else:
         lines.append(
             f"No evaluation reached {r['threshold']} in {r['run_frames']:,} frames ({r['run_wall_s'] / 60:.1f} min)."
@@ -96,6 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     what.add_argument("--config", help="a training config (name or path) to run, then measure")
     what.add_argument("--run", type=Path, help="an existing run folder to measure")
     parser.add_argument("--out", default="runs/time_to_skill", help="where --config's run folder goes")
+    parser.add_argument("--stages", nargs="*", type=Path, default=[], help="model cards of the stages before")
     parser.add_argument("--threshold", type=float, default=0.95, help="reach of the first skilled evaluation")
     parser.add_argument("--results", type=Path, default=Path("results"))
     parser.add_argument("--name", default="time_to_skill")
@@ -111,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         resume = (folder / "checkpoint.zip").exists()
         command = "python benchmarks/time_to_skill.py " + " ".join(sys.argv[1:] if argv is None else argv)
         run = train(cfg, args.out, resume=resume, command=command)
-    r = report(run, args.threshold)
+    r = report(run, args.threshold, args.stages)
     args.results.mkdir(parents=True, exist_ok=True)
     (args.results / f"{args.name}.md").write_text(markdown(r))
     (args.results / f"{args.name}.json").write_text(json.dumps(r, indent=2))
