@@ -120,7 +120,11 @@ def test_an_anchored_run_from_a_model_then_shipped_with_its_card(run, tmp_path, 
     for name, value in trained.anchor_policy.state_dict().items():
         assert value.equal(reference[name]), name
     with (folder / "evals.csv").open() as fh:
-        first = next(csv.DictReader(fh))
+        rows = list(csv.DictReader(fh))
+    first = rows[0]
+    # The drift on the probes is measured against the first evaluation's probabilities, kept intact (a view of
+    # the tensor's memory was overwritten when the learners started: NaN or 1e32 values).
+    assert len(rows) >= 2 and all(0.0 <= float(r["probe_kl"]) < 1.0 for r in rows[1:])
     # The network it starts from is evaluated first, before any learner could update it: the same episodes as
     # the protocol's evaluation of the init_from file.
     assert int(first["frames"]) == 0

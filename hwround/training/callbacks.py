@@ -51,7 +51,8 @@ def policy_probabilities(policy, observations: dict[str, np.ndarray]) -> np.ndar
     """The policy's output-state probabilities (n, 3) on a batch of raw observations (SB3 scales the images)."""
     with torch.no_grad():
         obs = {k: torch.as_tensor(v) for k, v in observations.items()}
-        return policy.get_distribution(obs).distribution.probs.numpy()
+        # A copy: a view would share the tensor's memory, which the learners' start was seen to overwrite.
+        return policy.get_distribution(obs).distribution.probs.numpy().copy()
 
 
 class ProtocolEvaluation(BaseCallback):
