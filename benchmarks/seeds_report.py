@@ -49,7 +49,7 @@ def stability(evals: list[dict[str, float]], target: float, max_drop: float) -> 
     }
 
 
-def markdown(runs: list[dict], target: float, max_drop: float, command: str) -> str:
+def markdown(runs: list[dict], target: float, max_drop: float, command: str, note: str = "") -> str:
     lines = [
         "# Seeds of one training config",
         "",
@@ -73,6 +73,8 @@ def markdown(runs: list[dict], target: float, max_drop: float, command: str) -> 
             f"{e[0]['reach']:.2f} | {s['best']:.2f} | {last['reach']:.2f} | {s['largest_drop']:.2f} | {first} | "
             f"{'met' if s['met'] else 'not met'} | {shares} |"
         )
+    if note:
+        lines += ["", note]
     lines += ["", "Every evaluation (reach / crash / time-over):", ""]
     for r in runs:
         lines.append(
@@ -114,6 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--results", type=Path, default=Path("results"))
     parser.add_argument("--target", type=float, default=0.95)
     parser.add_argument("--max-drop", type=float, default=0.05)
+    parser.add_argument("--note", default="", help="a paragraph for the report (what the numbers do not say)")
     args = parser.parse_args(argv)
     command = "python benchmarks/seeds_report.py " + " ".join(sys.argv[1:] if argv is None else argv)
     runs = []
@@ -128,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
                     shutil.copyfile(folder / name, keep / name)
         runs.append(r)
     args.results.mkdir(parents=True, exist_ok=True)
-    (args.results / f"{args.name}.md").write_text(markdown(runs, args.target, args.max_drop, command))
+    (args.results / f"{args.name}.md").write_text(markdown(runs, args.target, args.max_drop, command, args.note))
     plot(runs, args.results / f"{args.name}.png", args.target)
     print((args.results / f"{args.name}.md").read_text())
     return 0
