@@ -17,7 +17,7 @@ from hwround.traffic.metrics import capacity_curve, traffic_figures
 WARMUP = 60.0
 #: The shipped agent (in a clone of the repository; a wheel does not carry models/), and the baseline that
 #: drives the demo's video when it is absent.
-SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "train_dagger_gap3.zip"
+SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "train_da3c_anchored.zip"
 FALLBACK_POLICY = "gap:5"
 
 
