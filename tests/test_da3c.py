@@ -269,3 +269,60 @@ def test_bad_anchor():
         DA3C("MlpPolicy", "Pendulum-v1", anchor_coef=0.1)
     with pytest.raises(ValueError, match="no anchor to set"):
         DA3C("MlpPolicy", "CartPole-v1").set_anchor()
+
+
+_KILLED_MAIN = """
+import json, sys
+from stable_baselines3.common.callbacks import BaseCallback
+from sb3_dA3C import DA3C
+
+class WritePids(BaseCallback):
+    def _on_step(self):
+        if self.n_calls == 1:
+            pids = [p.pid for p in self.model._backend.processes]
+            open(sys.argv[1], "w").write(json.dumps(pids))
+        return True
+
+if __name__ == "__main__":
+    DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0).learn(10**9, callback=WritePids())
+"""
+
+
+def _running(pid: int) -> bool:
+    try:
+        state = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state not in ("Z", "X")
+
+
+def test_learners_stop_when_the_main_process_is_killed(tmp_path):
+    """SIGKILL (or an unhandled SIGTERM) of the process that called learn() leaves no learner spinning."""
+    import json
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script, pids_file = tmp_path / "killed.py", tmp_path / "pids.json"
+    script.write_text(_KILLED_MAIN)
+    main = subprocess.Popen([sys.executable, str(script), str(pids_file)], cwd=tmp_path)
+    try:
+        deadline = time.time() + 120
+        while not pids_file.exists() or not pids_file.read_text():
+            assert time.time() < deadline and main.poll() is None, "the learners did not start"
+            time.sleep(0.2)
+        learners = json.loads(pids_file.read_text())
+        assert all(_running(pid) for pid in learners)
+        main.send_signal(signal.SIGKILL)
+        main.wait()
+        deadline = time.time() + 20
+        while any(_running(pid) for pid in learners) and time.time() < deadline:
+            time.sleep(0.2)
+        assert not any(_running(pid) for pid in learners), "learners kept running after their main process died"
+    finally:
+        for pid in json.loads(pids_file.read_text()) if pids_file.exists() and pids_file.read_text() else []:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass

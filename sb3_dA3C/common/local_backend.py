@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ast
 import contextlib
+import os
 import queue
 import signal
 import sys
@@ -42,6 +43,7 @@ class SharedMemoryExchange:
     reports: Any
     updates: Any
     episodes: Any
+    main_pid: int = 0  # the process that called learn(): a learner stops when it is gone
 
     def pull(self, local: BasePolicy) -> None:
         local.load_state_dict(self.global_policy.state_dict())
@@ -58,7 +60,9 @@ class SharedMemoryExchange:
             self.episodes[worker] += episodes
 
     def stopped(self) -> bool:
-        return self.stop_event.is_set()
+        # A main process killed without stopping its learners (SIGTERM, SIGKILL) must not leave them spinning:
+        # forkserver children outlive it, so each learner checks that it is still there.
+        return self.stop_event.is_set() or not _alive(self.main_pid)
 
     def report(self, report: WorkerReport) -> None:
         self.reports.put(report)
@@ -105,6 +109,18 @@ def _is_main_guard(test: ast.expr) -> bool:
     return names == ["__name__"] and texts == ["__main__"]
 
 
+def _alive(pid: int) -> bool:
+    if pid <= 0:
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process took the number: ours is gone
+        return False
+    return True
+
+
 def _learner_process(worker: int, spec: LearnerSpec, exchange: SharedMemoryExchange) -> None:
     # Ctrl-C reaches every process of the terminal's group: the main process stops the learners, so they
     # ignore it rather than print one KeyboardInterrupt traceback each.
@@ -140,6 +156,7 @@ class LocalBackend(Backend):
             reports=ctx.Queue(),
             updates=ctx.Array("l", self.n_workers),
             episodes=ctx.Array("l", self.n_workers),
+            main_pid=os.getpid(),
         )
         self.processes = [
             ctx.Process(target=_learner_process, name=f"learner-{k}", daemon=True, args=(k, self.spec, self.exchange))
