@@ -359,7 +359,6 @@ def ship(run_folder: str | Path, target: str | Path, which: str = "best", note: 
     """Copy a run's ``best.zip`` (or ``model.zip``) to ``target`` and write its card beside it (``.json``): the
     command that trains it again, its exact config, seed, frames, wall time, git commits and every evaluation of
     the run. Returns the model's and the card's paths."""
-    import csv
     import shutil
 
     if which not in SHIPPABLE:
@@ -373,11 +372,10 @@ def ship(run_folder: str | Path, target: str | Path, which: str = "best", note: 
     if target.suffix != ".zip":
         raise ValueError(f"target {target} is not allowed; allowed: a path ending in .zip")
     meta = json.loads((folder / "meta.json").read_text())
-    with (folder / "evals.csv").open() as fh:
-        evals = list(csv.DictReader(fh))
+    evals = _previous_evals(folder)
     if which == "best":
-        best = meta.get("best") or max(evals, key=lambda e: float(e["reach"]))
-        frames = int(float(best["frames"]))
+        best = meta.get("best") or max(evals, key=lambda e: e["reach"])
+        frames = int(best["frames"])
     else:
         frames = int(meta["frames"])
     imitation = folder / "imitation.json"

@@ -190,9 +190,7 @@ class Slot:
             tensor = _to_tensor(obs)
             if self.discrete:
                 # What CategoricalDistribution samples, without building the distribution object each step.
-                features = policy.extract_features(tensor, policy.pi_features_extractor)
-                logits = policy.action_net(policy.mlp_extractor.forward_actor(features))
-                return torch.multinomial(torch.softmax(logits, dim=-1), 1).numpy()[0, 0]
+                return torch.multinomial(torch.softmax(_logits(policy, tensor), dim=-1), 1).numpy()[0, 0]
             action = policy.get_distribution(tensor).get_actions()
         return action.numpy()[0]
 
@@ -248,6 +246,7 @@ class Slot:
 
 
 def _logits(policy: ActorCriticPolicy, obs: Any) -> torch.Tensor:
+    """The action head's logits of a Discrete ActorCriticPolicy (what acting and the anchor's reference need)."""
     features = policy.extract_features(obs, policy.pi_features_extractor)
     return policy.action_net(policy.mlp_extractor.forward_actor(features))
 
