@@ -318,6 +318,17 @@ def test_critical_gap_policy(env, lag, expected):
     assert CriticalGapPolicy(5.0, env).act() == expected
 
 
+@pytest.mark.parametrize("lag, expected", [(3.2, NP), (3.8, P)])
+def test_critical_gap_as_a_style_pair(env, lag, expected):
+    # the fixture's active has aggressiveness 0.25: gap:4,2 gives it 4 + (2 - 4) * 0.25 = 3.5 s
+    place_active(env, 1.0)
+    circulating(env, 6.0 * lag, 6.0)
+    policy = make_policy("gap:4,2", env)
+    assert policy.name == "gap:4,2" and policy.critical_gap_for(0.25) == 3.5
+    assert policy.critical_gap_for(-1.0) == 4.0 and policy.critical_gap_for(2.0) == 2.0  # clipped, as styles
+    assert policy.act() == expected
+
+
 def test_policy_specs():
     assert make_policy("rule:25").threshold == 25.0 and make_policy("gap:4.5").critical_gap == 4.5
     with pytest.raises(ValueError, match="'greedy'"):
@@ -326,6 +337,10 @@ def test_policy_specs():
         make_policy("rule:-3")
     with pytest.raises(FileNotFoundError):
         make_policy("missing.zip")
+    with pytest.raises(ValueError, match="'4,2,1' is not a pair"):
+        make_policy("gap:4,2,1")
+    with pytest.raises(ValueError, match="critical gap 0.0 is not allowed"):
+        make_policy("gap:4,0")
 
 
 def test_evaluation_is_worker_independent(tmp_path):

@@ -11,6 +11,7 @@ from hwround.cli import main
 from hwround.config import ConfigError
 from hwround.evaluation import evaluate
 from hwround.training import load_train_config
+from hwround.training.run import CONFIG_DIR
 from sb3_dA3C import DA3C
 
 
@@ -141,3 +142,9 @@ def test_an_anchored_run_from_a_model_then_shipped_with_its_card(run, tmp_path, 
     assert DA3C.load(target).anchor_set
     assert main(["ship", "--run", str(tmp_path), "--to", str(target)]) == 2
     assert "not a finished run" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in CONFIG_DIR.joinpath("train").glob("*.yaml")))
+def test_every_shipped_training_config_loads(name):
+    cfg = load_train_config(name)
+    assert cfg.name == name  # the run folder is named after the file a user typed

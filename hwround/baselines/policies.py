@@ -9,7 +9,9 @@ Privileged baselines read the simulator (``uses_observation = False``):
   way, and would hold it forever).
 * ``conflict:<m>``: the same distance, but only for vehicles that *could conflict* (below), and judged all the
   way, so it also brakes for a car ahead after the line.
-* ``gap:<s>``: gap acceptance as traffic engineers model it.
+* ``gap:<s>``: gap acceptance as traffic engineers model it; ``gap:<s0>,<s1>`` makes the critical gap the
+  active's style, s0 seconds at aggressiveness 0 and s1 at aggressiveness 1 (interpolated, clipped to [0, 1], as
+  the passives' style pairs), so bolder actives accept shorter gaps.
 
 *Could conflict*: a vehicle whose route crosses the active's conflict zone (it circulates through the zone of
 the active's entry) and whose rear has not yet passed the zone's end (the merge point), a vehicle ahead of the
@@ -24,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from hwround.task.actions import OutputState
+from hwround.traffic.style import interpolate
 
 P, NP = int(OutputState.PERMITTED), int(OutputState.NOT_PERMITTED)
 #: Time headway (s) gap acceptance keeps to the vehicle ahead (the usual 1 s rule of car following).
@@ -151,12 +154,23 @@ class CriticalGapPolicy(BaselinePolicy):
 
     uses_observation = False
 
-    def __init__(self, critical_gap: float, env=None, seed: int = 0) -> None:
+    def __init__(self, critical_gap: float | tuple[float, float], env=None, seed: int = 0) -> None:
         super().__init__(env, seed)
-        if not np.isfinite(critical_gap) or critical_gap <= 0:
-            raise ValueError(f"critical gap {critical_gap} is not allowed; allowed: a finite number > 0 (seconds)")
-        self.critical_gap = critical_gap
-        self.name = f"gap:{critical_gap:g}"
+        pair = tuple(critical_gap) if isinstance(critical_gap, (tuple, list)) else (critical_gap, critical_gap)
+        for value in pair:
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"critical gap {value} is not allowed; allowed: a finite number > 0 (seconds)")
+        self.pair = (float(pair[0]), float(pair[1]))
+        self.name = f"gap:{pair[0]:g}" if pair[0] == pair[1] else f"gap:{pair[0]:g},{pair[1]:g}"
+
+    @property
+    def critical_gap(self) -> float:
+        """The critical gap (s) at aggressiveness 0 (the only one unless the gap is a style pair)."""
+        return self.pair[0]
+
+    def critical_gap_for(self, aggressiveness: float) -> float:
+        """The critical gap (s) of an active of this aggressiveness."""
+        return float(interpolate(self.pair, np.float64(aggressiveness)))
 
     def _following_gap(self, speed: float, leader_speed: float) -> float:
         task = self.env.task
@@ -188,7 +202,7 @@ class CriticalGapPolicy(BaselinePolicy):
         coming = crosses & (distance > 0)
         v = np.maximum(sim.v[:n], 1e-3)
         lag = np.where(coming & (sim.v[:n] > 0.3), distance / v, np.inf).min(initial=np.inf)
-        return P if lag > self.critical_gap else NP
+        return P if lag > self.critical_gap_for(active.aggressiveness) else NP
 
 
 class RandomPolicy(BaselinePolicy):
@@ -237,7 +251,7 @@ CONSTANT_POLICIES = {cls.name: cls for cls in (PermittedPolicy, CautionPolicy, W
 
 
 #: The baselines (they read the simulator or nothing), then every policy spec (a saved model too).
-BASELINE_SPECS = "rule:<metres>, conflict:<metres>, gap:<seconds>, random, permitted, caution, wait"
+BASELINE_SPECS = "rule:<metres>, conflict:<metres>, gap:<seconds>[,<seconds at aggressiveness 1>], random, permitted, caution, wait"
 SPECS = f"{BASELINE_SPECS}, <model>.zip"
 
 
@@ -247,6 +261,11 @@ def make_policy(spec: str, env=None, seed: int = 0):
     classes = {"rule": RuleBasedPolicy, "conflict": ConflictRulePolicy, "gap": CriticalGapPolicy}
     if kind in classes and arg:
         try:
+            if kind == "gap" and "," in arg:
+                values = [float(x) for x in arg.split(",")]
+                if len(values) != 2:
+                    raise ValueError(f"{arg!r} is not a pair; allowed: <seconds at aggressiveness 0>,<at 1>")
+                return CriticalGapPolicy((values[0], values[1]), env, seed)
             return classes[kind](float(arg), env, seed)
         except ValueError as err:
             raise ValueError(f"bad policy {spec!r}: {err}") from err
