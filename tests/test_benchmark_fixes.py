@@ -64,10 +64,10 @@ def test_starts_fit_in_running_traffic(level):
         sim, active = env.sim, env.actives[0]
         row = env.row(active)
         front = sim.view.front[row]
-        assert sim.v[row] ** 2 / (2 * d_max) <= sim.table.stop_s[active.route] - front + 1e-9
-        lane = np.flatnonzero(sim.table.entry[sim.route[: sim.n]] == active.entry)
+        assert sim.vehicles.v[row] ** 2 / (2 * d_max) <= sim.table.stop_s[active.route] - front + 1e-9
+        lane = np.flatnonzero(sim.table.entry[sim.vehicles.route[: sim.n]] == active.entry)
         for j in lane[lane != row]:
-            gap = max(sim.s[j] - sim.s[row], sim.s[row] - sim.s[j]) - (sim.length[j] + sim.length[row]) / 2
+            gap = max(sim.vehicles.s[j] - sim.vehicles.s[row], sim.vehicles.s[row] - sim.vehicles.s[j]) - (sim.vehicles.length[j] + sim.vehicles.length[row]) / 2
             assert gap >= env.task.start.margin - 1e-9
 
 
@@ -81,7 +81,7 @@ def quiet_env(**task):
     sim.arrival_rates[:] = 0.0
     sim.next_arrival[:] = np.inf
     sim.pending[:] = False
-    for vid in [int(v) for v, ext in zip(sim.id[: sim.n], sim.external[: sim.n]) if not ext]:
+    for vid in [int(v) for v, ext in zip(sim.vehicles.id[: sim.n], sim.vehicles.external[: sim.n]) if not ext]:
         sim.remove_vehicle(vid)
     return env
 
@@ -89,9 +89,9 @@ def quiet_env(**task):
 def place(env, distance_to_line, speed):
     sim, active = env.sim, env.actives[0]
     row = env.row(active)
-    sim.s[row] = sim.table.stop_s[active.route] - distance_to_line - sim.length[row] / 2
-    sim.v[row] = speed
-    sim.committed[row] = False
+    sim.vehicles.s[row] = sim.table.stop_s[active.route] - distance_to_line - sim.vehicles.length[row] / 2
+    sim.vehicles.v[row] = speed
+    sim.vehicles.committed[row] = False
     sim.refresh_view()
     return row
 
@@ -115,9 +115,9 @@ def test_a_circulating_car_at_the_merge_is_no_leader_before_the_line():
     _, _, _, _, info = env.step(NP)
     assert info["d_s"] is False
     row = place(env, 10.0, 6.0)
-    before = float(env.sim.v[row])
+    before = float(env.sim.vehicles.v[row])
     env.step(NP)
-    decel = (before - float(env.sim.v[env.row(env.actives[0])])) / 0.2
+    decel = (before - float(env.sim.vehicles.v[env.row(env.actives[0])])) / 0.2
     assert decel == pytest.approx(6.0**2 / (2 * 10.0), rel=0.08)  # 1.8 m/s^2, not d_max = 3.5
 
 
@@ -126,24 +126,24 @@ def test_a_queued_car_ahead_is_the_leader_and_not_permitted_stops_behind_it():
     sim, active = env.sim, env.actives[0]
     row = place(env, 25.0, 6.0)
     queued = sim.add_vehicle(
-        int(sim.route[row]), float(sim.table.stop_s[active.route] - 2.25), 0.0, length=4.5, external=True
+        int(sim.vehicles.route[row]), float(sim.table.stop_s[active.route] - 2.25), 0.0, length=4.5, external=True
     )
     leader, gap = env.active_leader(active)
     assert leader == sim.row_of(queued) and gap == pytest.approx(25.0 - 4.5, abs=0.01)
     for _ in range(60):
         env.step(NP)
     row = env.row(active)
-    assert sim.v[row] < 0.3
+    assert sim.vehicles.v[row] < 0.3
     assert env.active_leader(active)[1] == pytest.approx(env.task.action.leader_margin, abs=0.5)
 
 
 def test_after_entering_the_leader_includes_the_car_it_merges_behind():
     env = quiet_env()
     row = place(env, -2.0, 3.0)  # 2 m past the line: entering
-    env.sim.committed[row] = True
+    env.sim.vehicles.committed[row] = True
     near_merge(env, 6.0)
     leader, gap = env.active_leader(env.actives[0])
-    assert leader == env.sim.row_of(int(env.sim.id[env.sim.n - 1])) and gap < 15.0
+    assert leader == env.sim.row_of(int(env.sim.vehicles.id[env.sim.n - 1])) and gap < 15.0
 
 
 # ------------------------------------------------------------------------------------------ time-over
@@ -224,7 +224,7 @@ def test_a_passive_reacts_to_an_intruder_only_after_its_reaction_time(train):
         sim = TrafficSimulator(train, "low", seed=0)
         sim.arrival_rates[:] = 0.0
         sim.next_arrival[:] = np.inf
-        for vid in list(sim.id[: sim.n]):
+        for vid in list(sim.vehicles.id[: sim.n]):
             sim.remove_vehicle(int(vid))
         route = train.route(0, 1)
         follower = sim.add_vehicle(route.index, 5.0, 8.0, aggressiveness=0.5)
@@ -234,7 +234,7 @@ def test_a_passive_reacts_to_an_intruder_only_after_its_reaction_time(train):
         out = []
         for _ in range(30):
             sim.step()
-            out.append(float(sim.a[sim.row_of(follower)]))
+            out.append(float(sim.vehicles.a[sim.row_of(follower)]))
         return out
 
     free, intruded = follower_accelerations(False), follower_accelerations(True)
@@ -251,7 +251,7 @@ def test_a_passive_arriving_behind_the_active_sees_it_at_once(train):
     sim.add_vehicle(route.index, 30.0, 0.0, external=True)
     behind = sim.add_vehicle(route.index, 10.0, 8.0, aggressiveness=0.5)  # arrives with the active ahead
     sim.step()
-    assert sim.a[sim.row_of(behind)] < -1.0
+    assert sim.vehicles.a[sim.row_of(behind)] < -1.0
 
 
 def test_safe_following_gap_hand_values():

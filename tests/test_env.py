@@ -26,15 +26,15 @@ def quiet(env):
     sim.arrival_rates[:] = 0.0
     sim.next_arrival[:] = np.inf
     sim.pending[:] = False
-    for vid in [int(v) for v, ext in zip(sim.id[: sim.n], sim.external[: sim.n]) if not ext]:
+    for vid in [int(v) for v, ext in zip(sim.vehicles.id[: sim.n], sim.vehicles.external[: sim.n]) if not ext]:
         sim.remove_vehicle(vid)
 
 
 def place_active(env, distance_to_stop, speed=0.0):
     sim, active = env.sim, env.actives[0]
     row = env.row(active)
-    sim.s[row] = sim.table.stop_s[active.route] - distance_to_stop - sim.length[row] / 2
-    sim.v[row] = speed
+    sim.vehicles.s[row] = sim.table.stop_s[active.route] - distance_to_stop - sim.vehicles.length[row] / 2
+    sim.vehicles.v[row] = speed
     sim.refresh_view()
     return row
 
@@ -67,9 +67,9 @@ def test_spaces_and_vector(env):
 def test_observation_geometry_with_hand_placed_vehicles(env):
     sim, active = env.sim, env.actives[0]
     row = place_active(env, 20.0)
-    route = sim.route[row]
+    route = sim.vehicles.route[row]
     # A passive 10 m ahead on the same approach, and one on the exit lane beside the active.
-    ahead = sim.add_vehicle(int(route), float(sim.s[row] + 10.0), 0.0, length=4.0, width=1.8, external=True)
+    ahead = sim.add_vehicle(int(route), float(sim.vehicles.s[row] + 10.0), 0.0, length=4.0, width=1.8, external=True)
     exit_route = env.roundabout.route(1, 0)
     exit_s = exit_route.length - (exit_route.length - exit_route.diverge_s) * 0.5
     beside = sim.add_vehicle(exit_route.index, exit_s, 0.0, length=4.0, width=1.8, external=True)
@@ -106,16 +106,16 @@ def test_permitted_accelerates_and_not_permitted_stops_at_the_line(env):
     sim, active = env.sim, env.actives[0]
     place_active(env, 30.0, speed=0.0)
     env.step(P)
-    assert sim.v[env.row(active)] == pytest.approx(2.0 * 0.2)  # a_max for one 0.2 s decision
+    assert sim.vehicles.v[env.row(active)] == pytest.approx(2.0 * 0.2)  # a_max for one 0.2 s decision
     # 8 m/s, 20 m before the line: d_stop_line = 64 / 40 = 1.6 m/s^2 < d_max, a stop at the line in 5 s.
     place_active(env, 20.0, speed=8.0)
     env.step(NP)
-    assert sim.v[env.row(active)] == pytest.approx(8.0 - 1.6 * 0.2, abs=0.02)
+    assert sim.vehicles.v[env.row(active)] == pytest.approx(8.0 - 1.6 * 0.2, abs=0.02)
     for _ in range(30):
         env.step(NP)
     row = env.row(active)
     gap = sim.table.stop_s[active.route] - sim.view.front[row]
-    assert sim.v[row] < 0.3 and -0.05 < gap < 0.5
+    assert sim.vehicles.v[row] < 0.3 and -0.05 < gap < 0.5
 
 
 def test_caution_holds_half_the_target_speed(env):
@@ -124,7 +124,7 @@ def test_caution_holds_half_the_target_speed(env):
     speeds = []
     for _ in range(40):
         env.step(C)
-        speeds.append(float(sim.v[env.row(active)]))
+        speeds.append(float(sim.vehicles.v[env.row(active)]))
     assert max(speeds) <= 10.0 / 2 + 0.5 + 0.3  # target/2 + h, plus one step of a_max/2
     assert speeds[-1] > 4.0
 
@@ -162,7 +162,7 @@ def test_time_over_outcome():
 def test_crash_outcome_modulated_by_aggressiveness(env):
     sim, active = env.sim, env.actives[0]
     row = place_active(env, 5.0, speed=5.0)
-    sim.add_vehicle(int(sim.route[row]), float(sim.table.merge_s[active.route] + 3.0), 0.0, external=True)
+    sim.add_vehicle(int(sim.vehicles.route[row]), float(sim.table.merge_s[active.route] + 3.0), 0.0, external=True)
     while True:
         *_, terminated, truncated, info = env.step(P)
         if terminated or truncated:
@@ -174,13 +174,13 @@ def test_crash_outcome_modulated_by_aggressiveness(env):
 def test_indecision_and_safety_terms(env):
     sim, active = env.sim, env.actives[0]
     row = place_active(env, 30.0, speed=8.0)
-    sim.add_vehicle(int(sim.route[row]), float(sim.s[row] + 10.0), 8.0, external=True)  # 5.5 m gap < 8 m
+    sim.add_vehicle(int(sim.vehicles.route[row]), float(sim.vehicles.s[row] + 10.0), 8.0, external=True)  # 5.5 m gap < 8 m
     _, _, _, _, info = env.step(P)
     assert info["r_indecision"] == 0.0 and info["d_s"] is True
     assert info["r_danger"] == pytest.approx(-0.002 * 0.75)
     _, _, _, _, info = env.step(NP)
     assert info["r_indecision"] == -0.15
-    assert info["r_speed"] == pytest.approx(0.0045 * sim.v[env.row(active)] / 10.0)
+    assert info["r_speed"] == pytest.approx(0.0045 * sim.vehicles.v[env.row(active)] / 10.0)
 
 
 def test_same_seed_same_episode():
@@ -219,7 +219,7 @@ def test_noise_never_touches_the_simulation():
         e.reset(seed=2)
         for _ in range(10):
             e.step(C)
-    np.testing.assert_array_equal(clean.sim.s[: clean.sim.n], noisy.sim.s[: noisy.sim.n])
+    np.testing.assert_array_equal(clean.sim.vehicles.s[: clean.sim.n], noisy.sim.vehicles.s[: noisy.sim.n])
 
 
 def test_path_noise_moves_the_active_along_its_bezier_path():
@@ -235,7 +235,7 @@ def test_path_noise_moves_the_active_along_its_bezier_path():
         if terminated or truncated:
             break
         row = env.row(active)
-        exact = route.path.points(np.array([env.sim.s[row]]))[0]
+        exact = route.path.points(np.array([env.sim.vehicles.s[row]]))[0]
         deviation.append(np.hypot(*(env.sim.view.xy[row] - exact)))
     assert max(deviation) > 0.05
 
@@ -292,7 +292,7 @@ def test_paper_rule_any_vehicle_within_the_distance_until_the_yield_line(env):
     assert RuleBasedPolicy(d + 0.5, env).act() == NP and RuleBasedPolicy(d - 0.5, env).act() == P
     # A car queued behind on the active's own approach does not count.
     sim.remove_vehicle(vid)
-    sim.add_vehicle(int(sim.route[row]), float(sim.s[row]) - 6.0, 0.0, external=True)
+    sim.add_vehicle(int(sim.vehicles.route[row]), float(sim.vehicles.s[row]) - 6.0, 0.0, external=True)
     assert RuleBasedPolicy(25.0, env).act() == P
     # Stopped at the line it still waits; once it has entered, the maneuver has started: Permitted whatever
     # is near.
@@ -301,7 +301,7 @@ def test_paper_rule_any_vehicle_within_the_distance_until_the_yield_line(env):
     place_active(env, -0.5)
     assert RuleBasedPolicy(25.0, env).act() == NP
     row = place_active(env, -env.task.simulation.commit_distance - 0.5)
-    sim.committed[row] = True
+    sim.vehicles.committed[row] = True
     assert RuleBasedPolicy(25.0, env).act() == P
 
 

@@ -40,22 +40,12 @@ def test_vehicle_pixels_appear_where_the_vehicle_is(train, tmp_path):
         col, row = renderer.world_to_pixel(sim.view.xy[row_index])[0]
         assert frame[row, col].tolist() == colour.tolist()
         # One vehicle length ahead along its heading, there is no vehicle colour any more.
-        ahead = sim.view.xy[row_index] + sim.view.cos_sin[row_index] * (sim.length[row_index] + 1.0)
+        ahead = sim.view.xy[row_index] + sim.view.cos_sin[row_index] * (sim.vehicles.length[row_index] + 1.0)
         c2, r2 = renderer.world_to_pixel(ahead)[0]
         assert frame[r2, c2].tolist() != colour.tolist()
     path = tmp_path / "frame.png"
     save_png(frame, path)
     assert path.stat().st_size > 1000
-
-
-def test_simulator_render_mode(train):
-    sim = TrafficSimulator(train, "high", seed=0, render_mode="rgb_array")
-    sim.run(30.0)
-    frame = sim.render()
-    assert frame.shape == (720, 720, 3) and len(np.unique(frame.reshape(-1, 3), axis=0)) > 4
-    assert TrafficSimulator(train, "low").render() is None
-    with pytest.raises(ValueError, match="'human'"):
-        TrafficSimulator(train, "low", render_mode="human")
 
 
 def test_highway_env_viewer_draws_the_network(train):

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from hwround.config import DriverConfig, TrafficLevelConfig
-from hwround.traffic import TrafficSimulator
+from hwround.traffic import DRIVERS, DriverDecision, TrafficSimulator, register_driver
 from hwround.traffic.collisions import colliding_pairs
+from hwround.traffic.state import VehicleState
 
 QUIET = TrafficLevelConfig(max_vehicles=8, arrival_rate=1.0)
 
@@ -31,11 +32,11 @@ def test_spawns_never_overlap_and_respect_the_cap(train):
         assert sim.n_passive <= cap
         peak = max(peak, sim.n_passive)
         for row in range(sim.n):
-            vid = int(sim.id[row])
+            vid = int(sim.vehicles.id[row])
             if vid not in seen:
                 seen.add(vid)
                 # A new vehicle keeps at least its jam distance to whoever is ahead of it.
-                assert sim.view.leader_gap[row] >= sim.min_gap[row]
+                assert sim.view.leader_gap[row] >= sim.vehicles.min_gap[row]
     assert sim.log.spawned == len(seen) > 100
     assert peak == cap  # demand saturates the cap
     assert not sim.log.collisions
@@ -56,7 +57,7 @@ def test_same_seed_same_trajectories(train):
         out = []
         for _ in range(int(120 / sim.dt)):
             sim.step()
-            out.append(np.concatenate([sim.id[: sim.n], sim.s[: sim.n], sim.v[: sim.n]]))
+            out.append(np.concatenate([sim.vehicles.id[: sim.n], sim.vehicles.s[: sim.n], sim.vehicles.v[: sim.n]]))
         return out
 
     a, b, c = trace(5), trace(5), trace(6)
@@ -67,10 +68,10 @@ def test_same_seed_same_trajectories(train):
 def test_reset_replays_the_same_run(train):
     sim = TrafficSimulator(train, "medium", seed=9)
     sim.run(60)
-    first = sim.s[: sim.n].copy()
+    first = sim.vehicles.s[: sim.n].copy()
     sim.reset()
     sim.run(60)
-    np.testing.assert_array_equal(sim.s[: sim.n], first)
+    np.testing.assert_array_equal(sim.vehicles.s[: sim.n], first)
 
 
 def place_waiting(sim, leg, aggressiveness, creep=None):
@@ -78,8 +79,8 @@ def place_waiting(sim, leg, aggressiveness, creep=None):
     route = sim.roundabout.route(leg, (leg + 1) % sim.roundabout.n_legs).index
     vid = sim.add_vehicle(route, 0.0, 0.0, aggressiveness=aggressiveness, length=4.5)
     row = sim.row_of(vid)
-    creep = sim.creep_distance[row] if creep is None else creep
-    sim.s[row] = sim.table.stop_s[route] + creep - 2.25
+    creep = sim.vehicles.creep_distance[row] if creep is None else creep
+    sim.vehicles.s[row] = sim.table.stop_s[route] + creep - 2.25
     sim.refresh_view()
     return vid
 
@@ -96,28 +97,28 @@ def place_circulating(sim, leg, distance_to_merge, speed, aggressiveness=1.0, ex
 def test_gap_acceptance_against_the_critical_gap(train, lag, commits):
     sim = quiet_sim(train)
     entrant = place_waiting(sim, 0, aggressiveness=0.0)  # critical gap 5.5 s
-    assert sim.critical_gap[sim.row_of(entrant)] == pytest.approx(5.5)
+    assert sim.vehicles.critical_gap[sim.row_of(entrant)] == pytest.approx(5.5)
     place_circulating(sim, 0, distance_to_merge=6.0 * lag, speed=6.0)  # constant speed (external)
     sim.step()  # step 0 is a decision step
-    assert bool(sim.committed[sim.row_of(entrant)]) is commits
+    assert bool(sim.vehicles.committed[sim.row_of(entrant)]) is commits
 
 
 def test_entrant_waits_for_a_short_lag_then_enters(train):
     sim = quiet_sim(train)
     entrant = place_waiting(sim, 0, aggressiveness=0.0)
     other = place_circulating(sim, 0, distance_to_merge=18.0, speed=6.0)
-    merge = sim.table.span_end[sim.route[sim.row_of(other)], 0]
+    merge = sim.table.span_end[sim.vehicles.route[sim.row_of(other)], 0]
     committed_while_close = False
     for _ in range(int(12 / sim.dt)):
         sim.step()
         try:
             o = sim.row_of(other)
-            if sim.view.front[o] < merge and sim.committed[sim.row_of(entrant)]:
+            if sim.view.front[o] < merge and sim.vehicles.committed[sim.row_of(entrant)]:
                 committed_while_close = True
         except KeyError:
             pass
     assert not committed_while_close
-    assert sim.committed[sim.row_of(entrant)]
+    assert sim.vehicles.committed[sim.row_of(entrant)]
     assert not sim.log.collisions
 
 
@@ -129,7 +130,7 @@ def passage_order(train, circulating_aggressiveness):
     circ = place_circulating(
         sim, 0, distance_to_merge=20.0, speed=5.0, aggressiveness=circulating_aggressiveness, external=False
     )
-    sim.committed[sim.row_of(circ)] = True
+    sim.vehicles.committed[sim.row_of(circ)] = True
     merges = {}
     for _ in range(int(20 / sim.dt)):
         sim.step()
@@ -137,7 +138,7 @@ def passage_order(train, circulating_aggressiveness):
             if vid in merges:
                 continue
             row = sim.row_of(vid)
-            if sim.view.front[row] >= sim.table.span_end[sim.route[row], 0]:
+            if sim.view.front[row] >= sim.table.span_end[sim.vehicles.route[row], 0]:
                 merges[vid] = sim.time
     assert not sim.log.collisions
     return merges[entrant] < merges[circ]
@@ -168,7 +169,7 @@ def test_external_vehicle_follows_its_commands(train):
     vid = sim.add_vehicle(0, 10.0, 5.0, external=True)
     sim.set_acceleration(vid, 1.0)
     sim.run(1.0)
-    assert sim.v[sim.row_of(vid)] == pytest.approx(6.0)
+    assert sim.vehicles.v[sim.row_of(vid)] == pytest.approx(6.0)
     with pytest.raises(KeyError):
         sim.set_acceleration(999, 0.0)
     with pytest.raises(ValueError, match="route 99"):
@@ -188,34 +189,63 @@ def test_poses_lie_on_routes(train):
     sim = TrafficSimulator(train, "high", seed=2)
     sim.run(90)
     for row in range(sim.n):
-        route = train.routes[sim.route[row]]
-        exact = route.path.points(np.array([sim.s[row]]))[0]
+        route = train.routes[sim.vehicles.route[row]]
+        exact = route.path.points(np.array([sim.vehicles.s[row]]))[0]
         assert np.hypot(*(sim.view.xy[row] - exact)) < 0.01
-    assert len(colliding_pairs(sim.view.xy, sim.view.cos_sin, sim.length[: sim.n], sim.width[: sim.n])) == 0
+    assert len(colliding_pairs(sim.view.xy, sim.view.cos_sin, sim.vehicles.length[: sim.n], sim.vehicles.width[: sim.n])) == 0
 
 
-class ConstantSpeedPolicy:
-    """A stand-in for a learned shared policy: every passive holds its speed and commits at once."""
+class ConstantSpeedDriver:
+    """A new driver in a few lines (a stand-in for a learned shared policy): every passive holds its speed
+    and commits at once; its memory (here: each vehicle's step count) follows spawns and swap-removes."""
 
-    def __init__(self):
+    def __init__(self, config=None):
         self.calls = 0
 
-    def reset(self, sim):
-        self.calls = 0
+    def reset(self, capacity):
+        self.steps = np.zeros(capacity, dtype=np.int64)
 
-    def act(self, sim):
+    def spawned(self, row):
+        self.steps[row] = 0
+
+    def removed(self, row, last):
+        self.steps[row] = self.steps[last]
+
+    def act(self, view):
         self.calls += 1
-        sim.committed[: sim.n] = True
-        return np.zeros(sim.n)
+        self.steps[: view.n] += 1
+        return DriverDecision(np.zeros(view.n), np.ones(view.n, dtype=bool), np.empty(0, dtype=np.int64))
 
 
-def test_a_custom_driver_policy_plugs_in(train):
-    policy = ConstantSpeedPolicy()
-    sim = TrafficSimulator(train, "low", policy=policy, seed=0)
-    sim.run(20.0)
-    assert policy.calls > 0 and sim.n > 0
-    # Held speeds: every passive still drives at its spawn speed.
-    assert np.all(sim.a[: sim.n] == 0.0)
+def test_a_new_driver_plugs_in_by_name(train):
+    register_driver("constant-speed", ConstantSpeedDriver)
+    try:
+        sim = TrafficSimulator(train, "low", DriverConfig(policy="constant-speed"), seed=0)
+        sim.run(20.0)
+    finally:
+        DRIVERS.pop("constant-speed")
+    driver = sim.policy
+    assert isinstance(driver, ConstantSpeedDriver) and driver.calls > 250 and sim.n > 0
+    # Held speeds, everyone committed at once, and the memory moved with its vehicle on every removal:
+    # a vehicle's step count is the steps since its spawn.
+    n = sim.n
+    assert np.all(sim.vehicles.a[:n] == 0.0) and sim.vehicles.committed[:n].all()
+    since_spawn = np.round((sim.time - sim.vehicles.spawn_time[:n]) / sim.dt).astype(int)
+    np.testing.assert_array_equal(driver.steps[:n], since_spawn)
+
+
+def test_an_unknown_driver_is_refused_by_name(train):
+    with pytest.raises(ValueError, match=r"driver policy 'learnt' is not registered; allowed: \['rule'\]"):
+        TrafficSimulator(train, "low", DriverConfig(policy="learnt"))
+
+
+def test_the_driver_sees_read_only_state(train):
+    sim = TrafficSimulator(train, "high", seed=0)
+    sim.run(10.0)
+    view = sim.driver_view()
+    assert view.n == sim.n > 0
+    with pytest.raises(ValueError, match="read-only"):
+        view.vehicles.v[0] = 0.0
 
 
 def test_route_polyline(train):
@@ -224,3 +254,19 @@ def test_route_polyline(train):
     np.testing.assert_allclose(pts[0], route.path.start)
     np.testing.assert_allclose(pts[-1], route.path.end)
     assert np.hypot(*np.diff(pts, axis=0).T).max() <= 0.5 + 1e-9
+
+
+def test_vehicle_state_swap_remove_moves_the_last_row_whole():
+    state = VehicleState.empty(4)
+    for row in range(3):
+        state.id[row], state.s[row], state.committed[row] = 10 + row, 5.0 * row, row == 2
+    state.swap_remove(0, 2)
+    assert (state.id[0], state.s[0], state.committed[0]) == (12, 10.0, True)
+    assert (state.id[1], state.s[1], state.committed[1]) == (11, 5.0, False)
+    live = state.rows(2, read_only=True)
+    assert live.id.tolist() == [12, 11] and live is state.rows(2, read_only=True)  # made once per n
+    with pytest.raises(ValueError, match="read-only"):
+        live.s[0] = 1.0
+    state.s[0] = 7.0  # the views follow the arrays they look at
+    assert live.s[0] == 7.0
+    assert VehicleState.empty(2).route.tolist() == [-1, -1] and VehicleState.empty(2).v.dtype == np.float64

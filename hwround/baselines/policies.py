@@ -78,7 +78,7 @@ def _vehicles_around(env, k: int = 0) -> tuple[np.ndarray, int]:
     sim, active = env.sim, env.actives[k]
     n, t = sim.n, sim.table
     row = env.row(active)
-    behind = (t.entry[sim.route[:n]] == active.entry) & (sim.s[:n] < sim.s[row])
+    behind = (t.entry[sim.vehicles.route[:n]] == active.entry) & (sim.vehicles.s[:n] < sim.vehicles.s[row])
     mask = ~behind
     mask[row] = False
     return np.flatnonzero(mask), row
@@ -90,10 +90,10 @@ def _conflicting(env, k: int = 0) -> tuple[np.ndarray, int]:
     n, t = sim.n, sim.table
     row = env.row(active)
     leg = active.entry
-    routes = sim.route[:n]
+    routes = sim.vehicles.route[:n]
     crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
-    not_cleared = sim.s[:n] - sim.length[:n] / 2 < t.span_end[routes, leg]
-    ahead_on_approach = (t.entry[routes] == leg) & (sim.s[:n] > sim.s[row])
+    not_cleared = sim.vehicles.s[:n] - sim.vehicles.length[:n] / 2 < t.span_end[routes, leg]
+    ahead_on_approach = (t.entry[routes] == leg) & (sim.vehicles.s[:n] > sim.vehicles.s[row])
     mask = crosses & not_cleared | ahead_on_approach  # other actives count as well; the active itself not
     leader, _ = env.active_leader(active)
     if leader >= 0:
@@ -186,22 +186,22 @@ class CriticalGapPolicy(BaselinePolicy):
         row = env.row(active)
         front = sim.view.front[row]
         leader, gap = env.active_leader(active)
-        if leader >= 0 and gap < self._following_gap(float(sim.v[row]), float(sim.v[leader])):
+        if leader >= 0 and gap < self._following_gap(float(sim.vehicles.v[row]), float(sim.vehicles.v[leader])):
             return NP
         if front > t.stop_s[active.route]:
             return P
         n, leg = sim.n, active.entry
-        routes = sim.route[:n]
+        routes = sim.vehicles.route[:n]
         merge = t.span_end[routes, leg]
         crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
         crosses[row] = False
         distance = merge - sim.view.front
-        inside = crosses & (sim.view.front > t.span_start[routes, leg]) & (sim.s[:n] - sim.length[:n] / 2 < merge)
+        inside = crosses & (sim.view.front > t.span_start[routes, leg]) & (sim.vehicles.s[:n] - sim.vehicles.length[:n] / 2 < merge)
         if inside.any():
             return NP
         coming = crosses & (distance > 0)
-        v = np.maximum(sim.v[:n], 1e-3)
-        lag = np.where(coming & (sim.v[:n] > 0.3), distance / v, np.inf).min(initial=np.inf)
+        v = np.maximum(sim.vehicles.v[:n], 1e-3)
+        lag = np.where(coming & (sim.vehicles.v[:n] > 0.3), distance / v, np.inf).min(initial=np.inf)
         return P if lag > self.critical_gap_for(active.aggressiveness) else NP
 
 

@@ -155,8 +155,12 @@ class ScenarioConfig:
 
 @dataclass(frozen=True)
 class DriverConfig:
-    """The rule-based passive driver. Pairs are (value at aggressiveness 0, value at aggressiveness 1)."""
+    """The passive drivers: which driver, and the rule-based one's styles and rules. Pairs are (value at
+    aggressiveness 0, value at aggressiveness 1)."""
 
+    policy: str = param(
+        "rule", doc="the driver of the passives, a name in hwround.traffic.drivers.DRIVERS (rule: IDM, gaps, courtesy)"
+    )
     aggressiveness: Pair = param((0.0, 1.0), doc="range each passive's aggressiveness is drawn from", ge=-2.0, le=3.0)
     target_speed: Pair = param(
         (8.0, 13.9),
@@ -242,6 +246,13 @@ class DriverConfig:
     )
     merge_clearance: float = param(
         1.0, doc="extra space an entrant needs behind the vehicle it merges after", ge=0.0, le=20.0, unit="m"
+    )
+    moving_leader_speed: float = param(
+        3.0,
+        doc="a leader past the merge faster than this is driving away: an entrant needs no extra room behind it",
+        gt=0.0,
+        le=15.0,
+        unit="m/s",
     )
 
     def check(self) -> tuple[str, object, str] | None:

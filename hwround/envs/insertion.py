@@ -421,16 +421,16 @@ class RoundaboutInsertionEnv(AbstractEnv):
     ) -> Start | None:
         sim = self.sim
         n = sim.n
-        lane = sim.table.entry[sim.route[:n]] == entry  # every route from this entry shares its approach
-        half = sim.length[:n][lane] / 2
-        s = sim.s[:n][lane]
+        lane = sim.table.entry[sim.vehicles.route[:n]] == entry  # every route from this entry shares its approach
+        half = sim.vehicles.length[:n][lane] / 2
+        s = sim.vehicles.s[:n][lane]
         return find_start(
             route.stop_s,
             self.task.length,
             target_speed,
             s + half,
             s - half,
-            sim.v[:n][lane],
+            sim.vehicles.v[:n][lane],
             rng,
             cfg,
             self.task.action.max_deceleration,
@@ -448,7 +448,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def has_entered(self, active: Active) -> bool:
         """Whether ``active`` has started its entry: its front is ``simulation.commit_distance`` past its yield
         line (stopped at the line, it has not)."""
-        return bool(self.sim.committed[self.row(active)])
+        return bool(self.sim.vehicles.committed[self.row(active)])
 
     def active_leader(self, active: Active) -> tuple[int, float]:
         """The row of the vehicle ahead of ``active`` and the bumper-to-bumper gap (-1, inf: none).
@@ -462,24 +462,24 @@ class RoundaboutInsertionEnv(AbstractEnv):
         if self.has_entered(active):
             return int(sim.view.leader[row]), float(sim.view.leader_gap[row])
         n = sim.n
-        leader, gap = lane_leader(sim.table.runs, sim.route[:n], sim.s[:n], sim.length[:n], row)
+        leader, gap = lane_leader(sim.table.runs, sim.vehicles.route[:n], sim.vehicles.s[:n], sim.vehicles.length[:n], row)
         return int(leader), float(gap)
 
     def _acceleration(self, active: Active) -> float:
         row = self.row(active)
         sim, a = self.sim, self.task.action
-        front = sim.s[row] + sim.length[row] / 2
+        front = sim.vehicles.s[row] + sim.vehicles.length[row] / 2
         to_stop = float(sim.table.stop_s[active.route] - front)
         if a.stop_behind_leader and to_stop > 0:
             leader, gap = self.active_leader(active)
             if leader >= 0:
                 # A car queued before the yield line is where "stop at the line" has to stop.
                 to_stop = max(min(to_stop, gap - a.leader_margin), 1e-3)
-        curvature = float(sim.table.kappa_at(sim.route[row : row + 1], sim.s[row : row + 1])[0])
+        curvature = float(sim.table.kappa_at(sim.vehicles.route[row : row + 1], sim.vehicles.s[row : row + 1])[0])
         state = OutputState.NOT_PERMITTED if active.last_action is None else active.last_action
         return command_acceleration(
             state,
-            float(sim.v[row]),
+            float(sim.vehicles.v[row]),
             active.target_speed,
             to_stop,
             a.max_acceleration,
@@ -505,18 +505,18 @@ class RoundaboutInsertionEnv(AbstractEnv):
         sim, cfg = self.sim, self.task.reward
         n = sim.n
         leader, gap = self.active_leader(active)
-        d_s = bool(leader >= 0 and safety_distance_violated(gap, sim.v[row], cfg))
+        d_s = bool(leader >= 0 and safety_distance_violated(gap, sim.vehicles.v[row], cfg))
         # c_f: while the active merges (front past its yield line, rear not yet a length past the merge),
         # a passive already in the ring has it as leader within 3 s of its own travel.
         t = sim.table
         front = sim.view.front[row]
-        merging = t.stop_s[active.route] <= front <= t.merge_s[active.route] + 2 * sim.length[row]
+        merging = t.stop_s[active.route] <= front <= t.merge_s[active.route] + 2 * sim.vehicles.length[row]
         c_f = False
         if merging:
             followers = np.flatnonzero(sim.view.leader[:n] == row)
             for f in followers:
-                inside = t.merge_s[sim.route[f]] <= sim.s[f] and not sim.external[f]
-                if inside and cuts_in_front(sim.view.leader_gap[f], sim.v[f], cfg):
+                inside = t.merge_s[sim.vehicles.route[f]] <= sim.vehicles.s[f] and not sim.vehicles.external[f]
+                if inside and cuts_in_front(sim.view.leader_gap[f], sim.vehicles.v[f], cfg):
                     c_f = True
         return d_s, c_f
 
@@ -524,7 +524,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         cfg = self.task.reward
         active.outcome = self._outcome(active, crashed)
         row = self.row(active)
-        speed = float(self.sim.v[row]) if row is not None else active.target_speed
+        speed = float(self.sim.vehicles.v[row]) if row is not None else active.target_speed
         d_s, c_f = self._danger(active, row) if row is not None else (False, False)
         if row is not None and np.isnan(active.stop_line_time):
             if self.sim.view.front[row] >= self.sim.table.stop_s[active.route]:
@@ -559,8 +559,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
         boxes = np.empty((n, 5))
         boxes[:, :2] = sim.view.xy
         boxes[:, 2] = np.arctan2(sim.view.cos_sin[:, 1], sim.view.cos_sin[:, 0])
-        boxes[:, 3] = sim.length[:n]
-        boxes[:, 4] = sim.width[:n]
+        boxes[:, 3] = sim.vehicles.length[:n]
+        boxes[:, 4] = sim.vehicles.width[:n]
         if self.task.perception_noise.enabled:
             boxes = perceive(boxes, row, self.task.perception_noise, active.rng)
         return self.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes, active.static)
@@ -568,7 +568,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def observation(self, active: Active) -> dict:
         obs = self.task.observation
         row = self.row(active)
-        speed = float(self.sim.v[row]) if row is not None else 0.0
+        speed = float(self.sim.vehicles.v[row]) if row is not None else 0.0
         vector = np.zeros(VECTOR_SIZE, dtype=np.float32)
         vector[0] = speed / obs.speed_scale
         vector[1] = active.target_speed / obs.speed_scale

@@ -112,9 +112,9 @@ class TrafficRenderer:
         """A frame of a :class:`~hwround.traffic.TrafficSimulator`'s current state (``colors``: per row)."""
         n = sim.n
         if colors is None:
-            colors = aggressiveness_color(sim.aggressiveness[:n])
-            colors[sim.external[:n]] = EXTERNAL
-        return self.render(sim.view.xy, sim.view.cos_sin, sim.length[:n], sim.width[:n], colors)
+            colors = aggressiveness_color(sim.vehicles.aggressiveness[:n])
+            colors[sim.vehicles.external[:n]] = EXTERNAL
+        return self.render(sim.view.xy, sim.view.cos_sin, sim.vehicles.length[:n], sim.vehicles.width[:n], colors)
 
     @property
     def surface(self) -> pygame.Surface:

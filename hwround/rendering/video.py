@@ -54,7 +54,7 @@ class EpisodeRecorder:
 
     def _colors(self) -> tuple[np.ndarray, list[int | None]]:
         sim = self.env.sim
-        colors = aggressiveness_color(sim.aggressiveness[: sim.n])
+        colors = aggressiveness_color(sim.vehicles.aggressiveness[: sim.n])
         states = []
         for active in self.env.actives:
             row = self.env.row(active)
@@ -86,7 +86,7 @@ class EpisodeRecorder:
         y = 6
         for k, active in enumerate(env.actives):
             row = env.row(active)
-            speed = float(sim.v[row]) if row is not None else 0.0
+            speed = float(sim.vehicles.v[row]) if row is not None else 0.0
             elapsed = sim.time - active.start_time
             label = f"#{k} " if len(env.actives) > 1 else ""
             self._text(

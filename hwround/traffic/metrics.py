@@ -157,7 +157,7 @@ def soak_run(job: tuple[str, str, int, float]) -> SoakResult:
     sim = TrafficSimulator(make_scenario(name, seed), level, seed=seed)
     sim.run(seconds)
     log = sim.log
-    ages_alive = [sim.time - sim.spawn_time[r] for r in range(sim.n)]
+    ages_alive = [sim.time - sim.vehicles.spawn_time[r] for r in range(sim.n)]
     return SoakResult(
         scenario=name,
         level=level,

@@ -4,7 +4,8 @@ A vehicle is a row of flat arrays: its route, its arc length ``s`` (of its centr
 and its style. Rows of live vehicles are kept packed at the front (a removed row is replaced by the last), so
 every per-step computation is a handful of numpy operations on arrays of length ``n``:
 
-1. the driver policy turns the current :class:`TrafficView` (poses, leaders) into accelerations;
+1. the driver (:mod:`hwround.traffic.drivers`) turns a read-only :class:`~hwround.traffic.view.DriverView`
+   (the vehicles' state, poses, leaders) into accelerations and decisions (who commits to enter, who yields);
 2. speeds and positions advance (ballistic, never reversing);
 3. finished vehicles leave, new ones arrive at the entries (Poisson, never on top of another vehicle,
    never above the level's maximum);
@@ -18,61 +19,18 @@ it will merge ahead of A (a virtual leader), or B has just diverged and its rear
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
 from hwround.config.schema import DriverConfig, SimulationConfig, TrafficLevelConfig
 from hwround.scenarios.roundabout import Roundabout
 from hwround.traffic.collisions import colliding_pairs
+from hwround.traffic.drivers import Driver, DriverDecision, make_driver
 from hwround.traffic.kernels import advance_vehicles, leader_gaps
 from hwround.traffic.routes import RouteTable, build_route_table
+from hwround.traffic.state import VehicleState
 from hwround.traffic.style import STYLE_FIELDS, Styles, interpolate, sample_styles
-
-_FLOAT_FIELDS = (
-    "s",
-    "v",
-    "a",
-    "length",
-    "width",
-    "aggressiveness",
-    "target_speed",
-    *STYLE_FIELDS,
-    "spawn_time",
-    "stop_time",
-    "free_time",
-    "external_acceleration",
-    "yield_until",
-    "intruder_since",
-)
-_INT_FIELDS = ("id", "route", "yield_leg", "yield_target", "courtesy_seen", "known_intruder")
-_BOOL_FIELDS = ("committed", "external")
-
-
-class DriverPolicy(Protocol):
-    """What drives the passives. A rule-based driver implements it; a learned shared policy can too.
-
-    ``act`` returns one acceleration (m/s^2) per live row ``0..sim.n-1``; rows of external vehicles are
-    ignored. It may set ``sim.committed[i] = True`` when a driver decides to enter (others then treat it as
-    entering). It must draw randomness only from ``sim.rng`` so runs stay reproducible.
-    """
-
-    def reset(self, sim: TrafficSimulator) -> None: ...
-
-    def act(self, sim: TrafficSimulator) -> np.ndarray: ...
-
-
-@dataclass
-class TrafficView:
-    """Per-step quantities shared by drivers, observations and renderers (rows ``0..n-1``)."""
-
-    xy: np.ndarray
-    cos_sin: np.ndarray
-    front: np.ndarray
-    leader: np.ndarray  # row of the leader, -1 for none
-    leader_gap: np.ndarray  # bumper to bumper (m), inf for none
-    leader_speed: np.ndarray
-
+from hwround.traffic.view import DriverView, TrafficView
 
 @dataclass
 class TrafficLog:
@@ -95,18 +53,17 @@ class TrafficSimulator:
     :param level: a traffic level name of the scenario, or a level config.
     :param drivers: the passives' style ranges and rules.
     :param simulation: numerics (frequency, sampling, horizons).
-    :param policy: the driver policy for passives; the rule-based driver by default.
+    :param policy: the driver of the passives; by default the one ``drivers.policy`` names.
     :param seed: seed of every random draw (arrivals, destinations, styles, decisions).
     :param extra_capacity: rows reserved beyond the level's maximum for external vehicles.
     :param arrival_rates: veh/h arriving at each leg (default: the level's rate at every leg).
     :param destinations: (legs, legs) row-stochastic matrix of exit probabilities per entry
         (default: every other exit equally likely; U-turns are not drawn).
-    :param render_mode: ``"rgb_array"`` to get frames from :meth:`render` (offscreen, no display), or None.
-    """
 
-    metadata = {"render_modes": ["rgb_array"]}
-    #: ``known_intruder`` of a vehicle that has not looked ahead yet: an external leader it has then is no surprise.
-    FIRST_LOOK = -2
+    The vehicles' state is :attr:`vehicles` (a :class:`~hwround.traffic.state.VehicleState`, live rows
+    ``0..n-1``); :attr:`view` holds their poses and leaders. Frames are drawn by
+    :class:`hwround.rendering.TrafficRenderer` (rendering sits above traffic, which never imports it).
+    """
 
     def __init__(
         self,
@@ -114,20 +71,12 @@ class TrafficSimulator:
         level: str | TrafficLevelConfig,
         drivers: DriverConfig | None = None,
         simulation: SimulationConfig | None = None,
-        policy: DriverPolicy | None = None,
+        policy: Driver | None = None,
         seed: int = 0,
         extra_capacity: int = 4,
         arrival_rates: np.ndarray | list[float] | None = None,
         destinations: np.ndarray | None = None,
-        render_mode: str | None = None,
     ) -> None:
-        from hwround.traffic.drivers import RuleBasedDriver
-
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode {render_mode!r} is not supported; allowed: None, 'rgb_array'")
-        self.render_mode = render_mode
-        self._renderer = None
-
         if isinstance(level, str):
             if level not in roundabout.levels:
                 raise ValueError(f"traffic level {level!r} is not one of {list(roundabout.levels)}")
@@ -145,7 +94,7 @@ class TrafficSimulator:
             self.config.curvature_lookahead,
             self.config.diverge_separation,
         )
-        self.policy: DriverPolicy = policy or RuleBasedDriver(self.drivers)
+        self.policy: Driver = policy if policy is not None else make_driver(self.drivers)
         self.capacity = level.max_vehicles + extra_capacity
         n_legs = roundabout.n_legs
         rates = np.full(n_legs, level.arrival_rate) if arrival_rates is None else np.asarray(arrival_rates, float)
@@ -177,13 +126,7 @@ class TrafficSimulator:
         self.n = 0
         self._next_id = 0
         self._rows: dict[int, int] = {}  # vehicle id -> row, kept in step with the packed arrays
-        c = self.capacity
-        for name in _FLOAT_FIELDS:
-            setattr(self, name, np.zeros(c))
-        for name in _INT_FIELDS:
-            setattr(self, name, np.full(c, -1, dtype=np.int64))
-        for name in _BOOL_FIELDS:
-            setattr(self, name, np.zeros(c, dtype=bool))
+        self.vehicles = VehicleState.empty(self.capacity)
         with np.errstate(divide="ignore"):
             self._mean_gap = 3600.0 / self.arrival_rates  # inf where a leg has no demand
         n_legs = self.roundabout.n_legs
@@ -195,31 +138,21 @@ class TrafficSimulator:
         self.log = TrafficLog()
         #: Drawn paths that replace some vehicles' route geometry (vehicle id -> points, headings, length).
         self.paths: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
-        self.policy.reset(self)
+        self.policy.reset(self.capacity)
         self.refresh_view()
-
-    def render(self) -> np.ndarray | None:
-        """The current frame (height, width, 3) uint8 when ``render_mode="rgb_array"``, else None."""
-        if self.render_mode != "rgb_array":
-            return None
-        if self._renderer is None:
-            from hwround.rendering import TrafficRenderer
-
-            self._renderer = TrafficRenderer(self.roundabout)
-        return self._renderer.render_traffic(self)
 
     @property
     def n_passive(self) -> int:
-        return int(self.n - self.external[: self.n].sum())
+        return int(self.n - self.vehicles.external[: self.n].sum())
 
     def step(self) -> np.ndarray:
         """Advance one simulation step; returns the id pairs (m, 2) that collided during it."""
-        n = self.n
+        n, veh = self.n, self.vehicles
         if n:
-            acc = np.asarray(self.policy.act(self), dtype=float)
-            ext = self.external[:n]
+            acc = self._apply(self.policy.act(self.driver_view()))
+            ext = veh.external[:n]
             if ext.any():
-                acc = np.where(ext, self.external_acceleration[:n], acc)
+                acc = np.where(ext, veh.external_acceleration[:n], acc)
             acc = np.maximum(acc, -self.drivers.max_braking)
             self._advance(acc)
         self.time += self.dt
@@ -228,6 +161,25 @@ class TrafficSimulator:
         self._arrivals()
         self.refresh_view()
         return self._collisions()
+
+    def driver_view(self) -> DriverView:
+        """What the driver sees now: the live rows, read-only."""
+        return DriverView(
+            time=self.time,
+            decide=self.steps % self.decision_every == 0,
+            vehicles=self.vehicles.rows(self.n, read_only=True),
+            traffic=self.view,
+            table=self.table,
+            rng=self.rng,
+        )
+
+    def _apply(self, decision: DriverDecision) -> np.ndarray:
+        """Record the driver's decisions; returns its accelerations."""
+        n, veh = self.n, self.vehicles
+        veh.committed[:n] |= np.asarray(decision.commit, dtype=bool)
+        for r in np.asarray(decision.yields, dtype=np.int64):
+            self.log.yields.append((self.time, int(veh.id[r]), float(veh.aggressiveness[r])))
+        return np.asarray(decision.acceleration, dtype=float)
 
     def run(self, duration: float) -> None:
         """Simulate ``duration`` seconds."""
@@ -271,32 +223,26 @@ class TrafficSimulator:
     def _insert(self, route: int, s: float, speed: float, styles: Styles, external: bool) -> int:
         if self.n >= self.capacity:
             raise RuntimeError(f"no room for another vehicle (capacity {self.capacity})")
-        i = self.n
+        veh, i = self.vehicles, self.n
         self.n += 1
-        self.id[i] = self._next_id
+        veh.id[i] = self._next_id
         self._rows[self._next_id] = i
         self._next_id += 1
-        self.route[i], self.s[i], self.v[i], self.a[i] = route, s, speed, 0.0
-        self.aggressiveness[i] = styles.aggressiveness[0]
-        self.target_speed[i] = styles.target_speed[0]
-        self.length[i] = styles.length[0]
-        self.width[i] = styles.width[0]
+        veh.route[i], veh.s[i], veh.v[i], veh.a[i] = route, s, speed, 0.0
+        veh.aggressiveness[i] = styles.aggressiveness[0]
+        veh.target_speed[i] = styles.target_speed[0]
+        veh.length[i] = styles.length[0]
+        veh.width[i] = styles.width[0]
         for name in STYLE_FIELDS:
-            getattr(self, name)[i] = styles.params[name][0]
-        self.spawn_time[i] = self.time
-        self.stop_time[i] = np.nan
-        self.free_time[i] = self._free_flow_time(
-            route, s + self.length[i] / 2, self.target_speed[i], self.lateral_acceleration[i]
-        )
-        self.external[i] = external
-        self.external_acceleration[i] = 0.0
-        self.committed[i] = s + self.length[i] / 2 > self.table.stop_s[route] + self.config.commit_distance
-        self.yield_leg[i] = self.yield_target[i] = self.courtesy_seen[i] = -1
-        self.yield_until[i] = 0.0
-        # An external vehicle ahead when it appears is known to it (a driver arriving sees the road ahead).
-        self.known_intruder[i] = self.FIRST_LOOK
-        self.intruder_since[i] = -np.inf
-        return int(self.id[i])
+            getattr(veh, name)[i] = styles.params[name][0]
+        veh.spawn_time[i] = self.time
+        veh.stop_time[i] = np.nan
+        veh.free_time[i] = self._free_flow_time(route, s + veh.length[i] / 2, veh.target_speed[i], veh.lateral_acceleration[i])
+        veh.external[i] = external
+        veh.external_acceleration[i] = 0.0
+        veh.committed[i] = s + veh.length[i] / 2 > self.table.stop_s[route] + self.config.commit_distance
+        self.policy.spawned(i)
+        return int(veh.id[i])
 
     def row_of(self, vehicle_id: int) -> int:
         """The row of a vehicle in the state arrays (rows move when vehicles leave)."""
@@ -314,7 +260,7 @@ class TrafficSimulator:
 
     def set_acceleration(self, vehicle_id: int, acceleration: float) -> None:
         """Acceleration (m/s^2) an external vehicle applies from the next step on."""
-        self.external_acceleration[self.row_of(vehicle_id)] = acceleration
+        self.vehicles.external_acceleration[self.row_of(vehicle_id)] = acceleration
 
     def set_path(self, vehicle_id: int, points: np.ndarray) -> None:
         """Make a vehicle drive the polyline ``points`` instead of its route's geometry (Bezier path noise).
@@ -329,7 +275,7 @@ class TrafficSimulator:
         xy = np.stack([np.interp(grid, s, points[:, 0]), np.interp(grid, s, points[:, 1])], axis=1)
         d = np.gradient(xy, axis=0)
         cs = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
-        route = self.route[self.row_of(vehicle_id)]
+        route = self.vehicles.route[self.row_of(vehicle_id)]
         self.paths[vehicle_id] = (xy, cs, float(self.table.length[route]))
         self.refresh_view()
 
@@ -341,13 +287,13 @@ class TrafficSimulator:
 
     def _advance(self, acc: np.ndarray) -> None:
         n, t = self.n, self.table
-        route = self.route[:n]
+        route = self.vehicles.route[:n]
         crossed, entered = advance_vehicles(
-            self.s[:n],
-            self.v[:n],
-            self.a[:n],
-            self.committed[:n],
-            self.length[:n],
+            self.vehicles.s[:n],
+            self.vehicles.v[:n],
+            self.vehicles.a[:n],
+            self.vehicles.committed[:n],
+            self.vehicles.length[:n],
             route,
             acc,
             self.dt,
@@ -358,48 +304,47 @@ class TrafficSimulator:
         )
         if crossed.any():
             rows = np.flatnonzero(crossed)
-            self.stop_time[rows] = self.time + self.dt
+            self.vehicles.stop_time[rows] = self.time + self.dt
             self.log.entries.extend((self.time + self.dt, int(t.entry[route[r]])) for r in rows)
         if entered.any():
             rows, legs = np.nonzero(entered)
             self.log.circulating.extend((self.time + self.dt, int(leg)) for leg in legs)
 
     def _remove_finished(self) -> None:
-        n = self.n
-        done = self.s[:n] + self.length[:n] / 2 >= self.table.length[self.route[:n]]
-        old = (self.time - self.spawn_time[:n] > self.config.max_lifetime) & ~self.external[:n]
+        n, veh = self.n, self.vehicles
+        done = veh.s[:n] + veh.length[:n] / 2 >= self.table.length[veh.route[:n]]
+        old = (self.time - veh.spawn_time[:n] > self.config.max_lifetime) & ~veh.external[:n]
         if self.steps % self.decision_every == 0 and old.any():
             for r in np.flatnonzero(old):
-                if not any(d[1] == self.id[r] for d in self.log.deadlocks):
-                    self.log.deadlocks.append((self.time, int(self.id[r])))
+                if not any(d[1] == veh.id[r] for d in self.log.deadlocks):
+                    self.log.deadlocks.append((self.time, int(veh.id[r])))
         if done.any():
             rows = np.flatnonzero(done)
             for r in rows:
-                if not self.external[r]:
-                    rt = self.route[r]
+                if not veh.external[r]:
+                    rt = veh.route[r]
                     self.log.finished.append(
                         (
-                            int(self.id[r]),
+                            int(veh.id[r]),
                             int(self.table.entry[rt]),
                             int(self.table.exit[rt]),
-                            float(self.spawn_time[r]),
-                            float(self.stop_time[r]),
+                            float(veh.spawn_time[r]),
+                            float(veh.stop_time[r]),
                             self.time,
-                            float(self.free_time[r]),
+                            float(veh.free_time[r]),
                         )
                     )
             self._remove_rows(rows)
 
     def _remove_rows(self, rows: np.ndarray) -> None:
         for r in sorted(rows.tolist(), reverse=True):
-            self.paths.pop(int(self.id[r]), None)
-            del self._rows[int(self.id[r])]
+            self.paths.pop(int(self.vehicles.id[r]), None)
+            del self._rows[int(self.vehicles.id[r])]
             last = self.n - 1
+            self.vehicles.swap_remove(r, last)
+            self.policy.removed(r, last)
             if r != last:
-                for name in _FLOAT_FIELDS + _INT_FIELDS + _BOOL_FIELDS:
-                    arr = getattr(self, name)
-                    arr[r] = arr[last]
-                self._rows[int(self.id[r])] = r
+                self._rows[int(self.vehicles.id[r])] = r
             self.n -= 1
 
     def _arrivals(self) -> None:
@@ -425,10 +370,10 @@ class TrafficSimulator:
         styles = sample_styles(self.drivers, 1, self.rng)
         length = float(styles.length[0])
         # Space on the approach: behind the rearmost point of any vehicle that started from this leg.
-        same = t.entry[self.route[:n]] == leg
+        same = t.entry[self.vehicles.route[:n]] == leg
         space = np.inf
         if same.any():
-            space = float((self.s[:n][same] - self.length[:n][same] / 2).min()) - length
+            space = float((self.vehicles.s[:n][same] - self.vehicles.length[:n][same] / 2).min()) - length
         s0 = float(styles.params["min_gap"][0])
         if space < s0 + 1.0:
             return
@@ -454,7 +399,7 @@ class TrafficSimulator:
     def refresh_view(self) -> None:
         """Recompute poses and leaders (done every step; call it after editing vehicle state by hand)."""
         n = self.n
-        route, s, length = self.route[:n], self.s[:n], self.length[:n]
+        route, s, length = self.vehicles.route[:n], self.vehicles.s[:n], self.vehicles.length[:n]
         xy, cs = self.table.pose(route, s)
         for vid, (pxy, pcs, route_length) in self.paths.items():
             r = self.row_of(vid)
@@ -476,8 +421,8 @@ class TrafficSimulator:
             route,
             s,
             length,
-            self.committed[:n],
-            self.v[:n],
+            self.vehicles.committed[:n],
+            self.vehicles.v[:n],
             cfg.merge_lookahead,
             cfg.diverge_clearance,
             cfg.leader_horizon,
@@ -485,10 +430,10 @@ class TrafficSimulator:
 
     def _collisions(self) -> np.ndarray:
         n = self.n
-        pairs = colliding_pairs(self.view.xy, self.view.cos_sin, self.length[:n], self.width[:n])
+        pairs = colliding_pairs(self.view.xy, self.view.cos_sin, self.vehicles.length[:n], self.vehicles.width[:n])
         if len(pairs):
-            ids = self.id[:n][pairs]
-            passive = ~self.external[:n][pairs].any(axis=1)
+            ids = self.vehicles.id[:n][pairs]
+            passive = ~self.vehicles.external[:n][pairs].any(axis=1)
             self.log.collisions.extend((self.time, int(a), int(b), bool(p)) for (a, b), p in zip(ids, passive))
             return ids
         return np.empty((0, 2), dtype=np.int64)
