@@ -65,17 +65,21 @@ def _simulate(args: argparse.Namespace) -> int:
     from hwround.rendering import TrafficRenderer, save_png
     from hwround.reporting import capacity_table, figures_table
     from hwround.scenarios import describe_roundabout, make_scenario
-    from hwround.traffic import TrafficSimulator
-    from hwround.traffic.metrics import capacity_curve, traffic_figures
+    from hwround.traffic.metrics import capacity_curve, simulate_experiment
 
-    cfg = load_experiment(args.config, scenario=args.scenario, level=args.level, seed=args.seed, duration=args.duration)
+    cfg = load_experiment(
+        args.config,
+        scenario=args.scenario,
+        level=args.level,
+        seed=args.seed,
+        duration=args.duration,
+        warmup=args.warmup,
+    )
     if args.png:
         writable_file(args.png)
     roundabout = make_scenario(cfg.scenario, cfg.seed)
     print(describe_roundabout(roundabout))
-    sim = TrafficSimulator(roundabout, cfg.level, cfg.drivers, cfg.simulation, seed=cfg.seed)
-    sim.run(args.warmup + cfg.duration)
-    fig = traffic_figures(sim.log, roundabout.n_legs, args.warmup, args.warmup + cfg.duration)
+    sim, fig, _ = simulate_experiment(roundabout, cfg)
     print(figures_table([(roundabout.name, cfg.level, fig)]))
     if args.png:
         Path(args.png).parent.mkdir(parents=True, exist_ok=True)
@@ -235,7 +239,11 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--level", help="traffic level, e.g. low / medium / high")
     sim.add_argument("--seed", type=_bounded(int, 0), help="seed of traffic (and of the geometry of random scenarios)")
     sim.add_argument("--duration", type=_bounded(float, 0.0, strict=True), help="measured simulated seconds")
-    sim.add_argument("--warmup", type=_bounded(float, 0.0), default=60.0, help="simulated seconds before measuring")
+    sim.add_argument(
+        "--warmup",
+        type=_bounded(float, 0.0),
+        help=f"simulated seconds before measuring (default {TrafficExperimentConfig().warmup:g})",
+    )
     sim.add_argument("--png", help="write a picture of the final state here")
     sim.add_argument("--capacity", action="store_true", help="also measure the entry-capacity curve of leg 0")
     sim.set_defaults(func=_simulate)

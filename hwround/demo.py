@@ -3,18 +3,14 @@ video of one episode of the shipped agent."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 from hwround.config.loader import load_experiment
 from hwround.rendering import TrafficRenderer, save_png
 from hwround.reporting import capacity_table, figures_table
 from hwround.scenarios import describe_roundabout, make_scenario
-from hwround.traffic import TrafficSimulator
-from hwround.traffic.metrics import capacity_curve, traffic_figures
+from hwround.traffic.metrics import capacity_curve, simulate_experiment
 
-#: Warm-up before measuring: the roundabout fills from empty in under a minute.
-WARMUP = 60.0
 #: The shipped agent (in a clone of the repository; a wheel does not carry models/), and the baseline that
 #: drives the demo's video when it is absent.
 SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "train_da3c_anchored.zip"
@@ -33,17 +29,13 @@ def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     roundabout = make_scenario(cfg.scenario, cfg.seed)
     print(describe_roundabout(roundabout))
-    print(f"simulating {cfg.duration:.0f} s of traffic (after {WARMUP:.0f} s warm-up) at every level ...")
+    print(f"simulating {cfg.duration:.0f} s of traffic (after {cfg.warmup:.0f} s warm-up) at every level ...")
     results = []
     picture = None
     for level in roundabout.levels:
-        sim = TrafficSimulator(roundabout, level, cfg.drivers, cfg.simulation, seed=cfg.seed)
-        start = time.perf_counter()
-        sim.run(WARMUP + cfg.duration)
-        wall = time.perf_counter() - start
-        fig = traffic_figures(sim.log, roundabout.n_legs, WARMUP, WARMUP + cfg.duration)
+        sim, fig, wall = simulate_experiment(roundabout, cfg, level)
         results.append((roundabout.name, level, fig))
-        print(f"  {level}: {(WARMUP + cfg.duration) / wall:.0f} simulated s per wall-clock s")
+        print(f"  {level}: {(cfg.warmup + cfg.duration) / wall:.0f} simulated s per wall-clock s")
         if level == cfg.level:
             picture = out / f"demo_{roundabout.name}_{level}.png"
             save_png(TrafficRenderer(roundabout).render_traffic(sim), picture)
@@ -55,14 +47,14 @@ def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
         roundabout,
         [0.0, 400.0, 800.0, 1200.0],
         duration=600.0,
-        warmup=60.0,
+        warmup=cfg.warmup,
         seed=cfg.seed,
         drivers=cfg.drivers,
         simulation=cfg.simulation,
     )
     print(capacity_table(points))
     print()
-    print(f"picture of the {cfg.level} level after {WARMUP + cfg.duration:.0f} s: {picture}")
+    print(f"picture of the {cfg.level} level after {cfg.warmup + cfg.duration:.0f} s: {picture}")
     from hwround.rendering.video import record_episodes
 
     policy = demo_policy()

@@ -67,7 +67,10 @@ def test_starts_fit_in_running_traffic(level):
         assert sim.vehicles.v[row] ** 2 / (2 * d_max) <= sim.table.stop_s[active.route] - front + 1e-9
         lane = np.flatnonzero(sim.table.entry[sim.vehicles.route[: sim.n]] == active.entry)
         for j in lane[lane != row]:
-            gap = max(sim.vehicles.s[j] - sim.vehicles.s[row], sim.vehicles.s[row] - sim.vehicles.s[j]) - (sim.vehicles.length[j] + sim.vehicles.length[row]) / 2
+            gap = (
+                max(sim.vehicles.s[j] - sim.vehicles.s[row], sim.vehicles.s[row] - sim.vehicles.s[j])
+                - (sim.vehicles.length[j] + sim.vehicles.length[row]) / 2
+            )
             assert gap >= env.task.start.margin - 1e-9
 
 

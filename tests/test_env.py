@@ -174,7 +174,9 @@ def test_crash_outcome_modulated_by_aggressiveness(env):
 def test_indecision_and_safety_terms(env):
     sim, active = env.sim, env.actives[0]
     row = place_active(env, 30.0, speed=8.0)
-    sim.add_vehicle(int(sim.vehicles.route[row]), float(sim.vehicles.s[row] + 10.0), 8.0, external=True)  # 5.5 m gap < 8 m
+    sim.add_vehicle(
+        int(sim.vehicles.route[row]), float(sim.vehicles.s[row] + 10.0), 8.0, external=True
+    )  # 5.5 m gap < 8 m
     _, _, _, _, info = env.step(P)
     assert info["r_indecision"] == 0.0 and info["d_s"] is True
     assert info["r_danger"] == pytest.approx(-0.002 * 0.75)

@@ -1,7 +1,6 @@
 """Offscreen frames show the road, the yield lines and each vehicle where it is, in its colour."""
 
 import numpy as np
-import pytest
 
 from hwround.config import TrafficLevelConfig
 from hwround.rendering import TrafficRenderer, aggressiveness_color, save_png

@@ -192,7 +192,10 @@ def test_poses_lie_on_routes(train):
         route = train.routes[sim.vehicles.route[row]]
         exact = route.path.points(np.array([sim.vehicles.s[row]]))[0]
         assert np.hypot(*(sim.view.xy[row] - exact)) < 0.01
-    assert len(colliding_pairs(sim.view.xy, sim.view.cos_sin, sim.vehicles.length[: sim.n], sim.vehicles.width[: sim.n])) == 0
+    assert (
+        len(colliding_pairs(sim.view.xy, sim.view.cos_sin, sim.vehicles.length[: sim.n], sim.vehicles.width[: sim.n]))
+        == 0
+    )
 
 
 class ConstantSpeedDriver:

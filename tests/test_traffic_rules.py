@@ -10,6 +10,9 @@ from hwround.traffic.collisions import box_corners, colliding_pairs
 from hwround.traffic.idm import ballistic_step, curve_speed, idm_acceleration
 from hwround.traffic.style import interpolate, sample_styles
 
+#: IDM's free-road exponent, Treiber's 4 (the schema's default, DriverConfig.idm_delta).
+DELTA = 4.0
+
 
 def test_idm_hand_value():
     # s* = 2 + 10*1.5 + 10*2/(2*sqrt(1*2)) = 24.0711; a = 1 - (10/20)^4 - (24.0711/20)^2 = -0.511041
@@ -22,6 +25,7 @@ def test_idm_hand_value():
         np.array([2.0]),
         np.array([1.5]),
         np.array([2.0]),
+        DELTA,
     )
     assert a[0] == pytest.approx(-0.5110407640, rel=1e-9)
 
@@ -37,13 +41,16 @@ def test_idm_free_road_and_contact():
         2 * one,
         one,
         2 * one,
+        DELTA,
     )
     assert free[0] == pytest.approx(1.5)  # standing start on a free road: a_max
     at_speed = idm_acceleration(
-        np.array([10.0]), np.array([10.0]), np.array([np.inf]), np.array([0.0]), one, one, one, one
+        np.array([10.0]), np.array([10.0]), np.array([np.inf]), np.array([0.0]), one, one, one, one, DELTA
     )
     assert at_speed[0] == pytest.approx(0.0)
-    touching = idm_acceleration(np.array([5.0]), np.array([10.0]), np.array([0.0]), np.array([0.0]), one, one, one, one)
+    touching = idm_acceleration(
+        np.array([5.0]), np.array([10.0]), np.array([0.0]), np.array([0.0]), one, one, one, one, DELTA
+    )
     assert touching[0] == -np.inf
 
 

@@ -196,7 +196,11 @@ class CriticalGapPolicy(BaselinePolicy):
         crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
         crosses[row] = False
         distance = merge - sim.view.front
-        inside = crosses & (sim.view.front > t.span_start[routes, leg]) & (sim.vehicles.s[:n] - sim.vehicles.length[:n] / 2 < merge)
+        inside = (
+            crosses
+            & (sim.view.front > t.span_start[routes, leg])
+            & (sim.vehicles.s[:n] - sim.vehicles.length[:n] / 2 < merge)
+        )
         if inside.any():
             return NP
         coming = crosses & (distance > 0)
@@ -251,7 +255,9 @@ CONSTANT_POLICIES = {cls.name: cls for cls in (PermittedPolicy, CautionPolicy, W
 
 
 #: The baselines (they read the simulator or nothing), then every policy spec (a saved model too).
-BASELINE_SPECS = "rule:<metres>, conflict:<metres>, gap:<seconds>[,<seconds at aggressiveness 1>], random, permitted, caution, wait"
+BASELINE_SPECS = (
+    "rule:<metres>, conflict:<metres>, gap:<seconds>[,<seconds at aggressiveness 1>], random, permitted, caution, wait"
+)
 SPECS = f"{BASELINE_SPECS}, <model>.zip"
 
 

@@ -107,10 +107,14 @@ class GeneratorConfig:
     approach_length: Pair = param((50.0, 90.0), doc="range of approach and exit lengths", gt=10.0, le=1000.0, unit="m")
     bend_deg: float = param(35.0, doc="largest approach bend, either way", ge=0.0, le=90.0)
     bend_radius: Pair = param((30.0, 80.0), doc="range of approach bend radii", gt=5.0, le=1000.0, unit="m")
+    bend_start: Pair = param(
+        (10.0, 30.0), doc="range of an entry's bend_start (from the entry curve)", ge=0.0, le=1000.0, unit="m"
+    )
+    min_bend_deg: float = param(1.0, doc="a drawn bend smaller than this is drawn straight", ge=0.0, le=90.0)
 
     def check(self) -> tuple[str, object, str] | None:
         names = ("entries", "inscribed_diameter", "circulatory_width", "entry_radius", "exit_radius")
-        return _range_problem(self, (*names, "approach_length", "bend_radius"))
+        return _range_problem(self, (*names, "approach_length", "bend_radius", "bend_start"))
 
 
 @dataclass(frozen=True)
@@ -341,7 +345,14 @@ class TrafficExperimentConfig:
     scenario: str = param("train", doc="a scenario name in configs/scenarios, or a path to a scenario YAML")
     level: str = param("high", doc="traffic level name, one of the scenario's levels")
     seed: int = param(0, doc="seed of the traffic (and of the geometry for random scenarios)", ge=0)
-    duration: float = param(180.0, doc="simulated time", gt=0.0, le=1e7, unit="s")
+    duration: float = param(180.0, doc="simulated time measured", gt=0.0, le=1e7, unit="s")
+    warmup: float = param(
+        60.0,
+        doc="simulated time before measuring (the roundabout fills from empty in under a minute)",
+        ge=0.0,
+        le=1e5,
+        unit="s",
+    )
     drivers: DriverConfig = param(DriverConfig(), doc="the passive drivers")
     simulation: SimulationConfig = param(SimulationConfig(), doc="numerics")
 

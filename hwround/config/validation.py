@@ -218,13 +218,3 @@ def to_mapping(obj: Any) -> Any:
     if isinstance(obj, dict):
         return {k: to_mapping(v) for k, v in obj.items()}
     return obj
-
-
-def describe(cls: type) -> list[tuple[str, str, str]]:
-    """(key, type and bounds, meaning) for every field of a config class, nested keys dotted."""
-    rows = []
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        tp = hints[f.name]
-        rows.append((f.name, _with_bounds(_type_name(tp), f.metadata), f.metadata.get("doc", "")))
-    return rows

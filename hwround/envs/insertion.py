@@ -102,12 +102,17 @@ class RoundaboutInsertionEnv(AbstractEnv):
     ``task.continuous_traffic`` is set and no seed is given.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
+    # Frames come at the simulation's rate (its default; a config may change it).
+    metadata = {"render_modes": ["rgb_array"], "render_fps": round(TaskConfig().simulation.frequency)}
 
     @classmethod
     def default_config(cls) -> dict:
         config = super().default_config()
-        config.update({"task": TaskConfig(), "simulation_frequency": 15, "policy_frequency": 5})
+        task = TaskConfig()
+        # highway-env's own keys mirror the task's (configure() keeps them in step).
+        config.update(
+            {"task": task, "simulation_frequency": task.simulation.frequency, "policy_frequency": task.policy_frequency}
+        )
         return config
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None, scenario: str | None = None) -> None:
@@ -462,7 +467,9 @@ class RoundaboutInsertionEnv(AbstractEnv):
         if self.has_entered(active):
             return int(sim.view.leader[row]), float(sim.view.leader_gap[row])
         n = sim.n
-        leader, gap = lane_leader(sim.table.runs, sim.vehicles.route[:n], sim.vehicles.s[:n], sim.vehicles.length[:n], row)
+        leader, gap = lane_leader(
+            sim.table.runs, sim.vehicles.route[:n], sim.vehicles.s[:n], sim.vehicles.length[:n], row
+        )
         return int(leader), float(gap)
 
     def _acceleration(self, active: Active) -> float:

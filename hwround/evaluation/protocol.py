@@ -21,7 +21,6 @@ from hwround.reporting import table
 
 #: Episodes per chunk of continuous traffic (a protocol constant: changing it changes the table).
 CHUNK = 50
-OUTCOMES = ("reach", "crash", "time_over")
 
 
 @dataclass(frozen=True)

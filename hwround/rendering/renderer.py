@@ -71,9 +71,7 @@ class TrafficRenderer:
         surf = self._surface
         surf.fill(GRASS)
         for lane in self.roundabout.lanes:
-            seg = lane.segment
-            s = np.linspace(0.0, seg.length, max(2, int(seg.length / 0.5) + 1))
-            pts, heading = seg.points(s), seg.headings(s)
+            pts, heading = lane.centerline()
             normal = np.stack([-np.sin(heading), np.cos(heading)], axis=1) * (lane.width / 2 + 0.05)
             polygon = np.concatenate([pts + normal, (pts - normal)[::-1]])
             pygame.draw.polygon(surf, ASPHALT, [tuple(p) for p in self.world_to_pixel(polygon)])

@@ -254,7 +254,3 @@ def line_circle_fillet(
     center = ring_center + along * u + math.copysign(lateral, lane_offset) * t
     ring_angle = math.atan2(*(center - ring_center)[::-1])
     return center, along, ring_angle
-
-
-def polyline_length(points: np.ndarray) -> float:
-    return float(np.hypot(*np.diff(points, axis=0).T).sum())

@@ -69,9 +69,9 @@ def _draw(gen: GeneratorConfig, rng: np.random.Generator) -> tuple[RingConfig, t
                 exit_length=_uniform(rng, gen.approach_length),
                 entry_radius=_uniform(rng, gen.entry_radius),
                 exit_radius=_uniform(rng, gen.exit_radius),
-                bend_deg=bend if abs(bend) > 1.0 else 0.0,
+                bend_deg=bend if abs(bend) > gen.min_bend_deg else 0.0,
                 bend_radius=_uniform(rng, gen.bend_radius),
-                bend_start=float(rng.uniform(10.0, 30.0)),
+                bend_start=_uniform(rng, gen.bend_start),
             )
         )
     entries.sort(key=lambda e: e.angle_deg % 360.0)

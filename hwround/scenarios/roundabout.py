@@ -56,6 +56,15 @@ class LanePiece:
     kind: str  # approach | entry_curve | ring | exit_curve | exit
     leg: int  # leg index, -1 for the ring
 
+    #: Spacing (m) of the centre-line samples drawn as the lane's band (pictures and the navigable layer).
+    DRAW_SPACING = 0.5
+
+    def centerline(self, spacing: float = DRAW_SPACING) -> tuple[np.ndarray, np.ndarray]:
+        """Points (m, 2) and headings (m,) of the centre line, every ~``spacing`` m, both ends included."""
+        seg = self.segment
+        s = np.linspace(0.0, seg.length, max(2, int(seg.length / spacing) + 1))
+        return seg.points(s), seg.headings(s)
+
 
 @dataclass(frozen=True)
 class StopLine:

@@ -46,9 +46,7 @@ class WorldRaster:
         self.roundabout = roundabout
         navigable = pygame.Surface(self.shape)
         for lane in roundabout.lanes:
-            seg = lane.segment
-            s = np.linspace(0.0, seg.length, max(2, int(seg.length / 0.5) + 1))
-            self._band(navigable, seg.points(s), lane.width + 0.1, (ON, ON, ON))
+            self._band(navigable, lane.centerline()[0], lane.width + 0.1, (ON, ON, ON))
         self.layers = np.zeros((*self.shape, len(_RASTER)), dtype=np.uint8)  # indexed [x_px, y_px, channel]
         self.layers[:, :, 0] = pygame.surfarray.pixels_red(navigable)
         self._pack()

@@ -20,7 +20,7 @@ def idm_acceleration(
     comfort_deceleration: np.ndarray,
     time_headway: np.ndarray,
     min_gap: np.ndarray,
-    delta: float = 4.0,
+    delta: float,
 ) -> np.ndarray:
     """Intelligent Driver Model acceleration (m/s^2).
 

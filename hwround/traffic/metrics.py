@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
 from tqdm import tqdm
 
-from hwround.config.schema import DriverConfig, SimulationConfig, TrafficLevelConfig
+from hwround.config.schema import DriverConfig, SimulationConfig, TrafficExperimentConfig, TrafficLevelConfig
 from hwround.scenarios.roundabout import Roundabout
 from hwround.traffic.simulator import TrafficLog, TrafficSimulator
 
@@ -75,14 +76,35 @@ def simulate_figures(
     level: str,
     duration: float,
     seed: int = 0,
-    warmup: float = 60.0,
+    warmup: float | None = None,
     drivers: DriverConfig | None = None,
     simulation: SimulationConfig | None = None,
 ) -> TrafficFigures:
-    """Simulate ``warmup + duration`` seconds and measure the last ``duration``."""
-    sim = TrafficSimulator(roundabout, level, drivers, simulation, seed=seed)
-    sim.run(warmup + duration)
-    return traffic_figures(sim.log, roundabout.n_legs, warmup, warmup + duration)
+    """Simulate ``warmup + duration`` seconds and measure the last ``duration`` (warm-up: the experiment
+    default, ``TrafficExperimentConfig.warmup``)."""
+    return simulate_experiment(
+        roundabout,
+        TrafficExperimentConfig(
+            level=level,
+            seed=seed,
+            duration=duration,
+            warmup=TrafficExperimentConfig().warmup if warmup is None else warmup,
+            drivers=drivers or DriverConfig(),
+            simulation=simulation or SimulationConfig(),
+        ),
+    )[1]
+
+
+def simulate_experiment(
+    roundabout: Roundabout, cfg: TrafficExperimentConfig, level: str | None = None
+) -> tuple[TrafficSimulator, TrafficFigures, float]:
+    """Run ``cfg`` (at ``level`` instead of ``cfg.level`` when given) on ``roundabout``: the simulator at the
+    end, the figures of the measured span, and the wall-clock seconds it took."""
+    sim = TrafficSimulator(roundabout, level or cfg.level, cfg.drivers, cfg.simulation, seed=cfg.seed)
+    start = time.perf_counter()
+    sim.run(cfg.warmup + cfg.duration)
+    wall = time.perf_counter() - start
+    return sim, traffic_figures(sim.log, roundabout.n_legs, cfg.warmup, cfg.warmup + cfg.duration), wall
 
 
 @dataclass(frozen=True)

@@ -77,7 +77,7 @@ class RouteTable:
 
 
 def build_route_table(
-    roundabout: Roundabout, spacing: float, curvature_lookahead: float, separation: float = 2.5
+    roundabout: Roundabout, spacing: float, curvature_lookahead: float, separation: float
 ) -> RouteTable:
     """Sample every route of ``roundabout`` every ~``spacing`` metres and relate every pair of routes."""
     routes = roundabout.routes

@@ -32,6 +32,7 @@ from hwround.traffic.state import VehicleState
 from hwround.traffic.style import STYLE_FIELDS, Styles, interpolate, sample_styles
 from hwround.traffic.view import DriverView, TrafficView
 
+
 @dataclass
 class TrafficLog:
     """Events recorded while simulating, for traffic statistics."""
@@ -237,7 +238,9 @@ class TrafficSimulator:
             getattr(veh, name)[i] = styles.params[name][0]
         veh.spawn_time[i] = self.time
         veh.stop_time[i] = np.nan
-        veh.free_time[i] = self._free_flow_time(route, s + veh.length[i] / 2, veh.target_speed[i], veh.lateral_acceleration[i])
+        veh.free_time[i] = self._free_flow_time(
+            route, s + veh.length[i] / 2, veh.target_speed[i], veh.lateral_acceleration[i]
+        )
         veh.external[i] = external
         veh.external_acceleration[i] = 0.0
         veh.committed[i] = s + veh.length[i] / 2 > self.table.stop_s[route] + self.config.commit_distance

@@ -18,7 +18,6 @@ from hwround.traffic.drivers.base import Driver, DriverDecision
 from hwround.traffic.drivers.rule import RuleBasedDriver
 from hwround.traffic.view import DriverView
 
-
 #: Driver factories by name: ``factory(config) -> Driver``.
 DRIVERS: dict[str, Callable[[DriverConfig], Driver]] = {}
 
