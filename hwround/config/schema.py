@@ -426,6 +426,10 @@ class PathNoiseConfig:
 class ObservationConfig:
     """The active's semantic bird's-eye view (paper, section Input Space)."""
 
+    layers: tuple[str, ...] = param(
+        ("navigable", "path", "obstacles", "stop_line"),
+        doc="the layers of each frame, in channel order: names in hwround.task.layers.LAYERS (the paper's four)",
+    )
     size: int = param(84, doc="pixels per side of each layer (paper: 84)", ge=36, le=256)
     extent: float = param(50.0, doc="metres per side of the view (paper: 50 x 50 m)", gt=5.0, le=200.0, unit="m")
     frames: int = param(4, doc="consecutive frames stacked (paper: 4)", ge=1, le=16)

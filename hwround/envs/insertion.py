@@ -27,6 +27,7 @@ from hwround.config.schema import StartConfig, TaskConfig
 from hwround.config.validation import check_scalar, deep_merge, from_mapping, to_mapping
 from hwround.scenarios import Roundabout, make_scenario
 from hwround.task.actions import OutputState, command_acceleration, curve_speed
+from hwround.task.layers import resolve_layers
 from hwround.task.observation import EgoView, WorldRaster, perceive
 from hwround.task.path_noise import perturb_polyline
 from hwround.task.reward import (
@@ -68,7 +69,7 @@ class Active:
     episode_return: float = 0.0
     outcome: str | None = None
     path: np.ndarray | None = field(default=None, repr=False)
-    # this active's packed static layers (navigable, path, stop line)
+    # this active's packed static layers (navigable space, path, stop line by default)
     static: np.ndarray | None = field(default=None, repr=False)
     rng: np.random.Generator = field(default_factory=np.random.default_rng, repr=False)
 
@@ -169,7 +170,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         obs = self.task.observation
         self.observation_space = gym.spaces.Dict(
             {
-                "image": gym.spaces.Box(0, 255, (4 * obs.frames, obs.size, obs.size), dtype=np.uint8),
+                "image": gym.spaces.Box(0, 255, (len(obs.layers) * obs.frames, obs.size, obs.size), dtype=np.uint8),
                 "vector": gym.spaces.Box(-10.0, 10.0, (VECTOR_SIZE,), dtype=np.float32),
             }
         )
@@ -241,11 +242,15 @@ class RoundaboutInsertionEnv(AbstractEnv):
             self.sim = TrafficSimulator(
                 self.roundabout, task.level, task.drivers, task.simulation, seed=0, extra_capacity=task.actives
             )
-            self.raster = WorldRaster(self.roundabout, task.observation.raster_resolution)
-            self.view = EgoView(self.raster, task.observation)
             self._scenario_key = key
-            self._static_cache: dict[tuple, np.ndarray] = {}
+            self._raster_key = None
             self._renderer = None
+        if self._raster_key != (key, task.observation):
+            layers = resolve_layers(task.observation.layers)
+            self.raster = WorldRaster(self.roundabout, task.observation, layers)
+            self.view = EgoView(self.raster, task.observation, layers)
+            self._raster_key = (key, task.observation)
+            self._static_cache: dict[tuple, np.ndarray] = {}
         traffic_seed = int(self.np_random.integers(2**31)) if seed is None else seed
         self.sim.reset(traffic_seed)
         self.sim.run(task.warmup)
@@ -559,7 +564,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def _frame(self, active: Active) -> np.ndarray:
         obs = self.task.observation
         if not self._observation_enabled:
-            return np.zeros((4, obs.size, obs.size), dtype=np.uint8)
+            return np.zeros((len(obs.layers), obs.size, obs.size), dtype=np.uint8)
         sim = self.sim
         row = self.row(active)
         n = sim.n

@@ -15,7 +15,11 @@ import pygame
 
 from hwround.rendering.renderer import TrafficRenderer, aggressiveness_color
 from hwround.task.actions import OutputState
+from hwround.task.layers import StaticLayer
 from hwround.task.observation import layers_to_rgb
+
+#: The tile that fills a grid row of the layer panel when the layers are odd in number.
+BLANK_LAYER = StaticLayer("blank", (0, 0, 0), per_episode=False, draw=lambda canvas, scene, config: None)
 
 STATE_COLORS = {
     None: (150, 150, 150),
@@ -103,12 +107,18 @@ class EpisodeRecorder:
             self._text(surf, text, ((self.size[0] - w) // 2, self.size[1] - h - 20), self._big)
 
     def _layer_panel(self) -> np.ndarray:
-        """The 4 layers of the newest observed frame as a 2 x 2 grid, as tall as the scene."""
+        """The layers of the newest observed frame in a grid two wide (2 x 2 for the paper's four), as tall as
+        the scene."""
         active = self.env.actives[0]
         frame = active.frames[-1]
-        strip = layers_to_rgb(frame)  # (84, 336, 3)
+        layers = self.env.view.layers
+        if len(layers) % 2:  # an empty tile completes the last row
+            frame = np.concatenate([frame, np.zeros_like(frame[:1])])
+            layers = (*layers, BLANK_LAYER)
+        strip = layers_to_rgb(frame, layers)  # (84, k * 84, 3)
         s = frame.shape[1]
-        grid = np.concatenate([strip[:, : 2 * s], strip[:, 2 * s :]], axis=0)  # (168, 168, 3)
+        rows = [strip[:, k * 2 * s : (k + 1) * 2 * s] for k in range(len(layers) // 2)]
+        grid = np.concatenate(rows, axis=0)  # (k / 2 * 84, 168, 3)
         scale = max(1, self.size[1] // grid.shape[0])
         grid = np.kron(grid, np.ones((scale, scale, 1), dtype=np.uint8))
         panel = np.zeros((self.size[1], grid.shape[1] + (-grid.shape[1]) % 16, 3), dtype=np.uint8)

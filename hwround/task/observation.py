@@ -1,27 +1,31 @@
 """The active's semantic observation (paper, section Input Space).
 
-Four layers per frame, each ``size x size`` pixels covering ``extent x extent`` metres centred on the active and
-rotated so that its heading points up the image: navigable space, the active's path, obstacles (every vehicle,
-the active included) and the active's stop line. Four consecutive frames are stacked: ``(16, 84, 84)`` uint8.
+The layers of :mod:`hwround.task.layers` (``task.observation.layers``; the paper's four: navigable space, the
+active's path, obstacles, the active's stop line), each ``size x size`` pixels covering ``extent x extent`` metres
+centred on the active and rotated so that its heading points up the image; ``frames`` consecutive frames are
+stacked: ``(4 * 4, 84, 84)`` uint8 by default.
 
-Layers that do not change during an episode (navigable space, path, stop line) are rasterized once into a
-world-aligned raster and only *sampled* each step (one gather for all three); obstacles are rasterized each
-step, in the ego frame, from the vehicles' (possibly noised) boxes.
+Static layers (they do not change during an episode) are rasterized into a world-aligned raster, packed as the
+bits of one byte per cell, and only *sampled* each step (one gather for all of them); dynamic layers (obstacles)
+are drawn each step, in the ego frame, from the vehicles' (possibly noised) boxes.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 import pygame
 
 from hwround.config.schema import ObservationConfig
 from hwround.scenarios.roundabout import Roundabout, StopLine
+from hwround.task.layers import DynamicLayer, Layer, Scene, StaticLayer, resolve_layers
 from hwround.traffic.kernels import fill_boxes, sample_static_layers
 
-LAYERS = ("navigable", "path", "obstacles", "stop_line")
-#: Channels of the world raster (the static layers), in the order they are sampled.
-_RASTER = ("navigable", "path", "stop_line")
 ON = 255
+#: Metres of raster beyond the roundabout's bounds: more than half the view's diagonal, so a view of a vehicle
+#: on the map never leaves the raster.
+RASTER_MARGIN = 40.0
 
 
 def strip_polygon(points: np.ndarray, width: float) -> np.ndarray:
@@ -32,69 +36,93 @@ def strip_polygon(points: np.ndarray, width: float) -> np.ndarray:
     return np.concatenate([points + normal, (points - normal)[::-1]])
 
 
-class WorldRaster:
-    """World-aligned raster of the static layers: navigable space once, path and stop line per episode."""
+class Canvas:
+    """One static layer's drawing surface, in world coordinates (metres) on the raster's grid."""
 
-    def __init__(self, roundabout: Roundabout, resolution: float, margin: float = 40.0) -> None:
-        xmin, ymin, xmax, ymax = roundabout.bounds
-        self.origin = np.array([xmin - margin, ymin - margin])
-        self.resolution = resolution
-        self.shape = (
-            int(np.ceil((xmax - xmin + 2 * margin) / resolution)),
-            int(np.ceil((ymax - ymin + 2 * margin) / resolution)),
-        )
-        self.roundabout = roundabout
-        navigable = pygame.Surface(self.shape)
-        for lane in roundabout.lanes:
-            self._band(navigable, lane.centerline()[0], lane.width + 0.1, (ON, ON, ON))
-        self.layers = np.zeros((*self.shape, len(_RASTER)), dtype=np.uint8)  # indexed [x_px, y_px, channel]
-        self.layers[:, :, 0] = pygame.surfarray.pixels_red(navigable)
-        self._pack()
-        self._path = pygame.Surface(self.shape)
-        self._stop = pygame.Surface(self.shape)
+    def __init__(self, shape: tuple[int, int], origin: np.ndarray, resolution: float) -> None:
+        self.surface = pygame.Surface(shape)
+        self.origin, self.resolution = origin, resolution
 
-    def _pixels(self, points: np.ndarray) -> list[tuple[float, float]]:
-        return [tuple(p) for p in (points - self.origin) / self.resolution]
+    def clear(self) -> None:
+        self.surface.fill((0, 0, 0))
 
-    def _polygon(self, surface: pygame.Surface, polygon: np.ndarray, color=(ON, ON, ON)) -> None:
-        pygame.draw.polygon(surface, color, self._pixels(polygon))
+    def pixels(self) -> np.ndarray:
+        """The layer as (x_px, y_px) uint8, 0 or 255."""
+        return pygame.surfarray.pixels_red(self.surface).copy()
 
-    def _band(self, surface: pygame.Surface, points: np.ndarray, width: float, color) -> None:
+    def polygon(self, polygon: np.ndarray) -> None:
+        pygame.draw.polygon(self.surface, (ON, ON, ON), [tuple(p) for p in (polygon - self.origin) / self.resolution])
+
+    def band(self, points: np.ndarray, width: float) -> None:
         """A band along a polyline, drawn as one convex quad per segment (robust where it bends)."""
         outline = strip_polygon(points, width)
         n = len(points)
         left, right = outline[:n], outline[n:][::-1]
         for k in range(n - 1):
-            self._polygon(surface, np.stack([left[k], left[k + 1], right[k + 1], right[k]]), color)
+            self.polygon(np.stack([left[k], left[k + 1], right[k + 1], right[k]]))
+
+
+class WorldRaster:
+    """World-aligned raster of the static layers: roundabout-wide ones once, per-episode ones per path."""
+
+    def __init__(
+        self, roundabout: Roundabout, config: ObservationConfig, layers: Sequence[Layer] | None = None
+    ) -> None:
+        xmin, ymin, xmax, ymax = roundabout.bounds
+        self.origin = np.array([xmin - RASTER_MARGIN, ymin - RASTER_MARGIN])
+        self.resolution = config.raster_resolution
+        self.shape = (
+            int(np.ceil((xmax - xmin + 2 * RASTER_MARGIN) / self.resolution)),
+            int(np.ceil((ymax - ymin + 2 * RASTER_MARGIN) / self.resolution)),
+        )
+        self.roundabout = roundabout
+        layers = resolve_layers(config.layers) if layers is None else tuple(layers)
+        #: The static layers, in the order of their bits.
+        self.static: tuple[StaticLayer, ...] = tuple(x for x in layers if isinstance(x, StaticLayer))
+        self.layers = np.zeros((*self.shape, len(self.static)), dtype=np.uint8)  # indexed [x_px, y_px, bit]
+        # One canvas per layer: where two layers overlap (the stop line across the path) both keep their pixels.
+        self._canvases = [Canvas(self.shape, self.origin, self.resolution) for _ in self.static]
+        whole = Scene(roundabout)
+        for bit, layer in enumerate(self.static):
+            if not layer.per_episode:
+                layer.draw(self._canvases[bit], whole, config)
+                self.layers[:, :, bit] = self._canvases[bit].pixels()
+        self._pack()
 
     def draw_episode(self, path: np.ndarray, stop_line: StopLine | None, config: ObservationConfig) -> np.ndarray:
-        """Rasterize one active's path (a polyline) and stop line; returns its packed static layers.
-
-        Every active keeps its own packed array (several actives share a roundabout, not a path).
-        """
-        # Separate surfaces: where the stop line crosses the path, both layers keep their pixels.
-        self._path.fill((0, 0, 0))
-        self._band(self._path, path, config.path_width, (ON, ON, ON))
-        self.layers[:, :, 1] = pygame.surfarray.pixels_red(self._path)
-        self._stop.fill((0, 0, 0))
-        if stop_line is not None:
-            self._band(self._stop, stop_line.endpoints, config.stop_line_width, (ON, ON, ON))
-        self.layers[:, :, 2] = pygame.surfarray.pixels_red(self._stop)
+        """Rasterize the per-episode layers of one active's path (a polyline) and stop line; returns its packed
+        static layers. Every active keeps its own packed array (several actives share a roundabout, not a path)."""
+        scene = Scene(self.roundabout, path, stop_line)
+        for bit, layer in enumerate(self.static):
+            if layer.per_episode:
+                canvas = self._canvases[bit]
+                canvas.clear()
+                layer.draw(canvas, scene, config)
+                self.layers[:, :, bit] = canvas.pixels()
         self._pack()
         return self.flat
 
     def _pack(self) -> None:
-        # The three static layers as bits of one byte: a view reads one byte per pixel, then unpacks.
-        on = self.layers > 0
-        self.flat = (on[..., 0] | (on[..., 1] << 1) | (on[..., 2] << 2)).astype(np.uint8).reshape(-1)
+        # The static layers as bits of one byte: a view reads one byte per pixel, then unpacks.
+        on = (self.layers > 0).astype(np.uint8)
+        packed = np.zeros(self.shape, dtype=np.uint8)
+        for bit in range(on.shape[2]):
+            packed |= on[..., bit] << bit
+        self.flat = packed.reshape(-1)
 
 
 class EgoView:
-    """Cuts ego-centred, heading-up layers out of a :class:`WorldRaster` and draws obstacles."""
+    """Cuts ego-centred, heading-up static layers out of a :class:`WorldRaster` and draws the dynamic ones."""
 
-    def __init__(self, raster: WorldRaster, config: ObservationConfig) -> None:
+    def __init__(self, raster: WorldRaster, config: ObservationConfig, layers: Sequence[Layer] | None = None) -> None:
         self.raster = raster
         self.config = config
+        #: Every layer, in channel order.
+        self.layers = resolve_layers(config.layers) if layers is None else tuple(layers)
+        static = [k for k, layer in enumerate(self.layers) if isinstance(layer, StaticLayer)]
+        #: The channel of each bit of the packed raster.
+        self.static_channels = np.asarray(static, dtype=np.int64)
+        self.dynamic = [(k, layer) for k, layer in enumerate(self.layers) if isinstance(layer, DynamicLayer)]
         n = config.size
         self.pixel = config.extent / n  # metres per output pixel
         centre = (n - 1) / 2.0
@@ -107,18 +135,19 @@ class EgoView:
     def frame(
         self, position: np.ndarray, heading: np.ndarray, boxes: np.ndarray, static: np.ndarray | None = None
     ) -> np.ndarray:
-        """One frame (4, size, size) uint8 for an active at ``position`` with heading unit vector ``heading``.
+        """One frame (layers, size, size) uint8 for an active at ``position`` with heading unit vector ``heading``.
 
         ``boxes``: (m, 5) vehicles as centre x, centre y, heading angle, length, width (world frame);
         ``static``: the active's packed static layers from :meth:`WorldRaster.draw_episode` (default: the last drawn).
         """
         r = self.raster
-        out = np.empty((4, self.config.size, self.config.size), dtype=np.uint8)
+        out = np.empty((len(self.layers), self.config.size, self.config.size), dtype=np.uint8)
         # The raster's margin exceeds half the view's diagonal, so views of vehicles on the map stay inside;
         # clipping only guards the edges.
         sample_static_layers(
             out,
             r.flat if static is None else static,
+            self.static_channels,
             self.forward,
             self.right,
             float(position[0]),
@@ -132,7 +161,8 @@ class EgoView:
             r.shape[1],
             ON,
         )
-        out[2] = self.obstacles(position, heading, boxes)
+        for channel, layer in self.dynamic:
+            out[channel] = layer.draw(self, position, heading, boxes)
         return out
 
     def obstacles(self, position: np.ndarray, heading: np.ndarray, boxes: np.ndarray) -> np.ndarray:
@@ -180,10 +210,16 @@ def perceive(boxes: np.ndarray, own: int, noise, rng: np.random.Generator) -> np
     return out
 
 
-def layers_to_rgb(frame: np.ndarray) -> np.ndarray:
-    """The 4 layers of one frame side by side as an RGB image (size, 4 * size, 3), each in its own colour."""
-    colours = np.array([[200, 200, 200], [60, 200, 60], [230, 60, 60], [240, 240, 60]], dtype=np.float32)
-    tiles = [(frame[k][..., None].astype(np.float32) / 255.0 * colours[k]).astype(np.uint8) for k in range(4)]
+def layers_to_rgb(frame: np.ndarray, layers: Sequence[Layer] | None = None) -> np.ndarray:
+    """The layers of one frame side by side as an RGB image (size, k * size, 3), each in its own colour
+    (``layers``: those of the frame, default the paper's four)."""
+    layers = resolve_layers(ObservationConfig().layers) if layers is None else layers
+    if len(layers) != len(frame):
+        raise ValueError(f"a frame of {len(frame)} layers cannot be drawn with {len(layers)} layer colours")
+    tiles = [
+        (frame[k][..., None].astype(np.float32) / 255.0 * np.asarray(layer.colour, np.float32)).astype(np.uint8)
+        for k, layer in enumerate(layers)
+    ]
     for tile in tiles[:-1]:
         tile[:, -1] = 255  # a white separator
     return np.concatenate(tiles, axis=1)

@@ -151,6 +151,7 @@ def route_pose(
 def sample_static_layers(
     out: np.ndarray,
     packed: np.ndarray,
+    channels: np.ndarray,
     forward: np.ndarray,
     right: np.ndarray,
     x: float,
@@ -164,23 +165,27 @@ def sample_static_layers(
     cols: int,
     on: int,
 ) -> None:
-    """Fill layers 0, 1 and 3 of ``out`` (4, n, n) from a packed world raster (bits 0, 1, 2 of each byte).
+    """Fill the channels ``channels[b]`` of ``out`` (layers, n, n) from bit ``b`` of a packed world raster.
 
     Each output pixel's centre, at (``forward``, ``right``) metres in the frame of a vehicle at (x, y) with
     heading (hx, hy), is mapped into the world (whose y axis points down the screen: the vehicle's right is
     (-hy, hx)), then to the raster cell it falls in, clipped to the raster's edges.
     """
     n = out.shape[1]
+    bits = np.empty((n, n), dtype=np.uint8)
     for i in range(n):
         for j in range(n):
             wx = x + forward[i, j] * hx - right[i, j] * hy
             wy = y + forward[i, j] * hy + right[i, j] * hx
             ix = min(max(np.int64((wx - origin_x) * inv_resolution), 0), rows - 1)
             iy = min(max(np.int64((wy - origin_y) * inv_resolution), 0), cols - 1)
-            bits = packed[ix * cols + iy]
-            out[0, i, j] = (bits & 1) * on
-            out[1, i, j] = ((bits >> 1) & 1) * on
-            out[3, i, j] = ((bits >> 2) & 1) * on
+            bits[i, j] = packed[ix * cols + iy]
+    # One channel at a time: each pass writes one contiguous layer.
+    for b in range(len(channels)):
+        layer = out[channels[b]]
+        for i in range(n):
+            for j in range(n):
+                layer[i, j] = ((bits[i, j] >> b) & 1) * on
 
 
 @njit(cache=True)
