@@ -1,19 +1,21 @@
-"""Geometry value objects: straight and circular segments, and paths made of them.
+"""Geometry value objects: segments behind one protocol, and paths made of them.
 
-Everything a scenario contains (lanes, routes, stop lines, conflict zones) is built from two exact primitives,
-:class:`Line` and :class:`Arc`, so positions, headings and curvatures are analytic and every piece converts to a
-highway-env lane for drawing. Scenarios are *designed* in a y-up frame, where counter-clockwise circulation is
-right-hand traffic, then :meth:`mirrored` into highway-env's y-down screen frame so the viewer shows them as
-designed (see :mod:`hwround.scenarios.roundabout`).
+Everything a scenario contains (lanes, routes, stop lines, conflict zones) is built from segments
+(:class:`Segment`): the exact :class:`Line` and :class:`Arc` (positions, headings and curvatures analytic) that
+the circular scenarios are designed with, and :class:`Polyline`, the centre line of a lane read from a map.
+Every segment converts to a highway-env lane for drawing. Scenarios are *designed* in a y-up frame, where
+counter-clockwise circulation is right-hand traffic, then :meth:`mirrored` into highway-env's y-down screen
+frame so the viewer shows them as designed (see :mod:`hwround.scenarios.roundabout`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
-from highway_env.road.lane import AbstractLane, CircularLane, LineType, StraightLane
+from highway_env.road.lane import AbstractLane, CircularLane, LineType, PolyLaneFixedWidth, StraightLane
 
 TWO_PI = 2.0 * math.pi
 
@@ -154,7 +156,99 @@ class Arc:
         )
 
 
-Segment = Line | Arc
+@dataclass(frozen=True, eq=False)
+class Polyline:
+    """A lane's centre line through ``vertices`` (n >= 2, metres), as a map gives it.
+
+    Positions are piecewise linear. The heading at a vertex is the mean of the headings of the pieces that meet
+    there (the first and last piece's at the ends) and varies linearly in arc length between vertices, so the
+    curvature (the heading's rate) is constant between vertices and a smooth curve sampled densely has
+    nearly its true curvature.
+    """
+
+    vertices: np.ndarray
+
+    def __post_init__(self) -> None:
+        v = np.asarray(self.vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2 or len(v) < 2:
+            raise ValueError(f"a polyline needs (n >= 2, 2) vertices, got shape {v.shape}")
+        steps = np.hypot(*np.diff(v, axis=0).T)
+        if (steps <= 1e-9).any():
+            raise ValueError(f"polyline vertices {np.flatnonzero(steps <= 1e-9).tolist()} repeat the next one")
+        piece = np.unwrap(np.arctan2(np.diff(v[:, 1]), np.diff(v[:, 0])))
+        vertex = np.concatenate([[piece[0]], (piece[:-1] + piece[1:]) / 2, [piece[-1]]])
+        object.__setattr__(self, "vertices", v)
+        object.__setattr__(self, "_s", np.concatenate([[0.0], np.cumsum(steps)]))
+        object.__setattr__(self, "_vertex_headings", vertex)
+
+    @property
+    def length(self) -> float:
+        return float(self._s[-1])
+
+    def points(self, s: np.ndarray) -> np.ndarray:
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        return np.stack([np.interp(s, self._s, self.vertices[:, 0]), np.interp(s, self._s, self.vertices[:, 1])], -1)
+
+    def headings(self, s: np.ndarray) -> np.ndarray:
+        return np.interp(np.asarray(s, dtype=float), self._s, self._vertex_headings)
+
+    def curvatures(self, s: np.ndarray) -> np.ndarray:
+        rates = np.diff(self._vertex_headings) / np.diff(self._s)
+        k = np.clip(np.searchsorted(self._s, np.asarray(s, dtype=float), side="right") - 1, 0, len(rates) - 1)
+        return rates[k]
+
+    def split(self, s: float) -> tuple[Polyline, Polyline]:
+        mid = self.points(np.array([s]))[0]
+        k = int(np.searchsorted(self._s, s, side="right"))  # vertices before: 0..k-1
+        before = [p for p, ps in zip(self.vertices[:k], self._s[:k]) if s - ps > 1e-9]
+        after = [p for p, ps in zip(self.vertices[k:], self._s[k:]) if ps - s > 1e-9]
+        return Polyline(np.array([*before, mid])), Polyline(np.array([mid, *after]))
+
+    def reversed(self) -> Polyline:
+        return Polyline(self.vertices[::-1].copy())
+
+    def mirrored(self) -> Polyline:
+        return Polyline(self.vertices * [1.0, -1.0])
+
+    def offset(self, d: float) -> Polyline:
+        """The polyline ``d`` metres to the left, each vertex moved along its heading's normal."""
+        h = self._vertex_headings
+        return Polyline(self.vertices + d * np.stack([-np.sin(h), np.cos(h)], axis=1))
+
+    def to_lane(self, width: float, line_types: tuple[LineType, LineType]) -> AbstractLane:
+        return PolyLaneFixedWidth([tuple(p) for p in self.vertices], width=width, line_types=line_types)
+
+
+@runtime_checkable
+class Segment(Protocol):
+    """What every piece of a lane provides, whatever its shape (arc length ``s`` from its start)."""
+
+    @property
+    def length(self) -> float: ...
+
+    def points(self, s: np.ndarray) -> np.ndarray:
+        """Positions (n, 2) at arc lengths ``s`` (n,)."""
+
+    def headings(self, s: np.ndarray) -> np.ndarray:
+        """Headings (rad) at ``s``."""
+
+    def curvatures(self, s: np.ndarray) -> np.ndarray:
+        """Signed curvatures (1/m, positive turning left in its frame) at ``s``."""
+
+    def split(self, s: float) -> tuple[Segment, Segment]:
+        """The pieces before and after ``s``."""
+
+    def reversed(self) -> Segment:
+        """The same piece travelled the other way."""
+
+    def mirrored(self) -> Segment:
+        """Mirrored across the x axis (y -> -y)."""
+
+    def offset(self, d: float) -> Segment:
+        """The parallel piece ``d`` metres to the left of the travel direction."""
+
+    def to_lane(self, width: float, line_types: tuple[LineType, LineType]) -> AbstractLane:
+        """A highway-env lane for drawing."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -16,8 +16,11 @@ drawn: in world coordinates circulation is clockwise in the maths sense and head
 from __future__ import annotations
 
 import math
+from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from highway_env.road.lane import LineType
@@ -38,6 +41,8 @@ from hwround.scenarios.geometry import (
 
 _MIRROR = np.array([1.0, -1.0])
 _EPS = 1e-9
+#: Halvings that refine where a path crosses a zone's outline (0.1 m / 2^30: far below a millimetre).
+BISECTIONS = 30
 
 
 class GeometryError(ValueError):
@@ -66,6 +71,38 @@ class LanePiece:
         return seg.points(s), seg.headings(s)
 
 
+class LaneGraph:
+    """The lanes as a directed graph: a lane leads to every lane that starts at the node where it ends.
+
+    Routes are paths in it, so a roundabout whose lanes come from a map (nodes where lanelets meet) gets its
+    routes the same way as the circular scenarios.
+    """
+
+    def __init__(self, lanes: Sequence[LanePiece]) -> None:
+        self.lanes = tuple(lanes)
+        starting: dict[str, list[int]] = {}
+        for lane in self.lanes:
+            starting.setdefault(lane.start_node, []).append(lane.index)
+        self.successors = {lane.index: tuple(starting.get(lane.end_node, ())) for lane in self.lanes}
+
+    def path(self, first: int, last: int) -> tuple[int, ...]:
+        """The lanes from lane ``first`` to lane ``last``, both included, with the fewest lanes (breadth-first)."""
+        came_from: dict[int, int | None] = {first: None}
+        queue = deque([first])
+        while queue:
+            lane = queue.popleft()
+            if lane == last:
+                out = [lane]
+                while (prev := came_from[out[-1]]) is not None:
+                    out.append(prev)
+                return tuple(reversed(out))
+            for nxt in self.successors[lane]:
+                if nxt not in came_from:
+                    came_from[nxt] = lane
+                    queue.append(nxt)
+        raise GeometryError(f"no lanes lead from lane {first} to lane {last}")
+
+
 @dataclass(frozen=True)
 class StopLine:
     """The yield line across an entry lane (world frame)."""
@@ -81,9 +118,24 @@ class StopLine:
         return np.stack([self.center - across, self.center + across])
 
 
+@runtime_checkable
+class ConflictZone(Protocol):
+    """Where traffic entering from ``leg`` meets circulating traffic (world frame): an outline, and a test of
+    which points lie inside. The circular scenarios make ring sectors; a map gives polygons."""
+
+    leg: int
+
+    @property
+    def polygon(self) -> np.ndarray:
+        """The outline (m, 2)."""
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Whether each of ``points`` (n, 2) lies inside."""
+
+
 @dataclass(frozen=True)
-class ConflictZone:
-    """Where traffic entering from ``leg`` meets circulating traffic: a sector of the circulatory roadway.
+class RingSector:
+    """A :class:`ConflictZone` that is a sector of a circular ring, exact.
 
     Seen from ``center`` (world frame), the zone spans the angles swept from ``angle_start`` (upstream, where
     circulating traffic comes from) to ``angle_end`` (the merge point), between ``inner_radius`` and
@@ -96,6 +148,9 @@ class ConflictZone:
     outer_radius: float
     angle_start: float
     angle_end: float
+
+    #: Points per arc of the drawn outline.
+    OUTLINE_POINTS = 24
 
     @property
     def sweep(self) -> float:
@@ -111,10 +166,37 @@ class ConflictZone:
 
     @property
     def polygon(self) -> np.ndarray:
-        phis = self.angle_start - np.linspace(0.0, self.sweep, 24)
+        phis = self.angle_start - np.linspace(0.0, self.sweep, self.OUTLINE_POINTS)
         outer = self.center + self.outer_radius * np.stack([np.cos(phis), np.sin(phis)], axis=1)
         inner = self.center + self.inner_radius * np.stack([np.cos(phis[::-1]), np.sin(phis[::-1])], axis=1)
         return np.concatenate([outer, inner])
+
+
+@dataclass(frozen=True, eq=False)
+class PolygonZone:
+    """A :class:`ConflictZone` given by its outline (a map's overlap of the yielding lane and the ring)."""
+
+    leg: int
+    outline: np.ndarray
+
+    def __post_init__(self) -> None:
+        outline = np.asarray(self.outline, dtype=float)
+        if outline.ndim != 2 or outline.shape[1] != 2 or len(outline) < 3:
+            raise ValueError(f"a conflict zone's outline needs (m >= 3, 2) points, got shape {outline.shape}")
+        object.__setattr__(self, "outline", outline)
+
+    @property
+    def polygon(self) -> np.ndarray:
+        return self.outline
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Even-odd rule: a point is inside when a ray from it crosses the outline an odd number of times."""
+        p = np.atleast_2d(points)[:, None, :]
+        a, b = self.outline, np.roll(self.outline, -1, axis=0)
+        straddles = (a[:, 1] > p[..., 1]) != (b[:, 1] > p[..., 1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_cross = a[:, 0] + (p[..., 1] - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+        return (straddles & (p[..., 0] < x_cross)).sum(axis=1) % 2 == 1
 
 
 @dataclass(frozen=True)
@@ -129,6 +211,27 @@ class ConflictSpan:
     s_start: float
     s_end: float
     entering: bool
+
+
+def conflict_span(path: Path, zone: ConflictZone, entering: bool, spacing: float = 0.1) -> ConflictSpan | None:
+    """The stretch of ``path`` inside ``zone``, or None when the path misses it: how a route from a map finds
+    its conflicts. The path is sampled every ``spacing`` m; the first and last samples inside are refined to
+    the outline by bisection."""
+    s = np.linspace(0.0, path.length, max(2, int(np.ceil(path.length / spacing)) + 1))
+    inside = np.flatnonzero(zone.contains(path.points(s)))
+    if not len(inside):
+        return None
+
+    def edge(inner: float, outer: float) -> float:
+        for _ in range(BISECTIONS):
+            mid = (inner + outer) / 2
+            inner, outer = (mid, outer) if zone.contains(path.points(np.array([mid])))[0] else (inner, mid)
+        return (inner + outer) / 2
+
+    first, last = inside[0], inside[-1]
+    start = edge(s[first], s[first - 1]) if first > 0 else 0.0
+    end = edge(s[last], s[last + 1]) if last + 1 < len(s) else float(path.length)
+    return ConflictSpan(zone.leg, float(start), float(end), entering)
 
 
 @dataclass(frozen=True, eq=False)
@@ -408,23 +511,14 @@ def build_roundabout(
         nodes[round(leg.merge_sigma, 9)] = f"M{i}"
         nodes[round(leg.diverge_sigma, 9)] = f"X{i}"
     sigmas = sorted(nodes)
-    ring_lanes: list[tuple[float, float, int]] = []
     for k, s0 in enumerate(sigmas):
         s1 = sigmas[k + 1] if k + 1 < len(sigmas) else ring.perimeter
         end_node = nodes[sigmas[(k + 1) % len(sigmas)]]
-        for seg in _sub_path(ring.path, s0, s1).segments:
-            ring_lanes.append((s0, s1, add(nodes[s0], end_node, seg, ring_cfg.circulatory_width, "ring", -1)))
-
-    def ring_run(sigma_from: float, sigma_to: float) -> list[int]:
-        """Ring lanes from one node to the next occurrence of another, counter-clockwise (design)."""
-        start = next(k for k, (s0, _, _) in enumerate(ring_lanes) if abs(s0 - sigma_from) < 1e-6)
-        run = []
-        for step in range(len(ring_lanes)):
-            s0, s1, idx = ring_lanes[(start + step) % len(ring_lanes)]
-            run.append(idx)
-            if abs(s1 % ring.perimeter - sigma_to) < 1e-6 or abs(s1 - sigma_to) < 1e-6:
-                return run
-        raise GeometryError("ring pieces do not close")  # pragma: no cover - guarded by _check_ring_order
+        pieces = _sub_path(ring.path, s0, s1).segments
+        # Several pieces between two nodes (a straight, then a half circle) meet at nodes of their own.
+        joints = [nodes[s0]] + [f"{nodes[s0]}.{m}" for m in range(1, len(pieces))] + [end_node]
+        for m, seg in enumerate(pieces):
+            add(joints[m], joints[m + 1], seg, ring_cfg.circulatory_width, "ring", -1)
 
     outer_r = ring_cfg.inscribed_diameter / 2
     inner_r = outer_r - ring_cfg.circulatory_width
@@ -433,11 +527,11 @@ def build_roundabout(
         _conflict_zone(i, leg, stop_lines[i], inner_r, outer_r + config.stop_line_setback) for i, leg in enumerate(legs)
     ]
 
+    graph = LaneGraph(lanes)
     routes: list[Route] = []
     for i in range(len(legs)):
         for j in range(len(legs)):
-            ring_part = ring_run(legs[i].merge_sigma, legs[j].diverge_sigma)
-            seq = tuple(inbound_lanes[i] + [entry_lane[i]] + ring_part + [exit_lane[j]] + outbound_lanes[j])
+            seq = graph.path((inbound_lanes[i] + [entry_lane[i]])[0], ([exit_lane[j]] + outbound_lanes[j])[-1])
             routes.append(_make_route(len(routes), i, j, seq, lanes, legs, ring, stop_lines, zones, outer_r, config))
 
     return Roundabout(
@@ -494,7 +588,7 @@ def _stop_line(i: int, leg: _Leg, config: ScenarioConfig, outer_r: float) -> Sto
     return StopLine(i, point, heading, config.lane_width)
 
 
-def _conflict_zone(i: int, leg: _Leg, stop: StopLine, inner_r: float, outer_r: float) -> ConflictZone:
+def _conflict_zone(i: int, leg: _Leg, stop: StopLine, inner_r: float, outer_r: float) -> RingSector:
     center = leg.center * _MIRROR
     ends = stop.endpoints - center
     # World frame: circulation runs towards decreasing angles; the zone starts at the stop line end that
@@ -502,7 +596,7 @@ def _conflict_zone(i: int, leg: _Leg, stop: StopLine, inner_r: float, outer_r: f
     m_world = leg.entry_curve.points(np.array([leg.entry_curve.length]))[0] * _MIRROR - center
     merge_angle = math.atan2(m_world[1], m_world[0])
     upstream = max(ccw_angle(merge_angle, math.atan2(e[1], e[0])) for e in ends)
-    return ConflictZone(i, center, inner_r, outer_r, merge_angle + upstream, merge_angle)
+    return RingSector(i, center, inner_r, outer_r, merge_angle + upstream, merge_angle)
 
 
 def _make_route(
@@ -514,7 +608,7 @@ def _make_route(
     legs: list[_Leg],
     ring: _Ring,
     stops: list[StopLine],
-    zones: list[ConflictZone],
+    zones: list[RingSector],
     outer_r: float,
     config: ScenarioConfig,
 ) -> Route:
