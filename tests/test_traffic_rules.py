@@ -9,6 +9,7 @@ from hwround.config import DriverConfig
 from hwround.traffic.collisions import box_corners, colliding_pairs
 from hwround.traffic.idm import ballistic_step, curve_speed, idm_acceleration
 from hwround.traffic.style import interpolate, sample_styles
+from hwround.traffic.view import STOPPED_SPEED, arrival_times
 
 #: IDM's free-road exponent, Treiber's 4 (the schema's default, DriverConfig.idm_delta).
 DELTA = 4.0
@@ -100,3 +101,9 @@ def test_collisions_hand_cases():
     assert len(colliding_pairs(xy2, hd2, np.array([4.0, 3.0]), np.array([2.0, 3.0]))) == 0
     xy2[1, 0] -= 0.05
     assert len(colliding_pairs(xy2, hd2, np.array([4.0, 3.0]), np.array([2.0, 3.0]))) == 1
+
+
+def test_arrival_times_hand_values():
+    # 30 m at 10 m/s: 3 s; a vehicle at or below the stopped speed never arrives; distances broadcast.
+    got = arrival_times(np.array([[30.0, 30.0, 12.0]]), np.array([10.0, STOPPED_SPEED, 0.4]))
+    np.testing.assert_allclose(got, [[3.0, np.inf, 30.0]])

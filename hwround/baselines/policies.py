@@ -27,6 +27,7 @@ import numpy as np
 
 from hwround.task.actions import OutputState
 from hwround.traffic.style import interpolate
+from hwround.traffic.view import arrival_times
 
 P, NP = int(OutputState.PERMITTED), int(OutputState.NOT_PERMITTED)
 #: Time headway (s) gap acceptance keeps to the vehicle ahead (the usual 1 s rule of car following).
@@ -204,8 +205,7 @@ class CriticalGapPolicy(BaselinePolicy):
         if inside.any():
             return NP
         coming = crosses & (distance > 0)
-        v = np.maximum(sim.vehicles.v[:n], 1e-3)
-        lag = np.where(coming & (sim.vehicles.v[:n] > 0.3), distance / v, np.inf).min(initial=np.inf)
+        lag = np.where(coming, arrival_times(distance, sim.vehicles.v[:n]), np.inf).min(initial=np.inf)
         return P if lag > self.critical_gap_for(active.aggressiveness) else NP
 
 

@@ -9,6 +9,16 @@ import numpy as np
 from hwround.traffic.routes import RouteTable
 from hwround.traffic.state import VehicleState
 
+#: Below this speed (m/s) a vehicle counts as stopped: it is not about to reach a conflict point.
+STOPPED_SPEED = 0.3
+
+
+def arrival_times(distance: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """Seconds for vehicles at ``speed`` to cover ``distance`` (broadcast): how drivers and gap-acceptance
+    baselines judge when a circulating vehicle reaches a merge point; inf for a stopped vehicle."""
+    speed = np.asarray(speed, dtype=float)
+    return np.where(speed > STOPPED_SPEED, distance / np.maximum(speed, STOPPED_SPEED), np.inf)
+
 
 @dataclass
 class TrafficView:

@@ -27,10 +27,8 @@ from hwround.traffic.drivers.base import DriverDecision
 from hwround.traffic.idm import idm_acceleration
 from hwround.traffic.kernels import car_following_targets
 from hwround.traffic.state import PackedRows
-from hwround.traffic.view import DriverView
+from hwround.traffic.view import DriverView, arrival_times
 
-#: Below this speed (m/s) a vehicle counts as stopped: it is not about to reach a conflict zone.
-STOPPED_SPEED = 0.3
 #: A vehicle braking harder than this (m/s^2) that would stop short of the zone is yielding.
 YIELD_DECELERATION = 0.3
 #: Where a courteous driver stops: this far before the start of the conflict zone (m).
@@ -175,7 +173,7 @@ class RuleBasedDriver:
         crossing[np.arange(len(heads)), heads] = False
         distance = merge_point - front[None, :]
         coming = crossing & (distance > 0.0)
-        arrival = np.where(v[None, :] > STOPPED_SPEED, distance / np.maximum(v, STOPPED_SPEED)[None, :], np.inf)
+        arrival = arrival_times(distance, v[None, :])
         stopping_distance = v * v / (-2.0 * np.minimum(a, -1e-9))
         stops_short = (a < -YIELD_DECELERATION)[None, :] & (stopping_distance[None, :] < distance)
         arrival = np.where(coming & ~stops_short, arrival, np.inf).min(axis=1)
