@@ -46,6 +46,10 @@ from hwround.traffic.kernels import lane_leader
 SCAN_STEP = 0.5
 #: Length of the vector observation: speed, target speed, aggressiveness, last action (one-hot of 3).
 VECTOR_SIZE = 6
+#: The vector's entries are clipped to +-this (aggressiveness may lie outside [0, 1]; speeds are scaled to ~1).
+VECTOR_BOUND = 10.0
+#: An active whose front is this close (m) to its route's end has reached it (the route ends at the map's edge).
+REACH_MARGIN = 0.5
 
 
 @dataclass
@@ -171,7 +175,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         self.observation_space = gym.spaces.Dict(
             {
                 "image": gym.spaces.Box(0, 255, (len(obs.layers) * obs.frames, obs.size, obs.size), dtype=np.uint8),
-                "vector": gym.spaces.Box(-10.0, 10.0, (VECTOR_SIZE,), dtype=np.float32),
+                "vector": gym.spaces.Box(-VECTOR_BOUND, VECTOR_BOUND, (VECTOR_SIZE,), dtype=np.float32),
             }
         )
         self.action_space = gym.spaces.Discrete(len(OutputState))
@@ -506,7 +510,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         if active.vehicle_id in crashed:
             return "crash"
         row = self.row(active)
-        if row is None or self.sim.view.front[row] >= self.sim.table.length[active.route] - 0.5:
+        if row is None or self.sim.view.front[row] >= self.sim.table.length[active.route] - REACH_MARGIN:
             return "reach"
         if self.sim.time - active.start_time >= self.time_limit - 1e-9:
             return "time_over"
@@ -587,7 +591,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         vector[2] = active.aggressiveness
         if active.last_action is not None:
             vector[3 + active.last_action] = 1.0
-        return {"image": np.concatenate(list(active.frames), axis=0), "vector": np.clip(vector, -10.0, 10.0)}
+        return {"image": np.concatenate(list(active.frames), axis=0), "vector": np.clip(vector, -VECTOR_BOUND, VECTOR_BOUND)}
 
     def info_for(self, active: Active, terms: dict) -> dict:
         info = {k: v for k, v in terms.items() if k != "reward"}
