@@ -591,7 +591,10 @@ class RoundaboutInsertionEnv(AbstractEnv):
         vector[2] = active.aggressiveness
         if active.last_action is not None:
             vector[3 + active.last_action] = 1.0
-        return {"image": np.concatenate(list(active.frames), axis=0), "vector": np.clip(vector, -VECTOR_BOUND, VECTOR_BOUND)}
+        return {
+            "image": np.concatenate(list(active.frames), axis=0),
+            "vector": np.clip(vector, -VECTOR_BOUND, VECTOR_BOUND),
+        }
 
     def info_for(self, active: Active, terms: dict) -> dict:
         info = {k: v for k, v in terms.items() if k != "reward"}
