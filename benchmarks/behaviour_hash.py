@@ -8,7 +8,9 @@ Run it before and after a change; equal digests mean bit-identical behaviour on 
     states, then 2 with perception and path noise on: every observation (image and vector), reward, reward
     term and outcome; and 2 episodes of 3 actives through ``MultiActiveVecEnv``.
 
-    .venv/bin/python benchmarks/behaviour_hash.py [--out results/behaviour_hash.json]
+    .venv/bin/python benchmarks/behaviour_hash.py [--out FILE] [--compare benchmarks/results/behaviour_hash.json]
+
+``--compare`` checks the digests against a file written before (exit status 1 when any differs).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -96,7 +99,10 @@ def vec_digest() -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=None, help="also write the digests to this JSON file")
+    parser.add_argument("--compare", type=Path, default=None, help="digests written before (a JSON file)")
     args = parser.parse_args()
+    if args.compare is not None and not args.compare.is_file():
+        parser.error(f"--compare: no file at {args.compare}")
     digests: dict[str, str] = {}
     for scenario, seed in (("train", None), ("campus", None), ("random", 3)):
         for level in make_scenario(scenario, seed=seed or 0).levels:
@@ -114,6 +120,13 @@ def main() -> None:
     if args.out is not None:
         args.out.write_text(json.dumps(digests, indent=2) + "\n")
         print(f"wrote {args.out}")
+    if args.compare is not None:
+        before = json.loads(args.compare.read_text())
+        changed = sorted(k for k in set(before) | set(digests) if before.get(k) != digests.get(k))
+        if changed:
+            print(f"differ from {args.compare}: {', '.join(changed)}")
+            sys.exit(1)
+        print(f"all {len(digests)} digests equal those of {args.compare}")
 
 
 if __name__ == "__main__":
