@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from hwround.rendering.video import record_episodes
+from hwround.evaluation.videos import record_episodes
 
 
 def main() -> None:

@@ -170,7 +170,7 @@ def _aggressiveness(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    from hwround.rendering.video import record_episodes
+    from hwround.evaluation.videos import record_episodes
 
     writable_dir(args.out)
     results = record_episodes(

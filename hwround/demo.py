@@ -55,7 +55,7 @@ def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
     print(capacity_table(points))
     print()
     print(f"picture of the {cfg.level} level after {cfg.warmup + cfg.duration:.0f} s: {picture}")
-    from hwround.rendering.video import record_episodes
+    from hwround.evaluation.videos import record_episodes
 
     policy = demo_policy()
     video = record_episodes(policy, cfg.scenario, cfg.level, episodes=1, seed=cfg.seed, out=out, layers=True)[0]

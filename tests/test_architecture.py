@@ -1,5 +1,5 @@
-"""The layout's rules, checked on the source: no import cycle anywhere in ``hwround``, and the simulation core
-(config -> scenarios -> traffic -> task) never imports a layer above it."""
+"""The layout's rules, checked on the source: no import cycle anywhere in ``hwround``, between modules or between
+its packages, and the simulation core (config -> scenarios -> traffic -> task) never imports a layer above it."""
 
 import ast
 from pathlib import Path
@@ -76,6 +76,20 @@ def test_no_import_cycle_in_hwround():
     graph = {m: imports_of(m) for m in MODULES}
     assert len(graph) > 40  # the walk found the package
     assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
+
+
+def test_no_import_cycle_between_the_packages():
+    # hwround.traffic.simulator -> hwround.traffic, etc.: a cycle here means two layers lean on each other.
+    def package(module: str) -> str:
+        return ".".join(module.split(".")[:2])
+
+    graph: dict[str, set[str]] = {}
+    for module in MODULES:
+        graph.setdefault(package(module), set()).update(
+            package(m) for m in imports_of(module) if package(m) != package(module)
+        )
+    assert find_cycle(graph) is None, " -> ".join(find_cycle(graph))
+    assert "hwround.rendering" in graph["hwround.envs"]  # gymnasium's render(): frames come from below
 
 
 def test_the_simulation_core_never_imports_a_layer_above_it():

@@ -4,7 +4,8 @@ import imageio.v2 as imageio
 import numpy as np
 
 from hwround.envs import RoundaboutInsertionEnv
-from hwround.rendering.video import STATE_COLORS, EpisodeRecorder, record_episodes
+from hwround.evaluation.videos import record_episodes
+from hwround.rendering.video import STATE_COLORS, EpisodeRecorder
 
 
 def test_short_episode_video(tmp_path):

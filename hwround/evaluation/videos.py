@@ -1,0 +1,74 @@
+"""Videos of a policy's episodes: run it on the insertion env and record each episode with the renderer.
+
+It sits above the envs and the baselines (it drives them); the frames themselves come from
+:mod:`hwround.rendering`, which reads the state and imports neither.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hwround.baselines import make_policy
+from hwround.envs import RoundaboutInsertionEnv
+from hwround.rendering.video import EpisodeRecorder
+
+
+def record_episodes(
+    policy_spec: str,
+    scenario: str = "train",
+    level: str = "high",
+    episodes: int = 1,
+    seed: int = 0,
+    out: str | Path = "videos",
+    layers: bool = False,
+    gif: bool = False,
+    actives: int = 1,
+    noise: bool = False,
+    size: tuple[int, int] = (720, 720),
+    hold_seconds: float = 1.0,
+) -> list[dict]:
+    """Run ``episodes`` episodes of a policy and write one video each; returns what was written."""
+    task = {"scenario": scenario, "level": level, "actives": actives}
+    if noise:
+        task |= {"perception_noise": {"enabled": True}, "path_noise": {"enabled": True}}
+    env = RoundaboutInsertionEnv(config={"task": task})
+    policy = make_policy(policy_spec, env, seed=seed)
+    fps = env.task.simulation.frequency
+    results = []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=seed + k)
+        recorder = EpisodeRecorder(env, size, layers)
+        steps = 0
+        while any(a.outcome is None for a in env.actives):
+            if hasattr(policy, "act"):
+                actions = np.array([policy.act(i) if a.outcome is None else 0 for i, a in enumerate(env.actives)])
+            else:
+                actions = np.array(
+                    [
+                        int(np.asarray(policy.predict(env.observation(a), deterministic=True)[0]).ravel()[0])
+                        for a in env.actives
+                    ]
+                )
+            env.step_actives(actions)
+            steps += 1
+        recorder.close()
+        simulated = len(recorder.frames)
+        outcome = env.actives[0].outcome if actives == 1 else ", ".join(a.outcome for a in env.actives)
+        recorder.finish(env.actives[0].outcome if actives == 1 else None, hold=int(hold_seconds * fps))
+        label = Path(policy_spec).stem if policy_spec.endswith(".zip") else policy_spec.replace(":", "")
+        name = f"{scenario}_{level}_{label}_seed{seed + k}.mp4"
+        paths = recorder.write(Path(out) / name, fps, gif)
+        results.append(
+            {
+                "paths": paths,
+                "simulated_frames": simulated,
+                "frames": len(recorder.frames),
+                "seconds": len(recorder.frames) / fps,
+                "outcome": outcome,
+                "decisions": steps,
+            }
+        )
+    env.close()
+    return results
