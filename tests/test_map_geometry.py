@@ -1,6 +1,7 @@
 """Geometry a real map can fill: polyline segments, polygon conflict zones, routes from a lane graph
 (hand-computed values; the circular scenarios are built on the same pieces)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -17,6 +18,7 @@ from hwround.scenarios.roundabout import (
     RingSector,
     conflict_span,
 )
+from hwround.traffic import TrafficSimulator
 
 L_SHAPE = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
 
@@ -99,3 +101,34 @@ def test_the_circular_scenarios_routes_are_paths_of_their_lane_graph():
         graph = LaneGraph(r.lanes)
         for route in r.routes:
             assert all(b in graph.successors[a] for a, b in zip(route.lanes, route.lanes[1:]))
+
+
+def as_map(roundabout, spacing=0.5):
+    """The roundabout as a map would give it: every lane a polyline of its centre line, every conflict zone a
+    polygon, the routes rebuilt as paths of the lane graph."""
+    lanes = [
+        dataclasses.replace(lane, segment=Polyline(lane.segment.points(np.linspace(0, lane.segment.length, n))))
+        for lane in roundabout.lanes
+        for n in [max(2, int(np.ceil(lane.segment.length / spacing)) + 1)]
+    ]
+    graph = LaneGraph(lanes)
+    routes = []
+    for route in roundabout.routes:
+        seq = graph.path(route.lanes[0], route.lanes[-1])
+        path = Path(tuple(lanes[k].segment for k in seq))
+        routes.append(dataclasses.replace(route, lanes=seq, path=path))
+    zones = tuple(PolygonZone(z.leg, z.polygon) for z in roundabout.conflict_zones)
+    return dataclasses.replace(roundabout, lanes=tuple(lanes), routes=tuple(routes), conflict_zones=zones)
+
+
+def test_traffic_runs_on_a_roundabout_made_of_polylines():
+    original = make_scenario("train")
+    mapped = as_map(original)
+    assert all(isinstance(lane.segment, Polyline) for lane in mapped.lanes)
+    for a, b in zip(original.routes, mapped.routes):
+        assert a.lanes == b.lanes and b.path.length == pytest.approx(a.path.length, rel=1e-3)
+    sim = TrafficSimulator(mapped, "high", seed=0)
+    sim.run(300.0)
+    assert len(sim.log.finished) > 50 and sim.n > 0
+    assert not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks
+    mapped.road_network()  # highway-env lanes for drawing
