@@ -177,10 +177,12 @@ class TrafficSimulator:
     def _apply(self, decision: DriverDecision) -> np.ndarray:
         """Record the driver's decisions; returns its accelerations."""
         n, veh = self.n, self.vehicles
-        veh.committed[:n] |= np.asarray(decision.commit, dtype=bool)
-        for r in np.asarray(decision.yields, dtype=np.int64):
-            self.log.yields.append((self.time, int(veh.id[r]), float(veh.aggressiveness[r])))
-        return np.asarray(decision.acceleration, dtype=float)
+        if decision.commit is not None:
+            veh.committed[:n] |= decision.commit
+        if decision.yields is not None:
+            for r in decision.yields:
+                self.log.yields.append((self.time, int(veh.id[r]), float(veh.aggressiveness[r])))
+        return decision.acceleration
 
     def run(self, duration: float) -> None:
         """Simulate ``duration`` seconds."""

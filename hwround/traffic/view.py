@@ -32,9 +32,9 @@ class TrafficView:
     leader_speed: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class DriverView:
-    """The read-only input of a driver at one simulation step.
+    """The read-only input of a driver at one simulation step (made anew each step; its arrays refuse writes).
 
     :param time: simulation time (s).
     :param decide: whether drivers take their decisions (who enters, who yields) at this step; they do so at

@@ -15,13 +15,14 @@ class DriverDecision:
     """What a driver returns for the live rows ``0..n-1`` of a :class:`DriverView`.
 
     :param acceleration: (n,) m/s^2; rows of external vehicles are ignored (they are driven from outside).
-    :param commit: (n,) bool, the drivers that commit to enter now (others treat them as entering from then on).
-    :param yields: rows of drivers that start to yield to an entrant now (logged as courtesy).
+    :param commit: (n,) bool, the drivers that commit to enter now (others treat them as entering from then on);
+        None: nobody does.
+    :param yields: rows of drivers that start to yield to an entrant now (logged as courtesy); None: nobody.
     """
 
     acceleration: np.ndarray
-    commit: np.ndarray
-    yields: np.ndarray
+    commit: np.ndarray | None = None
+    yields: np.ndarray | None = None
 
 
 class Driver(Protocol):

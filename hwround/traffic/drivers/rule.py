@@ -82,11 +82,14 @@ class RuleBasedDriver:
         veh, traffic, t = view.vehicles, view.traffic, view.table
         n = view.n
         memory = self.memory.rows(n)
-        committed = veh.committed.copy()
-        yields = np.empty(0, dtype=np.int64)
+        committed, commit, yields = veh.committed, None, None
         if view.decide:
             heads = self._queue_heads(view)
-            committed[self._gap_acceptance(view, heads)] = True
+            committing = self._gap_acceptance(view, heads)
+            if len(committing):
+                commit = np.zeros(n, dtype=bool)
+                commit[committing] = True
+                committed = committed | commit
             yields = self._courtesy(view, memory, heads, committed)
 
         leader_gap = self._seen_leader_gaps(view, memory)
@@ -122,7 +125,7 @@ class RuleBasedDriver:
             veh.min_gap,
             self.config.idm_delta,
         )
-        return DriverDecision(acceleration, committed & ~veh.committed, yields)
+        return DriverDecision(acceleration, commit, yields)
 
     def _seen_leader_gaps(self, view: DriverView, memory: RuleMemory) -> np.ndarray:
         """The leader gaps each driver reacts to: an external vehicle (the active) that becomes a driver's
