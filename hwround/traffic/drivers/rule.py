@@ -135,6 +135,9 @@ class RuleBasedDriver:
         (a leader that alternates with a merging car) is not a new surprise each time.
         """
         veh, traffic = view.vehicles, view.traffic
+        if not veh.external.any():  # no active, no replayed vehicle: nobody can cut in (the same result, sooner)
+            memory.known_intruder[memory.known_intruder == self.FIRST_LOOK] = -1
+            return traffic.leader_gap
         leader = np.maximum(traffic.leader, 0)
         intruder = (traffic.leader >= 0) & veh.external[leader] & ~veh.external
         first_look = memory.known_intruder == self.FIRST_LOOK
