@@ -26,11 +26,13 @@ class CountSteps(BaseCallback):
 def test_one_update_per_finished_episode_per_learner():
     model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=1)
     counter = CountSteps()
-    model.learn(3000, callback=counter)
+    # Learners start one after the other with no barrier: on a busy machine the first alone once ran 3,000
+    # frames (117 episodes) before the second began, so the budget leaves the second time to join.
+    model.learn(10_000, callback=counter)
     # Exactly one optimizer step per finished episode, learner by learner (counted in the learners).
     assert model.updates.tolist() == model.worker_episodes.tolist()
     assert model.updates.min() > 0
-    assert counter.steps == model.num_timesteps >= 3000  # every step of every learner seen once
+    assert counter.steps == model.num_timesteps >= 10_000  # every step of every learner seen once
 
 
 def test_a3c_updates_every_n_steps():
