@@ -8,12 +8,32 @@ behaviour; :class:`VehicleState` is the simulator's, and a driver keeps its own 
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 
 
 class PackedRows:
-    """A dataclass of equal-length 1-d arrays whose rows move together."""
+    """A dataclass of equal-length 1-d arrays whose rows move together.
+
+    Fields named in ``INT_FIELDS`` are int64 (empty: -1), in ``BOOL_FIELDS`` bool (False), the rest float64 (0).
+    """
+
+    INT_FIELDS: ClassVar[tuple[str, ...]] = ()
+    BOOL_FIELDS: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def empty(cls, capacity: int):
+        """Arrays of ``capacity`` rows, each at its empty value."""
+        made = {}
+        for name in cls.names():
+            if name in cls.INT_FIELDS:
+                made[name] = np.full(capacity, -1, dtype=np.int64)
+            elif name in cls.BOOL_FIELDS:
+                made[name] = np.zeros(capacity, dtype=bool)
+            else:
+                made[name] = np.zeros(capacity)
+        return cls(**made)
 
     def arrays(self) -> list[np.ndarray]:
         return [getattr(self, name) for name in self.names()]
@@ -82,15 +102,5 @@ class VehicleState(PackedRows):
     committed: np.ndarray  # bool: entering (others treat it as such)
     external: np.ndarray  # bool: driven from outside (the active, a replayed recording)
 
-    @classmethod
-    def empty(cls, capacity: int) -> VehicleState:
-        """Arrays of ``capacity`` rows: floats 0, ints -1, bools False."""
-        made = {}
-        for f in fields(cls):
-            if f.name in ("id", "route"):
-                made[f.name] = np.full(capacity, -1, dtype=np.int64)
-            elif f.name in ("committed", "external"):
-                made[f.name] = np.zeros(capacity, dtype=bool)
-            else:
-                made[f.name] = np.zeros(capacity)
-        return cls(**made)
+    INT_FIELDS: ClassVar[tuple[str, ...]] = ("id", "route")
+    BOOL_FIELDS: ClassVar[tuple[str, ...]] = ("committed", "external")

@@ -19,6 +19,7 @@ arrival time grows without bound) — the implicit negotiation the active agent 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -46,12 +47,7 @@ class RuleMemory(PackedRows):
     known_intruder: np.ndarray  # int: id of the last external leader seen; FIRST_LOOK before its first look
     intruder_since: np.ndarray  # s: when that external leader appeared
 
-    @classmethod
-    def empty(cls, capacity: int) -> RuleMemory:
-        ints = {name: np.full(capacity, -1, dtype=np.int64) for name in cls._INTS}
-        return cls(**ints, yield_until=np.zeros(capacity), intruder_since=np.zeros(capacity))
-
-    _INTS = ("yield_leg", "yield_target", "courtesy_seen", "known_intruder")
+    INT_FIELDS: ClassVar[tuple[str, ...]] = ("yield_leg", "yield_target", "courtesy_seen", "known_intruder")
 
 
 class RuleBasedDriver:
