@@ -24,7 +24,7 @@ def main() -> None:
     parser.add_argument("--layers", action="store_true")
     parser.add_argument("--gif", action="store_true")
     parser.add_argument("--actives", type=int, default=1)
-    parser.add_argument("--noise", action="store_true")
+    parser.add_argument("--noise", help="a noise spec of hwround.task.noise, e.g. camera or camera@0.5")
     args = parser.parse_args()
     for result in record_episodes(
         args.policy,

@@ -61,6 +61,26 @@ def writable_file(path: str | Path) -> Path:
     return path
 
 
+NOISE_HELP = "perception and path noise: a preset of configs/noise.yaml, optionally scaled (camera, camera@0.5)"
+
+
+def _noise_spec(text: str) -> str:
+    """An argparse type: a noise spec that :func:`hwround.task.noise.parse_noise` accepts."""
+    from hwround.task.noise import parse_noise
+
+    try:
+        parse_noise(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text
+
+
+def _evaluation_noise() -> str:
+    from hwround.task.noise import noise_presets
+
+    return noise_presets().evaluation
+
+
 def _simulate(args: argparse.Namespace) -> int:
     from hwround.rendering import TrafficRenderer, save_png
     from hwround.reporting import capacity_table, figures_table
@@ -139,10 +159,18 @@ def _validate(args: argparse.Namespace) -> int:
 
 def _evaluate(args: argparse.Namespace) -> int:
     from hwround.evaluation import evaluate, markdown, write_results
+    from hwround.task.noise import noise_task
 
     writable_dir(args.out)
     summaries, records = evaluate(
-        args.policy, args.scenario, args.episodes, args.levels, args.workers, args.seed, args.aggressiveness
+        args.policy,
+        args.scenario,
+        args.episodes,
+        args.levels,
+        args.workers,
+        args.seed,
+        args.aggressiveness,
+        task=noise_task(args.noise),
     )
     print(markdown(summaries))
     name = args.name or f"evaluate_{args.scenario}"
@@ -151,6 +179,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         "episodes_per_level": args.episodes,
         "seed": args.seed,
         "aggressiveness": args.aggressiveness,
+        "noise": args.noise,
+        "noise_task": noise_task(args.noise),
     }
     for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
         print(f"wrote {path}")
@@ -270,6 +300,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument(
         "--aggressiveness", type=_bounded(float, -5.0), help="fix the active's aggressiveness (default: U[0, 1])"
     )
+    ev.add_argument("--noise", type=_noise_spec, help=NOISE_HELP)
     ev.add_argument("--out", default="results")
     ev.add_argument("--name", help="file name stem of the results (default: evaluate_<scenario>)")
     ev.set_defaults(func=_evaluate)
@@ -303,7 +334,13 @@ def build_parser() -> argparse.ArgumentParser:
     rd.add_argument("--layers", action="store_true", help="add the 4 semantic layers of the observation")
     rd.add_argument("--gif", action="store_true", help="write a GIF beside each MP4")
     rd.add_argument("--actives", type=_bounded(int, 1), default=1, help="actives in the roundabout at once")
-    rd.add_argument("--noise", action="store_true", help="perception and path noise on")
+    rd.add_argument(
+        "--noise",
+        nargs="?",
+        const=_evaluation_noise(),
+        type=_noise_spec,
+        help=f"{NOISE_HELP}; --noise alone: the evaluation preset",
+    )
     rd.set_defaults(func=_render)
 
     tr = sub.add_parser("train", help="train an agent: a run folder with model, config, curve; resumable")

@@ -77,7 +77,7 @@ def test_several_actives_and_noise(tmp_path):
         seed=0,
         out=tmp_path,
         actives=2,
-        noise=True,
+        noise="camera",
         size=(320, 320),
         hold_seconds=0.0,
     )

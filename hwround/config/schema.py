@@ -454,6 +454,35 @@ class PerceptionNoiseConfig:
 
 
 @dataclass(frozen=True)
+class NoiseLevel:
+    """One named level of perception and path noise (``configs/noise.yaml``; paper, Perception-noise Injection).
+
+    A curriculum or a robustness sweep multiplies every sigma by one scale (:func:`hwround.task.noise.noise_task`).
+    """
+
+    description: str = param(doc="why these values, in a line")
+    position_sigma: float = param(doc="std of a passive's perceived position, per axis", ge=0.0, le=10.0, unit="m")
+    size_sigma: float = param(doc="std of a passive's perceived length and width", ge=0.0, le=5.0, unit="m")
+    heading_sigma: float = param(doc="std of a passive's perceived heading", ge=0.0, le=3.2, unit="rad")
+    path_sigma: float = param(
+        doc="std of the sideways noise on the Bezier anchors P1, P2 of the active's path", ge=0.0, le=10.0, unit="m"
+    )
+
+
+@dataclass(frozen=True)
+class NoisePresets:
+    """The named noise levels, and the one the project's tables report (``configs/noise.yaml``)."""
+
+    evaluation: str = param(doc="the preset the noised tables (the paper's Table 3) are evaluated at")
+    presets: dict[str, NoiseLevel] = param(doc="noise levels by name")
+
+    def check(self) -> tuple[str, object, str] | None:
+        if self.evaluation not in self.presets:
+            return "evaluation", self.evaluation, f"one of the presets {list(self.presets)}"
+        return None
+
+
+@dataclass(frozen=True)
 class StartConfig:
     """Where and how fast the active appears: only where it fits (:mod:`hwround.task.spawn`)."""
 
@@ -650,6 +679,28 @@ class ImitationConfig:
 
 
 @dataclass(frozen=True)
+class CurriculumConfig:
+    """A noise curriculum (hwround.training.curriculum): stages of ``stage_frames`` frames, each a run that starts
+    from the previous stage's network, at the noise of preset ``noise`` times each of ``scales`` in turn; a stage
+    is repeated (up to ``max_repeats`` times) until its evaluation reach at its own scale is ``advance_reach``."""
+
+    noise: str | None = param(None, doc="noise preset (configs/noise.yaml) the scales multiply; None: no curriculum")
+    scales: tuple[float, ...] = param((), doc="the stages' noise scales, in order (the last is the target)", ge=0.0, le=10.0)
+    stage_frames: int = param(20_000, doc="RL frames of one stage (and of each repeat)", ge=1, le=10**9)
+    advance_reach: float = param(
+        0.9, doc="evaluation reach (mean of the evaluated levels) at a stage's scale that moves to the next", ge=0.0, le=1.0
+    )
+    max_repeats: int = param(1, doc="times a stage may be repeated before the curriculum moves on anyway", ge=0, le=100)
+
+    def check(self) -> tuple[str, object, str] | None:
+        if self.noise is not None and not self.scales:
+            return "scales", self.scales, "at least one noise scale when a noise preset is named"
+        if list(self.scales) != sorted(self.scales):
+            return "scales", self.scales, "non-decreasing scales (a curriculum raises the noise)"
+        return None
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """A training run: what learns, on which task, for how long, how it is judged and kept."""
 
@@ -678,3 +729,4 @@ class TrainConfig:
         25_000, doc="frames between checkpoints (a killed run resumes from the last)", ge=1, le=10**10
     )
     evaluation: TrainEvaluationConfig = param(TrainEvaluationConfig(), doc="periodic evaluation")
+    curriculum: CurriculumConfig = param(CurriculumConfig(), doc="noise curriculum (off by default)")

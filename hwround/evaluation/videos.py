@@ -13,6 +13,7 @@ import numpy as np
 from hwround.baselines import make_policy
 from hwround.envs import RoundaboutInsertionEnv
 from hwround.rendering.video import EpisodeRecorder
+from hwround.task.noise import noise_task
 
 
 def record_episodes(
@@ -25,14 +26,15 @@ def record_episodes(
     layers: bool = False,
     gif: bool = False,
     actives: int = 1,
-    noise: bool = False,
+    noise: str | None = None,
     size: tuple[int, int] = (720, 720),
     hold_seconds: float = 1.0,
 ) -> list[dict]:
-    """Run ``episodes`` episodes of a policy and write one video each; returns what was written."""
-    task = {"scenario": scenario, "level": level, "actives": actives}
-    if noise:
-        task |= {"perception_noise": {"enabled": True}, "path_noise": {"enabled": True}}
+    """Run ``episodes`` episodes of a policy and write one video each; returns what was written.
+
+    ``noise`` is a noise spec (:mod:`hwround.task.noise`, e.g. ``camera``): the observation layers then show the
+    passives as perceived, and the active drives its perturbed path."""
+    task = {"scenario": scenario, "level": level, "actives": actives, **noise_task(noise)}
     env = RoundaboutInsertionEnv(config={"task": task})
     policy = make_policy(policy_spec, env, seed=seed)
     fps = env.task.simulation.frequency
