@@ -230,8 +230,12 @@ def _train(args: argparse.Namespace) -> int:
 
     cfg = with_seed(with_frames(load_train_config(args.config), args.frames), args.seed)
     writable_dir(args.out)
+    from hwround.training.curriculum import train_curriculum
+
+    # A curriculum is a sequence of runs behind the same call.
+    run = train_curriculum if cfg.curriculum.noise is not None else train
     try:
-        folder = train(cfg, args.out, resume=args.resume, progress=not args.no_progress, command=args.command_line)
+        folder = run(cfg, args.out, resume=args.resume, progress=not args.no_progress, command=args.command_line)
     except KeyboardInterrupt:
         seed = "" if args.seed is None else f" --seed {args.seed}"
         print(

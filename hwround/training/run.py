@@ -77,6 +77,13 @@ def load_train_config(path: str | Path) -> TrainConfig:
                 teacher,
                 f"a baseline ({BASELINE_SPECS})",
             ) from None
+    if cfg.curriculum.noise is not None:
+        from hwround.task.noise import noise_preset
+
+        try:
+            noise_preset(cfg.curriculum.noise)
+        except ValueError as err:
+            raise ConfigError(str(path), "curriculum.noise", cfg.curriculum.noise, str(err).split("allowed: ")[-1])
     if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
         raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
     return cfg
