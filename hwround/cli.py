@@ -75,6 +75,12 @@ def _noise_spec(text: str) -> str:
     return text
 
 
+def _noise_preset_names() -> list[str]:
+    from hwround.task.noise import noise_presets
+
+    return sorted(noise_presets().presets)
+
+
 def _evaluation_noise() -> str:
     from hwround.task.noise import noise_presets
 
@@ -195,6 +201,19 @@ def _aggressiveness(args: argparse.Namespace) -> int:
     rows = sweep(args.policy, args.scenario, values, args.episodes, args.levels, args.workers, args.seed)
     print(markdown(rows))
     for path in write_sweep(rows, Path(args.out), args.name or f"aggressiveness_{args.scenario}", args.command_line):
+        print(f"wrote {path}")
+    return 0
+
+
+def _robustness(args: argparse.Namespace) -> int:
+    from hwround.evaluation.robustness import DEFAULT_SCALES, markdown, sweep, write_sweep
+
+    writable_dir(args.out)
+    scales = tuple(args.scales) if args.scales else DEFAULT_SCALES
+    rows = sweep(args.policy, args.preset, scales, args.scenario, args.episodes, args.levels, args.workers, args.seed)
+    print(markdown(rows))
+    name = args.name or f"robustness_{args.scenario}"
+    for path in write_sweep(rows, Path(args.out), name, args.command_line, args.preset):
         print(f"wrote {path}")
     return 0
 
@@ -327,6 +346,26 @@ def build_parser() -> argparse.ArgumentParser:
     ag.add_argument("--out", default="results")
     ag.add_argument("--name", help="file name stem (default: aggressiveness_<scenario>)")
     ag.set_defaults(func=_aggressiveness)
+
+    rb = sub.add_parser("robustness", help="policies at a range of noise scales: reach and crash against the noise")
+    rb.add_argument("--policy", nargs="+", required=True, help=f"{SPECS} (several: one curve each)")
+    rb.add_argument(
+        "--preset", choices=_noise_preset_names(), default=_evaluation_noise(), help="the noise preset scaled"
+    )
+    rb.add_argument(
+        "--scales",
+        nargs="+",
+        type=_bounded(float, 0.0),
+        help="noise scales, 0 = clean (default: 0 0.5 1 1.5 2)",
+    )
+    rb.add_argument("--scenario", default="train")
+    rb.add_argument("--episodes", type=_bounded(int, 1), default=300, help="episodes per traffic level and scale")
+    rb.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
+    rb.add_argument("--workers", type=_bounded(int, 1), default=2)
+    rb.add_argument("--seed", type=_bounded(int, 0), default=0)
+    rb.add_argument("--out", default="results")
+    rb.add_argument("--name", help="file name stem (default: robustness_<scenario>)")
+    rb.set_defaults(func=_robustness)
 
     rd = sub.add_parser("render", help="offscreen MP4 videos of episodes, every simulated frame")
     rd.add_argument("--policy", default="gap:5", help=SPECS)

@@ -685,10 +685,15 @@ class CurriculumConfig:
     is repeated (up to ``max_repeats`` times) until its evaluation reach at its own scale is ``advance_reach``."""
 
     noise: str | None = param(None, doc="noise preset (configs/noise.yaml) the scales multiply; None: no curriculum")
-    scales: tuple[float, ...] = param((), doc="the stages' noise scales, in order (the last is the target)", ge=0.0, le=10.0)
+    scales: tuple[float, ...] = param(
+        (), doc="the stages' noise scales, in order (the last is the target)", ge=0.0, le=10.0
+    )
     stage_frames: int = param(20_000, doc="RL frames of one stage (and of each repeat)", ge=1, le=10**9)
     advance_reach: float = param(
-        0.9, doc="evaluation reach (mean of the evaluated levels) at a stage's scale that moves to the next", ge=0.0, le=1.0
+        0.9,
+        doc="evaluation reach (mean of the evaluated levels) at a stage's scale that moves to the next",
+        ge=0.0,
+        le=1.0,
     )
     max_repeats: int = param(1, doc="times a stage may be repeated before the curriculum moves on anyway", ge=0, le=100)
 

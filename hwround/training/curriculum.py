@@ -78,7 +78,7 @@ def _finished(folder: Path) -> bool:
     return meta.exists() and "finished" in json.loads(meta.read_text())
 
 
-def _run_stage(stage: TrainConfig, out: Path, progress: bool, command: str) -> Path:
+def run_stage(stage: TrainConfig, out: Path, progress: bool, command: str) -> Path:
     """Train one stage in ``out/<stage.name>``, resuming it if it was killed after a checkpoint."""
     folder = out / stage.name
     if _finished(folder):
@@ -106,7 +106,7 @@ def train_curriculum(
     for scale in cur.scales:
         for repeat in range(cur.max_repeats + 1):
             stage = stage_config(cfg, index, scale, init_from)
-            folder = _run_stage(stage, root, progress, command)
+            folder = run_stage(stage, root, progress, command)
             last = _last_eval(folder)
             advanced = last["reach"] >= cur.advance_reach or repeat == cur.max_repeats
             stages.append(

@@ -83,7 +83,9 @@ def load_train_config(path: str | Path) -> TrainConfig:
         try:
             noise_preset(cfg.curriculum.noise)
         except ValueError as err:
-            raise ConfigError(str(path), "curriculum.noise", cfg.curriculum.noise, str(err).split("allowed: ")[-1])
+            raise ConfigError(
+                str(path), "curriculum.noise", cfg.curriculum.noise, str(err).split("allowed: ")[-1]
+            ) from None
     if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
         raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
     return cfg
