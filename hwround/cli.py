@@ -11,6 +11,7 @@ from pathlib import Path
 
 from hwround.baselines.policies import SPECS
 from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
+from hwround.config.loader import MAP_DEFAULTS
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig, TrainConfig
 from hwround.config.validation import from_mapping
 
@@ -139,6 +140,14 @@ def validate_file(path: str | Path) -> str:
     from hwround.scenarios import make_scenario
 
     data = load_yaml(path)
+    if "presets" in data:
+        from hwround.config.schema import NoisePresets
+
+        from_mapping(NoisePresets, data, source=str(path))
+        return NoisePresets.__name__
+    if Path(path).name == MAP_DEFAULTS:  # a scenario without its map: the settings any bare map gets
+        from_mapping(ScenarioConfig, {**data, "name": "map defaults", "map": "any.osm"}, source=str(path))
+        return f"{ScenarioConfig.__name__} (defaults of lanelet2 maps)"
     if TRAIN_KEYS & set(data):
         from hwround.training.run import load_train_config
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -79,20 +80,40 @@ def scenario_names() -> list[str]:
     return sorted(p.stem for p in (CONFIG_DIR / "scenarios").glob("*.yaml"))
 
 
+#: The suffix of lanelet2 map files: a scenario given as such a path is that map with :data:`MAP_DEFAULTS`.
+MAP_SUFFIX = ".osm"
+#: Traffic levels, time limit and description of a map given without a scenario YAML of its own.
+MAP_DEFAULTS = "map_defaults.yaml"
+
+
 def _scenario_path(name_or_path: str | Path) -> Path:
     candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml"):
+    if candidate.suffix in (".yaml", ".yml", MAP_SUFFIX):
         return candidate
     path = CONFIG_DIR / "scenarios" / f"{name_or_path}.yaml"
     if not path.is_file():
-        raise ConfigError("<arguments>", "scenario", str(name_or_path), f"one of {scenario_names()} or a .yaml path")
+        raise ConfigError(
+            "<arguments>", "scenario", str(name_or_path), f"one of {scenario_names()}, a .yaml or a {MAP_SUFFIX} path"
+        )
     return path
 
 
 def load_scenario_config(name_or_path: str | Path) -> ScenarioConfig:
-    """Load a scenario by name (``train``, ``campus``, ``random``) or from a YAML path."""
+    """Load a scenario by name (``train``, ``campus``, ``random``), from a YAML path, or a lanelet2 map's path
+    (``.osm``: the map with the traffic levels and time limit of ``configs/map_defaults.yaml``).
+
+    A YAML's ``map`` is relative to the YAML's folder."""
     path = _scenario_path(name_or_path)
-    return from_mapping(ScenarioConfig, load_yaml(path), source=str(path))
+    if path.suffix == MAP_SUFFIX:
+        if not path.is_file():
+            raise FileNotFoundError(f"map file not found: {path}")
+        defaults = CONFIG_DIR / MAP_DEFAULTS
+        data = {**load_yaml(defaults), "name": path.stem, "map": str(path)}
+        return from_mapping(ScenarioConfig, data, source=str(defaults))
+    config = from_mapping(ScenarioConfig, load_yaml(path), source=str(path))
+    if config.map is not None and not Path(config.map).is_absolute():
+        config = replace(config, map=str(path.parent / config.map))
+    return config
 
 
 def load_experiment(path: str | Path | None = None, **overrides: Any) -> TrafficExperimentConfig:

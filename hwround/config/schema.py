@@ -144,10 +144,13 @@ class ScenarioConfig:
     ring: RingConfig | None = param(None, doc="the circulatory roadway (fixed scenarios)")
     entries: tuple[EntryConfig, ...] = param((), doc="the legs, counter-clockwise (fixed scenarios)")
     generator: GeneratorConfig | None = param(None, doc="procedural ranges (random scenarios)")
+    map: str | None = param(
+        None, doc="a lanelet2 map (.osm, e.g. an INTERACTION roundabout) the geometry is read from (map scenarios)"
+    )
 
     def check(self) -> tuple[str, object, str] | None:
-        if (self.ring is None) == (self.generator is None):
-            return "ring", self.ring, "exactly one of 'ring' (with 'entries') or 'generator'"
+        if sum(x is not None for x in (self.ring, self.generator, self.map)) != 1:
+            return "ring", self.ring, "exactly one of 'ring' (with 'entries'), 'generator' or 'map'"
         if self.ring is not None and not 3 <= len(self.entries) <= 6:
             return "entries", len(self.entries), "3 to 6 entries"
         if self.generator is not None and self.entries:

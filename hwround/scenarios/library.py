@@ -16,11 +16,16 @@ MAX_GENERATOR_ATTEMPTS = 200
 
 
 def make_scenario(scenario: str | Path | ScenarioConfig, seed: int = 0) -> Roundabout:
-    """Build a roundabout by name (``train``, ``campus``, ``random``), YAML path, or config object.
+    """Build a roundabout by name (``train``, ``campus``, ``random``), YAML path, lanelet2 map path (``.osm``), or
+    config object.
 
     ``seed`` only matters for generator scenarios: the same seed gives the same roundabout.
     """
     config = scenario if isinstance(scenario, ScenarioConfig) else load_scenario_config(scenario)
+    if config.map is not None:
+        from hwround.scenarios.lanelet import load_lanelet_roundabout  # lanelet2 only where a map is read
+
+        return load_lanelet_roundabout(config.map, config)
     if config.generator is None:
         return build_roundabout(config)
     return generate_roundabout(config, seed)

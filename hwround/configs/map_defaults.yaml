@@ -1,0 +1,12 @@
+# A lanelet2 map given as a scenario by its path alone (`hwround evaluate --scenario path/to/map.osm`) gets these
+# traffic levels and this time limit; a scenario YAML with `map: path/to/map.osm` sets its own.
+# The levels are the paper's (at most 4 / 6 / 8 passives at once) with the demand of the training roundabout, so
+# the caps hold the count at its maximum (as on train: results/calibration.md).
+description: a roundabout read from a lanelet2 map, with the paper's traffic levels
+# INTERACTION's roundabouts are larger than train (inscribed diameters of 30-60 m, longer legs): the train
+# roundabout's 28 s (calibrated: free-flow crossings there take 15-22 s) would cut free-flow crossings short.
+time_limit: 40.0
+levels:
+  low:    {max_vehicles: 4, arrival_rate: 900.0}
+  medium: {max_vehicles: 6, arrival_rate: 900.0}
+  high:   {max_vehicles: 8, arrival_rate: 900.0}

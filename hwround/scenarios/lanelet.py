@@ -1,0 +1,545 @@
+"""Roundabouts from lanelet2 maps (the INTERACTION dataset's OSM files), and the project's roundabouts as maps.
+
+Reading a map (:func:`load_lanelet_roundabout`) fills the same :class:`~hwround.scenarios.roundabout.Roundabout`
+the circular scenarios build, so traffic, the task, the observation and the protocol run on it unchanged:
+
+* **lanes**: one :class:`~hwround.scenarios.geometry.Polyline` lane per lanelet on a route, its centre line from
+  the lanelet's bounds, its width their mean distance; lanelets meet at a node where the routing graph says one
+  follows another, so the routes are paths of the :class:`~hwround.scenarios.roundabout.LaneGraph`;
+* **the ring**: the lanelets of the routing graph's largest cycle;
+* **legs**: one per ``RightOfWay`` regulatory element whose yielding lanelets lead into the ring, numbered by the
+  angle of its stop line around the ring's centre (counter-clockwise from east in the map); a leg's exit is the
+  dead-end branch that leaves the ring nearest to where its entry comes from;
+* **yield lines**: the element's ``ref_line`` (stop line); without one, the end of its yielding lanelet;
+* **conflict zones**: the outline of the element's right-of-way lanelets (those whose traffic the entry yields
+  to) as a :class:`~hwround.scenarios.roundabout.PolygonZone`; a circulating route conflicts with a leg where it
+  runs through that outline, the entering route from its yield line to where it joins the ring.
+
+Frames: maps are y-up (east, north), the project's world is highway-env's y-down screen frame, so every point is
+mirrored (y -> -y) on the way in and out, as the circular scenarios are after their design.
+Maps are projected as INTERACTION's are: ``UtmProjector(Origin(0, 0))``.
+
+Writing a map (:func:`export_lanelet_map`) turns a built roundabout into a lanelet2 map of the same kind (lanelets
+sharing their end points where they follow each other, ``RightOfWay`` elements with stop lines), which is how the
+tests make maps without the dataset, and how a user takes a synthetic roundabout into lanelet2 tools.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path as FilePath
+
+import numpy as np
+
+from hwround.config.schema import ScenarioConfig
+from hwround.scenarios.geometry import Path, Polyline
+from hwround.scenarios.roundabout import (
+    ConflictSpan,
+    GeometryError,
+    LaneGraph,
+    LanePiece,
+    PolygonZone,
+    Roundabout,
+    Route,
+    StopLine,
+    conflict_span,
+)
+
+_MIRROR = np.array([1.0, -1.0])
+#: Points each bound is resampled to when a lanelet's centre line and width are computed from its bounds.
+BOUND_SAMPLES = 50
+#: Spacing of the exported bounds' points.
+EXPORT_SPACING = 1.0
+#: A circulating route runs through a zone only if it stays on the ring this far past the zone's end.
+ZONE_CLEARANCE = 0.05
+
+
+def _lanelet2():
+    try:
+        import lanelet2  # noqa: F401 - the submodules below need the package imported
+        import lanelet2.core
+        import lanelet2.io
+        import lanelet2.projection
+        import lanelet2.routing
+        import lanelet2.traffic_rules
+    except ImportError as err:  # pragma: no cover - lanelet2 is a dependency of the maps extra
+        raise ImportError("reading lanelet2 maps needs the lanelet2 package: pip install 'hwround[maps]'") from err
+    return lanelet2
+
+
+def map_projector():
+    """The projection of INTERACTION's maps (latitude / longitude about (0, 0) to metres), for reading and writing."""
+    ll2 = _lanelet2()
+    return ll2.projection.UtmProjector(ll2.io.Origin(0.0, 0.0))
+
+
+def _resample(points: np.ndarray, n: int) -> np.ndarray:
+    """``n`` points evenly spaced in arc length along the polyline ``points`` (m, 2)."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    t = np.linspace(0.0, s[-1], n)
+    return np.stack([np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])], axis=1)
+
+
+def _world(line) -> np.ndarray:
+    """A lanelet2 line string's points in the world frame (mirrored)."""
+    return np.array([[p.x, p.y] for p in line]) * _MIRROR
+
+
+def _strongly_connected(successors: dict[int, list[int]]) -> list[list[int]]:
+    """Tarjan's strongly connected components of a directed graph (iterative)."""
+    index: dict[int, int] = {}
+    low: dict[int, int] = {}
+    on_stack: set[int] = set()
+    stack: list[int] = []
+    out: list[list[int]] = []
+    counter = 0
+    for root in successors:
+        if root in index:
+            continue
+        work = [(root, iter(successors[root]))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is None:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[node])
+                if low[node] == index[node]:
+                    comp = []
+                    while True:
+                        top = stack.pop()
+                        on_stack.discard(top)
+                        comp.append(top)
+                        if top == node:
+                            break
+                    out.append(comp)
+            elif child not in index:
+                index[child] = low[child] = counter
+                counter += 1
+                stack.append(child)
+                on_stack.add(child)
+                work.append((child, iter(successors[child])))
+            elif child in on_stack:
+                low[node] = min(low[node], index[child])
+    return out
+
+
+class _MapGraph:
+    """The lanelets of a map with their world-frame geometry and who follows whom (lanelet ids)."""
+
+    def __init__(self, lanelet_map) -> None:
+        ll2 = _lanelet2()
+        rules = ll2.traffic_rules.create(ll2.traffic_rules.Locations.Germany, ll2.traffic_rules.Participants.Vehicle)
+        graph = ll2.routing.RoutingGraph(lanelet_map, rules)
+        self.lanelets = {ll.id: ll for ll in lanelet_map.laneletLayer}
+        self.successors = {i: [f.id for f in graph.following(ll, False)] for i, ll in self.lanelets.items()}
+        self.predecessors: dict[int, list[int]] = {i: [] for i in self.lanelets}
+        for i, nxt in self.successors.items():
+            for j in nxt:
+                self.predecessors[j].append(i)
+        self.centerline: dict[int, np.ndarray] = {}
+        self.width: dict[int, float] = {}
+        self.outline: dict[int, np.ndarray] = {}
+        for i, ll in self.lanelets.items():
+            left = _resample(_world(ll.leftBound), BOUND_SAMPLES)
+            right = _resample(_world(ll.rightBound), BOUND_SAMPLES)
+            self.centerline[i] = (left + right) / 2
+            self.width[i] = float(np.mean(np.hypot(*(left - right).T)))
+            self.outline[i] = np.concatenate([left, right[::-1]])
+
+    def ring(self) -> list[int]:
+        """The lanelets of the largest cycle, in driving order."""
+        cycles = [c for c in _strongly_connected(self.successors) if len(c) > 1]
+        if not cycles:
+            raise GeometryError("the map has no circulatory roadway: no lanelets follow one another in a cycle")
+        members = set(max(cycles, key=len))
+        order = [min(members)]
+        while len(order) < len(members):
+            nxt = [j for j in self.successors[order[-1]] if j in members and j not in order]
+            if not nxt:
+                break
+            order.append(nxt[0])
+        return order
+
+    def upstream_source(self, lanelet: int, ring: set[int]) -> int:
+        """The first lanelet of the chain of predecessors of ``lanelet`` that stays off the ring."""
+        seen = {lanelet}
+        while True:
+            prev = [p for p in self.predecessors[lanelet] if p not in ring and p not in seen]
+            if not prev:
+                return lanelet
+            lanelet = prev[0]
+            seen.add(lanelet)
+
+    def downstream_sinks(self, ring: set[int]) -> list[int]:
+        """Dead-end lanelets reached from the ring without coming back to it, one per branch leaving it."""
+        sinks = []
+        for r in ring:
+            for start in self.successors[r]:
+                if start in ring:
+                    continue
+                lanelet, seen = start, {start}
+                while nxt := [j for j in self.successors[lanelet] if j not in ring and j not in seen]:
+                    lanelet = nxt[0]
+                    seen.add(lanelet)
+                if not self.successors[lanelet]:
+                    sinks.append(lanelet)
+        return sorted(set(sinks))
+
+
+def _circle_center(points: np.ndarray) -> np.ndarray:
+    """Centre of the circle that fits ``points`` (n, 2) best (Kasa's algebraic least squares:
+    x^2 + y^2 + D x + E y + F = 0, centre (-D/2, -E/2)); a stadium's ring gets the centre of its straights."""
+    a = np.column_stack([points, np.ones(len(points))])
+    d, e, _ = np.linalg.lstsq(a, -(points**2).sum(axis=1), rcond=None)[0]
+    return np.array([-d / 2, -e / 2])
+
+
+def _angle(center: np.ndarray, point: np.ndarray) -> float:
+    """Map angle (counter-clockwise from east, the world's y mirrored) of ``point`` seen from ``center``."""
+    d = point - center
+    return math.atan2(-d[1], d[0]) % (2 * math.pi)
+
+
+def _along(path: Path, point: np.ndarray) -> float:
+    """Arc length of the point of ``path`` closest to ``point``."""
+    s = np.linspace(0.0, path.length, max(2, int(path.length / 0.05) + 1))
+    return float(s[np.argmin(np.hypot(*(path.points(s) - point).T))])
+
+
+def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Roundabout:
+    """Read the roundabout of the lanelet2 map at ``path``; ``config`` gives its name, traffic levels and time
+    limit. Raises :class:`GeometryError` naming what the map lacks (a ring, yield elements, paired exits)."""
+    path = FilePath(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"map file not found: {path}")
+    ll2 = _lanelet2()
+    lanelet_map = ll2.io.load(str(path), map_projector())
+    g = _MapGraph(lanelet_map)
+    ring_order = g.ring()
+    ring = set(ring_order)
+    center = _circle_center(np.concatenate([g.centerline[i] for i in ring_order]))
+
+    entries = []  # (angle, source lanelet, yield lanelet, stop line points, right-of-way lanelets)
+    for reg in lanelet_map.regulatoryElementLayer:
+        if not isinstance(reg, ll2.core.RightOfWay):
+            continue
+        yielding = [ll.id for ll in reg.yieldLanelets() if ll.id in g.lanelets and ll.id not in ring]
+        if not yielding:
+            continue
+        y = yielding[0]
+        stop = _world(reg.stopLine) if reg.stopLine is not None else None
+        if stop is None:
+            end = g.outline[y]
+            stop = np.stack([end[BOUND_SAMPLES - 1], end[BOUND_SAMPLES]])  # the ends of its left and right bounds
+        priority = [ll.id for ll in reg.rightOfWayLanelets() if ll.id in ring]
+        entries.append((_angle(center, stop.mean(axis=0)), g.upstream_source(y, ring), y, stop, priority))
+    if len(entries) < 2:
+        raise GeometryError(
+            f"{path}: {len(entries)} RightOfWay element(s) with a yielding lanelet off the ring; a roundabout needs 2+"
+        )
+    entries.sort(key=lambda e: e[0])
+    sinks = g.downstream_sinks(ring)
+    exits = _pair_exits(g, center, [e[1] for e in entries], sinks, path)
+
+    routes_lanelets = {}
+    lane_graph_ids: list[int] = []
+    for i, entry in enumerate(entries):
+        for j, sink in enumerate(exits):
+            seq = _bfs(g.successors, entry[1], sink)
+            if seq is None:
+                raise GeometryError(f"{path}: no lanelets lead from entry {i} (lanelet {entry[1]}) to exit {j}")
+            routes_lanelets[i, j] = seq
+            lane_graph_ids += [k for k in seq if k not in lane_graph_ids]
+
+    lanes = _lanes(g, lane_graph_ids, ring, routes_lanelets, exits)
+    index_of = {lid: k for k, lid in enumerate(lane_graph_ids)}
+    graph = LaneGraph(lanes)
+    zones = tuple(_zone(i, g, e[4], ring_order) for i, e in enumerate(entries))
+    stop_lines, routes = [], []
+    for i, entry in enumerate(entries):
+        for j in range(len(exits)):
+            seq = graph.path(index_of[routes_lanelets[i, j][0]], index_of[routes_lanelets[i, j][-1]])
+            routes.append(_route(len(routes), i, j, seq, lanes, entry[3], zones, path))
+        stop_lines.append(_stop_line(i, entry[3], routes[-1]))
+    ring_pts = np.concatenate([g.outline[k] for k in ring_order])
+    radii = np.hypot(*(ring_pts - center).T)
+    return Roundabout(
+        name=config.name,
+        config=config,
+        lanes=tuple(lanes),
+        routes=tuple(routes),
+        stop_lines=tuple(stop_lines),
+        conflict_zones=zones,
+        ring_centers=(center,),
+        outer_radius=float(radii.max()),
+        inner_radius=float(radii.min()),
+        levels=dict(config.levels),
+    )
+
+
+def _pair_exits(g: _MapGraph, center: np.ndarray, sources: list[int], sinks: list[int], path) -> list[int]:
+    """The exit of each leg: the dead-end branch whose far end lies at the angle nearest the leg's entry."""
+    if len(sinks) != len(sources):
+        raise GeometryError(
+            f"{path}: {len(sources)} entries but {len(sinks)} exits; each leg needs one entry and one exit"
+        )
+    far_entry = [_angle(center, g.centerline[s][0]) for s in sources]
+    far_exit = {k: _angle(center, g.centerline[k][-1]) for k in sinks}
+    gap = lambda a, b: abs((a - b + math.pi) % (2 * math.pi) - math.pi)  # noqa: E731
+    exits = []
+    for a in far_entry:
+        best = min((k for k in sinks if k not in exits), key=lambda k: gap(a, far_exit[k]))
+        exits.append(best)
+    return exits
+
+
+def _bfs(successors: dict[int, list[int]], first: int, last: int) -> list[int] | None:
+    came: dict[int, int | None] = {first: None}
+    queue = [first]
+    for node in queue:
+        if node == last:
+            out = [node]
+            while (prev := came[out[-1]]) is not None:
+                out.append(prev)
+            return out[::-1]
+        for nxt in successors[node]:
+            if nxt not in came:
+                came[nxt] = node
+                queue.append(nxt)
+    return None
+
+
+def _lanes(g: _MapGraph, ids: list[int], ring: set[int], routes, exits: list[int]) -> list[LanePiece]:
+    """One lane per lanelet; nodes shared where the routing graph makes one lanelet follow another."""
+    parent = {("end", i): ("end", i) for i in ids} | {("start", i): ("start", i) for i in ids}
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for i in ids:
+        for j in g.successors[i]:
+            if j in ids:
+                parent[find(("start", j))] = find(("end", i))
+                for k in g.predecessors[j]:  # lanelets merging into j end at one node
+                    if k in ids:
+                        parent[find(("end", k))] = find(("end", i))
+    names = {root: f"N{n}" for n, root in enumerate(dict.fromkeys(find(x) for x in parent))}
+    leg_of = {}
+    for (i, j), seq in routes.items():
+        for k in seq:
+            if k not in ring:
+                on_entry_side = seq.index(k) < min(seq.index(r) for r in seq if r in ring)
+                leg_of.setdefault(k, i if on_entry_side else j)
+    lanes = []
+    for n, i in enumerate(ids):
+        if i in ring:
+            kind = "ring"
+        elif any(j in ring for j in g.successors[i]):
+            kind = "entry_curve"
+        elif any(p in ring for p in g.predecessors[i]):
+            kind = "exit_curve"
+        elif i in exits or not any(j in ring for j in _downstream(g, i, ring)):
+            kind = "exit"
+        else:
+            kind = "approach"
+        lanes.append(
+            LanePiece(
+                n,
+                names[find(("start", i))],
+                names[find(("end", i))],
+                Polyline(g.centerline[i]),
+                g.width[i],
+                kind,
+                -1 if i in ring else leg_of[i],
+            )
+        )
+    return lanes
+
+
+def _downstream(g: _MapGraph, i: int, ring: set[int]) -> set[int]:
+    """Lanelets reached from ``i`` before the ring (the ring's first lanelet included)."""
+    seen, queue = {i}, [i]
+    for node in queue:
+        if node in ring:
+            continue
+        for nxt in g.successors[node]:
+            if nxt not in seen:
+                seen.add(nxt)
+                queue.append(nxt)
+    return seen
+
+
+def _zone(leg: int, g: _MapGraph, priority: list[int], ring_order: list[int]) -> PolygonZone:
+    """The outline of a leg's right-of-way lanelets on the ring, joined in driving order."""
+    if not priority:
+        raise GeometryError(f"entry {leg}: its RightOfWay element names no right-of-way lanelet on the ring")
+    # The run of consecutive ring lanelets they form (it may wrap past the ring's first lanelet); a second run,
+    # if a map had one, is left out.
+    where = {k: n for n, k in enumerate(ring_order)}
+    named = set(priority)
+    first = next((k for k in priority if ring_order[where[k] - 1] not in named), priority[0])
+    ordered = []
+    while len(ordered) < len(named) and (k := ring_order[(where[first] + len(ordered)) % len(ring_order)]) in named:
+        ordered.append(k)
+    half = BOUND_SAMPLES
+    left = np.concatenate([g.outline[k][:half] for k in ordered])
+    right = np.concatenate([g.outline[k][half:][::-1] for k in ordered])
+    return PolygonZone(leg, np.concatenate([left, right[::-1]]))
+
+
+def _route(index, entry, exit_, seq, lanes, stop_points, zones, path) -> Route:
+    segs = tuple(lanes[k].segment for k in seq)
+    p = Path(segs)
+    starts = np.concatenate([[0.0], np.cumsum([s.length for s in segs])[:-1]])
+    kinds = [lanes[k].kind for k in seq]
+    if "ring" not in kinds:
+        raise GeometryError(f"{path}: the route from entry {entry} to exit {exit_} never joins the ring")
+    first_ring = kinds.index("ring")
+    last_ring = len(kinds) - 1 - kinds[::-1].index("ring")
+    merge_s = float(starts[first_ring])
+    diverge_s = float(starts[last_ring] + segs[last_ring].length)
+    stop_s = _along(Path(segs[:first_ring]), stop_points.mean(axis=0)) if first_ring else 0.0
+    spans = [ConflictSpan(entry, stop_s, merge_s, True)]
+    for zone in zones:
+        if zone.leg == entry:
+            continue
+        span = conflict_span(p, zone, entering=False)
+        if span is not None and span.s_start >= merge_s - 1.0 and span.s_end <= diverge_s - ZONE_CLEARANCE:
+            spans.append(ConflictSpan(zone.leg, max(span.s_start, merge_s), span.s_end, False))
+    return Route(
+        index,
+        entry,
+        exit_,
+        tuple(seq),
+        starts,
+        p,
+        stop_s,
+        merge_s,
+        diverge_s,
+        tuple(sorted(spans, key=lambda c: c.s_start)),
+    )
+
+
+def _stop_line(leg: int, points: np.ndarray, route: Route) -> StopLine:
+    """The yield line across the entry lane: its centre, the route's heading there, its length."""
+    center = points.mean(axis=0)
+    heading = float(route.path.headings(np.array([route.stop_s]))[0])
+    return StopLine(leg, center, heading, float(np.hypot(*(points[1] - points[0]))))
+
+
+# ------------------------------------------------------------------------------------------------- export
+
+
+def export_lanelet_map(roundabout: Roundabout, path: str | FilePath, spacing: float = EXPORT_SPACING) -> FilePath:
+    """Write ``roundabout`` as a lanelet2 map at ``path`` (OSM XML, projected as INTERACTION's maps).
+
+    Every lane becomes a lanelet whose bounds lie half its width either side of its centre line; lanes that meet at
+    a node share that node's bound points (the ring's width where the ring passes), so lanelet2's routing graph
+    links them. Each leg gets a ``RightOfWay`` element: its yield line as the stop line, the lane holding the yield
+    line as the yielding lanelet, the ring lanes its conflict zone overlaps as the right-of-way lanelets."""
+    ll2 = _lanelet2()
+    core = ll2.core
+    ids = iter(range(1, 10**9))
+    to_map = lambda xy: np.asarray(xy, dtype=float) * _MIRROR  # noqa: E731 - world -> map frame
+
+    def point(xy) -> object:
+        return core.Point3d(next(ids), float(xy[0]), float(xy[1]), 0.0)
+
+    pieces = _split_at_zones(roundabout)
+    # The bound points at each node, from the ring lane there if there is one (merges take the ring's width).
+    ends: dict[str, tuple[np.ndarray, float, float, int]] = {}
+    for lane in pieces:
+        for node, s in ((lane.start_node, 0.0), (lane.end_node, lane.segment.length)):
+            if node not in ends or (lane.kind == "ring" and ends[node][3] != 1):
+                xy = to_map(lane.segment.points(np.array([s]))[0])
+                heading = -float(lane.segment.headings(np.array([s]))[0])
+                ends[node] = (xy, heading, lane.width, int(lane.kind == "ring"))
+    node_points = {}
+    for node, (xy, heading, width, _) in ends.items():
+        left = np.array([-math.sin(heading), math.cos(heading)]) * width / 2
+        node_points[node] = (point(xy + left), point(xy - left))
+
+    lanelets = []
+    for lane in pieces:
+        n = max(2, int(math.ceil(lane.segment.length / spacing)) + 1)
+        s = np.linspace(0.0, lane.segment.length, n)
+        xy = to_map(lane.segment.points(s))
+        h = -lane.segment.headings(s)
+        normal = np.stack([-np.sin(h), np.cos(h)], axis=1) * lane.width / 2
+        start, end = node_points[lane.start_node], node_points[lane.end_node]
+        left = [start[0], *(point(q) for q in (xy + normal)[1:-1]), end[0]]
+        right = [start[1], *(point(q) for q in (xy - normal)[1:-1]), end[1]]
+        bound = {"type": "line_thin", "subtype": "solid"}
+        lanelets.append(
+            core.Lanelet(
+                next(ids),
+                core.LineString3d(next(ids), left, core.AttributeMap(bound)),
+                core.LineString3d(next(ids), right, core.AttributeMap(bound)),
+                core.AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
+            )
+        )
+    for stop in roundabout.stop_lines:
+        holder = _lane_holding(roundabout, stop)
+        zone = roundabout.conflict_zones[stop.leg]
+        priority = [
+            lanelets[lane.index]
+            for lane in pieces
+            # Two samples inside: the lane starting at the merge point touches the zone at one point only.
+            if lane.kind == "ring" and zone.contains(lane.centerline(0.25)[0]).sum() >= 2
+        ]
+        line = core.LineString3d(
+            next(ids), [point(q) for q in to_map(stop.endpoints)], core.AttributeMap({"type": "stop_line"})
+        )
+        reg = core.RightOfWay(
+            next(ids),
+            core.AttributeMap({"type": "regulatory_element", "subtype": "right_of_way"}),
+            priority,
+            [lanelets[next(p.index for p in pieces if p.leg == stop.leg and p.start_node == holder.start_node)]],
+            line,
+        )
+        for ll in [*priority, reg.yieldLanelets()[0]]:
+            ll.addRegulatoryElement(reg)
+    path = FilePath(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ll2.io.write(str(path), core.createMapFromLanelets(lanelets), map_projector())
+    return path
+
+
+def _lane_holding(roundabout: Roundabout, stop: StopLine) -> LanePiece:
+    """The lane of the leg's entry route that the yield line crosses."""
+    route = roundabout.route(stop.leg, (stop.leg + 1) % roundabout.n_legs)
+    k = int(np.searchsorted(route.lane_starts, route.stop_s, side="right")) - 1
+    return roundabout.lanes[route.lanes[k]]
+
+
+def _split_at_zones(roundabout: Roundabout, step: float = 0.1) -> list[LanePiece]:
+    """The lanes, with each ring lane cut where a conflict zone begins or ends along it, so that a zone's
+    right-of-way lanelets cover the zone and little more."""
+    pieces: list[LanePiece] = []
+
+    def add(lane: LanePiece, start: str, end: str, segment) -> None:
+        pieces.append(LanePiece(len(pieces), start, end, segment, lane.width, lane.kind, lane.leg))
+
+    for lane in roundabout.lanes:
+        if lane.kind != "ring":
+            add(lane, lane.start_node, lane.end_node, lane.segment)
+            continue
+        s = np.arange(0.0, lane.segment.length, step)
+        inside = np.stack([z.contains(lane.segment.points(s)) for z in roundabout.conflict_zones]).any(axis=0)
+        cuts = [float(s[k]) for k in np.flatnonzero(np.diff(inside.astype(int))) + 1 if 1.0 < s[k] < s[-1] - 1.0]
+        segment, done, start = lane.segment, 0.0, lane.start_node
+        for m, cut in enumerate(cuts):
+            head, segment = segment.split(cut - done)
+            node = f"{lane.start_node}~{m + 1}"
+            add(lane, start, node, head)
+            start, done = node, cut
+        add(lane, start, lane.end_node, segment)
+    return pieces

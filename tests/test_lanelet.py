@@ -1,0 +1,115 @@
+"""Roundabouts read from lanelet2 maps (hwround.scenarios.lanelet), on maps the project writes itself: the
+shipped roundabouts exported as lanelet2 maps and read back must give the same routes, yield lines and conflicts,
+and traffic, the task and the protocol must run on them."""
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("lanelet2")
+
+from hwround.cli import main  # noqa: E402
+from hwround.config import ConfigError, load_scenario_config  # noqa: E402
+from hwround.evaluation import evaluate  # noqa: E402
+from hwround.scenarios import make_scenario  # noqa: E402
+from hwround.scenarios.geometry import Polyline  # noqa: E402
+from hwround.scenarios.lanelet import export_lanelet_map, map_projector  # noqa: E402
+from hwround.scenarios.roundabout import GeometryError  # noqa: E402
+from hwround.traffic.simulator import TrafficSimulator  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def maps(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("maps")
+    return {name: export_lanelet_map(make_scenario(name), folder / f"{name}.osm") for name in ("train", "campus")}
+
+
+def _legs_by_stop_line(original, loaded):
+    """Loaded leg -> original leg, by the nearest yield line (a map numbers legs by angle around its centre)."""
+    return {
+        s.leg: min(original.stop_lines, key=lambda o: np.hypot(*(o.center - s.center))).leg for s in loaded.stop_lines
+    }
+
+
+@pytest.mark.parametrize("name", ["train", "campus"])
+def test_a_roundabout_read_back_from_its_map_has_the_same_routes_and_conflicts(maps, name):
+    original, loaded = make_scenario(name), make_scenario(maps[name])
+    assert loaded.n_legs == original.n_legs and len(loaded.routes) == len(original.routes)
+    assert all(isinstance(lane.segment, Polyline) for lane in loaded.lanes)
+    leg = _legs_by_stop_line(original, loaded)
+    assert sorted(leg.values()) == list(range(original.n_legs))
+    for b in loaded.routes:
+        a = original.route(leg[b.entry], leg[b.exit])
+        # Centre lines from 1 m-spaced bounds: centimetres from the exact arcs and lines.
+        for key in ("length", "stop_s", "merge_s", "diverge_s"):
+            assert getattr(b, key) == pytest.approx(getattr(a, key), abs=0.1), (b.entry, b.exit, key)
+        assert [leg[c.leg] for c in b.conflicts] == [c.leg for c in a.conflicts]
+        for cb, ca in zip(b.conflicts, a.conflicts):
+            assert (cb.entering, cb.s_start, cb.s_end) == (
+                ca.entering,
+                pytest.approx(ca.s_start, abs=0.2),
+                pytest.approx(ca.s_end, abs=0.2),
+            )
+    for s in loaded.stop_lines:
+        o = original.stop_lines[leg[s.leg]]
+        assert np.allclose(s.center, o.center, atol=0.05) and s.width == pytest.approx(o.width, abs=0.01)
+
+
+def test_the_train_map_keeps_the_ring(maps):
+    loaded = make_scenario(maps["train"])
+    assert np.allclose(loaded.ring_centers[0], [0.0, 0.0], atol=0.01)
+    assert loaded.outer_radius == pytest.approx(18.0, abs=0.05) and loaded.inner_radius == pytest.approx(11.0, abs=0.05)
+    assert loaded.name == "train" and set(loaded.levels) == {"low", "medium", "high"}  # map_defaults.yaml
+
+
+def test_traffic_runs_on_a_map_without_collisions_or_deadlocks(maps):
+    sim = TrafficSimulator(make_scenario(maps["campus"]), "high", seed=0)
+    sim.run(300.0)
+    assert len(sim.log.finished) > 30 and not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks
+
+
+def test_the_protocol_evaluates_an_agent_on_a_map(maps):
+    summaries, records = evaluate(["gap:3"], str(maps["train"]), 2, ["low"], workers=1, progress=False)
+    assert len(records) == 2 and summaries[-1].level == "mean"
+    assert {r.outcome for r in records} <= {"reach", "crash", "time_over"}
+
+
+def test_a_scenario_yaml_names_its_map_relative_to_itself(maps, tmp_path):
+    (tmp_path / "maps").mkdir()
+    (tmp_path / "maps" / "mine.osm").write_bytes(maps["train"].read_bytes())
+    levels = {"busy": {"max_vehicles": 10, "arrival_rate": 1200.0}}
+    (tmp_path / "mine.yaml").write_text(yaml.safe_dump({"name": "mine", "map": "maps/mine.osm", "levels": levels}))
+    config = load_scenario_config(tmp_path / "mine.yaml")
+    assert config.map == str(tmp_path / "maps" / "mine.osm")
+    assert set(make_scenario(tmp_path / "mine.yaml").levels) == {"busy"}
+    assert main(["validate", str(tmp_path / "mine.yaml")]) == 0
+
+
+def test_bad_maps_are_refused_by_name(tmp_path, maps):
+    import lanelet2
+    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d, createMapFromLanelets
+
+    with pytest.raises(FileNotFoundError, match="nowhere.osm"):
+        make_scenario(tmp_path / "nowhere.osm")
+    with pytest.raises(ConfigError, match="exactly one of"):
+        load_scenario_config_from(
+            {"name": "x", "map": "a.osm", "generator": {}, "levels": {"l": {"max_vehicles": 1, "arrival_rate": 1.0}}},
+            tmp_path,
+        )
+    # A straight road: no ring.
+    p = lambda i, x, y: Point3d(i, x, y, 0.0)  # noqa: E731
+    road = Lanelet(
+        10,
+        LineString3d(11, [p(1, 0, 3), p(2, 50, 3)]),
+        LineString3d(12, [p(3, 0, 0), p(4, 50, 0)]),
+        AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
+    )
+    lanelet2.io.write(str(tmp_path / "road.osm"), createMapFromLanelets([road]), map_projector())
+    with pytest.raises(GeometryError, match="no circulatory roadway"):
+        make_scenario(tmp_path / "road.osm")
+
+
+def load_scenario_config_from(data, folder):
+    path = folder / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return load_scenario_config(path)
