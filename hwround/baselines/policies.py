@@ -32,6 +32,9 @@ from hwround.traffic.view import arrival_times
 P, NP = int(OutputState.PERMITTED), int(OutputState.NOT_PERMITTED)
 #: Time headway (s) gap acceptance keeps to the vehicle ahead (the usual 1 s rule of car following).
 HEADWAY = 1.0
+#: A front this close past the yield line is still at it (m): a car stopped at its line, replayed from a recording,
+#: stands there to the last millimetre either side.
+LINE_TOLERANCE = 0.01
 
 
 class BaselinePolicy:
@@ -189,7 +192,7 @@ class CriticalGapPolicy(BaselinePolicy):
         leader, gap = env.active_leader(active)
         if leader >= 0 and gap < self._following_gap(float(sim.vehicles.v[row]), float(sim.vehicles.v[leader])):
             return NP
-        if front > t.stop_s[active.route]:
+        if front > t.stop_s[active.route] + LINE_TOLERANCE:
             return P
         n, leg = sim.n, active.entry
         routes = sim.vehicles.route[:n]

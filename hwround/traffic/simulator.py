@@ -277,7 +277,18 @@ class TrafficSimulator:
         seg = np.hypot(*np.diff(points, axis=0).T)
         s = np.concatenate([[0.0], np.cumsum(seg)])
         grid = np.linspace(0.0, s[-1], max(2, int(s[-1] / self.config.sample_spacing) + 1))
-        xy = np.stack([np.interp(grid, s, points[:, 0]), np.interp(grid, s, points[:, 1])], axis=1)
+        self.set_pose_grid(
+            vehicle_id, np.stack([np.interp(grid, s, points[:, 0]), np.interp(grid, s, points[:, 1])], 1)
+        )
+
+    def set_pose_grid(self, vehicle_id: int, xy: np.ndarray) -> None:
+        """Where a vehicle is at each arc length of its route: ``xy`` (m, 2) is its centre at m evenly spaced arc
+        lengths from 0 to the route's length (a replayed recording's positions; headings follow the points).
+
+        As with :meth:`set_path`, the route still decides interactions; only the pose moves."""
+        xy = np.asarray(xy, dtype=float)
+        if xy.ndim != 2 or xy.shape[1] != 2 or len(xy) < 2:
+            raise ValueError(f"a pose grid needs (m >= 2, 2) points, got shape {xy.shape}")
         d = np.gradient(xy, axis=0)
         cs = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
         route = self.vehicles.route[self.row_of(vehicle_id)]

@@ -1,0 +1,133 @@
+"""Recorded vehicle tracks in the INTERACTION dataset's CSV format, in the project's world frame.
+
+A track file has one row per vehicle and frame (10 Hz):
+``track_id,frame_id,timestamp_ms,agent_type,x,y,vx,vy,psi_rad,length,width`` (metres, m/s, radians; the map's
+y-up frame). Reading mirrors it into the world frame the scenarios use (y -> -y, psi -> -psi, as
+:mod:`hwround.scenarios.lanelet` mirrors the map), so a track lies on the roundabout read from its map.
+
+Only what drives is kept (``agent_type`` car or truck by default); pedestrians and bicycles are left out.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: The columns of an INTERACTION track file, in order.
+COLUMNS = ("track_id", "frame_id", "timestamp_ms", "agent_type", "x", "y", "vx", "vy", "psi_rad", "length", "width")
+#: Agent types replayed as vehicles.
+VEHICLE_TYPES = ("car", "truck")
+_MIRROR = np.array([1.0, -1.0])
+
+
+@dataclass(frozen=True, eq=False)
+class Track:
+    """One recorded vehicle (world frame): its samples in time order."""
+
+    track_id: int
+    agent_type: str
+    t: np.ndarray  # (n,) seconds
+    xy: np.ndarray  # (n, 2) centre, metres
+    velocity: np.ndarray  # (n, 2) m/s
+    heading: np.ndarray  # (n,) rad
+    length: float
+    width: float
+
+    @property
+    def start(self) -> float:
+        return float(self.t[0])
+
+    @property
+    def end(self) -> float:
+        return float(self.t[-1])
+
+    @property
+    def speed(self) -> np.ndarray:
+        return np.hypot(self.velocity[:, 0], self.velocity[:, 1])
+
+    def present(self, time: float) -> bool:
+        return self.start - 1e-9 <= time <= self.end + 1e-9
+
+    def pose_at(self, time: float) -> tuple[np.ndarray, float, float]:
+        """Centre, heading and speed at ``time`` (linear between samples; headings the short way round)."""
+        k = int(np.clip(np.searchsorted(self.t, time) - 1, 0, len(self.t) - 2)) if len(self.t) > 1 else 0
+        if len(self.t) == 1:
+            return self.xy[0], float(self.heading[0]), float(self.speed[0])
+        w = float(np.clip((time - self.t[k]) / (self.t[k + 1] - self.t[k]), 0.0, 1.0))
+        xy = self.xy[k] + w * (self.xy[k + 1] - self.xy[k])
+        turn = (self.heading[k + 1] - self.heading[k] + np.pi) % (2 * np.pi) - np.pi
+        speed = self.speed[k] + w * (self.speed[k + 1] - self.speed[k])
+        return xy, float(self.heading[k] + w * turn), float(speed)
+
+
+def load_tracks(path: str | Path, agent_types: Iterable[str] = VEHICLE_TYPES) -> list[Track]:
+    """The vehicles of an INTERACTION-format track CSV, by track id; errors name the file, line and column."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"track file not found: {path}")
+    keep = set(agent_types)
+    rows: dict[int, list[tuple]] = {}
+    kinds: dict[int, tuple[str, float, float]] = {}
+    with path.open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        missing = [c for c in COLUMNS if c not in (reader.fieldnames or ())]
+        if missing:
+            raise ValueError(f"{path}: the columns {missing} are missing; a track file has {', '.join(COLUMNS)}")
+        for line, row in enumerate(reader, start=2):
+            if row["agent_type"] not in keep:
+                continue
+            try:
+                tid = int(row["track_id"])
+                sample = (
+                    float(row["timestamp_ms"]) / 1000.0,
+                    float(row["x"]),
+                    float(row["y"]),
+                    float(row["vx"]),
+                    float(row["vy"]),
+                    float(row["psi_rad"]),
+                )
+                size = (float(row["length"]), float(row["width"]))
+            except (TypeError, ValueError):
+                raise ValueError(f"{path}, line {line}: a value is not a number: {row}") from None
+            if not np.isfinite(sample).all() or min(size) <= 0:
+                raise ValueError(f"{path}, line {line}: values must be finite, length and width > 0: {row}")
+            rows.setdefault(tid, []).append(sample)
+            kinds[tid] = (row["agent_type"], *size)
+    tracks = []
+    for tid, samples in sorted(rows.items()):
+        a = np.array(sorted(samples))
+        kind, length, width = kinds[tid]
+        tracks.append(Track(tid, kind, a[:, 0], a[:, 1:3] * _MIRROR, a[:, 3:5] * _MIRROR, -a[:, 5], length, width))
+    return tracks
+
+
+def write_tracks(tracks: Iterable[Track], path: str | Path, frame_dt: float = 0.1) -> Path:
+    """Write ``tracks`` (world frame) as an INTERACTION-format CSV (map frame); frame ids count ``frame_dt``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(COLUMNS)
+        for tr in tracks:
+            xy, v = tr.xy * _MIRROR, tr.velocity * _MIRROR
+            for k, t in enumerate(tr.t):
+                writer.writerow(
+                    [
+                        tr.track_id,
+                        int(round(t / frame_dt)) + 1,
+                        int(round(t * 1000)),
+                        tr.agent_type,
+                        f"{xy[k, 0]:.3f}",
+                        f"{xy[k, 1]:.3f}",
+                        f"{v[k, 0]:.3f}",
+                        f"{v[k, 1]:.3f}",
+                        f"{-tr.heading[k]:.3f}",
+                        f"{tr.length:.2f}",
+                        f"{tr.width:.2f}",
+                    ]
+                )
+    return path
