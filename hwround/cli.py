@@ -227,6 +227,40 @@ def _robustness(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from hwround.config import load_scenario_config
+    from hwround.replay import ReplayInsertionEnv, decision_sequences, load_tracks, match_tracks, replay_decisions
+    from hwround.replay.decisions import markdown, write_replay
+    from hwround.scenarios import make_scenario
+
+    writable_dir(args.out)
+    for spec in args.policy:
+        if spec.endswith(".zip") and not Path(spec).is_file():
+            raise FileNotFoundError(f"model file not found: {spec}")
+    config = load_scenario_config(args.map)
+    roundabout = make_scenario(config)
+    tracks = [t for path in args.tracks for t in load_tracks(path)]
+    recorded = match_tracks(roundabout, tracks)
+    sequences = decision_sequences(roundabout, recorded, stop_speed=args.stop_speed)
+    print(
+        f"{len(tracks)} recorded vehicles, {len(recorded)} on the roundabout's routes, {len(sequences)} stop at a "
+        f"yield line ({sum(len(s.times) for s in sequences)} decision frames)"
+    )
+    if not sequences:
+        raise ValueError(f"no recorded vehicle stops (speed <= {args.stop_speed} m/s) at a yield line of {args.map}")
+    env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
+    results = [
+        replay_decisions(env, spec, sequences, a, progress=not args.no_progress)
+        for spec in args.policy
+        for a in args.aggressiveness
+    ]
+    print(markdown(results))
+    meta = {"map": args.map, "tracks": args.tracks, "stop_speed": args.stop_speed, "sequences": len(sequences)}
+    for path in write_replay(results, Path(args.out), args.command_line, meta):
+        print(f"wrote {path}")
+    return 0
+
+
 def _render(args: argparse.Namespace) -> int:
     from hwround.evaluation.videos import record_episodes
 
@@ -375,6 +409,29 @@ def build_parser() -> argparse.ArgumentParser:
     rb.add_argument("--out", default="results")
     rb.add_argument("--name", help="file name stem (default: robustness_<scenario>)")
     rb.set_defaults(func=_robustness)
+
+    rp = sub.add_parser(
+        "replay", help="recorded drivers' entry decisions against a policy's, frame by frame (the paper's Table 4)"
+    )
+    rp.add_argument("--map", required=True, help="the recording's lanelet2 map (.osm) or a scenario YAML naming it")
+    rp.add_argument("--tracks", nargs="+", required=True, help="INTERACTION-format track CSVs recorded on that map")
+    rp.add_argument("--policy", nargs="+", required=True, help=f"{SPECS} (several: one row each)")
+    rp.add_argument(
+        "--aggressiveness",
+        nargs="+",
+        type=_bounded(float, -5.0),
+        default=[-1.0, 0.5, 1.0],
+        help="the active's aggressiveness (default: the paper's -1, 0.5, 1)",
+    )
+    rp.add_argument(
+        "--stop-speed",
+        type=_bounded(float, 0.0, strict=True),
+        default=1.5,
+        help="lowest speed at the line (m/s) that counts as stopping or nearly stopping",
+    )
+    rp.add_argument("--out", default="results/replay")
+    rp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rp.set_defaults(func=_replay)
 
     rd = sub.add_parser("render", help="offscreen MP4 videos of episodes, every simulated frame")
     rd.add_argument("--policy", default="gap:5", help=SPECS)

@@ -204,6 +204,12 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
         s, v = self.ego.progress_at(self.t0)
         return Start(s, v)
 
+    def recorded_index(self, vehicle_id: int) -> int | None:
+        """Which recorded vehicle a simulated one replays (the ego's index for the active; None: neither)."""
+        if self.actives and vehicle_id == self.actives[0].vehicle_id and self.ego is not None:
+            return self.recorded.index(self.ego)
+        return next((k for k, v in self._ids.items() if v == vehicle_id), None)
+
     def recording_time(self) -> float:
         """The recording's clock now."""
         return self.t0 + self.sim.time

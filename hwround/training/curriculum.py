@@ -101,6 +101,7 @@ def train_curriculum(
         raise ValueError(f"run folder {root} exists: pass --resume to go on with it, or choose another --out")
     run = Run(cfg, root)
     run.start(command)
+    run.meta["frames_budget"] = cur.stage_frames * len(cur.scales)  # without repeats
     stages: list[dict[str, object]] = []
     init_from, index = cfg.init_from, 0
     for scale in cur.scales:
