@@ -228,15 +228,41 @@ def _robustness(args: argparse.Namespace) -> int:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from hwround.config import load_scenario_config
-    from hwround.replay import ReplayInsertionEnv, decision_sequences, load_tracks, match_tracks, replay_decisions
+    from hwround.replay import ReplayInsertionEnv, replay_decisions
     from hwround.replay.decisions import markdown, write_replay
-    from hwround.scenarios import make_scenario
 
     writable_dir(args.out)
     for spec in args.policy:
         if spec.endswith(".zip") and not Path(spec).is_file():
             raise FileNotFoundError(f"model file not found: {spec}")
+    config, recorded, sequences = _replay_inputs(args)
+    env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
+    references = {"recorded drivers": sequences}
+    if args.labels:
+        from hwround.replay.labels import load_labels, profiles, with_profile
+
+        for name, profile in profiles(load_labels(args.labels)).items():
+            references[f"profile {name}"] = with_profile(sequences, profile)
+    results = [
+        replay_decisions(env, spec, seqs, a, progress=not args.no_progress, reference=reference)
+        for reference, seqs in references.items()
+        for spec in args.policy
+        for a in args.aggressiveness
+    ]
+    print(markdown(results))
+    meta = {"map": args.map, "tracks": args.tracks, "labels": args.labels, "stop_speed": args.stop_speed}
+    meta["sequences"] = len(sequences)
+    for path in write_replay(results, Path(args.out), args.command_line, meta):
+        print(f"wrote {path}")
+    return 0
+
+
+def _replay_inputs(args: argparse.Namespace):
+    """The roundabout, recorded vehicles and decision sequences of ``--map`` and ``--tracks``."""
+    from hwround.config import load_scenario_config
+    from hwround.replay import decision_sequences, load_tracks, match_tracks
+    from hwround.scenarios import make_scenario
+
     config = load_scenario_config(args.map)
     roundabout = make_scenario(config)
     tracks = [t for path in args.tracks for t in load_tracks(path)]
@@ -248,16 +274,19 @@ def _replay(args: argparse.Namespace) -> int:
     )
     if not sequences:
         raise ValueError(f"no recorded vehicle stops (speed <= {args.stop_speed} m/s) at a yield line of {args.map}")
+    return config, recorded, sequences
+
+
+def _label(args: argparse.Namespace) -> int:
+    from hwround.replay import ReplayInsertionEnv
+    from hwround.replay.labels import label_sequences, write_labels
+
+    writable_file(args.out)
+    config, recorded, sequences = _replay_inputs(args)
     env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
-    results = [
-        replay_decisions(env, spec, sequences, a, progress=not args.no_progress)
-        for spec in args.policy
-        for a in args.aggressiveness
-    ]
-    print(markdown(results))
-    meta = {"map": args.map, "tracks": args.tracks, "stop_speed": args.stop_speed, "sequences": len(sequences)}
-    for path in write_replay(results, Path(args.out), args.command_line, meta):
-        print(f"wrote {path}")
+    labels = label_sequences(env, sequences[: args.max_sequences], args.labeller, speed=args.speed)
+    meta = {"map": args.map, "tracks": args.tracks, "stop_speed": args.stop_speed}
+    print(f"wrote {write_labels(labels, args.out, meta)}: {sum(len(s['enter']) for s in labels['sequences'])} frames")
     return 0
 
 
@@ -429,9 +458,20 @@ def build_parser() -> argparse.ArgumentParser:
         default=1.5,
         help="lowest speed at the line (m/s) that counts as stopping or nearly stopping",
     )
+    rp.add_argument("--labels", nargs="+", help="labels files of hwround label: also compare with their 3 profiles")
     rp.add_argument("--out", default="results/replay")
     rp.add_argument("--no-progress", action="store_true", help="no progress bar")
     rp.set_defaults(func=_replay)
+
+    lb = sub.add_parser("label", help="the paper's labelling interface: hold SPACE while you would enter")
+    lb.add_argument("--map", required=True, help="the recording's lanelet2 map (.osm) or a scenario YAML naming it")
+    lb.add_argument("--tracks", nargs="+", required=True, help="INTERACTION-format track CSVs recorded on that map")
+    lb.add_argument("--labeller", required=True, help="your name or a code (goes into the labels file)")
+    lb.add_argument("--out", required=True, help="the labels file to write (JSON)")
+    lb.add_argument("--stop-speed", type=_bounded(float, 0.0, strict=True), default=1.5, help="as for replay")
+    lb.add_argument("--max-sequences", type=_bounded(int, 1), help="label only the first N sequences")
+    lb.add_argument("--speed", type=_bounded(float, 0.0), default=1.0, help="playback speed (1: real time)")
+    lb.set_defaults(func=_label)
 
     rd = sub.add_parser("render", help="offscreen MP4 videos of episodes, every simulated frame")
     rd.add_argument("--policy", default="gap:5", help=SPECS)

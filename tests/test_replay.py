@@ -184,5 +184,76 @@ def test_cli_replay_writes_the_table(osm, own_episodes, tmp_path, capsys):
     data = json.loads((tmp_path / "replay.json").read_text())
     assert [r["policy"] for r in data["results"]] == ["gap:3", "caution"] and data["sequences"] > 0
     assert "hwround replay" in (tmp_path / "replay.md").read_text()
+    # With labels: the policy against each of the paper's three profiles too.
+    from hwround.replay.labels import write_labels
+
+    sequences = decision_sequences(make_scenario(osm), match_tracks(make_scenario(osm), load_tracks(own_episodes[0])))
+    labels = {
+        "labeller": "all-stay",
+        "sequences": [
+            {"track_id": q.track_id, "entry": q.entry, "times": list(q.times), "enter": [False] * len(q.times)}
+            for q in sequences
+        ],
+    }
+    path = write_labels(labels, tmp_path / "labels.json")
+    assert (
+        main([*args[:-1], "--labels", str(path), "--aggressiveness", "0.5", "--out", str(tmp_path), "--no-progress"])
+        == 0
+    )
+    rows = json.loads((tmp_path / "replay.json").read_text())["results"]
+    assert [r["reference"] for r in rows] == ["recorded drivers", "profile >=75%", "profile >=50%", "profile >0%"]
+    assert all(r["agent_stays_human_enters"] == 0 for r in rows[1:])  # nobody of the profiles ever enters
     assert main(["replay", "--map", osm, "--tracks", str(tmp_path / "none.csv"), "--policy", "gap:3"]) == 2
     assert "none.csv" in capsys.readouterr().err
+
+
+def test_the_labelling_interface_records_the_held_key_per_frame(osm, own_episodes, monkeypatch, tmp_path):
+    import pygame
+
+    from hwround.replay.labels import label_sequences, load_labels, profiles, with_profile, write_labels
+
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    roundabout = make_scenario(osm)
+    recorded = match_tracks(roundabout, load_tracks(own_episodes[0]))
+    sequences = decision_sequences(roundabout, recorded)[:2]
+    env = ReplayInsertionEnv(recorded, {"task": {"scenario": osm, "level": "high"}})
+    # Scripted keys: space pressed at the 3rd frame of the first sequence and released at its 5th; then
+    # pressed again at the 2nd frame of the second sequence and held to its end.
+    n0 = len(sequences[0].times)
+    script = {
+        2: [pygame.event.Event(pygame.KEYDOWN, key=pygame.K_SPACE)],
+        4: [pygame.event.Event(pygame.KEYUP, key=pygame.K_SPACE)],
+        n0 + 1: [pygame.event.Event(pygame.KEYDOWN, key=pygame.K_SPACE)],
+    }
+    calls = iter(range(10**6))
+    labels = label_sequences(
+        env, sequences, "tester", events=lambda: script.get(next(calls), []), speed=0.0, size=(320, 320)
+    )
+    first, second = (s["enter"] for s in labels["sequences"])
+    assert first[:2] == [False, False] and first[2:4] == [True, True] and not any(first[4:])
+    assert second[0] is False and all(second[1:]) and len(second) == len(sequences[1].times)
+    # Two more people: profiles at each frame by the share who would enter.
+    paths = [write_labels(labels, tmp_path / "a.json")]
+    for name, value in (("b", True), ("c", False)):
+        other = {
+            "labeller": name,
+            "sequences": [{**s, "enter": [value] * len(s["enter"])} for s in labels["sequences"]],
+        }
+        paths.append(write_labels(other, tmp_path / f"{name}.json"))
+    p = profiles(load_labels(paths))
+    key = (sequences[0].track_id, round(sequences[0].times[2], 3))  # a, b enter; c stays: 2/3
+    assert (p[">=75%"][key], p[">=50%"][key], p[">0%"][key]) == (False, True, True)
+    key = (sequences[0].track_id, round(sequences[0].times[0], 3))  # only b: 1/3
+    assert (p[">=75%"][key], p[">=50%"][key], p[">0%"][key]) == (False, False, True)
+    seqs = with_profile(sequences, p[">=50%"])
+    assert seqs[0].human_enters == tuple(first) and seqs[1].human_enters == tuple(second)
+
+
+def test_bad_labels_files_are_refused(tmp_path):
+    from hwround.replay.labels import load_labels
+
+    (tmp_path / "bad.json").write_text('{"labeller": "x", "sequences": [{"times": [0.1], "enter": []}]}')
+    with pytest.raises(ValueError, match="not a labels file"):
+        load_labels([tmp_path / "bad.json"])
+    with pytest.raises(FileNotFoundError, match="none.json"):
+        load_labels([tmp_path / "none.json"])

@@ -105,6 +105,7 @@ class ReplayResult:
 
     policy: str
     aggressiveness: float
+    reference: str = "recorded drivers"  # whose decisions the policy's are compared with
     sequences: int = 0
     frames: int = 0
     matches: int = 0
@@ -124,6 +125,7 @@ def replay_decisions(
     aggressiveness: float,
     target_speed: float | None = None,
     progress: bool = True,
+    reference: str = "recorded drivers",
 ) -> ReplayResult:
     """Ask ``policy_spec`` for its decision at every frame of every sequence (the ego held at its recorded poses).
 
@@ -135,7 +137,7 @@ def replay_decisions(
     target = float(np.mean(task.target_speed)) if target_speed is None else target_speed
     period = 1.0 / task.policy_frequency
     lead = task.observation.frames - 1
-    result = ReplayResult(policy_spec, aggressiveness)
+    result = ReplayResult(policy_spec, aggressiveness, reference)
     policy = make_policy(policy_spec, env, seed=0)  # a baseline reads env's current active, whichever it is
     for seq in tqdm(sequences, desc=f"replay {Path(policy_spec).name} at {aggressiveness:g}", disable=not progress):
         first = max(seq.times[0] - lead * period, float(env.recorded[seq.vehicle].track.t[0]))
@@ -178,16 +180,18 @@ def markdown(results: Sequence[ReplayResult]) -> str:
         [
             "policy",
             "aggressiveness",
+            "against",
             "sequences",
             "frames",
             "match",
-            "agent enters, human stays",
-            "agent stays, human enters",
+            "agent enters, reference stays",
+            "agent stays, reference enters",
         ],
         [
             [
                 r.policy,
                 f"{r.aggressiveness:g}",
+                r.reference,
                 r.sequences,
                 r.frames,
                 f"{100 * r.match:.1f} %",
@@ -206,7 +210,8 @@ def write_replay(results: Sequence[ReplayResult], out: Path, command: str, meta:
     md.write_text(
         f"# Recorded drivers' entry decisions against the policy's\n\nMade by `{command}`.\n\n"
         f"{markdown(results)}\n\nFrames every 0.2 s from a stopping vehicle's arrival at its yield line until it "
-        "crosses; Caution counts as stay (hwround.replay.decisions).\n"
+        "crosses; Caution counts as stay (hwround.replay.decisions). The paper's Table 4 pairs the profiles "
+        ">=75 %, >=50 %, >0 % with the agent at aggressiveness -1, 0.5, 1 (hwround.replay.labels).\n"
     )
     js = out / "replay.json"
     rows = [{**asdict(r), "match": r.match} for r in results]

@@ -1,0 +1,161 @@
+"""The paper's labelling interface (section Test on Real Data: users watched the recordings "in a simple interface"
+and chose at each frame whether they would enter), and the user profiles made from its labels.
+
+``hwround label`` plays each decision sequence (:mod:`hwround.replay.decisions`) from one yield line, rendered
+around the waiting car (drawn green), at the decision rate; the person holds a key (space) down while they would
+enter and lets go while they would stay. Every frame's choice goes to a labels file (JSON). Keys: space to enter,
+escape to stop early (what was labelled is kept).
+
+Several labels files combine into the paper's three profiles (:func:`profiles`): at each frame a profile enters
+when at least 75 %, at least 50 %, or more than 0 % of the people who labelled the frame would.
+``hwround replay --labels`` compares a policy with each profile as the paper's Table 4 does.
+
+The interface reads its key presses from an event source (pygame's queue by default), so tests drive it with
+scripted key events under ``SDL_VIDEODRIVER=dummy``.
+"""
+
+from __future__ import annotations
+
+import json
+import time as wallclock
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from hwround.replay.decisions import DecisionSequence
+from hwround.replay.replay import ReplayInsertionEnv
+
+#: The paper's profiles: the share of people who would enter at a frame for the profile to enter, and the
+#: aggressiveness of the agent the paper compares each with.
+PROFILES = {">=75%": (0.75, -1.0), ">=50%": (0.5, 0.5), ">0%": (1e-9, 1.0)}
+#: Metres around the waiting car the interface shows.
+VIEW_RADIUS = 30.0
+#: Colour of the waiting car.
+EGO_COLOR = (40, 200, 60)
+
+
+def label_sequences(
+    env: ReplayInsertionEnv,
+    sequences: Sequence[DecisionSequence],
+    labeller: str,
+    events: Callable[[], Iterable] | None = None,
+    speed: float = 1.0,
+    size: tuple[int, int] = (720, 720),
+    show: bool = True,
+) -> dict:
+    """Play ``sequences`` and record the held key per frame; returns the labels (see :func:`write_labels`).
+
+    :param events: returns the pygame events since the last call (default ``pygame.event.get``); a test passes
+        scripted ``KEYDOWN`` / ``KEYUP`` events.
+    :param speed: playback speed (1: real time; 0: as fast as it draws, for tests).
+    :param show: draw into a window (False: draw offscreen only).
+    """
+    import pygame
+
+    from hwround.rendering import TrafficRenderer
+
+    pygame.display.init()
+    pygame.font.init()
+    screen = pygame.display.set_mode(size) if show else pygame.Surface(size)
+    pygame.display.set_caption("hwround label: hold SPACE while you would enter, ESC to stop")
+    events = events or pygame.event.get
+    font = pygame.font.Font(None, max(18, size[1] // 28))
+    period = 1.0 / env.task.policy_frequency
+    held, stop = False, False
+    out = {"labeller": labeller, "sequences": []}
+    for n, seq in enumerate(sequences):
+        env.start(seq.vehicle, seq.times[0], 0.0, float(np.mean(env.task.target_speed)))
+        ego_row = env.row(env.actives[0])
+        renderer = TrafficRenderer(env.roundabout, size, center=env.sim.view.xy[ego_row], view_radius=VIEW_RADIUS)
+        choices: list[bool] = []
+        for k in range(len(seq.times)):
+            shown = wallclock.monotonic()
+            colors = np.tile(np.array([[90, 140, 230]]), (env.sim.n, 1))
+            colors[env.row(env.actives[0])] = EGO_COLOR
+            frame = renderer.render_traffic(env.sim, colors)
+            surface = pygame.surfarray.make_surface(np.transpose(frame, (1, 0, 2)))
+            state = "ENTER" if held else "stay"
+            text = f"sequence {n + 1}/{len(sequences)}  frame {k + 1}/{len(seq.times)}  your choice: {state}"
+            surface.blit(font.render(text, True, (255, 255, 255)), (8, 8))
+            screen.blit(surface, (0, 0))
+            if show:
+                pygame.display.flip()
+            if speed > 0:
+                wallclock.sleep(max(0.0, period / speed - (wallclock.monotonic() - shown)))
+            for event in events():
+                if event.type == pygame.KEYDOWN and event.key == pygame.K_SPACE:
+                    held = True
+                elif event.type == pygame.KEYUP and event.key == pygame.K_SPACE:
+                    held = False
+                elif (event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE) or event.type == pygame.QUIT:
+                    stop = True
+            if stop:
+                break
+            choices.append(held)
+            env.step(1)
+        out["sequences"].append(
+            {"track_id": seq.track_id, "entry": seq.entry, "times": list(seq.times[: len(choices)]), "enter": choices}
+        )
+        held = False
+        if stop:
+            break
+    if show:
+        pygame.display.quit()
+    return out
+
+
+def write_labels(labels: dict, path: str | Path, meta: dict | None = None) -> Path:
+    """Write one person's labels: ``{"labeller", "sequences": [{"track_id", "entry", "times", "enter"}], ...}``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({**(meta or {}), **labels}, indent=2))
+    return path
+
+
+def load_labels(paths: Sequence[str | Path]) -> list[dict]:
+    """Labels files, checked: each has a labeller and sequences of equally long times and choices."""
+    out = []
+    for path in paths:
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"labels file not found: {path}")
+        try:
+            data = json.loads(path.read_text())
+            for seq in data["sequences"]:
+                if len(seq["times"]) != len(seq["enter"]):
+                    raise ValueError("times and enter differ in length")
+            data["labeller"]
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as err:
+            raise ValueError(f"{path} is not a labels file of hwround label ({err})") from None
+        out.append(data)
+    return out
+
+
+def profiles(labels: Sequence[dict]) -> dict[str, dict[tuple[int, float], bool]]:
+    """The paper's three profiles from several people's labels: (track id, frame time) -> enter, where at least
+    75 % / at least 50 % / more than 0 % of the people who labelled that frame would enter."""
+    votes: dict[tuple[int, float], list[bool]] = {}
+    for data in labels:
+        for seq in data["sequences"]:
+            for t, enter in zip(seq["times"], seq["enter"]):
+                votes.setdefault((int(seq["track_id"]), round(float(t), 3)), []).append(bool(enter))
+    return {
+        name: {key: float(np.mean(v)) >= share - 1e-12 for key, v in votes.items()}
+        for name, (share, _) in PROFILES.items()
+    }
+
+
+def with_profile(
+    sequences: Sequence[DecisionSequence], profile: dict[tuple[int, float], bool]
+) -> list[DecisionSequence]:
+    """The sequences with a profile's choices as the reference, cut to their frames that were labelled (a
+    sequence nobody labelled is left out)."""
+    out = []
+    for seq in sequences:
+        keys = [(seq.track_id, round(t, 3)) for t in seq.times]
+        n = next((k for k, key in enumerate(keys) if key not in profile), len(keys))
+        if n:
+            out.append(replace(seq, times=seq.times[:n], human_enters=tuple(profile[key] for key in keys[:n])))
+    return out
