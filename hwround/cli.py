@@ -250,6 +250,14 @@ def _replay(args: argparse.Namespace) -> int:
         for a in args.aggressiveness
     ]
     print(markdown(results))
+    if args.video:
+        from hwround.replay.videos import disagreement_videos
+
+        for r in results:
+            if r.reference == "recorded drivers" and r.aggressiveness == args.aggressiveness[0]:
+                folder = Path(args.out) / "videos" / f"{Path(r.policy).stem.replace(':', '')}_a{r.aggressiveness:g}"
+                for path in disagreement_videos(env, r, sequences, folder, args.video):
+                    print(f"wrote {path}")
     meta = {"map": args.map, "tracks": args.tracks, "labels": args.labels, "stop_speed": args.stop_speed}
     meta["sequences"] = len(sequences)
     for path in write_replay(results, Path(args.out), args.command_line, meta):
@@ -459,6 +467,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="lowest speed at the line (m/s) that counts as stopping or nearly stopping",
     )
     rp.add_argument("--labels", nargs="+", help="labels files of hwround label: also compare with their 3 profiles")
+    rp.add_argument(
+        "--video",
+        type=_bounded(int, 0),
+        default=0,
+        help="write videos of the N sequences each policy matched least (at the first aggressiveness)",
+    )
     rp.add_argument("--out", default="results/replay")
     rp.add_argument("--no-progress", action="store_true", help="no progress bar")
     rp.set_defaults(func=_replay)

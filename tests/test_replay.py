@@ -180,7 +180,9 @@ def test_an_active_replayed_in_its_own_recording_decides_as_it_did(osm, own_epis
 
 def test_cli_replay_writes_the_table(osm, own_episodes, tmp_path, capsys):
     args = ["replay", "--map", osm, "--tracks", str(own_episodes[0]), "--policy", "gap:3", "caution"]
-    assert main([*args, "--aggressiveness", "0.5", "--out", str(tmp_path), "--no-progress"]) == 0
+    assert main([*args, "--aggressiveness", "0.5", "--video", "1", "--out", str(tmp_path), "--no-progress"]) == 0
+    videos = sorted((tmp_path / "videos").rglob("*.mp4"))
+    assert [v.parent.name for v in videos] == ["caution_a0.5", "gap3_a0.5"] and all(v.stat().st_size for v in videos)
     data = json.loads((tmp_path / "replay.json").read_text())
     assert [r["policy"] for r in data["results"]] == ["gap:3", "caution"] and data["sequences"] > 0
     assert "hwround replay" in (tmp_path / "replay.md").read_text()

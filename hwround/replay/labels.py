@@ -68,7 +68,8 @@ def label_sequences(
     for n, seq in enumerate(sequences):
         env.start(seq.vehicle, seq.times[0], 0.0, float(np.mean(env.task.target_speed)))
         ego_row = env.row(env.actives[0])
-        renderer = TrafficRenderer(env.roundabout, size, center=env.sim.view.xy[ego_row], view_radius=VIEW_RADIUS)
+        center = env.sim.view.xy[ego_row]
+        renderer = TrafficRenderer(env.roundabout, size, scale=min(size) / (2 * VIEW_RADIUS), center=center)
         choices: list[bool] = []
         for k in range(len(seq.times)):
             shown = wallclock.monotonic()
