@@ -50,6 +50,7 @@ def test_a_roundabout_read_back_from_its_map_has_the_same_routes_and_conflicts(m
                 pytest.approx(ca.s_start, abs=0.2),
                 pytest.approx(ca.s_end, abs=0.2),
             )
+    loaded.road_network()  # highway-env lanes for drawing, short map lanes included
     for s in loaded.stop_lines:
         o = original.stop_lines[leg[s.leg]]
         assert np.allclose(s.center, o.center, atol=0.05) and s.width == pytest.approx(o.width, abs=0.01)

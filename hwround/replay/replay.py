@@ -29,6 +29,8 @@ from hwround.traffic import TrafficSimulator
 MAX_ROUTE_DISTANCE = 2.5
 #: Spacing (m) of the route samples tracks are matched against.
 MATCH_SPACING = 0.5
+#: Samples of a track, spread over it, that choose its route.
+MATCH_PROBES = 24
 #: Spacing (m) of a replayed vehicle's pose grid (the simulator places it at the grid point below its progress).
 POSE_SPACING = 0.1
 
@@ -78,16 +80,19 @@ def match_tracks(
     arcs = [np.linspace(0.0, r.length, len(p)) for r, p in zip(roundabout.routes, polylines)]
     out = []
     for track in tracks:
-        best = None
+        # The route from a few samples spread over the track; then every sample projected on it.
+        probe = track.xy[np.unique(np.linspace(0, len(track.xy) - 1, MATCH_PROBES).astype(int))]
+        keys = []
         for k, (points, s) in enumerate(zip(polylines, arcs)):
-            along, distance = project(track.xy, points, s)
-            mean = float(distance.mean())
+            mean = float(project(probe, points, s)[1].mean())
             # Ties between routes that share the track's stretch: the shorter route (its exit comes first).
-            key = (round(mean, 1), roundabout.routes[k].length)
-            if best is None or key < best[0]:
-                best = (key, k, np.maximum.accumulate(along), mean)
-        if best is not None and best[3] <= max_distance:
-            out.append(RecordedVehicle(track, best[1], best[2], best[3]))
+            keys.append((round(mean, 1), roundabout.routes[k].length, k))
+        if not keys:
+            continue
+        k = min(keys)[2]
+        along, distance = project(track.xy, polylines[k], arcs[k])
+        if distance.mean() <= max_distance:
+            out.append(RecordedVehicle(track, k, np.maximum.accumulate(along), float(distance.mean())))
     return out
 
 

@@ -18,6 +18,8 @@ import numpy as np
 from highway_env.road.lane import AbstractLane, CircularLane, LineType, PolyLaneFixedWidth, StraightLane
 
 TWO_PI = 2.0 * math.pi
+#: Polylines shorter than this (m) become straight highway-env lanes for drawing (its splines sample every metre).
+SHORTEST_POLY_LANE = 2.0
 
 
 def wrap_to_pi(angle: np.ndarray | float) -> np.ndarray | float:
@@ -216,6 +218,8 @@ class Polyline:
         return Polyline(self.vertices + d * np.stack([-np.sin(h), np.cos(h)], axis=1))
 
     def to_lane(self, width: float, line_types: tuple[LineType, LineType]) -> AbstractLane:
+        if self.length < SHORTEST_POLY_LANE:  # highway-env's spline samples every metre: a stub would have none
+            return StraightLane(self.vertices[0], self.vertices[-1], width=width, line_types=line_types)
         return PolyLaneFixedWidth([tuple(p) for p in self.vertices], width=width, line_types=line_types)
 
 
