@@ -361,6 +361,17 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _protocol_arguments(parser: argparse.ArgumentParser, episodes: int, per: str, name: str) -> None:
+    """The protocol's options every evaluating command shares: scenario, episodes, levels, workers, seed, output."""
+    parser.add_argument("--scenario", default="train")
+    parser.add_argument("--episodes", type=_bounded(int, 1), default=episodes, help=f"episodes per {per}")
+    parser.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
+    parser.add_argument("--workers", type=_bounded(int, 1), default=2)
+    parser.add_argument("--seed", type=_bounded(int, 0), default=0)
+    parser.add_argument("--out", default="results")
+    parser.add_argument("--name", help=f"file name stem of the results (default: {name})")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="hwround", description="Roundabout insertion: scenarios, traffic, agents.")
     # Not required=True: argparse would then report a missing command before an unknown flag.
@@ -395,36 +406,24 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         help=f"{SPECS} (several: one row each)",
     )
-    ev.add_argument("--scenario", default="train")
-    ev.add_argument("--episodes", type=_bounded(int, 1), default=3000, help="episodes per traffic level")
-    ev.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
-    ev.add_argument("--workers", type=_bounded(int, 1), default=2)
-    ev.add_argument("--seed", type=_bounded(int, 0), default=0)
+    _protocol_arguments(ev, 3000, "traffic level", "evaluate_<scenario>")
     ev.add_argument(
         "--aggressiveness", type=_bounded(float, -5.0), help="fix the active's aggressiveness (default: U[0, 1])"
     )
     ev.add_argument("--noise", type=_noise_spec, help=NOISE_HELP)
-    ev.add_argument("--out", default="results")
-    ev.add_argument("--name", help="file name stem of the results (default: evaluate_<scenario>)")
     ev.set_defaults(func=_evaluate)
 
     ag = sub.add_parser(
         "aggressiveness", help="the paper's aggressiveness experiment: one policy at fixed aggressiveness values"
     )
     ag.add_argument("--policy", required=True, help=SPECS)
-    ag.add_argument("--scenario", default="train")
+    _protocol_arguments(ag, 300, "traffic level and value", "aggressiveness_<scenario>")
     ag.add_argument(
         "--values",
         nargs="+",
         type=_bounded(float, -5.0),
         help="aggressiveness values (default: the paper's -1 ... 2 in steps of 0.25)",
     )
-    ag.add_argument("--episodes", type=_bounded(int, 1), default=300, help="episodes per traffic level and value")
-    ag.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
-    ag.add_argument("--workers", type=_bounded(int, 1), default=2)
-    ag.add_argument("--seed", type=_bounded(int, 0), default=0)
-    ag.add_argument("--out", default="results")
-    ag.add_argument("--name", help="file name stem (default: aggressiveness_<scenario>)")
     ag.set_defaults(func=_aggressiveness)
 
     rb = sub.add_parser("robustness", help="policies at a range of noise scales: reach and crash against the noise")
@@ -438,13 +437,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=_bounded(float, 0.0),
         help="noise scales, 0 = clean (default: 0 0.5 1 1.5 2)",
     )
-    rb.add_argument("--scenario", default="train")
-    rb.add_argument("--episodes", type=_bounded(int, 1), default=300, help="episodes per traffic level and scale")
-    rb.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
-    rb.add_argument("--workers", type=_bounded(int, 1), default=2)
-    rb.add_argument("--seed", type=_bounded(int, 0), default=0)
-    rb.add_argument("--out", default="results")
-    rb.add_argument("--name", help="file name stem (default: robustness_<scenario>)")
+    _protocol_arguments(rb, 300, "traffic level and scale", "robustness_<scenario>")
     rb.set_defaults(func=_robustness)
 
     rp = sub.add_parser(

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import csv
 from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
 
 import numpy as np
 
@@ -71,3 +74,16 @@ def capacity_table(points: Sequence[CapacityPoint]) -> str:
         ],
         [[r[0], r[1], r[2], f"{r[3]:.2f}"] for r in rows],
     )
+
+
+def write_rows(rows: Sequence[object], out: Path, name: str, command: str, text: str) -> list[Path]:
+    """``<name>.md`` (a title, the command that made it, ``text``) and ``<name>.csv`` (the dataclass ``rows``)."""
+    out.mkdir(parents=True, exist_ok=True)
+    md = out / f"{name}.md"
+    md.write_text(f"# {name}\n\nMade by `{command}`.\n\n{text}\n\nPlot: `{name}.png`.\n")
+    path = out / f"{name}.csv"
+    with path.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))
+        writer.writeheader()
+        writer.writerows(asdict(r) for r in rows)
+    return [md, path]

@@ -8,15 +8,14 @@ policy is told (the vector's aggressiveness entry) and in what the task makes of
 
 from __future__ import annotations
 
-import csv
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from hwround.evaluation.protocol import evaluate
-from hwround.reporting import table
+from hwround.reporting import table, write_rows
 
 #: The paper's sweep: -1 ... 2 in steps of 0.25.
 PAPER_VALUES = tuple(float(v) for v in np.round(np.arange(-1.0, 2.0 + 1e-9, 0.25), 2))
@@ -108,13 +107,4 @@ def plot(rows: list[AggressivenessRow], path: Path, title: str) -> Path:
 
 def write_sweep(rows: list[AggressivenessRow], out: Path, name: str, command: str) -> list[Path]:
     """Write ``<name>.md`` (the command and the table), ``<name>.csv`` and ``<name>.png``."""
-    out.mkdir(parents=True, exist_ok=True)
-    md = out / f"{name}.md"
-    md.write_text(f"# {name}\n\nMade by `{command}`.\n\n{markdown(rows)}\n\nPlot: `{name}.png`.\n")
-    path = out / f"{name}.csv"
-    with path.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))
-        writer.writeheader()
-        writer.writerows(asdict(r) for r in rows)
-    png = plot(rows, out / f"{name}.png", name)
-    return [md, path, png]
+    return [*write_rows(rows, out, name, command, markdown(rows)), plot(rows, out / f"{name}.png", name)]

@@ -8,14 +8,13 @@ the policies see and the path they drive.
 
 from __future__ import annotations
 
-import csv
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 from tqdm import tqdm
 
 from hwround.evaluation.protocol import evaluate
-from hwround.reporting import table
+from hwround.reporting import table, write_rows
 from hwround.task.noise import noise_preset, noise_task
 
 #: The sweep of the noise-curriculum issue: clean to twice the evaluation level.
@@ -116,12 +115,4 @@ def plot(rows: list[RobustnessRow], path: Path, title: str, preset: str) -> Path
 
 def write_sweep(rows: list[RobustnessRow], out: Path, name: str, command: str, preset: str) -> list[Path]:
     """Write ``<name>.md`` (the command and the table), ``<name>.csv`` and ``<name>.png``."""
-    out.mkdir(parents=True, exist_ok=True)
-    md = out / f"{name}.md"
-    md.write_text(f"# {name}\n\nMade by `{command}`.\n\n{markdown(rows)}\n\nPlot: `{name}.png`.\n")
-    path = out / f"{name}.csv"
-    with path.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))
-        writer.writeheader()
-        writer.writerows(asdict(r) for r in rows)
-    return [md, path, plot(rows, out / f"{name}.png", name, preset)]
+    return [*write_rows(rows, out, name, command, markdown(rows)), plot(rows, out / f"{name}.png", name, preset)]
