@@ -40,20 +40,31 @@ def test_a_roundabout_read_back_from_its_map_has_the_same_routes_and_conflicts(m
     assert sorted(leg.values()) == list(range(original.n_legs))
     for b in loaded.routes:
         a = original.route(leg[b.entry], leg[b.exit])
-        # Centre lines from 1 m-spaced bounds: centimetres from the exact arcs and lines.
+        # Centre lines from 1 m-spaced bounds, smoothed (a curve's chord is a little shorter than its arc):
+        # decimetres on routes of 120-270 m.
         for key in ("length", "stop_s", "merge_s", "diverge_s"):
-            assert getattr(b, key) == pytest.approx(getattr(a, key), abs=0.1), (b.entry, b.exit, key)
+            assert getattr(b, key) == pytest.approx(getattr(a, key), abs=0.4), (b.entry, b.exit, key)
         assert [leg[c.leg] for c in b.conflicts] == [c.leg for c in a.conflicts]
         for cb, ca in zip(b.conflicts, a.conflicts):
             assert (cb.entering, cb.s_start, cb.s_end) == (
                 ca.entering,
-                pytest.approx(ca.s_start, abs=0.2),
-                pytest.approx(ca.s_end, abs=0.2),
+                pytest.approx(ca.s_start, abs=0.4),
+                pytest.approx(ca.s_end, abs=0.4),
             )
     loaded.road_network()  # highway-env lanes for drawing, short map lanes included
     for s in loaded.stop_lines:
         o = original.stop_lines[leg[s.leg]]
         assert np.allclose(s.center, o.center, atol=0.05) and s.width == pytest.approx(o.width, abs=0.01)
+
+
+def test_map_lanes_bend_as_the_roads_they_draw(maps):
+    """Their centre lines' curvature is the road's (train: entry radius 15 m, ring 14.5 m), not the kinks of
+    metre-spaced bounds or of a lanelet that flares to the ring's width where it merges."""
+    for name in ("train", "campus"):
+        original, loaded = make_scenario(name), make_scenario(maps[name])
+        kappa = [np.abs(r.path.curvatures(np.linspace(0, r.length, 4000))).max() for r in (*original.routes,)]
+        mapped = [np.abs(r.path.curvatures(np.linspace(0, r.length, 4000))).max() for r in loaded.routes]
+        assert max(mapped) < 1.1 * max(kappa), name
 
 
 def test_the_train_map_keeps_the_ring(maps):

@@ -48,6 +48,9 @@ from hwround.scenarios.roundabout import (
 _MIRROR = np.array([1.0, -1.0])
 #: Points each bound is resampled to when a lanelet's centre line and width are computed from its bounds.
 BOUND_SAMPLES = 50
+#: Spacing (m) of a lane's centre-line vertices, and the smoothing passes over them (see _smooth_centerline).
+CENTERLINE_SPACING = 1.0
+SMOOTHING_PASSES = 3
 #: Spacing of the exported bounds' points.
 EXPORT_SPACING = 1.0
 #: A circulating route runs through a zone only if it stays on the ring this far past the zone's end.
@@ -78,6 +81,19 @@ def _resample(points: np.ndarray, n: int) -> np.ndarray:
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
     t = np.linspace(0.0, s[-1], n)
     return np.stack([np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])], axis=1)
+
+
+def _smooth_centerline(points: np.ndarray) -> np.ndarray:
+    """A lane's centre line for driving: resampled every ~``CENTERLINE_SPACING`` m, then its inner points
+    averaged with their neighbours (``SMOOTHING_PASSES`` passes of [1, 2, 1] / 4), its ends kept where the lanes
+    meet. Map bounds are polylines with vertices a metre or so apart, and a lanelet that merges ends as wide as
+    the ring: the raw midpoints bend at every vertex and at that flare, which the drivers read as curves of a few
+    metres' radius (and slow to a walk for)."""
+    length = float(np.hypot(*np.diff(points, axis=0).T).sum())
+    out = _resample(points, max(2, int(round(length / CENTERLINE_SPACING)) + 1))
+    for _ in range(SMOOTHING_PASSES if len(out) > 2 else 0):
+        out[1:-1] = (out[:-2] + 2 * out[1:-1] + out[2:]) / 4
+    return out
 
 
 def _world(line) -> np.ndarray:
@@ -147,7 +163,7 @@ class _MapGraph:
         for i, ll in self.lanelets.items():
             left = _resample(_world(ll.leftBound), BOUND_SAMPLES)
             right = _resample(_world(ll.rightBound), BOUND_SAMPLES)
-            self.centerline[i] = (left + right) / 2
+            self.centerline[i] = _smooth_centerline((left + right) / 2)
             self.width[i] = float(np.mean(np.hypot(*(left - right).T)))
             self.outline[i] = np.concatenate([left, right[::-1]])
 
