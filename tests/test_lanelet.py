@@ -72,6 +72,8 @@ def test_the_train_map_keeps_the_ring(maps):
     assert np.allclose(loaded.ring_centers[0], [0.0, 0.0], atol=0.01)
     assert loaded.outer_radius == pytest.approx(18.0, abs=0.05) and loaded.inner_radius == pytest.approx(11.0, abs=0.05)
     assert loaded.name == "train" and set(loaded.levels) == {"low", "medium", "high"}  # map_defaults.yaml
+    # The available time: the longest route without a U-turn (155.6 m) at 5.5 m/s, as train's calibrated 28 s.
+    assert loaded.config.time_limit == 29.0
 
 
 def test_traffic_runs_on_a_map_without_collisions_or_deadlocks(maps):

@@ -147,6 +147,14 @@ class ScenarioConfig:
     map: str | None = param(
         None, doc="a lanelet2 map (.osm, e.g. an INTERACTION roundabout) the geometry is read from (map scenarios)"
     )
+    time_limit_speed: float | None = param(
+        None,
+        doc="map scenarios: the available time is the longest route an active drives (no U-turn) at this speed, "
+        "instead of time_limit (train's calibrated 28 s is its 156 m at 5.6 m/s); None: time_limit",
+        gt=0.5,
+        le=40.0,
+        unit="m/s",
+    )
 
     def check(self) -> tuple[str, object, str] | None:
         if sum(x is not None for x in (self.ring, self.generator, self.map)) != 1:

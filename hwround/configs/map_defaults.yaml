@@ -3,9 +3,10 @@
 # The levels are the paper's (at most 4 / 6 / 8 passives at once) with the demand of the training roundabout, so
 # the caps hold the count at its maximum (as on train: results/calibration.md).
 description: a roundabout read from a lanelet2 map, with the paper's traffic levels
-# INTERACTION's roundabouts are larger than train (inscribed diameters of 30-60 m, longer legs): the train
-# roundabout's 28 s (calibrated: free-flow crossings there take 15-22 s) would cut free-flow crossings short.
-time_limit: 40.0
+# The available time grows with the roundabout: the longest route an active drives (no U-turn) at 5.5 m/s. On
+# train that is its calibrated 28 s (156 m; free-flow crossings there take 15-22 s, results/calibration.md); one
+# fixed time would cut the crossings of INTERACTION's larger roundabouts (inscribed diameters of 30-60 m) short.
+time_limit_speed: 5.5
 levels:
   low:    {max_vehicles: 4, arrival_rate: 900.0}
   medium: {max_vehicles: 6, arrival_rate: 900.0}

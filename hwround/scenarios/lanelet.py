@@ -27,6 +27,7 @@ tests make maps without the dataset, and how a user takes a synthetic roundabout
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -282,6 +283,9 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
             seq = graph.path(index_of[routes_lanelets[i, j][0]], index_of[routes_lanelets[i, j][-1]])
             routes.append(_route(len(routes), i, j, seq, lanes, entry[3], zones, path))
         stop_lines.append(_stop_line(i, entry[3], routes[-1]))
+    if config.time_limit_speed is not None:
+        longest = max(r.length for r in routes if r.entry != r.exit)
+        config = replace(config, time_limit=float(math.ceil(longest / config.time_limit_speed)))
     ring_pts = np.concatenate([g.outline[k] for k in ring_order])
     radii = np.hypot(*(ring_pts - center).T)
     return Roundabout(
