@@ -170,10 +170,7 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
     def start(self, ego: int, time: float, aggressiveness: float, target_speed: float, seed: int = 0):
         """Reset with recorded vehicle ``ego`` as the active, the recording at ``time``; returns reset()'s pair."""
         self.ego, self.t0 = self.recorded[ego], float(time)
-        route = self.roundabout.routes[self.ego.route] if self.roundabout is not None else None
-        if route is None:  # the first reset builds the road: find the ego's route after it
-            self.reset(seed=seed)
-            route = self.roundabout.routes[self.ego.route]
+        route = self.roundabout.routes[self.ego.route]  # built by the reset highway-env's __init__ makes
         options = {"entry": route.entry, "exit": route.exit, "aggressiveness": aggressiveness}
         options["target_speed"] = target_speed
         obs, info = self.reset(seed=seed, options=options)

@@ -43,6 +43,7 @@ from hwround.scenarios.roundabout import (
     Roundabout,
     Route,
     StopLine,
+    arc_length_at,
     conflict_span,
 )
 
@@ -220,12 +221,6 @@ def _angle(center: np.ndarray, point: np.ndarray) -> float:
     """Map angle (counter-clockwise from east, the world's y mirrored) of ``point`` seen from ``center``."""
     d = point - center
     return math.atan2(-d[1], d[0]) % (2 * math.pi)
-
-
-def _along(path: Path, point: np.ndarray) -> float:
-    """Arc length of the point of ``path`` closest to ``point``."""
-    s = np.linspace(0.0, path.length, max(2, int(path.length / 0.05) + 1))
-    return float(s[np.argmin(np.hypot(*(path.points(s) - point).T))])
 
 
 def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Roundabout:
@@ -426,7 +421,7 @@ def _route(index, entry, exit_, seq, lanes, stop_points, zones, path) -> Route:
     last_ring = len(kinds) - 1 - kinds[::-1].index("ring")
     merge_s = float(starts[first_ring])
     diverge_s = float(starts[last_ring] + segs[last_ring].length)
-    stop_s = _along(Path(segs[:first_ring]), stop_points.mean(axis=0)) if first_ring else 0.0
+    stop_s = arc_length_at(Path(segs[:first_ring]), stop_points.mean(axis=0)) if first_ring else 0.0
     spans = [ConflictSpan(entry, stop_s, merge_s, True)]
     for zone in zones:
         if zone.leg == entry:

@@ -620,7 +620,7 @@ def _make_route(
     merge_s = float(starts[entry_pos + 1])
     diverge_s = float(starts[exit_pos])
     inbound_len = float(starts[entry_pos])
-    stop_s = inbound_len + _along(Path((lanes[seq[entry_pos]].segment,)), stops[entry].center)
+    stop_s = inbound_len + arc_length_at(Path((lanes[seq[entry_pos]].segment,)), stops[entry].center)
     if len(seq) > 0 and not stop_s <= merge_s:
         raise GeometryError(f"entry {entry}: yield line beyond the merge point")
 
@@ -649,7 +649,7 @@ def _make_route(
     )
 
 
-def _along(path: Path, point: np.ndarray) -> float:
+def arc_length_at(path: Path, point: np.ndarray) -> float:
     """Arc length of the point of ``path`` closest to ``point`` (dense search then refinement)."""
     s = np.linspace(0.0, path.length, 2001)
     d = np.hypot(*(path.points(s) - point).T)
