@@ -97,7 +97,12 @@ def label_sequences(
             choices.append(held)
             env.step(1)
         out["sequences"].append(
-            {"track_id": seq.track_id, "entry": seq.entry, "times": list(seq.times[: len(choices)]), "enter": choices}
+            {
+                "track_id": seq.track_id,
+                "entry": seq.entry,
+                "times": [round(t, 3) for t in seq.times[: len(choices)]],
+                "enter": choices,
+            }
         )
         held = False
         if stop:
