@@ -134,21 +134,17 @@ def replay_decisions(
     from hwround.baselines import make_policy
 
     task = env.task
-    target = float(np.mean(task.target_speed)) if target_speed is None else target_speed
     period = 1.0 / task.policy_frequency
     lead = task.observation.frames - 1
     result = ReplayResult(policy_spec, aggressiveness, reference)
     policy = make_policy(policy_spec, env, seed=0)  # a baseline reads env's current active, whichever it is
     for seq in tqdm(sequences, desc=f"replay {Path(policy_spec).name} at {aggressiveness:g}", disable=not progress):
         first = max(seq.times[0] - lead * period, float(env.recorded[seq.vehicle].track.t[0]))
-        obs, _ = env.start(seq.vehicle, first, aggressiveness, target)
+        obs, _ = env.start(seq.vehicle, first, aggressiveness, target_speed)
         decisions: list[bool] = []
         time = first
         while len(decisions) < len(seq.times):
-            if hasattr(policy, "act"):
-                action = int(policy.act())
-            else:
-                action = int(np.asarray(policy.predict(obs, deterministic=True)[0]).ravel()[0])
+            action = int(np.asarray(policy.predict(obs, deterministic=True)[0]).ravel()[0])  # baselines too
             if time >= seq.times[0] - 1e-6:
                 decisions.append(action == int(OutputState.PERMITTED))
             obs, _, terminated, _, _ = env.step(action)

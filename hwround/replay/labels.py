@@ -66,7 +66,7 @@ def label_sequences(
     held, stop = False, False
     out = {"labeller": labeller, "sequences": []}
     for n, seq in enumerate(sequences):
-        env.start(seq.vehicle, seq.times[0], 0.0, float(np.mean(env.task.target_speed)))
+        env.start(seq.vehicle, seq.times[0], 0.0)
         ego_row = env.row(env.actives[0])
         center = env.sim.view.xy[ego_row]
         renderer = TrafficRenderer(env.roundabout, size, scale=min(size) / (2 * VIEW_RADIUS), center=center)

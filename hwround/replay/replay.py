@@ -167,8 +167,11 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
         super().__init__(config)
         self.step_hooks.append(ReplayInsertionEnv.sync)
 
-    def start(self, ego: int, time: float, aggressiveness: float, target_speed: float, seed: int = 0):
-        """Reset with recorded vehicle ``ego`` as the active, the recording at ``time``; returns reset()'s pair."""
+    def start(self, ego: int, time: float, aggressiveness: float, target_speed: float | None = None, seed: int = 0):
+        """Reset with recorded vehicle ``ego`` as the active, the recording at ``time``; returns reset()'s pair.
+        ``target_speed`` (the policy's input) defaults to the middle of the task's range."""
+        if target_speed is None:
+            target_speed = float(np.mean(self.task.target_speed))
         self.ego, self.t0 = self.recorded[ego], float(time)
         route = self.roundabout.routes[self.ego.route]  # built by the reset highway-env's __init__ makes
         options = {"entry": route.entry, "exit": route.exit, "aggressiveness": aggressiveness}

@@ -43,7 +43,7 @@ def disagreement_videos(
     paths = []
     for row in worst:
         seq = by_track[row["track_id"]]
-        env.start(seq.vehicle, seq.times[0], result.aggressiveness, float(np.mean(env.task.target_speed)))
+        env.start(seq.vehicle, seq.times[0], result.aggressiveness)
         center = env.sim.view.xy[env.row(env.actives[0])]
         renderer = TrafficRenderer(env.roundabout, size, scale=min(size) / (2 * VIEW_RADIUS), center=center)
         reference = "recorded" if result.reference == "recorded drivers" else result.reference

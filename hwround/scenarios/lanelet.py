@@ -45,6 +45,7 @@ from hwround.scenarios.roundabout import (
     StopLine,
     arc_length_at,
     conflict_span,
+    shortest_path,
 )
 
 _MIRROR = np.array([1.0, -1.0])
@@ -262,7 +263,7 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
     lane_graph_ids: list[int] = []
     for i, entry in enumerate(entries):
         for j, sink in enumerate(exits):
-            seq = _bfs(g.successors, entry[1], sink)
+            seq = shortest_path(g.successors, entry[1], sink)
             if seq is None:
                 raise GeometryError(f"{path}: no lanelets lead from entry {i} (lanelet {entry[1]}) to exit {j}")
             routes_lanelets[i, j] = seq
@@ -311,22 +312,6 @@ def _pair_exits(g: _MapGraph, center: np.ndarray, sources: list[int], sinks: lis
         best = min((k for k in sinks if k not in exits), key=lambda k: gap(a, far_exit[k]))
         exits.append(best)
     return exits
-
-
-def _bfs(successors: dict[int, list[int]], first: int, last: int) -> list[int] | None:
-    came: dict[int, int | None] = {first: None}
-    queue = [first]
-    for node in queue:
-        if node == last:
-            out = [node]
-            while (prev := came[out[-1]]) is not None:
-                out.append(prev)
-            return out[::-1]
-        for nxt in successors[node]:
-            if nxt not in came:
-                came[nxt] = node
-                queue.append(nxt)
-    return None
 
 
 def _lanes(g: _MapGraph, ids: list[int], ring: set[int], routes, exits: list[int]) -> list[LanePiece]:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Protocol, runtime_checkable
@@ -71,6 +71,25 @@ class LanePiece:
         return seg.points(s), seg.headings(s)
 
 
+def shortest_path(successors: Mapping[int, Sequence[int]], first: int, last: int) -> tuple[int, ...] | None:
+    """The nodes from ``first`` to ``last`` of a directed graph, both included, with the fewest steps (breadth
+    first); None when none leads there."""
+    came_from: dict[int, int | None] = {first: None}
+    queue = deque([first])
+    while queue:
+        node = queue.popleft()
+        if node == last:
+            out = [node]
+            while (prev := came_from[out[-1]]) is not None:
+                out.append(prev)
+            return tuple(reversed(out))
+        for nxt in successors[node]:
+            if nxt not in came_from:
+                came_from[nxt] = node
+                queue.append(nxt)
+    return None
+
+
 class LaneGraph:
     """The lanes as a directed graph: a lane leads to every lane that starts at the node where it ends.
 
@@ -87,19 +106,9 @@ class LaneGraph:
 
     def path(self, first: int, last: int) -> tuple[int, ...]:
         """The lanes from lane ``first`` to lane ``last``, both included, with the fewest lanes (breadth-first)."""
-        came_from: dict[int, int | None] = {first: None}
-        queue = deque([first])
-        while queue:
-            lane = queue.popleft()
-            if lane == last:
-                out = [lane]
-                while (prev := came_from[out[-1]]) is not None:
-                    out.append(prev)
-                return tuple(reversed(out))
-            for nxt in self.successors[lane]:
-                if nxt not in came_from:
-                    came_from[nxt] = lane
-                    queue.append(nxt)
+        found = shortest_path(self.successors, first, last)
+        if found is not None:
+            return found
         raise GeometryError(f"no lanes lead from lane {first} to lane {last}")
 
 
