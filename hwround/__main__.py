@@ -4,4 +4,6 @@ import sys
 
 from hwround.cli import main
 
-sys.exit(main())
+# The guard matters: the learners start by forkserver, which imports the main module again.
+if __name__ == "__main__":
+    sys.exit(main())

@@ -177,3 +177,61 @@ class ProtocolEvaluation(BaseCallback):
             if new:
                 writer.writeheader()
             writer.writerow(row)
+
+
+class EpisodeLog(BaseCallback):
+    """One row per finished training episode in ``episodes.csv``: the frame and wall time it ended at, its
+    outcome, and how many decisions chose each output state (the raw data of a learning curve against episodes
+    or wall clock, for every algorithm alike: SB3's own log keeps only a moving average of its last 100).
+
+    A resumed run goes on from its checkpoint: rows of episodes that ended after it are dropped first, so the
+    file never counts an episode twice.
+
+    :param path: the CSV file (appended to).
+    :param clock: the run's wall clock in seconds (earlier sessions included); None: seconds since the start.
+    """
+
+    FIELDS = ["episode", "frames", "wall_s", "outcome", "aggressiveness", *STATE_NAMES.values()]
+
+    def __init__(self, path: Path, clock: Callable[[], float] | None = None) -> None:
+        super().__init__()
+        self.path, self.clock = Path(path), clock
+        self.episodes = 0
+
+    def _on_training_start(self) -> None:
+        self.t0 = time.time()
+        rows = self._kept_rows(self.num_timesteps)
+        self.episodes = len(rows)
+        with self.path.open("w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=self.FIELDS)
+            writer.writeheader()
+            writer.writerows(rows)
+
+    def _kept_rows(self, frames: int) -> list[dict[str, str]]:
+        if not self.path.exists():
+            return []
+        with self.path.open() as fh:
+            return [row for row in csv.DictReader(fh) if int(row["frames"]) <= frames]
+
+    def _on_step(self) -> bool:
+        rows = []
+        for done, info in zip(self.locals.get("dones", []), self.locals.get("infos", [])):
+            if not done or info.get("outcome") is None:
+                continue
+            self.episodes += 1
+            counts = info.get("state_counts") or (0, 0, 0)
+            wall = self.clock() if self.clock is not None else time.time() - self.t0
+            rows.append(
+                {
+                    "episode": self.episodes,
+                    "frames": self.num_timesteps,
+                    "wall_s": round(wall, 2),
+                    "outcome": info["outcome"],
+                    "aggressiveness": round(float(info.get("aggressiveness", float("nan"))), 4),
+                    **{STATE_NAMES[k]: int(counts[k]) for k in range(3)},
+                }
+            )
+        if rows:
+            with self.path.open("a", newline="") as fh:
+                csv.DictWriter(fh, fieldnames=self.FIELDS).writerows(rows)
+        return True

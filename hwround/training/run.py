@@ -6,7 +6,8 @@ A run folder holds everything needed to trust and repeat it:
   the seed, frames and wall time so far, the best evaluation;
 * ``model.zip`` (the end of the run), ``best.zip`` (the best periodic evaluation), ``checkpoint.zip`` (the
   latest checkpoint: ``--resume`` goes on from it);
-* ``evals.csv`` (the periodic evaluations), ``progress*.csv`` and ``tb/`` (the learner's logs: one CSV per
+* ``evals.csv`` (the periodic evaluations), ``episodes.csv`` (every training episode: frame, wall time,
+  outcome, output states chosen), ``progress*.csv`` and ``tb/`` (the learner's logs: one CSV per
   session of the run), ``curve.png`` (the learning curve).
 """
 
@@ -32,7 +33,7 @@ from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_y
 from hwround.config.schema import TrainConfig
 from hwround.config.validation import from_mapping, to_mapping
 from hwround.training.algorithms import build_model, env_factory, load_for_resume
-from hwround.training.callbacks import OutputStateShares, ProtocolEvaluation
+from hwround.training.callbacks import EpisodeLog, OutputStateShares, ProtocolEvaluation
 from hwround.training.curves import plot_run
 
 #: Frames between two writes of the learner's log (stdout-free: CSV and tensorboard).
@@ -263,7 +264,14 @@ def train(
         next_at=(int(evals[-1]["frames"]) + evaluation.every) if evals else None,
         evaluate_first=not evals and (cfg.imitation.teacher is not None or cfg.init_from is not None),
     )
-    callbacks = CallbackList([evaluator, OutputStateShares(LOG_EVERY), Checkpoints(cfg.checkpoint_every, run)])
+    callbacks = CallbackList(
+        [
+            evaluator,
+            OutputStateShares(LOG_EVERY),
+            EpisodeLog(folder / "episodes.csv", clock=run.wall),
+            Checkpoints(cfg.checkpoint_every, run),
+        ]
+    )
     try:
         model.learn(
             total_timesteps=cfg.frames,

@@ -389,8 +389,9 @@ class AsyncActorCritic(BaseAlgorithm):
             self.policy.optimizer.share_state()  # after load() or set_parameters(): state comes back unshared
         if self.anchor_policy is not None and not self.anchor_set:
             self.set_anchor()
-        backend = self._backend = self._make_backend()
+        backend = self._make_backend()
         backend.start()
+        self._backend = backend  # only once started: save() pauses a running backend, not one that failed to start
         callback.on_training_start(locals(), globals())
         start_steps, start_updates = self.num_timesteps, self.updates.copy()
         start_episodes = self.worker_episodes.copy()

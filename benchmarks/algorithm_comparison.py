@@ -1,0 +1,136 @@
+"""The paper's algorithm comparison: D-A3C, A3C, SB3 A2C and SB3 PPO on one network, one task and one budget.
+
+Each algorithm trains from scratch with its ``compare_<algorithm>`` config (``hwround/configs/train/``: train at
+high traffic, aggressiveness U[0, 1], the paper's reward and network, 2 learner processes or 2 envs, the same
+frame budget and the same common hyperparameters), one run per seed, through ``hwround train``; every finished
+run is then evaluated by the protocol (``hwround evaluate``: deterministic policy, the 3 levels). Runs are made
+seed by seed (every algorithm at seed 0, then at seed 1, ...) so that a comparison cut short stays balanced.
+
+A run killed midway goes on from its checkpoint at the next call (``hwround train --resume``); a finished run or
+evaluation is not made again. After each run, its small files (``episodes.csv``, ``evals.csv``, ``meta.json``,
+``config.yaml``, ``progress*.csv``, ``curve.png``) are copied to ``results/algorithm_comparison/runs/<run>/``
+and the report is regenerated from what is there:
+
+* ``results/algorithm_comparison.png``: the moving average of the positive-episode ratio (reaches) of the
+  training episodes against episodes and against wall clock, mean and spread over seeds, one colour per algorithm;
+* ``results/algorithm_comparison.md``: per algorithm and seed, the protocol evaluation at the end (reach / crash /
+  time-over, 3 levels), frames/s, episodes and wall clock to first reach the target ratio, the share of
+  Permitted outputs, the command of each row; the paper's claims checked against the data.
+
+    .venv/bin/python benchmarks/algorithm_comparison.py                    # the whole comparison (resumes)
+    .venv/bin/python benchmarks/algorithm_comparison.py --seeds 3          # one more seed of every algorithm
+    .venv/bin/python benchmarks/algorithm_comparison.py --report           # only the report, from committed data
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hwround.training.comparison import (  # noqa: E402
+    ALGORITHMS,
+    KEPT_FILES,
+    load_runs,
+    write_report,
+)
+
+#: Episodes per traffic level of the protocol evaluation at the end of each run.
+EVALUATION_EPISODES = 150
+
+
+def _hwround(args: list[str]) -> list[str]:
+    return [sys.executable, "-m", "hwround", *args]
+
+
+def train_command(algorithm: str, seed: int, runs: Path, frames: int | None) -> list[str]:
+    args = ["train", "--config", f"compare_{algorithm}", "--seed", str(seed), "--out", str(runs), "--no-progress"]
+    return args + (["--frames", str(frames)] if frames is not None else [])
+
+
+def evaluate_command(run: Path, out: Path, episodes: int) -> list[str]:
+    return [
+        "evaluate",
+        "--policy",
+        str(run / "model.zip"),
+        "--scenario",
+        "train",
+        "--episodes",
+        str(episodes),
+        "--out",
+        str(out),
+        "--name",
+        run.name,
+    ]
+
+
+def finished(run: Path) -> bool:
+    meta = run / "meta.json"
+    return meta.exists() and "finished" in json.loads(meta.read_text()) and (run / "model.zip").exists()
+
+
+def run_one(algorithm: str, seed: int, runs: Path, results: Path, frames: int | None, episodes: int) -> None:
+    """Train (or resume, or skip) one run, evaluate it (unless done), and copy its small files to ``results``."""
+    run = runs / f"compare_{algorithm}_seed{seed}"
+    args = train_command(algorithm, seed, runs, frames)
+    if not finished(run):
+        resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
+        if not resume and run.exists():
+            shutil.rmtree(run)  # killed before its first checkpoint: nothing to keep
+        print(f"training {run.name}: hwround {shlex.join(args + resume)}", flush=True)
+        subprocess.run(_hwround(args + resume), check=True)
+    evals = results / "evals"
+    if not (evals / f"{run.name}.json").exists():
+        command = evaluate_command(run, evals, episodes)
+        print(f"evaluating {run.name}: hwround {shlex.join(command)}", flush=True)
+        subprocess.run(_hwround(command), check=True)
+    kept = results / "runs" / run.name
+    kept.mkdir(parents=True, exist_ok=True)
+    for path in sorted(run.iterdir()):
+        if path.name in KEPT_FILES or (path.name.startswith("progress") and path.suffix == ".csv"):
+            shutil.copyfile(path, kept / path.name)
+    (kept / "train_command.txt").write_text("hwround " + shlex.join(args) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS), choices=list(ALGORITHMS))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="seeds, each for every algorithm")
+    parser.add_argument("--frames", type=int, default=None, help="frame budget per run (default: the configs')")
+    parser.add_argument("--episodes", type=int, default=EVALUATION_EPISODES, help="protocol episodes per level")
+    parser.add_argument("--runs", type=Path, default=ROOT / "runs" / "algorithm_comparison", help="run folders")
+    parser.add_argument("--results", type=Path, default=ROOT / "results", help="where the report goes")
+    parser.add_argument("--report", action="store_true", help="only regenerate the report from the kept run data")
+    args = parser.parse_args(argv)
+    data = args.results / "algorithm_comparison"
+    if not args.report:
+        for seed in args.seeds:
+            for algorithm in args.algorithms:
+                run_one(algorithm, seed, args.runs, data, args.frames, args.episodes)
+                _report(data, args.results)
+    _report(data, args.results)
+    return 0
+
+
+def _report(data: Path, results: Path) -> None:
+    runs = load_runs(data)
+    if not runs:
+        print(f"no finished run in {data}/runs yet")
+        return
+    for path in write_report(runs, results / "algorithm_comparison", command=_command_line()):
+        print(f"wrote {path}")
+
+
+def _command_line() -> str:
+    return ".venv/bin/python benchmarks/algorithm_comparison.py --report"
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,34 @@
+# The algorithm comparison (benchmarks/algorithm_comparison.py): SB3 PPO (2 envs, 128 decisions each per rollout, 4 epochs of minibatches of 64, clip 0.2, GAE 0.95)
+# from scratch on train at high traffic (at most 8 passives) as the paper, aggressiveness U[0, 1] for the active
+# and the passives, the paper's reward and network. Every compare_* config shares the budget, the learners, the
+# network and the common hyperparameters (the schema's defaults: learning rate 1e-4, gamma 0.99, entropy 0.01,
+# value 0.5, clipping 0.5); only what is the algorithm's own differs. One seed again:
+#   hwround train --config compare_ppo --seed 0 --out runs/algorithm_comparison
+name: compare_ppo
+description: "algorithm comparison: SB3 PPO (2 envs, 128 decisions each per rollout, 4 epochs of minibatches of 64, clip 0.2, GAE 0.95)"
+algorithm:
+  name: ppo
+  learners: 2            # learner processes (da3c, a3c) or envs stepped together (a2c, ppo): one per core
+  learning_rate: 1.0e-4
+  gamma: 0.99
+  ent_coef: 0.01
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  n_steps: 128           # PPO's Atari horizon (Schulman et al. 2017)
+  batch_size: 64
+  n_epochs: 4
+  clip_range: 0.2
+  gae_lambda: 0.95       # SB3's default
+network:
+  heads: []              # linear policy and value heads on the shared features (A3C's network)
+task:
+  scenario: train
+  level: high
+level_mix: [high]
+frames: 80000
+seed: 0
+checkpoint_every: 10000
+evaluation:
+  every: 80000          # once, at the end: the curves come from the training episodes (episodes.csv)
+  episodes: 20           # best.zip and the run card only: the comparison evaluates by the protocol after the run
+  levels: [high]

@@ -1,0 +1,370 @@
+"""The algorithm comparison's report: learning curves, protocol evaluations and the paper's claims, from run data.
+
+The runs are those of ``benchmarks/algorithm_comparison.py`` (``hwround train --config compare_<algorithm>``), kept
+as small files under ``<data>/runs/<run>/`` (``episodes.csv``: every training episode; ``meta.json``,
+``config.yaml``, ``train_command.txt``) with their protocol evaluations in ``<data>/evals/<run>.json``. Everything
+here reads those files only, so the report is regenerated from committed data.
+
+The learning curve is the paper's (its Figure "algorithm comparison"): the moving average of the positive-episode
+ratio (reaches) over the last ``window`` training episodes, against episodes and against wall clock.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hwround.reporting import table
+
+#: The compared algorithms, in the order of the report.
+ALGORITHMS = ("da3c", "a3c", "a2c", "ppo")
+LABELS = {"da3c": "D-A3C", "a3c": "A3C", "a2c": "A2C (SB3)", "ppo": "PPO (SB3)"}
+#: The paper's colours (D-A3C green, A3C red, A2C blue) and one more for PPO.
+COLOURS = {"da3c": "tab:green", "a3c": "tab:red", "a2c": "tab:blue", "ppo": "tab:purple"}
+#: A run's files the comparison keeps (``progress*.csv`` too).
+KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "curve.png")
+#: Episodes of the moving average (SB3's success-rate window).
+WINDOW = 100
+#: The positive-episode ratio that counts as having learned the task (the issue's 0.9).
+TARGET = 0.9
+#: Greedy share of Permitted decisions at and above which a policy is "always Permitted".
+ALWAYS_SHARE = 0.95
+LEVELS = ("low", "medium", "high")
+
+
+@dataclass
+class ComparisonRun:
+    """One run's data: its training episodes (arrays, one entry per episode) and its protocol evaluation."""
+
+    name: str
+    algorithm: str
+    seed: int
+    frames: np.ndarray  # frame count at the end of each episode
+    wall_s: np.ndarray  # the run's wall clock at the end of each episode
+    reach: np.ndarray  # 1.0 if the episode reached its goal
+    decisions: np.ndarray  # (episodes, 3): decisions per output state (Permitted, Not Permitted, Caution)
+    meta: dict
+    command: str
+    evaluation: dict | None  # the protocol's JSON (``hwround evaluate``), None until evaluated
+
+    @property
+    def episodes(self) -> int:
+        return len(self.reach)
+
+    def curve(self, window: int = WINDOW) -> np.ndarray:
+        return moving_average(self.reach, window)
+
+    def frames_per_second(self) -> float:
+        """Training throughput between the first and the last episode's end (no set-up, no final evaluation)."""
+        if self.episodes < 2 or self.wall_s[-1] <= self.wall_s[0]:
+            return float("nan")
+        return float((self.frames[-1] - self.frames[0]) / (self.wall_s[-1] - self.wall_s[0]))
+
+    def training_permitted_share(self, last: float = 0.1) -> float:
+        """Share of Permitted among the sampled decisions of the last ``last`` fraction of training episodes."""
+        tail = self.decisions[-max(1, int(round(last * self.episodes))) :]
+        return float(tail[:, 0].sum() / max(tail.sum(), 1))
+
+    def level(self, name: str) -> dict:
+        assert self.evaluation is not None
+        return next(s for s in self.evaluation["summary"] if s["level"] == name)
+
+
+def moving_average(values: np.ndarray, window: int) -> np.ndarray:
+    """Trailing mean of the last ``window`` values, from the ``window``-th value on (``len - window + 1``
+    entries; entry ``i`` averages values ``i .. i + window - 1``)."""
+    values = np.asarray(values, dtype=float)
+    if window < 1:
+        raise ValueError(f"window = {window} is not allowed; allowed: >= 1")
+    if len(values) < window:
+        return np.empty(0)
+    sums = np.cumsum(np.concatenate([[0.0], values]))
+    return (sums[window:] - sums[:-window]) / window
+
+
+def first_reaching(curve: np.ndarray, axis: np.ndarray, target: float) -> float | None:
+    """The ``axis`` value at the first point where ``curve`` is at or above ``target`` (None if never)."""
+    hits = np.flatnonzero(np.asarray(curve) >= target)
+    return float(axis[hits[0]]) if hits.size else None
+
+
+def load_run(folder: Path, evals: Path) -> ComparisonRun:
+    meta = json.loads((folder / "meta.json").read_text())
+    with (folder / "episodes.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise ValueError(f"{folder}/episodes.csv holds no episode")
+    command_file = folder / "train_command.txt"
+    evaluation = evals / f"{folder.name}.json"
+    return ComparisonRun(
+        name=folder.name,
+        algorithm=meta["algorithm"],
+        seed=int(meta["seed"]),
+        frames=np.array([int(r["frames"]) for r in rows]),
+        wall_s=np.array([float(r["wall_s"]) for r in rows]),
+        reach=np.array([r["outcome"] == "reach" for r in rows], dtype=float),
+        decisions=np.array([[int(r["permitted"]), int(r["not_permitted"]), int(r["caution"])] for r in rows]),
+        meta=meta,
+        command=command_file.read_text().strip() if command_file.exists() else meta["command"],
+        evaluation=json.loads(evaluation.read_text()) if evaluation.exists() else None,
+    )
+
+
+def load_runs(data: Path) -> list[ComparisonRun]:
+    """The finished runs under ``data/runs`` (those with ``finished`` in their meta), by algorithm then seed."""
+    folders = sorted((data / "runs").glob("*/meta.json")) if (data / "runs").is_dir() else []
+    runs = []
+    for meta in folders:
+        if "finished" in json.loads(meta.read_text()):
+            runs.append(load_run(meta.parent, data / "evals"))
+    order = {a: k for k, a in enumerate(ALGORITHMS)}
+    return sorted(runs, key=lambda r: (order.get(r.algorithm, len(order)), r.seed))
+
+
+def constant_references(table1_csv: Path, level: str = "high") -> dict[str, float]:
+    """Reach of the blind constant policies (always Permitted / Caution) at ``level`` from Table 1's CSV."""
+    if not table1_csv.exists():
+        return {}
+    with table1_csv.open() as fh:
+        rows = [r for r in csv.DictReader(fh) if r["level"] == level and r["policy"] in ("permitted", "caution")]
+    return {r["policy"]: float(r["reaches"]) for r in rows}
+
+
+# ------------------------------------------------------------------------------------------------ the report
+
+
+def _fmt(value: float | None, digits: int = 3) -> str:
+    if value is None or (isinstance(value, float) and np.isnan(value)):
+        return "never"
+    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+
+
+def _mean_sd(values: list[float]) -> str:
+    v = np.array(values, dtype=float)
+    return f"{v.mean():.3f} ± {v.std(ddof=1):.3f}" if len(v) > 1 else f"{v.mean():.3f}"
+
+
+def learning_rows(runs: list[ComparisonRun], target: float, reference: float | None) -> list[list[str]]:
+    rows = []
+    for r in runs:
+        curve = r.curve()
+        episodes = np.arange(WINDOW, r.episodes + 1)
+        wall = r.wall_s[WINDOW - 1 :]
+        to_target = first_reaching(curve, episodes, target)
+        to_ref = first_reaching(curve, episodes, reference) if reference is not None else None
+        rows.append(
+            [
+                LABELS.get(r.algorithm, r.algorithm),
+                r.seed,
+                f"{int(r.meta['frames']):,}",
+                f"{r.episodes:,}",
+                f"{r.meta['wall_s'] / 60:.1f}",
+                f"{r.frames_per_second():.0f}",
+                _fmt(float(curve.max()) if curve.size else None),
+                _fmt(float(curve[-1]) if curve.size else None),
+                _fmt(None if to_target is None else int(to_target)),
+                _fmt(None if to_target is None else float(wall[int(to_target) - WINDOW] / 60), 1),
+                _fmt(None if to_ref is None else int(to_ref)),
+                _fmt(r.training_permitted_share()),
+            ]
+        )
+    return rows
+
+
+def evaluation_rows(runs: list[ComparisonRun]) -> list[list[str]]:
+    rows = []
+    for r in runs:
+        if r.evaluation is None:
+            continue
+        cells = [LABELS.get(r.algorithm, r.algorithm), r.seed]
+        for level in (*LEVELS, "mean"):
+            s = r.level(level)
+            cells.append(f"{s['reaches']:.3f} / {s['crashes']:.3f} / {s['time_overs']:.3f}")
+        mean = r.level("mean")
+        cells += [
+            f"{mean['share_permitted']:.3f} / {mean['share_not_permitted']:.3f} / {mean['share_caution']:.3f}",
+            f"`{r.command}` then `{r.evaluation['command']}`",
+        ]
+        rows.append(cells)
+    return rows
+
+
+def ranking_rows(runs: list[ComparisonRun]) -> list[list[str]]:
+    """Per algorithm over its evaluated seeds: mean ± sd of the protocol's mean reach, crash, time-over."""
+    rows = []
+    for algorithm in ALGORITHMS:
+        done = [r for r in runs if r.algorithm == algorithm and r.evaluation is not None]
+        if not done:
+            continue
+        means = [r.level("mean") for r in done]
+        rows.append(
+            [
+                LABELS[algorithm],
+                len(done),
+                _mean_sd([m["reaches"] for m in means]),
+                _mean_sd([m["crashes"] for m in means]),
+                _mean_sd([m["time_overs"] for m in means]),
+                _mean_sd([m["share_permitted"] for m in means]),
+                _mean_sd([float(r.curve()[-1]) for r in done if r.curve().size]),
+            ]
+        )
+    rows.sort(key=lambda row: -float(row[2].split(" ")[0]))
+    return rows
+
+
+def claims(runs: list[ComparisonRun], target: float) -> list[str]:
+    """The paper's two claims, each checked against the data (sentences with the numbers)."""
+    out = []
+    by = {a: [r for r in runs if r.algorithm == a] for a in ALGORITHMS}
+    if by["da3c"] and by["a3c"]:
+        parts = []
+        for a in ("da3c", "a3c"):
+            hits = [first_reaching(r.curve(), np.arange(WINDOW, r.episodes + 1), target) for r in by[a]]
+            reached = [int(h) for h in hits if h is not None]
+            finals = [float(r.curve()[-1]) for r in by[a] if r.curve().size]
+            parts.append(
+                f"{LABELS[a]}: {len(reached)} of {len(hits)} seeds reach a moving average of {target} "
+                f"(episodes: {reached or 'none'}); final moving average {_mean_sd(finals)} after "
+                f"{int(np.mean([r.episodes for r in by[a]])):,} episodes on average"
+            )
+        out.append("**A3C needs more episodes than D-A3C to learn the task.** " + "; ".join(parts) + ".")
+    if by["a2c"]:
+        evaluated = [r for r in by["a2c"] if r.evaluation is not None]
+        shares = [r.level("mean")["share_permitted"] for r in evaluated]
+        stuck = sum(s >= ALWAYS_SHARE for s in shares)
+        out.append(
+            f"**A2C converges on always Permitted.** A2C's greedy policy chooses Permitted in "
+            f"{', '.join(f'{s:.3f}' for s in shares)} of its decisions at the end ({stuck} of {len(shares)} seeds "
+            f"at or above {ALWAYS_SHARE}: always Permitted); sampled in the last 10 % of training: "
+            f"{', '.join(f'{r.training_permitted_share():.3f}' for r in by['a2c'])}."
+        )
+    return out
+
+
+def plot(runs: list[ComparisonRun], path: Path, references: dict[str, float], window: int = WINDOW) -> Path:
+    """Moving average of the positive-episode ratio against episodes and against wall clock: per algorithm the
+    mean over seeds (line) and the seeds' min-max (band), on the span every seed covers."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    for algorithm in ALGORITHMS:
+        mine = [r for r in runs if r.algorithm == algorithm and r.episodes >= window]
+        if not mine:
+            continue
+        colour, label = COLOURS[algorithm], f"{LABELS[algorithm]} ({len(mine)} seeds)"
+        span = min(r.episodes for r in mine)
+        grid = np.arange(window, span + 1)
+        curves = np.array([r.curve(window)[: len(grid)] for r in mine])
+        _band(axes[0], grid, curves, colour, label)
+        t_end = min(r.wall_s[-1] for r in mine) / 60
+        t_grid = np.linspace(max(r.wall_s[window - 1] for r in mine) / 60, t_end, 300)
+        on_t = np.array([np.interp(t_grid, r.wall_s[window - 1 :] / 60, r.curve(window)) for r in mine])
+        _band(axes[1], t_grid, on_t, colour, label)
+    for ax in axes:
+        for name, value in references.items():
+            ax.axhline(value, color="grey", ls=":" if name == "caution" else "--", lw=1)
+            ax.text(ax.get_xlim()[0], value + 0.005, f"always {name.capitalize()} (protocol, high)", fontsize=7)
+        ax.grid(alpha=0.3)
+    axes[0].set(xlabel="training episodes", ylabel=f"positive-episode ratio (moving average of {window})")
+    axes[1].set(xlabel="wall clock (min, 2 cores)")
+    axes[0].legend(loc="lower right", fontsize=8)
+    fig.suptitle("Algorithm comparison on train, high traffic, from scratch: mean over seeds, band = min-max")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _band(ax, x: np.ndarray, curves: np.ndarray, colour: str, label: str) -> None:
+    ax.plot(x, curves.mean(axis=0), color=colour, label=label)
+    ax.fill_between(x, curves.min(axis=0), curves.max(axis=0), color=colour, alpha=0.2, lw=0)
+
+
+def write_report(
+    runs: list[ComparisonRun],
+    out: Path,
+    command: str,
+    target: float = TARGET,
+    table1_csv: Path | None = None,
+) -> list[Path]:
+    """Write ``<out>.md`` and ``<out>.png`` (``out`` without suffix) from ``runs``; returns their paths."""
+    table1_csv = table1_csv or out.parent / "table1_train.csv"
+    references = constant_references(table1_csv)
+    reference = max(references.values()) if references else None
+    png = plot(runs, out.with_suffix(".png"), references)
+    lines = [
+        "# Algorithm comparison: D-A3C, A3C, A2C and PPO",
+        "",
+        f"Made by `{command}` from the run data in `{out.name}/` (training episodes, meta, config of every run; "
+        f"protocol evaluations in `{out.name}/evals/`). Plot: `{png.name}`. Every run: train, high traffic (at "
+        "most 8 passives), aggressiveness U[0, 1], from scratch, the paper's reward and network, 2 learner "
+        "processes or 2 envs, the frame budget of its config.",
+        "",
+        "## Ranking (protocol evaluation at the end, mean over the 3 levels; mean ± sd over seeds)",
+        "",
+        table(
+            ["algorithm", "seeds", "reach", "crash", "time-over", "greedy Permitted share", "final training MA"],
+            ranking_rows(runs),
+        ),
+        "",
+        f"## Learning (training episodes, moving average of {WINDOW})",
+        "",
+        "Frames/s: training throughput between the first and the last episode (the run's wall time includes "
+        "set-up and the end evaluation). Permitted share: of the sampled decisions in the last 10 % of the "
+        "training episodes. "
+        + (
+            f"'beats blind': first episode whose moving average reaches {reference:.3f}, the best constant "
+            "policy's reach at high traffic (Table 1's protocol)."
+            if reference is not None
+            else ""
+        ),
+        "",
+        table(
+            [
+                "algorithm",
+                "seed",
+                "frames",
+                "episodes",
+                "wall (min)",
+                "frames/s",
+                "best MA",
+                "final MA",
+                f"episodes to {target}",
+                f"wall (min) to {target}",
+                "episodes to beat blind",
+                "Permitted share (training)",
+            ],
+            learning_rows(runs, target, reference),
+        ),
+        "",
+        "## Protocol evaluation at the end (deterministic policy; reach / crash / time-over)",
+        "",
+        table(
+            [
+                "algorithm",
+                "seed",
+                "low",
+                "medium",
+                "high",
+                "mean",
+                "greedy P / NP / C",
+                "commands",
+            ],
+            evaluation_rows(runs),
+        ),
+        "",
+        "## The paper's claims against the data",
+        "",
+        *[f"- {c}" for c in claims(runs, target)],
+        "",
+    ]
+    md = out.with_suffix(".md")
+    md.write_text("\n".join(lines))
+    return [md, png]
