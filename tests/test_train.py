@@ -33,6 +33,18 @@ def test_a_run_folder_holds_model_config_metadata_and_curve(run):
     with (run / "evals.csv").open() as fh:
         evals = list(csv.DictReader(fh))
     assert evals and all(int(e["frames"]) >= 1000 for e in evals) and 0.0 <= float(evals[-1]["reach"]) <= 1.0
+    episodes = _episodes(run)
+    assert episodes and [int(e["episode"]) for e in episodes] == list(range(1, len(episodes) + 1))
+    assert all(e["outcome"] in ("reach", "crash", "time_over") for e in episodes)
+    # Each row's decisions are one whole episode's: at least one, and the frames between two ends cover them.
+    frames = [int(e["frames"]) for e in episodes]
+    assert frames == sorted(frames) and frames[-1] <= meta["frames"]
+    assert all(sum(int(e[s]) for s in ("permitted", "not_permitted", "caution")) >= 1 for e in episodes)
+
+
+def _episodes(run) -> list[dict]:
+    with (run / "episodes.csv").open() as fh:
+        return list(csv.DictReader(fh))
 
 
 def test_the_trained_model_is_evaluated_by_the_protocol_and_loads(run, tmp_path, capsys):
@@ -67,6 +79,11 @@ def test_resume_goes_on_to_a_larger_budget(run):
     meta = json.loads((run / "meta.json").read_text())
     assert meta["frames"] >= 3000 > before and len(meta["sessions"]) == 2
     assert (run / "progress.1.csv").exists()  # the first session's log is kept
+    # The episode log goes on from the checkpoint: consecutive numbers, no episode counted twice.
+    episodes = _episodes(run)
+    assert [int(e["episode"]) for e in episodes] == list(range(1, len(episodes) + 1))
+    assert [int(e["frames"]) for e in episodes] == sorted(int(e["frames"]) for e in episodes)
+    assert int(episodes[-1]["frames"]) > before
 
 
 def test_a_fresh_run_refuses_to_overwrite_a_folder(run, capsys):

@@ -169,13 +169,95 @@ class ScenarioConfig:
 
 
 @dataclass(frozen=True)
+class PassiveRewardConfig:
+    """The learned passives' reward (hwround.traffic.drivers.learned): reach the goal in time, no crash, no time-out,
+    risk weighed by the driver's aggressiveness (Bacchiani et al. 2019, as summarised in REFERENCE.md)."""
+
+    progress: float = param(
+        1.0,
+        doc="weight of the progress term: metres driven / the longest route of the scenario (the reference's "
+        "normalisation), so a whole route pays at most this much",
+        ge=0.0,
+        le=10.0,
+    )
+    reach: float = param(1.0, doc="terminal reward for reaching the end of the route", ge=0.0, le=10.0)
+    crash_base: float = param(1.0, doc="a crash costs crash_base + crash_timid * (1 - aggressiveness)", ge=0.0, le=10.0)
+    crash_timid: float = param(
+        1.0, doc="extra crash cost of a timid driver (aggressiveness 0): risk weighs more for it", ge=0.0, le=10.0
+    )
+    time_over_base: float = param(
+        0.5, doc="a time-out costs time_over_base + time_over_aggressive * aggressiveness", ge=0.0, le=10.0
+    )
+    time_over_aggressive: float = param(
+        0.5, doc="extra time-out cost of an aggressive driver (aggressiveness 1): lateness weighs more", ge=0.0, le=10.0
+    )
+    overspeed: float = param(
+        0.02,
+        doc="per decision, weight of the excess over the desired speed min(target, curve speed), as a fraction of it",
+        ge=0.0,
+        le=10.0,
+    )
+    safety: float = param(
+        0.01,
+        doc="per decision, cost of a gap to the leader shorter than safety_time at one's speed, times (1 - aggr.)",
+        ge=0.0,
+        le=10.0,
+    )
+    safety_time: float = param(
+        1.0, doc="the safety gap: distance driven in this time (the paper's d_s)", gt=0.0, le=10.0, unit="s"
+    )
+
+
+@dataclass(frozen=True)
+class LearnedDriverConfig:
+    """The learned passive driver (``drivers.policy: learned``): one shared policy for every passive, its style
+    from its inputs (target speed, aggressiveness, distance to goal, elapsed-time ratio)."""
+
+    model: str = param(
+        "models/passives_learned.zip",
+        doc="the shared policy (an SB3 / sb3_dA3C zip trained by hwround train with agent: passives); a relative "
+        "path is looked up in the working directory, then in the project root",
+    )
+    accelerations: tuple[float, ...] = param(
+        (1.0, 0.0, -2.0),
+        doc="the actions: accelerate, keep speed, brake (Bacchiani et al. 2019)",
+        ge=-8.0,
+        le=4.0,
+        unit="m/s^2",
+    )
+    deterministic: bool = param(True, doc="drive by the most likely action (False: sample it from the policy)")
+    horizon: float = param(
+        50.0,
+        doc="distances (leader gap, conflict zone, yield line) are seen up to this far",
+        gt=1.0,
+        le=500.0,
+        unit="m",
+    )
+    speed_scale: float = param(15.0, doc="speeds are divided by this in the observation", gt=0.0, le=100.0, unit="m/s")
+    time_scale: float = param(
+        10.0, doc="times to reach a conflict zone are seen up to this long", gt=0.0, le=100.0, unit="s"
+    )
+    time_budget_factor: float = param(
+        2.0,
+        doc="a passive's available time: this times its route's length at its target speed, plus time_budget_slack",
+        gt=0.0,
+        le=20.0,
+    )
+    time_budget_slack: float = param(10.0, doc="see time_budget_factor", ge=0.0, le=600.0, unit="s")
+    reward: PassiveRewardConfig = param(PassiveRewardConfig(), doc="the reward the shared policy is trained on")
+
+
+@dataclass(frozen=True)
 class DriverConfig:
     """The passive drivers: which driver, and the rule-based one's styles and rules. Pairs are (value at
     aggressiveness 0, value at aggressiveness 1)."""
 
     policy: str = param(
-        "rule", doc="the driver of the passives, a name in hwround.traffic.drivers.DRIVERS (rule: IDM, gaps, courtesy)"
+        "rule",
+        doc="the driver of the passives, a name in hwround.traffic.drivers.DRIVERS (rule: IDM, gaps, courtesy; "
+        "learned: the shared policy of drivers.learned.model)",
     )
+    learned: LearnedDriverConfig = param(LearnedDriverConfig(), doc="the learned driver (drivers.policy: learned)")
     aggressiveness: Pair = param((0.0, 1.0), doc="range each passive's aggressiveness is drawn from", ge=-2.0, le=3.0)
     target_speed: Pair = param(
         (8.0, 13.9),
@@ -722,6 +804,11 @@ class TrainConfig:
 
     name: str = param(doc="name of the run (its folder under the --out folder)")
     description: str = param("", doc="what the run is for")
+    agent: Literal["active", "passives"] = param(
+        "active",
+        doc="what learns: the active's insertion task, or the passives' shared driving policy (every passive of "
+        "task.scenario at the first level of level_mix a learner slot: multi-agent, as Bacchiani et al. 2019)",
+    )
     algorithm: AlgorithmConfig = param(AlgorithmConfig(), doc="the algorithm")
     network: NetworkConfig = param(NetworkConfig(), doc="the network")
     task: TaskConfig = param(TaskConfig(), doc="the task learned (scenario, levels via level_mix, noise, ...)")

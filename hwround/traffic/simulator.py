@@ -381,7 +381,23 @@ class TrafficSimulator:
             self._try_spawn(int(leg))
 
     def _try_spawn(self, leg: int) -> None:
+        if self._spawn_passive(leg) is not None:
+            self.pending[leg] = False
+            self.pending_since[leg] = np.inf
+
+    def spawn_at(self, leg: int) -> int | None:
+        """A new passive at the start of ``leg``'s approach (route drawn from :attr:`destinations`, style drawn),
+        as an arrival gets one: only where it fits behind the last vehicle from that leg, at a speed it can
+        stop from behind it. Returns its id, or None when there is no room."""
+        vehicle_id = self._spawn_passive(leg)
+        if vehicle_id is not None:
+            self.refresh_view()
+        return vehicle_id
+
+    def _spawn_passive(self, leg: int) -> int | None:
         n, t = self.n, self.table
+        if n >= self.capacity:
+            return None
         route = int(self._route_of[leg, self.rng.choice(len(self.destinations), p=self.destinations[leg])])
         styles = sample_styles(self.drivers, 1, self.rng)
         length = float(styles.length[0])
@@ -392,13 +408,11 @@ class TrafficSimulator:
             space = float((self.vehicles.s[:n][same] - self.vehicles.length[:n][same] / 2).min()) - length
         s0 = float(styles.params["min_gap"][0])
         if space < s0 + 1.0:
-            return
+            return None
         b = float(styles.params["comfort_deceleration"][0])
         speed = float(min(styles.target_speed[0], np.sqrt(max(0.0, 2.0 * b * (space - s0)))))
-        self._insert(route, length / 2, speed, styles, external=False)
-        self.pending[leg] = False
-        self.pending_since[leg] = np.inf
         self.log.spawned += 1
+        return self._insert(route, length / 2, speed, styles, external=False)
 
     def _free_flow_time(self, route: int, front: float, target_speed: float, lateral_acceleration: float) -> float:
         """Time to reach the yield line from ``front`` alone on the road, at the desired-speed profile."""

@@ -22,12 +22,16 @@ from sb3_dA3C import A3C, DA3C, InsertionExtractor
 
 #: Algorithm name -> its class.
 ALGORITHMS: dict[str, type] = {"da3c": DA3C, "a3c": A3C, "a2c": A2C, "ppo": PPO}
+#: The SB3 policy of each kind of agent: the active's dict observation (image + vector), the passives' vector.
+POLICIES = {"active": "MultiInputPolicy", "passives": "MlpPolicy"}
 #: n_steps when the config leaves it unset: whole episodes (D-A3C), A3C's paper, SB3's A2C default, PPO.
 DEFAULT_N_STEPS = {"da3c": None, "a3c": 5, "a2c": 5, "ppo": 128}
 
 
 def policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     net = cfg.network
+    if cfg.agent == "passives":
+        return {"net_arch": list(net.heads)}  # an MLP on the passives' vector observation
     return {
         "features_extractor_class": InsertionExtractor,
         "features_extractor_kwargs": {"features_dim": net.features_dim, "cnn_features": net.cnn_features},
@@ -36,7 +40,11 @@ def policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
 
 
 def env_factory(cfg: TrainConfig) -> Callable:
-    """A picklable factory of one learner's env."""
+    """A picklable factory of one learner's env (for ``agent: passives``, a VecEnv of one roundabout's passives)."""
+    if cfg.agent == "passives":
+        from hwround.training.passives import passive_env_factory
+
+        return passive_env_factory(cfg)
     return functools.partial(make_training_env, to_mapping(cfg.task), cfg.level_mix, cfg.scenario_seeds)
 
 
@@ -65,17 +73,18 @@ def build_model(cfg: TrainConfig, tensorboard_log: str | None = None):
         verbose=0,
         device="cpu",
     )
+    policy = POLICIES[cfg.agent]
     if a.name in ("da3c", "a3c"):
         extra = {"gae_lambda": a.gae_lambda, "anchor_coef": a.anchor_coef}
         if a.name == "a3c":
             extra["n_steps"] = n_steps
-        return ALGORITHMS[a.name]("MultiInputPolicy", env_factory(cfg), n_workers=a.learners, **common, **extra)
-    venv = DummyVecEnv([env_factory(cfg)] * a.learners)
+        return ALGORITHMS[a.name](policy, env_factory(cfg), n_workers=a.learners, **common, **extra)
+    venv = _sb3_env(cfg)
     venv.seed(cfg.seed)
     if a.name == "a2c":
-        return A2C("MultiInputPolicy", venv, n_steps=n_steps, gae_lambda=a.gae_lambda, **common)
+        return A2C(policy, venv, n_steps=n_steps, gae_lambda=a.gae_lambda, **common)
     return PPO(
-        "MultiInputPolicy",
+        policy,
         venv,
         n_steps=n_steps,
         batch_size=a.batch_size,
@@ -91,5 +100,11 @@ def load_for_resume(cfg: TrainConfig, path: str):
     cls = ALGORITHMS[cfg.algorithm.name]
     if cfg.algorithm.name in ("da3c", "a3c"):
         return cls.load(path, env=env_factory(cfg))
-    venv = DummyVecEnv([env_factory(cfg)] * cfg.algorithm.learners)
-    return cls.load(path, env=venv, device="cpu")
+    return cls.load(path, env=_sb3_env(cfg), device="cpu")
+
+
+def _sb3_env(cfg: TrainConfig):
+    """SB3's env: ``learners`` insertion envs stepped together, or the passives' VecEnv of one roundabout."""
+    if cfg.agent == "passives":
+        return env_factory(cfg)()
+    return DummyVecEnv([env_factory(cfg)] * cfg.algorithm.learners)

@@ -66,6 +66,8 @@ class ProtocolEvaluation(BaseCallback):
     :param probes: a fixed batch of observations (dict of arrays) to measure the policy's drift on.
     :param clock: the run's wall clock in seconds (earlier sessions and the warm start included); None: seconds
         since training started.
+    :param measure: what an evaluation measures, from the saved model's path: ``reach``, ``crash`` and
+        ``time_over`` shares; None: the protocol on ``scenario`` (the active's task).
     """
 
     FIELDS = [
@@ -94,9 +96,11 @@ class ProtocolEvaluation(BaseCallback):
         best_reach: float = -math.inf,
         next_at: int | None = None,
         evaluate_first: bool = False,
+        measure: Callable[[str], dict[str, float]] | None = None,
     ) -> None:
         super().__init__()
         self.evaluate_first = evaluate_first
+        self.measure = measure or self._protocol
         self.run_dir, self.scenario, self.task = run_dir, scenario, task
         self.every, self.episodes, self.levels, self.seed = every, episodes, levels, seed
         self.probes = probes
@@ -129,8 +133,30 @@ class ProtocolEvaluation(BaseCallback):
         """Evaluate the current policy, log and record it, keep it if it is the best so far."""
         snapshot = self.run_dir / "evaluated.zip"
         self.model.save(snapshot)
+        shares = self.measure(str(snapshot))
+        row = {
+            "frames": self.num_timesteps,
+            "wall_s": round(self.wall(), 1),
+            "reach": shares["reach"],
+            "crash": shares["crash"],
+            "time_over": shares["time_over"],
+        }
+        row.update(self._probe())
+        self._write(row)
+        for key in ("reach", "crash", "time_over", "probe_kl"):
+            self.logger.record(f"eval/{key}", row[key])
+        for name in ("permitted", "not_permitted", "caution"):
+            self.logger.record(f"eval/probe_greedy_{name}", row[f"probe_greedy_{name}"])
+        if row["reach"] > self.best_reach:
+            self.best_reach = row["reach"]
+            shutil.copyfile(snapshot, self.run_dir / "best.zip")
+        snapshot.unlink()
+        return row
+
+    def _protocol(self, model_path: str) -> dict[str, float]:
+        """The protocol's mean over ``levels`` (deterministic policy, the held-out seed)."""
         summaries, _ = evaluate(
-            [str(snapshot)],
+            [model_path],
             self.scenario,
             self.episodes,
             levels=self.levels,
@@ -140,24 +166,7 @@ class ProtocolEvaluation(BaseCallback):
             task=self.task,
         )
         mean = next(s for s in summaries if s.level == "mean")
-        row = {
-            "frames": self.num_timesteps,
-            "wall_s": round(self.wall(), 1),
-            "reach": mean.reaches,
-            "crash": mean.crashes,
-            "time_over": mean.time_overs,
-        }
-        row.update(self._probe())
-        self._write(row)
-        for key in ("reach", "crash", "time_over", "probe_kl"):
-            self.logger.record(f"eval/{key}", row[key])
-        for name in ("permitted", "not_permitted", "caution"):
-            self.logger.record(f"eval/probe_greedy_{name}", row[f"probe_greedy_{name}"])
-        if mean.reaches > self.best_reach:
-            self.best_reach = mean.reaches
-            shutil.copyfile(snapshot, self.run_dir / "best.zip")
-        snapshot.unlink()
-        return row
+        return {"reach": mean.reaches, "crash": mean.crashes, "time_over": mean.time_overs}
 
     def _probe(self) -> dict[str, float]:
         if self.probes is None:

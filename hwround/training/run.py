@@ -87,6 +87,16 @@ def load_train_config(path: str | Path) -> TrainConfig:
             raise ConfigError(
                 str(path), "curriculum.noise", cfg.curriculum.noise, str(err).split("allowed: ")[-1]
             ) from None
+    if cfg.agent == "passives":
+        for key, value, unset in (
+            ("imitation.teacher", cfg.imitation.teacher, None),
+            ("curriculum.noise", cfg.curriculum.noise, None),
+            ("init_from", cfg.init_from, None),
+        ):
+            if value is not unset:
+                raise ConfigError(str(path), key, value, "null for agent: passives (the active's tools)")
+        if not cfg.network.heads:
+            raise ConfigError(str(path), "network.heads", [], "hidden layers of the passives' MLP, e.g. [64, 64]")
     if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
         raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
     return cfg
@@ -250,6 +260,9 @@ def train(
 
     evaluation = cfg.evaluation
     evals = _previous_evals(folder)
+    passives = cfg.agent == "passives"
+    if passives:
+        from hwround.training.passives import passive_measure
     evaluator = ProtocolEvaluation(
         folder,
         cfg.task.scenario,
@@ -258,11 +271,12 @@ def train(
         evaluation.episodes,
         list(evaluation.levels),
         evaluation.seed,
-        collect_probes(cfg),
+        None if passives else collect_probes(cfg),
         clock=run.wall,
         best_reach=max((e["reach"] for e in evals), default=-np.inf),
         next_at=(int(evals[-1]["frames"]) + evaluation.every) if evals else None,
         evaluate_first=not evals and (cfg.imitation.teacher is not None or cfg.init_from is not None),
+        measure=passive_measure(cfg) if passives else None,
     )
     callbacks = CallbackList(
         [

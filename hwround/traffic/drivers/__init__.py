@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 from hwround.config.schema import DriverConfig
 from hwround.traffic.drivers.base import Driver, DriverDecision
+from hwround.traffic.drivers.learned import LearnedDriver
 from hwround.traffic.drivers.rule import RuleBasedDriver
 from hwround.traffic.view import DriverView
 
@@ -39,5 +40,15 @@ def make_driver(config: DriverConfig) -> Driver:
 
 
 register_driver("rule", RuleBasedDriver)
+register_driver("learned", LearnedDriver)
 
-__all__ = ["DRIVERS", "Driver", "DriverDecision", "DriverView", "RuleBasedDriver", "make_driver", "register_driver"]
+__all__ = [
+    "DRIVERS",
+    "Driver",
+    "DriverDecision",
+    "DriverView",
+    "LearnedDriver",
+    "RuleBasedDriver",
+    "make_driver",
+    "register_driver",
+]

@@ -1,0 +1,310 @@
+"""The learned passive driver: one shared policy drives every passive (``drivers.policy: learned``).
+
+As the passives of the paper's authors (Bacchiani et al., AAMAS 2019; summarised in ``REFERENCE.md``): every
+passive is an agent of one shared policy, trained in a multi-agent fashion (:mod:`hwround.envs.passives`); its
+style comes from its inputs (target speed, aggressiveness, distance to goal, elapsed-time ratio); its actions
+are accelerate +1 m/s^2, keep speed, brake -2 m/s^2 (``drivers.learned.accelerations``), chosen at the
+simulator's decision frequency and held in between; there is no communication: drivers read each other through
+motion only.
+
+**Observation** (a deviation, measured in ``benchmarks/``): instead of the reference's semantic raster around
+each passive, the compact equivalent a raster encodes for a vehicle bound to its route: its own speed, target
+speed, aggressiveness, elapsed-time ratio and distance to goal; its yield line; its leader (gap, speed); the
+speed its next curve allows; and the next conflict zone on its route with the most pressing vehicle that
+crosses it from the other direction (an entrant for a circulating driver, a circulating one for an entrant):
+its distance to the zone, its time to reach it and its speed. :func:`observations` computes them for every
+vehicle at once (arrays ``(n, OBSERVATION_SIZE)``, each feature scaled into about [-1, 1]).
+
+**Reward** (:func:`rewards`, weights in ``drivers.learned.reward``): progress along the route normalised by the
+scenario's longest route (the reference's normalisation), a small cost for exceeding the desired speed and for
+a gap to the leader shorter than ``safety_time`` (weighed by timidity), and the terminal terms: reaching the
+route's end, a crash (costlier for a timid driver), a time-out (costlier for an aggressive one).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from hwround.config.schema import DriverConfig, LearnedDriverConfig, PassiveRewardConfig
+from hwround.traffic.drivers.base import DriverDecision
+from hwround.traffic.view import DriverView, arrival_times
+
+#: Names of the observation's features, in order (the policy's input).
+FEATURES = (
+    "on_road",  # 1 for a vehicle on the road (0: a training slot waiting for room to appear)
+    "speed",
+    "target_speed",
+    "aggressiveness",
+    "elapsed_ratio",  # time since spawn / available time
+    "to_goal",  # remaining route / longest route of the scenario
+    "to_yield_line",  # signed distance from the front to its yield line / horizon (negative: past it)
+    "committed",
+    "leader_gap",  # / horizon, 1 when no leader within it
+    "leader_speed",
+    "closing_speed",  # own speed - leader's, 0 without a leader
+    "desired_speed",  # min(target, curve speed ahead)
+    "to_zone",  # front to the next conflict zone's start / horizon (0 inside it, 1 when none ahead)
+    "entering_zone",  # 1 when the vehicle enters the roundabout at that zone (it yields there)
+    "other_to_zone",  # the most pressing crossing vehicle's distance to that zone / horizon (1: none)
+    "other_time",  # its time to reach the zone / time scale (1: none, or stopped)
+    "other_speed",
+)
+OBSERVATION_SIZE = len(FEATURES)
+#: What each feature is clipped to (time ratios may exceed 1: a late driver).
+CLIP = 1.5
+
+
+def observations(view: DriverView, config: LearnedDriverConfig, longest_route: float) -> np.ndarray:
+    """The policy's input for every live row of ``view``: (n, OBSERVATION_SIZE) float32."""
+    veh, traffic, t = view.vehicles, view.traffic, view.table
+    n = view.n
+    obs = np.zeros((n, OBSERVATION_SIZE), dtype=np.float32)
+    if n == 0:
+        return obs
+    vs, horizon = config.speed_scale, config.horizon
+    route, front, v = veh.route, traffic.front, veh.v
+    obs[:, 0] = 1.0
+    obs[:, 1] = v / vs
+    obs[:, 2] = veh.target_speed / vs
+    obs[:, 3] = veh.aggressiveness
+    obs[:, 4] = (view.time - veh.spawn_time) / available_time(t.length[route], veh.target_speed, config)
+    obs[:, 5] = (t.length[route] - front) / longest_route
+    obs[:, 6] = (t.stop_s[route] - front) / horizon
+    obs[:, 7] = veh.committed
+    has_leader = traffic.leader >= 0
+    obs[:, 8] = np.where(has_leader, np.minimum(traffic.leader_gap, horizon) / horizon, 1.0)
+    obs[:, 9] = np.where(has_leader, traffic.leader_speed, 0.0) / vs
+    obs[:, 10] = np.where(has_leader, v - traffic.leader_speed, 0.0) / vs
+    obs[:, 11] = desired_speed(veh.target_speed, veh.lateral_acceleration, t.kappa_at(route, front)) / vs
+    obs[:, 12:] = _conflicts(view, config)
+    return np.clip(obs, -CLIP, CLIP)
+
+
+def available_time(route_length: np.ndarray, target_speed: np.ndarray, config: LearnedDriverConfig) -> np.ndarray:
+    """A passive's available time (s): ``time_budget_factor`` x its route at its target speed, plus the slack."""
+    return config.time_budget_factor * route_length / np.maximum(target_speed, 0.1) + config.time_budget_slack
+
+
+def desired_speed(target_speed: np.ndarray, lateral_acceleration: np.ndarray, kappa: np.ndarray) -> np.ndarray:
+    """``min(target, sqrt(a_lat / kappa))``: the speed a driver wants where the sharpest curve ahead allows it."""
+    with np.errstate(divide="ignore"):
+        curve = np.sqrt(lateral_acceleration / np.maximum(np.abs(kappa), 1e-9))
+    return np.minimum(target_speed, curve)
+
+
+def _conflicts(view: DriverView, config: LearnedDriverConfig) -> np.ndarray:
+    """Features 12..16 of :data:`FEATURES`: the next conflict zone ahead and its most pressing crossing vehicle."""
+    veh, t = view.vehicles, view.table
+    n = view.n
+    front, route, v = view.traffic.front, veh.route, veh.v
+    rear = front - veh.length
+    start, end = t.span_start[route], t.span_end[route]  # (n, L), NaN where the route does not pass leg l
+    entering = t.span_entering[route]
+    ahead = np.isfinite(start) & (end > rear[:, None])  # a zone not yet left behind
+    to_zone = np.where(ahead, np.maximum(start - front[:, None], 0.0), np.inf)
+    leg = np.argmin(to_zone, axis=1)
+    rows = np.arange(n)
+    has_zone = np.isfinite(to_zone[rows, leg])
+    out = np.ones((n, 5), dtype=np.float64)
+    out[:, 1] = np.where(has_zone, entering[rows, leg], 0.0)
+    out[:, 4] = 0.0
+    out[:, 0] = np.where(has_zone, np.minimum(to_zone[rows, leg], config.horizon) / config.horizon, 1.0)
+    # Vehicle j crosses i's zone from the other direction: it passes the same leg, the other way in, not yet out.
+    j_start = to_zone[:, leg].T  # (i, j): j's distance to i's zone (inf: j does not pass it, or has left it)
+    crossing = (entering[:, leg].T != entering[rows, leg][:, None]) & np.isfinite(j_start) & has_zone[:, None]
+    crossing[rows, rows] = False
+    arrival = np.where(crossing, arrival_times(j_start, v[None, :]), np.inf)
+    arrival = np.where(crossing & (j_start <= 0.0), 0.0, arrival)  # already in the zone: it is there now
+    # The most pressing: the first to arrive; among stopped ones (never arriving), the nearest.
+    key = np.where(np.isfinite(arrival), arrival, config.time_scale + np.where(crossing, j_start, np.inf))
+    other = np.argmin(key, axis=1)
+    found = np.isfinite(key[rows, other])
+    dist = j_start[rows, other]
+    out[:, 2] = np.where(found, np.minimum(dist, config.horizon) / config.horizon, 1.0)
+    time = np.where(found & np.isfinite(arrival[rows, other]), arrival[rows, other], config.time_scale)
+    out[:, 3] = np.minimum(time, config.time_scale) / config.time_scale
+    out[:, 4] = np.where(found, v[other], 0.0) / config.speed_scale
+    return out
+
+
+# ------------------------------------------------------------------------------------------------ reward
+
+
+def step_rewards(
+    progress: np.ndarray,
+    speed: np.ndarray,
+    desired: np.ndarray,
+    leader_gap: np.ndarray,
+    aggressiveness: np.ndarray,
+    longest_route: float,
+    reward: PassiveRewardConfig,
+) -> np.ndarray:
+    """The per-decision reward of each passive: ``progress * ds / L_max - overspeed * max(0, v - v_d) / v_d
+    - safety * (1 - a) * [gap < v * safety_time]`` (``ds`` metres driven since the last decision)."""
+    timid = 1.0 - np.clip(aggressiveness, 0.0, 1.0)
+    excess = np.maximum(speed - desired, 0.0) / np.maximum(desired, 0.1)
+    close = leader_gap < speed * reward.safety_time
+    return reward.progress * progress / longest_route - reward.overspeed * excess - reward.safety * timid * close
+
+
+def terminal_reward(outcome: str, aggressiveness: float, reward: PassiveRewardConfig) -> float:
+    """The reward of an episode's end: ``reach``; ``-(crash_base + crash_timid * (1 - a))`` for a crash;
+    ``-(time_over_base + time_over_aggressive * a)`` for a time-out."""
+    a = float(np.clip(aggressiveness, 0.0, 1.0))
+    if outcome == "reach":
+        return reward.reach
+    if outcome == "crash":
+        return -(reward.crash_base + reward.crash_timid * (1.0 - a))
+    if outcome == "time_over":
+        return -(reward.time_over_base + reward.time_over_aggressive * a)
+    raise ValueError(f"outcome {outcome!r} is not allowed; allowed: reach, crash, time_over")
+
+
+# ------------------------------------------------------------------------------------------------ the policy
+
+
+class NumpyPolicy:
+    """The shared policy's action head as numpy matrices: one batched forward pass for every passive costs
+    microseconds, where torch costs tens of them per call.
+
+    :param layers: ``(weight, bias)`` of each linear layer of the policy's path, input to logits.
+    :param activation: applied after every layer but the last.
+    """
+
+    ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+        "Tanh": np.tanh,
+        "ReLU": lambda x: np.maximum(x, 0.0),
+    }
+
+    def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]], activation: str = "Tanh") -> None:
+        if activation not in self.ACTIVATIONS:
+            raise ValueError(f"activation {activation!r} is not allowed; allowed: {sorted(self.ACTIVATIONS)}")
+        self.layers = [(np.asarray(w, np.float32), np.asarray(b, np.float32)) for w, b in layers]
+        self.activation = self.ACTIVATIONS[activation]
+
+    @classmethod
+    def from_sb3_policy(cls, policy) -> NumpyPolicy:
+        """From an SB3 ``ActorCriticPolicy`` with an MLP extractor and a flat (vector) observation."""
+        state = {k: v.detach().cpu().numpy() for k, v in policy.state_dict().items()}
+        net = policy.mlp_extractor.policy_net
+        activation = type(net[1]).__name__ if len(net) > 1 else "Tanh"
+        return cls(_policy_layers(state), activation)
+
+    @classmethod
+    def load(cls, path: str | Path) -> NumpyPolicy:
+        """From a saved SB3 / sb3_dA3C model zip (its policy parameters; the class that saved it does not matter)."""
+        from stable_baselines3.common.save_util import load_from_zip_file
+
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"no learned-driver model at {path}: train one (README, Learned passives)")
+        data, params, _ = load_from_zip_file(path, device="cpu", print_system_info=False)
+        activation = (data or {}).get("policy_kwargs", {}).get("activation_fn")
+        state = {k: v.numpy() for k, v in params["policy"].items()}
+        return cls(_policy_layers(state), activation.__name__ if activation is not None else "Tanh")
+
+    @property
+    def input_size(self) -> int:
+        return self.layers[0][0].shape[1]
+
+    def logits(self, obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs, np.float32)
+        for k, (w, b) in enumerate(self.layers):
+            x = x @ w.T + b
+            if k < len(self.layers) - 1:
+                x = self.activation(x)
+        return x
+
+
+def _policy_layers(state: dict[str, np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
+    prefix = "mlp_extractor.policy_net."
+    hidden = sorted({int(k[len(prefix) :].split(".")[0]) for k in state if k.startswith(prefix)})
+    layers = [(state[f"{prefix}{i}.weight"], state[f"{prefix}{i}.bias"]) for i in hidden]
+    return layers + [(state["action_net.weight"], state["action_net.bias"])]
+
+
+def resolve_model(path: str) -> Path:
+    """A model path as given, else relative to the project root (where ``models/`` lies in a checkout)."""
+    given = Path(path)
+    if given.is_file() or given.is_absolute():
+        return given
+    root = Path(__file__).resolve().parents[3] / given
+    return root if root.is_file() else given
+
+
+# ------------------------------------------------------------------------------------------------ the driver
+
+
+class LearnedDriver:
+    """The :class:`~hwround.traffic.drivers.Driver` of learned passives (``drivers.policy: learned``).
+
+    At each decision step it computes every live passive's observation, runs one batched forward pass of the
+    shared policy, and holds each passive's chosen acceleration until the next decision. Rows of external
+    vehicles are ignored (the simulator drives them).
+
+    :param config: the drivers' config (``config.learned``: model, actions, observation scales).
+    :param policy: the shared policy; None loads ``config.learned.model``.
+    :param longest_route: the scenario's longest route (m), the distance-to-goal scale; None: set by the
+        simulator's first view (the route table's longest route).
+    """
+
+    def __init__(self, config: DriverConfig, policy: NumpyPolicy | None = None) -> None:
+        self.config = config
+        self.learned = config.learned
+        self.accelerations = np.asarray(self.learned.accelerations, dtype=float)
+        self._policy = policy
+        self.held = np.zeros(0)
+        self.last_action = np.zeros(0, dtype=np.int64)
+        #: Actions chosen outside (a training env's learners), by vehicle id; used instead of the policy's.
+        self.given: dict[int, int] | None = None
+
+    @property
+    def policy(self) -> NumpyPolicy:
+        if self._policy is None:
+            self._policy = NumpyPolicy.load(resolve_model(self.learned.model))
+            if self._policy.input_size != OBSERVATION_SIZE:
+                raise ValueError(
+                    f"{self.learned.model} takes {self._policy.input_size} inputs; the learned driver gives "
+                    f"{OBSERVATION_SIZE} ({', '.join(FEATURES)})"
+                )
+        return self._policy
+
+    def reset(self, capacity: int) -> None:
+        self.held = np.zeros(capacity)
+        self.last_action = np.full(capacity, 1, dtype=np.int64)  # keep speed until the first decision
+
+    def spawned(self, row: int) -> None:
+        self.held[row] = 0.0
+        self.last_action[row] = 1
+
+    def removed(self, row: int, last: int) -> None:
+        self.held[row] = self.held[last]
+        self.last_action[row] = self.last_action[last]
+
+    def observe(self, view: DriverView) -> np.ndarray:
+        """Every live row's observation (what the policy sees)."""
+        return observations(view, self.learned, float(view.table.length.max()))
+
+    def act(self, view: DriverView) -> DriverDecision:
+        n = view.n
+        if view.decide and n:
+            if self.given is not None:
+                ids = view.vehicles.id
+                actions = np.array([self.given.get(int(i), 1) for i in ids], dtype=np.int64)
+            else:
+                actions = self.choose(self.observe(view), view.rng)
+            self.last_action[:n] = actions
+            self.held[:n] = self.accelerations[actions]
+        return DriverDecision(self.held[:n].copy())
+
+    def choose(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The shared policy's action per row: its most likely one, or a sample (``deterministic: false``)."""
+        logits = self.policy.logits(obs)
+        if self.learned.deterministic:
+            return np.argmax(logits, axis=1)
+        p = np.exp(logits - logits.max(axis=1, keepdims=True))
+        p /= p.sum(axis=1, keepdims=True)
+        return (p.cumsum(axis=1) > rng.random((len(p), 1))).argmax(axis=1)

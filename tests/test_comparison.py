@@ -1,0 +1,148 @@
+"""The algorithm comparison: its configs differ only in what is each algorithm's own, the episode log survives a
+resume, and the report's figures are the ones its run data gives (hand-made runs with known curves)."""
+
+import csv
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from hwround.config.validation import to_mapping
+from hwround.training import load_train_config
+from hwround.training.callbacks import EpisodeLog
+from hwround.training.comparison import (
+    ALGORITHMS,
+    WINDOW,
+    first_reaching,
+    load_runs,
+    moving_average,
+    write_report,
+)
+
+#: What each algorithm may set for itself; everything else must be the same in every compare_* config.
+OWN = {"name", "n_steps", "batch_size", "n_epochs", "clip_range", "gae_lambda"}
+
+
+def test_the_compared_configs_share_budget_network_task_learners_and_common_hyperparameters():
+    configs = {a: to_mapping(load_train_config(f"compare_{a}")) for a in ALGORITHMS}
+    base = configs["da3c"]
+    for algorithm, cfg in configs.items():
+        assert cfg["algorithm"]["name"] == algorithm
+        for key in ("network", "task", "level_mix", "frames", "seed", "evaluation", "init_from", "imitation"):
+            assert cfg[key] == base[key], (algorithm, key)
+        shared = {k: v for k, v in cfg["algorithm"].items() if k not in OWN}
+        assert shared == {k: v for k, v in base["algorithm"].items() if k not in OWN}, algorithm
+    # As the paper: from scratch, train at high traffic only (at most 8 passives), aggressiveness U[0, 1].
+    assert base["init_from"] is None and base["imitation"]["teacher"] is None
+    assert base["level_mix"] == ["high"] and base["task"]["aggressiveness"] == [0.0, 1.0]
+    assert configs["a3c"]["algorithm"]["n_steps"] == 5 and configs["da3c"]["algorithm"]["n_steps"] is None
+
+
+def test_moving_average_and_first_reaching_by_hand():
+    np.testing.assert_allclose(moving_average(np.array([1, 0, 1, 1]), 2), [0.5, 0.5, 1.0])
+    np.testing.assert_allclose(moving_average(np.array([1, 0, 1]), 3), [2 / 3])
+    assert moving_average(np.array([1, 0]), 3).size == 0
+    with pytest.raises(ValueError, match="window = 0"):
+        moving_average(np.array([1.0]), 0)
+    assert first_reaching(np.array([0.2, 0.9, 0.95]), np.array([10, 11, 12]), 0.9) == 11
+    assert first_reaching(np.array([0.2, 0.5]), np.array([10, 11]), 0.9) is None
+
+
+def _fake_model(frames: int):
+    return SimpleNamespace(num_timesteps=frames, get_env=lambda: None, logger=None)
+
+
+def _step(log: EpisodeLog, model, frames: int, outcome: str | None) -> None:
+    model.num_timesteps = frames
+    info = {"outcome": outcome, "state_counts": (3, 1, 0), "aggressiveness": 0.25}
+    log.update_locals({"dones": np.array([outcome is not None]), "infos": [info]})
+    log.on_step()
+
+
+def test_the_episode_log_drops_episodes_after_the_checkpoint_it_resumes_from(tmp_path):
+    path = tmp_path / "episodes.csv"
+    model = _fake_model(0)
+    log = EpisodeLog(path, clock=lambda: 1.5)
+    log.init_callback(model)
+    log.on_training_start({}, {})
+    for frames, outcome in ((10, None), (20, "reach"), (35, "crash"), (50, "time_over")):
+        _step(log, model, frames, outcome)
+    # Killed at frame 50 after a checkpoint at frame 40: the run resumes from 40, the episode at 50 is dropped.
+    model = _fake_model(40)
+    log = EpisodeLog(path, clock=lambda: 2.0)
+    log.init_callback(model)
+    log.on_training_start({}, {})
+    _step(log, model, 60, "reach")
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["episode"], r["frames"], r["outcome"]) for r in rows] == [
+        ("1", "20", "reach"),
+        ("2", "35", "crash"),
+        ("3", "60", "reach"),
+    ]
+    assert rows[0]["permitted"] == "3" and rows[0]["not_permitted"] == "1" and rows[-1]["wall_s"] == "2.0"
+
+
+def _fake_run(data, algorithm: str, seed: int, reach: list[int], seconds_per_episode: float, permitted: float):
+    """A finished run of ``reach`` outcomes, 100 frames an episode, and its protocol evaluation."""
+    folder = data / "runs" / f"compare_{algorithm}_seed{seed}"
+    folder.mkdir(parents=True)
+    with (folder / "episodes.csv").open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(EpisodeLog.FIELDS)
+        for k, r in enumerate(reach, start=1):
+            outcome = "reach" if r else "crash"
+            writer.writerow([k, 100 * k, round(seconds_per_episode * k, 2), outcome, 0.5, 8, 2, 0])
+    meta = {
+        "algorithm": algorithm,
+        "seed": seed,
+        "frames": 100 * len(reach),
+        "wall_s": seconds_per_episode * len(reach),
+    }
+    (folder / "meta.json").write_text(json.dumps({**meta, "finished": "now", "command": "hwround train ..."}))
+    (folder / "train_command.txt").write_text(f"hwround train --config compare_{algorithm} --seed {seed}\n")
+    summary = [
+        {
+            "level": level,
+            "reaches": 0.8,
+            "crashes": 0.2,
+            "time_overs": 0.0,
+            "share_permitted": permitted,
+            "share_not_permitted": 1 - permitted,
+            "share_caution": 0.0,
+        }
+        for level in ("low", "medium", "high", "mean")
+    ]
+    (data / "evals").mkdir(exist_ok=True)
+    (data / "evals" / f"{folder.name}.json").write_text(
+        json.dumps({"command": "hwround evaluate ...", "summary": summary})
+    )
+
+
+def test_the_report_gives_the_figures_of_its_run_data(tmp_path):
+    data = tmp_path / "algorithm_comparison"
+    # D-A3C learns at episode 150 (its moving average reaches 0.9 at the episode where 90 of the last 100
+    # reached); A3C never does; A2C ends always Permitted.
+    learns = [0] * 100 + [1] * 150
+    for seed in (0, 1):
+        _fake_run(data, "da3c", seed, learns, 0.5, 0.8)
+        _fake_run(data, "a3c", seed, [0, 1] * 125, 1.0, 0.7)
+        _fake_run(data, "a2c", seed, [1, 0, 0] * 83, 1.0, 0.99)
+    # An unfinished run is left out.
+    (data / "runs" / "compare_ppo_seed0").mkdir()
+    (data / "runs" / "compare_ppo_seed0" / "meta.json").write_text(json.dumps({"algorithm": "ppo", "seed": 0}))
+    runs = load_runs(data)
+    assert [(r.algorithm, r.seed) for r in runs] == [(a, s) for a in ("da3c", "a3c", "a2c") for s in (0, 1)]
+    da3c = runs[0]
+    assert da3c.episodes == 250 and da3c.frames_per_second() == pytest.approx(200.0)
+    hit = first_reaching(da3c.curve(), np.arange(WINDOW, da3c.episodes + 1), 0.9)
+    assert hit == 190  # episodes 91..190: 90 reaches
+    md, png = write_report(runs, tmp_path / "algorithm_comparison", command="the command")
+    text = md.read_text()
+    assert png.stat().st_size > 10_000 and "Made by `the command`" in text
+    assert "D-A3C: 2 of 2 seeds reach a moving average of 0.9 (episodes: [190, 190])" in text
+    assert "A3C: 0 of 2 seeds" in text
+    assert "2 of 2 seeds at or above 0.95: always Permitted" in text
+    row = next(line for line in text.splitlines() if line.strip().startswith("|") and "D-A3C |    0 |" in line)
+    assert "190" in row and "0.8" in row  # episodes to 0.9; the training Permitted share 8 / 10
