@@ -1,0 +1,200 @@
+"""The learned passive driver: its observation and reward by hand, its numpy forward pass against SB3's, the
+driver contract in the simulator, the config switch, the multi-agent training env and ``hwround train``."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from hwround.cli import main
+from hwround.config.schema import DriverConfig, LearnedDriverConfig, PassiveRewardConfig
+from hwround.envs.passives import PassiveTrainingVecEnv
+from hwround.scenarios import make_scenario
+from hwround.traffic import TrafficSimulator
+from hwround.traffic.drivers import make_driver
+from hwround.traffic.drivers.learned import (
+    FEATURES,
+    OBSERVATION_SIZE,
+    LearnedDriver,
+    NumpyPolicy,
+    observations,
+    step_rewards,
+    terminal_reward,
+)
+
+F = {name: k for k, name in enumerate(FEATURES)}
+
+
+def constant_policy(action: int) -> NumpyPolicy:
+    """A policy that always prefers ``action`` (zero weights, a bias on it)."""
+    bias = np.zeros(3)
+    bias[action] = 1.0
+    return NumpyPolicy([(np.zeros((3, OBSERVATION_SIZE)), bias)])
+
+
+@pytest.fixture
+def two_cars():
+    """An entrant at leg 0 (route 0 -> 1), front 10 m before its yield line at 4 m/s, and a circulating car
+    (route 2 -> 1) whose front is 10 m before leg 0's conflict zone at 5 m/s (train's route table: the zone is
+    50-58.9 m along the entering route and 86.5-94.3 m along the circulating one)."""
+    roundabout = make_scenario("train")
+    sim = TrafficSimulator(roundabout, "high", seed=0, arrival_rates=np.zeros(roundabout.n_legs))
+    entrant = roundabout.route(0, 1).index
+    circulating = roundabout.route(2, 1).index
+    assert sim.table.span_start[entrant, 0] == pytest.approx(50.0, abs=0.05)
+    assert sim.table.span_start[circulating, 0] == pytest.approx(86.5, abs=0.05)
+    a = sim.add_vehicle(entrant, 40.0 - 2.25, 4.0, length=4.5, aggressiveness=0.3, target_speed=9.0)
+    b = sim.add_vehicle(
+        circulating, sim.table.span_start[circulating, 0] - 10.0 - 2.25, 5.0, length=4.5, target_speed=12.0
+    )
+    return sim, sim.row_of(a), sim.row_of(b)
+
+
+def test_the_observation_of_an_entrant_and_a_circulating_car_by_hand(two_cars):
+    sim, a, b = two_cars
+    cfg = LearnedDriverConfig()
+    obs = observations(sim.driver_view(), cfg, longest_route=float(sim.table.length.max()))
+    assert obs.shape == (2, OBSERVATION_SIZE) and obs.dtype == np.float32
+    t = sim.table
+    entrant = obs[a]
+    assert entrant[F["on_road"]] == 1.0 and entrant[F["speed"]] == pytest.approx(4 / 15)
+    assert entrant[F["target_speed"]] == pytest.approx(9 / 15) and entrant[F["aggressiveness"]] == pytest.approx(0.3)
+    assert entrant[F["elapsed_ratio"]] == 0.0
+    assert entrant[F["to_goal"]] == pytest.approx((t.length[0 * 3 + 1] - 40.0) / t.length.max(), rel=1e-5)
+    assert entrant[F["to_yield_line"]] == pytest.approx(10 / 50, abs=2e-3)
+    # Its leader is the circulating car, projected onto the lane they will share after the merge (the
+    # simulator's merge look-ahead): 1 m ahead of the entrant there, so their bodies would overlap.
+    assert sim.view.leader[a] == b and entrant[F["leader_speed"]] == pytest.approx(5 / 15)
+    assert entrant[F["leader_gap"]] == pytest.approx(sim.view.leader_gap[a] / 50) and entrant[F["leader_gap"]] < 0
+    assert entrant[F["closing_speed"]] == pytest.approx((4 - 5) / 15)
+    # Its next zone is its own entry's, 10 m ahead; the circulating car reaches it in 10 m / 5 m/s = 2 s.
+    assert entrant[F["to_zone"]] == pytest.approx(0.2, abs=2e-3) and entrant[F["entering_zone"]] == 1.0
+    assert entrant[F["other_to_zone"]] == pytest.approx(0.2, abs=2e-3)
+    assert entrant[F["other_time"]] == pytest.approx(2.0 / 10, abs=1e-3)
+    assert entrant[F["other_speed"]] == pytest.approx(5 / 15)
+    # The circulating car sees the same zone ahead, and the entrant 10 m from it at 4 m/s: 2.5 s.
+    ring = obs[b]
+    assert ring[F["to_zone"]] == pytest.approx(0.2, abs=2e-3) and ring[F["entering_zone"]] == 0.0
+    assert ring[F["other_time"]] == pytest.approx(2.5 / 10, abs=1e-3) and ring[F["other_speed"]] == pytest.approx(
+        4 / 15
+    )
+    assert ring[F["to_yield_line"]] < 0  # its own entry's line lies behind it
+
+
+def test_a_stopped_crossing_car_is_seen_as_never_arriving(two_cars):
+    sim, a, b = two_cars
+    sim.vehicles.v[b] = 0.0
+    sim.refresh_view()
+    obs = observations(sim.driver_view(), LearnedDriverConfig(), longest_route=float(sim.table.length.max()))
+    assert obs[a, F["other_time"]] == 1.0 and obs[a, F["other_to_zone"]] == pytest.approx(0.2, abs=2e-3)
+
+
+def test_rewards_by_hand():
+    r = PassiveRewardConfig()
+    # 2 m driven of a 200 m longest route; 12 m/s where 10 are desired (20 % over); gap 5 m < 12 m/s * 1 s.
+    got = step_rewards(np.array([2.0]), np.array([12.0]), np.array([10.0]), np.array([5.0]), np.array([0.25]), 200.0, r)
+    assert got[0] == pytest.approx(1.0 * 2 / 200 - 0.02 * 0.2 - 0.01 * 0.75)
+    # Within the desired speed and with room: progress only.
+    got = step_rewards(np.array([2.0]), np.array([8.0]), np.array([10.0]), np.array([20.0]), np.array([0.25]), 200.0, r)
+    assert got[0] == pytest.approx(0.01)
+    assert terminal_reward("reach", 0.3, r) == 1.0
+    assert terminal_reward("crash", 0.25, r) == pytest.approx(-(1.0 + 0.75))  # a timid driver pays more
+    assert terminal_reward("crash", 1.0, r) == pytest.approx(-1.0)
+    assert terminal_reward("time_over", 1.0, r) == pytest.approx(-1.0)  # an aggressive one pays more for lateness
+    assert terminal_reward("time_over", 0.0, r) == pytest.approx(-0.5)
+    with pytest.raises(ValueError, match="outcome 'lost'"):
+        terminal_reward("lost", 0.5, r)
+
+
+def test_the_numpy_forward_pass_equals_sb3s(tmp_path):
+    from stable_baselines3 import PPO
+
+    env = PassiveTrainingVecEnv("train", "low", seed=0)
+    model = PPO("MlpPolicy", env, policy_kwargs={"net_arch": [16, 8]}, n_steps=8, batch_size=32, seed=0, device="cpu")
+    obs = env.reset()
+    with torch.no_grad():
+        features = model.policy.extract_features(torch.as_tensor(obs), model.policy.pi_features_extractor)
+        expected = model.policy.action_net(model.policy.mlp_extractor.forward_actor(features)).numpy()
+    np.testing.assert_allclose(NumpyPolicy.from_sb3_policy(model.policy).logits(obs), expected, atol=1e-5)
+    model.save(tmp_path / "m.zip")
+    np.testing.assert_allclose(NumpyPolicy.load(tmp_path / "m.zip").logits(obs), expected, atol=1e-5)
+    with pytest.raises(FileNotFoundError, match="no learned-driver model at"):
+        NumpyPolicy.load(tmp_path / "missing.zip")
+
+
+def test_the_driver_holds_its_chosen_acceleration_between_decisions(two_cars):
+    sim, a, b = two_cars
+    driver = LearnedDriver(DriverConfig(), policy=constant_policy(0))  # always accelerate: +1 m/s^2
+    sim.policy = driver
+    driver.reset(sim.capacity)
+    for r in range(sim.n):
+        driver.spawned(r)
+    v0 = sim.vehicles.v[: sim.n].copy()
+    steps = 3 * sim.decision_every
+    for _ in range(steps):
+        sim.step()
+    np.testing.assert_allclose(sim.vehicles.v[: sim.n], v0 + 1.0 * steps * sim.dt, atol=1e-9)
+    assert (driver.last_action[: sim.n] == 0).all()
+
+
+def test_drivers_policy_learned_selects_the_learned_driver_by_one_config_switch(tmp_path):
+    from stable_baselines3 import A2C
+
+    env = PassiveTrainingVecEnv("train", "low", seed=0)
+    A2C("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, seed=0, device="cpu").save(tmp_path / "drivers.zip")
+    cfg = DriverConfig(policy="learned", learned=LearnedDriverConfig(model=str(tmp_path / "drivers.zip")))
+    assert isinstance(make_driver(cfg), LearnedDriver)
+    roundabout = make_scenario("train")
+    sim = TrafficSimulator(roundabout, "medium", drivers=cfg, seed=1)
+    sim.run(60.0)
+    assert sim.log.spawned > 0 and np.isfinite(sim.vehicles.v[: sim.n]).all()
+    with pytest.raises(FileNotFoundError, match="no learned-driver model"):
+        TrafficSimulator(
+            roundabout, "low", drivers=DriverConfig(policy="learned", learned=LearnedDriverConfig(model="nope.zip"))
+        ).run(1.0)
+
+
+def test_the_training_env_gives_every_passive_a_slot_and_ends_trips_as_the_reward_says():
+    env = PassiveTrainingVecEnv("train", "high", seed=3)
+    assert env.num_envs == 8  # train's high level: at most 8 passives
+    obs = env.reset()
+    assert obs.shape == (8, OBSERVATION_SIZE) and ((obs[:, F["on_road"]] == 1.0) == (env.ids >= 0)).all()
+    outcomes, returns = [], []
+    for _ in range(1500):
+        obs, rewards, dones, infos = env.step(np.zeros(8, dtype=np.int64))  # always accelerate: many crashes
+        for k in np.flatnonzero(dones):
+            info = infos[k]
+            outcomes.append(info["outcome"])
+            returns.append(info["episode"]["r"])
+            assert info["terminal_observation"].shape == (OBSERVATION_SIZE,) and not info["TimeLimit.truncated"]
+            assert info["is_success"] == (info["outcome"] == "reach")
+    assert "crash" in outcomes and "reach" in outcomes
+    # No two slots drive the same vehicle, and every vehicle on the road belongs to a slot.
+    live = env.ids[env.ids >= 0]
+    assert len(set(live.tolist())) == len(live) == env.sim.n
+    # A reach pays the whole route's progress (<= 1) and the terminal +1, less small costs.
+    assert max(returns) <= 2.0 + 1e-6
+
+
+def test_a_trip_that_runs_out_of_time_ends_as_a_time_over():
+    drivers = DriverConfig(learned=LearnedDriverConfig(time_budget_factor=0.1, time_budget_slack=1.0))
+    env = PassiveTrainingVecEnv("train", "low", drivers=drivers, seed=0)
+    env.reset()
+    outcomes = []
+    for _ in range(200):
+        _, rewards, dones, infos = env.step(np.full(env.num_envs, 2))  # brake: never arrive
+        outcomes += [infos[k]["outcome"] for k in np.flatnonzero(dones)]
+    assert outcomes and set(outcomes) == {"time_over"}
+
+
+def test_hwround_train_trains_the_passives_and_the_result_drives(tmp_path, capsys):
+    out = tmp_path / "runs"
+    assert main(["train", "--config", "passives_train", "--frames", "4000", "--out", str(out), "--no-progress"]) == 0
+    run = out / "passives_train"
+    meta = json.loads((run / "meta.json").read_text())
+    assert meta["frames"] >= 4000 and (run / "episodes.csv").exists() and (run / "evals.csv").exists()
+    cfg = DriverConfig(policy="learned", learned=LearnedDriverConfig(model=str(run / "model.zip")))
+    sim = TrafficSimulator(make_scenario("train"), "high", drivers=cfg, seed=2)
+    sim.run(30.0)
+    assert sim.log.spawned > 0
