@@ -4,9 +4,11 @@ One process, one run, both at simulation 15 Hz with a 5 Hz policy (3 simulation 
   - hwround: the train roundabout at the high level (8 passives), rule-based drivers;
   - highway-env 1.12.1: ``roundabout-generic-v0`` with ``vehicles_count=8`` and its default Kinematics
     observation, the ego car given the IDLE action.
-Target (issue 2): hwround >= 20x highway-env.
+Target (issue 2): hwround >= 20x highway-env. With ``--learned MODEL``, also the same roundabout with 8 learned
+passives (one batched forward pass of the shared policy per decision; target of the learned-passives issue:
+>= 10x highway-env).
 
-    .venv/bin/python benchmarks/sim_speed.py [--seconds 20]
+    .venv/bin/python benchmarks/sim_speed.py [--seconds 20] [--learned models/passives_learned.zip]
 """
 
 from __future__ import annotations
@@ -17,15 +19,17 @@ import time
 import gymnasium as gym
 import highway_env  # noqa: F401  (registers the envs)
 
+from hwround.config.schema import DriverConfig
 from hwround.scenarios import make_scenario
 from hwround.traffic import TrafficSimulator
+from hwround.traffic.drivers.learned import learned_drivers
 
 SIMULATION_HZ = 15
 POLICY_HZ = 5
 
 
-def hwround_rate(seconds: float) -> tuple[float, float]:
-    sim = TrafficSimulator(make_scenario("train"), "high", seed=0)
+def hwround_rate(seconds: float, drivers: DriverConfig | None = None) -> tuple[float, float]:
+    sim = TrafficSimulator(make_scenario("train"), "high", drivers, seed=0)
     sim.run(60.0)  # fill the roundabout first: measure a loaded network
     assert sim.n_passive == sim.level.max_vehicles or sim.n_passive > 0
     steps_per_decision = SIMULATION_HZ // POLICY_HZ
@@ -60,12 +64,20 @@ def highway_env_rate(seconds: float) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=20.0, help="wall-clock seconds per simulator")
+    parser.add_argument("--learned", help="a learned-driver model: measure its traffic too")
     args = parser.parse_args()
     ours, mean_vehicles = hwround_rate(args.seconds)
     theirs = highway_env_rate(args.seconds)
     print(f"hwround train/high (mean {mean_vehicles:.1f} passives): {ours:8.1f} simulated s / wall s")
     print(f"highway-env roundabout-generic-v0 (8 vehicles):        {theirs:8.1f} simulated s / wall s")
     print(f"ratio: {ours / theirs:.1f}x  (target >= 20x)")
+    if args.learned:
+        learned, mean_learned = hwround_rate(args.seconds, learned_drivers(args.learned))
+        print(f"hwround train/high, learned passives (mean {mean_learned:.1f}): {learned:8.1f} simulated s / wall s")
+        print(
+            f"learned / highway-env: {learned / theirs:.1f}x (target >= 10x); "
+            f"learned / rule-based: {learned / ours:.2f}x"
+        )
 
 
 if __name__ == "__main__":

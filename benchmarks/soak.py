@@ -1,22 +1,31 @@
 """The safety soak of the test suite, with its figures printed: simulated minutes, passive-passive collisions,
 deadlocks, and the longest time any passive spent in the network (bound: SimulationConfig.max_lifetime).
 
-    .venv/bin/python benchmarks/soak.py
+    .venv/bin/python benchmarks/soak.py                                          # the rule-based passives
+    .venv/bin/python benchmarks/soak.py --learned models/passives_learned.zip    # the learned ones
 """
 
 from __future__ import annotations
 
+import argparse
+import functools
 import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor
 
 from hwround.config import SimulationConfig
 from hwround.reporting import table
+from hwround.traffic.drivers.learned import learned_drivers
 from hwround.traffic.metrics import SOAK_JOBS, soak_run
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--learned", help="a learned-driver model: soak its traffic instead of the rule-based one")
+    args = parser.parse_args()
+    drivers = learned_drivers(args.learned) if args.learned else None
+    print(f"passives: {'learned, ' + args.learned if args.learned else 'rule-based'}")
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("forkserver")) as pool:
-        results = list(pool.map(soak_run, SOAK_JOBS))
+        results = list(pool.map(functools.partial(soak_run, drivers=drivers), SOAK_JOBS))
     rows = [
         [
             r.scenario,

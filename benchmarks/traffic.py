@@ -6,6 +6,8 @@ passive-passive collisions and deadlocks. Then, per scenario, the capacity of le
 the circulating flow in front of it, beside HCM 2010's c = 1130 exp(-0.001 v_c).
 
     .venv/bin/python benchmarks/traffic.py [--duration 1800] [--seed 0] [--out benchmarks/results/traffic.md]
+    .venv/bin/python benchmarks/traffic.py --learned models/passives_learned.zip \
+        --out benchmarks/results/traffic_learned.md
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 
 from hwround.reporting import capacity_table, figures_table
 from hwround.scenarios import make_scenario
+from hwround.traffic.drivers.learned import learned_drivers
 from hwround.traffic.metrics import capacity_curve, simulate_figures
 
 CIRCULATING_DEMANDS = [0.0, 200.0, 400.0, 600.0, 800.0, 1000.0, 1200.0, 1500.0]
@@ -26,14 +29,18 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--scenarios", nargs="+", default=["train", "campus"])
     parser.add_argument("--out", help="also write the tables to this markdown file")
+    parser.add_argument("--learned", help="a learned-driver model: its traffic instead of the rule-based one")
     args = parser.parse_args()
+    drivers = learned_drivers(args.learned) if args.learned else None
 
     sections = []
     results = []
     for name in args.scenarios:
         roundabout = make_scenario(name, args.seed)
         for level in roundabout.levels:
-            results.append((roundabout.name, level, simulate_figures(roundabout, level, args.duration, args.seed)))
+            results.append(
+                (roundabout.name, level, simulate_figures(roundabout, level, args.duration, args.seed, drivers=drivers))
+            )
     sections.append(
         f"## Flows and delays ({args.duration:.0f} s measured after 60 s warm-up, seed {args.seed})\n\n"
         + figures_table(results)
@@ -41,7 +48,9 @@ def main() -> None:
     print(sections[-1], "\n", flush=True)
     for name in args.scenarios:
         roundabout = make_scenario(name, args.seed)
-        points = capacity_curve(roundabout, CIRCULATING_DEMANDS, duration=args.duration, seed=args.seed)
+        points = capacity_curve(
+            roundabout, CIRCULATING_DEMANDS, duration=args.duration, seed=args.seed, drivers=drivers
+        )
         sections.append(f"## Entry capacity of leg 0, {roundabout.name}\n\n" + capacity_table(points))
         print(sections[-1], "\n", flush=True)
     if args.out:
@@ -49,7 +58,10 @@ def main() -> None:
         command = "python benchmarks/traffic.py " + " ".join(
             f"--{k} {' '.join(v) if isinstance(v, list) else v}" for k, v in vars(args).items() if v is not None
         )
-        Path(args.out).write_text(f"# Traffic figures\n\nMade by `{command}`.\n\n" + "\n\n".join(sections) + "\n")
+        kind = f"learned passives ({args.learned})" if args.learned else "rule-based passives"
+        Path(args.out).write_text(
+            f"# Traffic figures: {kind}\n\nMade by `{command}`.\n\n" + "\n\n".join(sections) + "\n"
+        )
 
 
 if __name__ == "__main__":

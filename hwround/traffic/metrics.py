@@ -11,6 +11,7 @@ from tqdm import tqdm
 from hwround.config.schema import DriverConfig, SimulationConfig, TrafficExperimentConfig, TrafficLevelConfig
 from hwround.scenarios.roundabout import Roundabout
 from hwround.traffic.simulator import TrafficLog, TrafficSimulator
+from hwround.traffic.view import arrival_times
 
 
 def hcm_capacity(circulating_flow: np.ndarray | float) -> np.ndarray:
@@ -168,15 +169,16 @@ class SoakResult:
     finished: int
 
 
-def soak_run(job: tuple[str, str, int, float]) -> SoakResult:
-    """Simulate ``(scenario, level, seed, seconds)`` with default drivers; picklable for worker processes.
+def soak_run(job: tuple[str, str, int, float], drivers: DriverConfig | None = None) -> SoakResult:
+    """Simulate ``(scenario, level, seed, seconds)`` with ``drivers`` (default: the default drivers); picklable
+    for worker processes.
 
     ``max_in_system`` covers passives that left and those still on the road at the end.
     """
     from hwround.scenarios import make_scenario
 
     name, level, seed, seconds = job
-    sim = TrafficSimulator(make_scenario(name, seed), level, seed=seed)
+    sim = TrafficSimulator(make_scenario(name, seed), level, drivers, seed=seed)
     sim.run(seconds)
     log = sim.log
     ages_alive = [sim.time - sim.vehicles.spawn_time[r] for r in range(sim.n)]
@@ -199,3 +201,80 @@ SOAK_JOBS = [
     for level in ("low", "medium", "high")
     for seed in (0, 1)
 ]
+
+
+# ------------------------------------------------------------------------------------------------ negotiation
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """One entrant and one circulating vehicle that met at a conflict zone, and who went first.
+
+    A conflict opens when the first entrant of a leg's queue is within ``decision_distance`` of its yield line
+    while a circulating vehicle is due at that leg's conflict zone within ``horizon`` seconds; it resolves when
+    either front reaches the zone.
+    """
+
+    leg: int
+    entrant_aggressiveness: float
+    circulating_aggressiveness: float
+    entrant_first: bool
+
+    @property
+    def timid_yielded(self) -> bool | None:
+        """Whether the less aggressive of the two went second (None for equal aggressiveness)."""
+        if self.entrant_aggressiveness == self.circulating_aggressiveness:
+            return None
+        entrant_timid = self.entrant_aggressiveness < self.circulating_aggressiveness
+        return entrant_timid != self.entrant_first
+
+
+def negotiations(
+    roundabout: Roundabout,
+    level: str,
+    duration: float,
+    seed: int = 0,
+    drivers: DriverConfig | None = None,
+    simulation: SimulationConfig | None = None,
+    warmup: float = 60.0,
+    horizon: float = 4.0,
+) -> list[Conflict]:
+    """The conflicts of ``duration`` simulated seconds after ``warmup`` (checked at every decision step)."""
+    drivers = drivers or DriverConfig()
+    sim = TrafficSimulator(roundabout, level, drivers, simulation, seed=seed)
+    sim.run(warmup)
+    t = sim.table
+    pending: dict[tuple[int, int], tuple[int, float, float]] = {}
+    out: list[Conflict] = []
+    for _ in range(int(round(duration / (sim.dt * sim.decision_every)))):
+        for _ in range(sim.decision_every):
+            sim.step()
+        n, veh = sim.n, sim.vehicles
+        route, front, v = veh.route[:n], sim.view.front, veh.v[:n]
+        to_zone = t.span_start[route] - front[:, None]  # (n, L): NaN where a route does not pass a leg
+        rows = {int(i): r for r, i in enumerate(veh.id[:n])}
+        for (e, c), (leg, a_e, a_c) in list(pending.items()):
+            e_in = e not in rows or to_zone[rows[e], leg] <= 0.0
+            c_in = c not in rows or to_zone[rows[c], leg] <= 0.0
+            if e_in or c_in:
+                # Both in at the same check: the one deeper into the zone went first.
+                first = e_in and (
+                    not c_in or (e in rows and c in rows and to_zone[rows[e], leg] < to_zone[rows[c], leg])
+                )
+                out.append(Conflict(leg, a_e, a_c, bool(first)))
+                del pending[(e, c)]
+        for leg in range(roundabout.n_legs):
+            d = to_zone[:, leg]
+            entering = t.span_entering[route, leg]
+            waiting = entering & (d > 0.0) & ~veh.committed[:n]
+            if not waiting.any():
+                continue
+            head = np.flatnonzero(waiting)[np.argmin(d[waiting])]
+            if t.stop_s[route[head]] - front[head] > drivers.decision_distance:
+                continue
+            due = np.isfinite(d) & ~entering & (d > 0.0) & (arrival_times(np.nan_to_num(d, nan=np.inf), v) <= horizon)
+            for c in np.flatnonzero(due):
+                key = (int(veh.id[head]), int(veh.id[c]))
+                if key not in pending:
+                    pending[key] = (leg, float(veh.aggressiveness[head]), float(veh.aggressiveness[c]))
+    return out

@@ -308,3 +308,11 @@ class LearnedDriver:
         p = np.exp(logits - logits.max(axis=1, keepdims=True))
         p /= p.sum(axis=1, keepdims=True)
         return (p.cumsum(axis=1) > rng.random((len(p), 1))).argmax(axis=1)
+
+
+def learned_drivers(model: str | Path, base: DriverConfig | None = None) -> DriverConfig:
+    """``base`` (default: the default drivers) switched to the learned driver of ``model``."""
+    from dataclasses import replace
+
+    base = base or DriverConfig()
+    return replace(base, policy="learned", learned=replace(base.learned, model=str(model)))
