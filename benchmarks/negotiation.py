@@ -1,0 +1,146 @@
+"""The negotiation the paper describes, measured: at each conflict between an entrant and a circulating vehicle
+(:func:`hwround.traffic.metrics.negotiations`), who went first, by the aggressiveness of both drivers; for the
+rule-based passives and, with ``--learned MODEL``, the learned ones.
+
+Writes ``results/negotiation.md`` (per traffic: conflicts, the share the timid driver yielded, and the share of
+conflicts the entrant won per aggressiveness bin of both) and ``results/negotiation.png`` (those shares as
+heat maps, one per traffic).
+
+    .venv/bin/python benchmarks/negotiation.py --learned models/passives_learned.zip [--duration 3600]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hwround.reporting import table  # noqa: E402
+from hwround.scenarios import make_scenario  # noqa: E402
+from hwround.traffic.drivers.learned import learned_drivers  # noqa: E402
+from hwround.traffic.metrics import Conflict, negotiations  # noqa: E402
+
+#: Aggressiveness bins (the passives' U[0, 1] in thirds).
+BINS = (0.0, 1 / 3, 2 / 3, 1.0 + 1e-9)
+BIN_NAMES = ("timid [0, 1/3)", "middle [1/3, 2/3)", "aggressive [2/3, 1]")
+
+
+def entrant_first_grid(conflicts: list[Conflict]) -> tuple[np.ndarray, np.ndarray]:
+    """(3, 3) share of conflicts the entrant won and their counts, by entrant bin (rows), circulating bin (cols)."""
+    share, count = np.full((3, 3), np.nan), np.zeros((3, 3), dtype=int)
+    e = np.digitize([c.entrant_aggressiveness for c in conflicts], BINS[1:-1])
+    c_ = np.digitize([c.circulating_aggressiveness for c in conflicts], BINS[1:-1])
+    first = np.array([c.entrant_first for c in conflicts], dtype=float)
+    for i in range(3):
+        for j in range(3):
+            m = (e == i) & (c_ == j)
+            count[i, j] = int(m.sum())
+            if m.any():
+                share[i, j] = float(first[m].mean())
+    return share, count
+
+
+def timid_yield_share(conflicts: list[Conflict]) -> float:
+    yielded = [c.timid_yielded for c in conflicts if c.timid_yielded is not None]
+    return float(np.mean(yielded)) if yielded else float("nan")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--learned", help="a learned-driver model (its traffic beside the rule-based one)")
+    parser.add_argument("--scenario", default="train")
+    parser.add_argument("--levels", nargs="+", default=["medium", "high"])
+    parser.add_argument("--duration", type=float, default=3600.0, help="simulated seconds per level and seed")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--out", type=Path, default=ROOT / "results")
+    args = parser.parse_args()
+    kinds = {"rule-based": None}
+    if args.learned:
+        kinds["learned"] = learned_drivers(args.learned)
+    roundabout = make_scenario(args.scenario)
+    found: dict[str, list[Conflict]] = {}
+    for name, drivers in kinds.items():
+        found[name] = [
+            c
+            for level in args.levels
+            for seed in args.seeds
+            for c in negotiations(roundabout, level, args.duration, seed=seed, drivers=drivers)
+        ]
+        print(f"{name}: {len(found[name])} conflicts", flush=True)
+    command = "python benchmarks/negotiation.py " + " ".join(
+        f"--{k} {' '.join(map(str, v)) if isinstance(v, list) else v}"
+        for k, v in vars(args).items()
+        if v is not None and k != "out"
+    )
+    lines = [
+        "# Negotiation at the conflict zones",
+        "",
+        f"Made by `{command}` ({args.scenario}, levels {', '.join(args.levels)}, {args.duration:.0f} simulated s "
+        f"per level and seed, seeds {args.seeds}). A conflict: the first entrant of a queue within its decision "
+        "distance of the yield line while a circulating vehicle is due at the conflict zone within 4 s; resolved "
+        "by whichever front reaches the zone first.",
+        "",
+        table(
+            ["passives", "conflicts", "entrant went first", "the less aggressive driver yielded"],
+            [
+                [
+                    name,
+                    len(cs),
+                    f"{np.mean([c.entrant_first for c in cs]):.3f}" if cs else "-",
+                    f"{timid_yield_share(cs):.3f}",
+                ]
+                for name, cs in found.items()
+            ],
+        ),
+    ]
+    for name, cs in found.items():
+        share, count = entrant_first_grid(cs)
+        rows = [
+            [BIN_NAMES[i]] + [f"{share[i, j]:.2f} ({count[i, j]})" if count[i, j] else "-" for j in range(3)]
+            for i in range(3)
+        ]
+        lines += [
+            "",
+            f"## {name}: share of conflicts the entrant won (conflicts), entrant's aggressiveness by row, "
+            "circulating driver's by column",
+            "",
+            table(["entrant \\ circulating", *BIN_NAMES], rows),
+        ]
+    args.out.mkdir(parents=True, exist_ok=True)
+    md = args.out / "negotiation.md"
+    md.write_text("\n".join(lines) + "\n")
+    png = plot(found, args.out / "negotiation.png")
+    print(f"wrote {md} and {png}")
+
+
+def plot(found: dict[str, list[Conflict]], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(found), figsize=(5.2 * len(found), 4.4), squeeze=False)
+    for ax, (name, cs) in zip(axes[0], found.items()):
+        share, count = entrant_first_grid(cs)
+        image = ax.imshow(share, vmin=0.0, vmax=1.0, cmap="RdYlGn", origin="lower")
+        for i in range(3):
+            for j in range(3):
+                if count[i, j]:
+                    ax.text(j, i, f"{share[i, j]:.2f}\n({count[i, j]})", ha="center", va="center", fontsize=8)
+        ax.set_xticks(range(3), ["timid", "middle", "aggressive"])
+        ax.set_yticks(range(3), ["timid", "middle", "aggressive"])
+        ax.set(xlabel="circulating driver", ylabel="entrant", title=f"{name}: entrant goes first")
+        fig.colorbar(image, ax=ax, fraction=0.046)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+if __name__ == "__main__":
+    main()
