@@ -82,6 +82,16 @@ def _noise_preset_names() -> list[str]:
     return sorted(noise_presets().presets)
 
 
+def _passives_spec(text: str) -> str:
+    """``rule`` or the path of a learned-driver model (checked here, so a typo fails before any episode)."""
+    if text == "rule" or (text.endswith(".zip") and Path(text).is_file()):
+        return text
+    raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: rule, or an existing learned-driver .zip")
+
+
+PASSIVES_HELP = "the passives' driver: rule, or a learned-driver model (.zip) (default: the scenario's, rule)"
+
+
 def _evaluation_noise() -> str:
     from hwround.task.noise import noise_presets
 
@@ -175,6 +185,7 @@ def _validate(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     from hwround.evaluation import evaluate, markdown, write_results
     from hwround.task.noise import noise_task
+    from hwround.traffic.drivers.learned import passives_task
 
     writable_dir(args.out)
     summaries, records = evaluate(
@@ -185,7 +196,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         args.workers,
         args.seed,
         args.aggressiveness,
-        task=noise_task(args.noise),
+        task={**noise_task(args.noise), **passives_task(args.passives)},
     )
     print(markdown(summaries))
     name = args.name or f"evaluate_{args.scenario}"
@@ -196,6 +207,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         "aggressiveness": args.aggressiveness,
         "noise": args.noise,
         "noise_task": noise_task(args.noise),
+        "passives": args.passives or "rule",
     }
     for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
         print(f"wrote {path}")
@@ -313,6 +325,7 @@ def _render(args: argparse.Namespace) -> int:
         gif=args.gif,
         actives=args.actives,
         noise=args.noise,
+        passives=args.passives,
     )
     for r in results:
         for path in r["paths"]:
@@ -411,6 +424,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--aggressiveness", type=_bounded(float, -5.0), help="fix the active's aggressiveness (default: U[0, 1])"
     )
     ev.add_argument("--noise", type=_noise_spec, help=NOISE_HELP)
+    ev.add_argument("--passives", type=_passives_spec, help=PASSIVES_HELP)
     ev.set_defaults(func=_evaluate)
 
     ag = sub.add_parser(
@@ -496,6 +510,9 @@ def build_parser() -> argparse.ArgumentParser:
         const=_evaluation_noise(),
         type=_noise_spec,
         help=f"{NOISE_HELP}; --noise alone: the evaluation preset",
+    )
+    rd.add_argument(
+        "--passives", type=_passives_spec, help=f"{PASSIVES_HELP}; learned passives show their chosen actions"
     )
     rd.set_defaults(func=_render)
 

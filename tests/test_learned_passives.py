@@ -198,3 +198,45 @@ def test_hwround_train_trains_the_passives_and_the_result_drives(tmp_path, capsy
     sim = TrafficSimulator(make_scenario("train"), "high", drivers=cfg, seed=2)
     sim.run(30.0)
     assert sim.log.spawned > 0
+
+
+@pytest.fixture(scope="module")
+def untrained_model(tmp_path_factory):
+    from stable_baselines3 import A2C
+
+    path = tmp_path_factory.mktemp("drivers") / "drivers.zip"
+    env = PassiveTrainingVecEnv("train", "low", seed=0)
+    A2C("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, seed=0, device="cpu").save(path)
+    return path
+
+
+def test_the_active_meets_learned_passives_by_one_switch_in_evaluate_and_render(untrained_model, tmp_path, capsys):
+    from hwround.envs import RoundaboutInsertionEnv
+    from hwround.traffic.drivers.learned import passives_task
+
+    env = RoundaboutInsertionEnv(config={"task": {"level": "low", **passives_task(str(untrained_model))}})
+    env.reset(seed=0)
+    assert isinstance(env.sim.policy, LearnedDriver)
+    args = ["--policy", "gap:3", "--episodes", "2", "--levels", "low", "--out", str(tmp_path)]
+    assert main(["evaluate", *args, "--passives", str(untrained_model), "--name", "learned"]) == 0
+    assert json.loads((tmp_path / "learned.json").read_text())["passives"] == str(untrained_model)
+    assert (
+        main(
+            [
+                "render",
+                "--policy",
+                "gap:3",
+                "--level",
+                "low",
+                "--passives",
+                str(untrained_model),
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
+    assert list(tmp_path.glob("*.mp4"))
+    with pytest.raises(SystemExit):
+        main(["evaluate", "--policy", "gap:3", "--passives", "missing.zip"])
+    assert "'missing.zip' is not allowed; allowed: rule, or an existing learned-driver .zip" in capsys.readouterr().err

@@ -14,6 +14,7 @@ from hwround.baselines import make_policy
 from hwround.envs import RoundaboutInsertionEnv
 from hwround.rendering.video import EpisodeRecorder
 from hwround.task.noise import noise_task
+from hwround.traffic.drivers.learned import passives_task
 
 
 def record_episodes(
@@ -27,14 +28,16 @@ def record_episodes(
     gif: bool = False,
     actives: int = 1,
     noise: str | None = None,
+    passives: str | None = None,
     size: tuple[int, int] = (720, 720),
     hold_seconds: float = 1.0,
 ) -> list[dict]:
     """Run ``episodes`` episodes of a policy and write one video each; returns what was written.
 
     ``noise`` is a noise spec (:mod:`hwround.task.noise`, e.g. ``camera``): the observation layers then show the
-    passives as perceived, and the active drives its perturbed path."""
-    task = {"scenario": scenario, "level": level, "actives": actives, **noise_task(noise)}
+    passives as perceived, and the active drives its perturbed path. ``passives``: ``rule`` or a learned-driver
+    model; learned passives show the action each last chose."""
+    task = {"scenario": scenario, "level": level, "actives": actives, **noise_task(noise), **passives_task(passives)}
     env = RoundaboutInsertionEnv(config={"task": task})
     policy = make_policy(policy_spec, env, seed=seed)
     fps = env.task.simulation.frequency

@@ -2,7 +2,8 @@
 
 The recorder hooks into :attr:`RoundaboutInsertionEnv.step_hooks`, so it sees every simulation step (15 Hz by
 default), not one frame per decision. Colours: the active is green while Permitted, yellow under Caution, red
-when Not Permitted (grey before its first decision); passives go from blue (timid) to purple (aggressive).
+when Not Permitted (grey before its first decision); passives go from blue (timid) to purple (aggressive);
+learned passives carry the action they chose last (+ accelerate, = keep speed, - brake).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from hwround.rendering.renderer import TrafficRenderer, aggressiveness_color
 from hwround.task.actions import OutputState
 from hwround.task.layers import StaticLayer
 from hwround.task.observation import layers_to_rgb
+from hwround.traffic.drivers import LearnedDriver
 
 #: The tile that fills a grid row of the layer panel when the layers are odd in number.
 BLANK_LAYER = StaticLayer("blank", (0, 0, 0), per_episode=False, draw=lambda canvas, scene, config: None)
@@ -28,6 +30,8 @@ STATE_COLORS = {
     int(OutputState.NOT_PERMITTED): (220, 30, 30),
 }
 STATE_NAMES = {None: "-", 0: "Permitted", 1: "Not Permitted", 2: "Caution"}
+#: How a learned passive's last action is marked on it: accelerate, keep speed, brake.
+ACTION_MARKS = {0: ("+", (90, 255, 90)), 1: ("=", (255, 255, 255)), 2: ("-", (255, 80, 80))}
 TEXT = (255, 255, 255)
 SHADOW = (0, 0, 0)
 
@@ -84,8 +88,23 @@ class EpisodeRecorder:
         surf.blit(font.render(text, True, SHADOW), (pos[0] + 1, pos[1] + 1))
         surf.blit(font.render(text, True, TEXT), pos)
 
+    def _passive_actions(self, surf) -> None:
+        """Learned passives: the action each chose last, written on it (+ accelerate, = keep, - brake)."""
+        sim = self.env.sim
+        driver = sim.policy
+        if not isinstance(driver, LearnedDriver):
+            return
+        n = sim.n
+        pixels = self._renderer.world_to_pixel(sim.view.xy[:n])
+        for row in np.flatnonzero(~sim.vehicles.external[:n]):
+            symbol, color = ACTION_MARKS[int(driver.last_action[row])]
+            text = self._font.render(symbol, True, color)
+            x, y = pixels[row]
+            surf.blit(text, (x - text.get_width() // 2, y - text.get_height() // 2))
+
     def _overlay(self, surf, outcome: str | None) -> None:
         env, sim = self.env, self.env.sim
+        self._passive_actions(surf)
         line = self._font.get_linesize()
         y = 6
         for k, active in enumerate(env.actives):

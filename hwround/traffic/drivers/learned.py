@@ -316,3 +316,13 @@ def learned_drivers(model: str | Path, base: DriverConfig | None = None) -> Driv
 
     base = base or DriverConfig()
     return replace(base, policy="learned", learned=replace(base.learned, model=str(model)))
+
+
+def passives_task(spec: str | None) -> dict:
+    """The task override that drives the passives by ``spec``: ``rule``, or a learned-driver model path (None:
+    no override, the config's drivers)."""
+    if spec is None:
+        return {}
+    if spec == "rule":
+        return {"drivers": {"policy": "rule"}}
+    return {"drivers": {"policy": "learned", "learned": {"model": str(spec)}}}
