@@ -38,7 +38,9 @@ sys.path.insert(0, str(ROOT))
 from hwround.training.comparison import (  # noqa: E402
     ALGORITHMS,
     KEPT_FILES,
+    evaluate_command,
     load_runs,
+    train_command,
     write_report,
 )
 
@@ -50,47 +52,32 @@ def _hwround(args: list[str]) -> list[str]:
     return [sys.executable, "-m", "hwround", *args]
 
 
-def train_command(algorithm: str, seed: int, runs: Path, frames: int | None) -> list[str]:
-    args = ["train", "--config", f"compare_{algorithm}", "--seed", str(seed), "--out", str(runs), "--no-progress"]
-    return args + (["--frames", str(frames)] if frames is not None else [])
-
-
-def evaluate_command(run: Path, out: Path, episodes: int) -> list[str]:
-    return [
-        "evaluate",
-        "--policy",
-        str(run / "model.zip"),
-        "--scenario",
-        "train",
-        "--episodes",
-        str(episodes),
-        "--out",
-        str(out),
-        "--name",
-        run.name,
-    ]
-
-
 def finished(run: Path) -> bool:
     meta = run / "meta.json"
     return meta.exists() and "finished" in json.loads(meta.read_text()) and (run / "model.zip").exists()
 
 
+def _relative(path: Path) -> str:
+    """``path`` as the commands name it: relative to the project root (where they run) when inside it."""
+    path = path.resolve()
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+
+
 def run_one(algorithm: str, seed: int, runs: Path, results: Path, frames: int | None, episodes: int) -> None:
     """Train (or resume, or skip) one run, evaluate it (unless done), and copy its small files to ``results``."""
     run = runs / f"compare_{algorithm}_seed{seed}"
-    args = train_command(algorithm, seed, runs, frames)
+    args = train_command(algorithm, seed, _relative(runs), frames)
     if not finished(run):
         resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
         if not resume and run.exists():
             shutil.rmtree(run)  # killed before its first checkpoint: nothing to keep
         print(f"training {run.name}: hwround {shlex.join(args + resume)}", flush=True)
-        subprocess.run(_hwround(args + resume), check=True)
+        subprocess.run(_hwround(args + resume), check=True, cwd=ROOT)
     evals = results / "evals"
     if not (evals / f"{run.name}.json").exists():
-        command = evaluate_command(run, evals, episodes)
+        command = evaluate_command(run.name, episodes, _relative(runs), _relative(evals))
         print(f"evaluating {run.name}: hwround {shlex.join(command)}", flush=True)
-        subprocess.run(_hwround(command), check=True)
+        subprocess.run(_hwround(command), check=True, cwd=ROOT)
     kept = results / "runs" / run.name
     kept.mkdir(parents=True, exist_ok=True)
     for path in sorted(run.iterdir()):

@@ -116,7 +116,7 @@ def _fake_run(data, algorithm: str, seed: int, reach: list[int], seconds_per_epi
     ]
     (data / "evals").mkdir(exist_ok=True)
     (data / "evals" / f"{folder.name}.json").write_text(
-        json.dumps({"command": "hwround evaluate ...", "summary": summary})
+        json.dumps({"command": "hwround evaluate ...", "episodes_per_level": 150, "summary": summary})
     )
 
 

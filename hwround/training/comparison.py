@@ -36,6 +36,34 @@ ALWAYS_SHARE = 0.95
 LEVELS = ("low", "medium", "high")
 
 
+#: Where the benchmark keeps the run folders and the comparison's data, relative to the project root.
+RUNS = "runs/algorithm_comparison"
+DATA = "results/algorithm_comparison"
+
+
+def train_command(algorithm: str, seed: int, runs: str = RUNS, frames: int | None = None) -> list[str]:
+    """``hwround train`` arguments of one run of the comparison."""
+    args = ["train", "--config", f"compare_{algorithm}", "--seed", str(seed), "--out", runs, "--no-progress"]
+    return args + (["--frames", str(frames)] if frames is not None else [])
+
+
+def evaluate_command(run: str, episodes: int, runs: str = RUNS, out: str = f"{DATA}/evals") -> list[str]:
+    """``hwround evaluate`` arguments of the protocol evaluation of run ``run`` (its folder name)."""
+    return [
+        "evaluate",
+        "--policy",
+        f"{runs}/{run}/model.zip",
+        "--scenario",
+        "train",
+        "--episodes",
+        str(episodes),
+        "--out",
+        out,
+        "--name",
+        run,
+    ]
+
+
 @dataclass
 class ComparisonRun:
     """One run's data: its training episodes (arrays, one entry per episode) and its protocol evaluation."""
@@ -98,7 +126,6 @@ def load_run(folder: Path, evals: Path) -> ComparisonRun:
         rows = list(csv.DictReader(fh))
     if not rows:
         raise ValueError(f"{folder}/episodes.csv holds no episode")
-    command_file = folder / "train_command.txt"
     evaluation = evals / f"{folder.name}.json"
     return ComparisonRun(
         name=folder.name,
@@ -109,7 +136,8 @@ def load_run(folder: Path, evals: Path) -> ComparisonRun:
         reach=np.array([r["outcome"] == "reach" for r in rows], dtype=float),
         decisions=np.array([[int(r["permitted"]), int(r["not_permitted"]), int(r["caution"])] for r in rows]),
         meta=meta,
-        command=command_file.read_text().strip() if command_file.exists() else meta["command"],
+        # The command as the benchmark runs it from the project root (``train_command.txt`` keeps the exact one).
+        command="hwround " + " ".join(train_command(meta["algorithm"], int(meta["seed"]))),
         evaluation=json.loads(evaluation.read_text()) if evaluation.exists() else None,
     )
 
@@ -187,7 +215,7 @@ def evaluation_rows(runs: list[ComparisonRun]) -> list[list[str]]:
         mean = r.level("mean")
         cells += [
             f"{mean['share_permitted']:.3f} / {mean['share_not_permitted']:.3f} / {mean['share_caution']:.3f}",
-            f"`{r.command}` then `{r.evaluation['command']}`",
+            f"`{r.command}` then `hwround {' '.join(evaluate_command(r.name, r.evaluation['episodes_per_level']))}`",
         ]
         rows.append(cells)
     return rows
