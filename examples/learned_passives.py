@@ -1,0 +1,166 @@
+"""Learned passives end to end: train the shared driving policy in a multi-agent fashion, ship it, measure its
+traffic against the rule-based one, and (``--cross``) the cross table of the active agent.
+
+    python examples/learned_passives.py            # train (resumable), ship, benchmarks, the video
+    python examples/learned_passives.py --cross    # then D-A3C against learned passives and the 4-cell cross table
+
+Every step is a command (printed before it runs); a step whose output exists is skipped, so a killed run goes on
+where it stopped. The passives' training is ``configs/train/passives_train.yaml``; the active trained against
+learned passives is ``configs/train/da3c_train_learned_passives.yaml``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+from hwround.cli import main as hwround
+from hwround.reporting import table
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = "passives_train"
+PASSIVES = "models/passives_learned.zip"
+ACTIVE_RULE = "models/train_da3c_anchored.zip"
+ACTIVE_LEARNED = "models/train_da3c_learned_passives.zip"
+PYTHON = sys.executable
+
+
+def run(argv: list[str]) -> None:
+    print("$ hwround " + shlex.join(argv), flush=True)
+    if hwround(argv) != 0:
+        raise SystemExit(f"failed: hwround {shlex.join(argv)}")
+
+
+def script(args: list[str], out: Path) -> None:
+    """A benchmark script whose stdout is kept in ``out`` (skipped when ``out`` exists)."""
+    if out.exists():
+        print(f"skip (done): {out}")
+        return
+    command = [PYTHON, *args]
+    print("$ " + shlex.join(command), flush=True)
+    result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, check=True)
+    print(result.stdout)
+    out.write_text(f"Made by `{shlex.join(['python', *args])}`.\n\n" + result.stdout)
+
+
+def train_and_ship() -> None:
+    run_dir = Path("runs") / CONFIG
+    if not Path(PASSIVES).exists():
+        done = (run_dir / "meta.json").exists() and "finished" in json.loads((run_dir / "meta.json").read_text())
+        if not done:
+            resume = ["--resume"] if (run_dir / "checkpoint.zip").exists() else []
+            run(["train", "--config", CONFIG, "--out", "runs", *resume])
+        note = "learned passives: one shared driving policy, D-A3C, every passive of train a learner slot"
+        run(["ship", "--run", str(run_dir), "--to", PASSIVES, "--which", "model", "--note", note])
+
+
+def benchmarks() -> None:
+    results = Path("benchmarks/results")
+    script(["benchmarks/soak.py", "--learned", PASSIVES], results / "soak_learned.txt")
+    script(["benchmarks/sim_speed.py", "--learned", PASSIVES], results / "sim_speed_learned.txt")
+    if not (results / "traffic_learned.md").exists():
+        subprocess.run(
+            [PYTHON, "benchmarks/traffic.py", "--learned", PASSIVES, "--out", str(results / "traffic_learned.md")],
+            cwd=ROOT,
+            check=True,
+        )
+    if not Path("results/negotiation.md").exists():
+        subprocess.run([PYTHON, "benchmarks/negotiation.py", "--learned", PASSIVES], cwd=ROOT, check=True)
+    video = Path("results/videos/train_high_gap3_seed1.mp4")
+    if not video.exists():
+        run(
+            [
+                "render",
+                "--policy",
+                "gap:3",
+                "--passives",
+                PASSIVES,
+                "--level",
+                "high",
+                "--seed",
+                "1",
+                "--out",
+                str(video.parent),
+            ]
+        )
+
+
+def cross_table(episodes: int) -> Path:
+    """The active trained against rule-based passives and the one trained against learned passives, each
+    evaluated against both kinds of traffic."""
+    if not Path(ACTIVE_LEARNED).exists():
+        run_dir = Path("runs") / "da3c_train_learned_passives"
+        if not ((run_dir / "meta.json").exists() and "finished" in json.loads((run_dir / "meta.json").read_text())):
+            resume = ["--resume"] if (run_dir / "checkpoint.zip").exists() else []
+            run(["train", "--config", "da3c_train_learned_passives", "--out", "runs", *resume])
+        run(
+            [
+                "ship",
+                "--run",
+                str(run_dir),
+                "--to",
+                ACTIVE_LEARNED,
+                "--which",
+                "model",
+                "--note",
+                "D-A3C trained against learned passives",
+            ]
+        )
+    rows, commands = [], []
+    for model, path in (("D-A3C (rule-based passives)", ACTIVE_RULE), ("D-A3C (learned passives)", ACTIVE_LEARNED)):
+        for traffic, spec in (("rule-based", "rule"), ("learned", PASSIVES)):
+            name = f"cross_{Path(path).stem}_{'rule' if spec == 'rule' else 'learned'}"
+            if not Path(f"results/{name}.json").exists():
+                run(
+                    [
+                        "evaluate",
+                        "--policy",
+                        path,
+                        "--scenario",
+                        "train",
+                        "--episodes",
+                        str(episodes),
+                        "--passives",
+                        spec,
+                        "--out",
+                        "results",
+                        "--name",
+                        name,
+                    ]
+                )
+            data = json.loads(Path(f"results/{name}.json").read_text())
+            mean = next(s for s in data["summary"] if s["level"] == "mean")
+            rows.append(
+                [model, traffic, f"{mean['reaches']:.3f}", f"{mean['crashes']:.3f}", f"{mean['time_overs']:.3f}"]
+            )
+            commands.append(f"- {model} against {traffic} passives: `{data['command']}`")
+    text = (
+        "# The cross table: the active trained against each kind of passives, evaluated against both\n\n"
+        f"Made by `python examples/learned_passives.py --cross` (train, 3 levels x {episodes} episodes, mean):\n\n"
+        + "\n".join(commands)
+        + "\n\n"
+        + table(["agent", "passives", "reach", "crash", "time-over"], rows)
+        + "\n"
+    )
+    out = Path("results/cross_table.md")
+    out.write_text(text)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--cross", action="store_true", help="also the active against learned passives")
+    parser.add_argument("--episodes", type=int, default=3000, help="protocol episodes per level of the cross table")
+    args = parser.parse_args()
+    train_and_ship()
+    benchmarks()
+    if args.cross:
+        print(f"wrote {cross_table(args.episodes)}")
+
+
+if __name__ == "__main__":
+    main()
