@@ -240,3 +240,21 @@ def test_the_active_meets_learned_passives_by_one_switch_in_evaluate_and_render(
     with pytest.raises(SystemExit):
         main(["evaluate", "--policy", "gap:3", "--passives", "missing.zip"])
     assert "'missing.zip' is not allowed; allowed: rule, or an existing learned-driver .zip" in capsys.readouterr().err
+
+
+def test_a_conflict_is_resolved_by_who_reaches_the_zone_first():
+    from hwround.traffic.metrics import Conflict, track_conflicts
+
+    roundabout = make_scenario("train")
+    sim = TrafficSimulator(roundabout, "high", seed=0, arrival_rates=np.zeros(roundabout.n_legs))
+    # A timid entrant stopped 1 m before its yield line, an aggressive circulating car (no courtesy) 10 m before
+    # that leg's zone at 8 m/s: the rule-based entrant waits for it (2.2 s to the merge point is below any
+    # critical gap).
+    sim.add_vehicle(roundabout.route(0, 1).index, 49.0 - 2.25, 0.0, length=4.5, aggressiveness=0.1)
+    circulating = roundabout.route(2, 1).index
+    sim.add_vehicle(circulating, sim.table.span_start[circulating, 0] - 12.25, 8.0, length=4.5, aggressiveness=1.0)
+    conflicts = track_conflicts(sim, 8.0)
+    assert conflicts == [Conflict(0, 0.1, 1.0, entrant_first=False)]
+    assert conflicts[0].timid_yielded is True
+    assert Conflict(0, 0.2, 0.7, entrant_first=True).timid_yielded is False
+    assert Conflict(0, 0.5, 0.5, entrant_first=True).timid_yielded is None

@@ -212,7 +212,8 @@ class Conflict:
 
     A conflict opens when the first entrant of a leg's queue is within ``decision_distance`` of its yield line
     while a circulating vehicle is due at that leg's conflict zone within ``horizon`` seconds; it resolves when
-    either front reaches the zone.
+    either reaches the zone (an entrant: its front more than ``simulation.commit_distance`` past its yield line,
+    the zone's start on its route, so that nosing in is not entering).
     """
 
     leg: int
@@ -240,10 +241,15 @@ def negotiations(
     horizon: float = 4.0,
 ) -> list[Conflict]:
     """The conflicts of ``duration`` simulated seconds after ``warmup`` (checked at every decision step)."""
-    drivers = drivers or DriverConfig()
-    sim = TrafficSimulator(roundabout, level, drivers, simulation, seed=seed)
+    sim = TrafficSimulator(roundabout, level, drivers or DriverConfig(), simulation, seed=seed)
     sim.run(warmup)
-    t = sim.table
+    return track_conflicts(sim, duration, horizon)
+
+
+def track_conflicts(sim: TrafficSimulator, duration: float, horizon: float = 4.0) -> list[Conflict]:
+    """Simulate ``duration`` seconds of ``sim`` and return the conflicts resolved meanwhile (see
+    :class:`Conflict`; ``horizon``: how soon a circulating vehicle must be due at the zone, s)."""
+    t, drivers, roundabout = sim.table, sim.drivers, sim.roundabout
     pending: dict[tuple[int, int], tuple[int, float, float]] = {}
     out: list[Conflict] = []
     for _ in range(int(round(duration / (sim.dt * sim.decision_every)))):
@@ -254,7 +260,8 @@ def negotiations(
         to_zone = t.span_start[route] - front[:, None]  # (n, L): NaN where a route does not pass a leg
         rows = {int(i): r for r, i in enumerate(veh.id[:n])}
         for (e, c), (leg, a_e, a_c) in list(pending.items()):
-            e_in = e not in rows or to_zone[rows[e], leg] <= 0.0
+            # An entrant is in once its front is past the zone's start (its yield line) by more than a creep.
+            e_in = e not in rows or to_zone[rows[e], leg] <= -sim.config.commit_distance
             c_in = c not in rows or to_zone[rows[c], leg] <= 0.0
             if e_in or c_in:
                 # Both in at the same check: the one deeper into the zone went first.
