@@ -16,14 +16,13 @@ every decision.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from hwround.config.schema import DriverConfig, SimulationConfig
+from hwround.envs.vec import OneWorldVecEnv
 from hwround.scenarios import make_scenario
 from hwround.traffic import TrafficSimulator
 from hwround.traffic.drivers.learned import (
@@ -40,7 +39,7 @@ from hwround.traffic.drivers.learned import (
 OFF_MAP = np.zeros(OBSERVATION_SIZE, dtype=np.float32)
 
 
-class PassiveTrainingVecEnv(VecEnv):
+class PassiveTrainingVecEnv(OneWorldVecEnv):
     """The learned passives of one roundabout as VecEnv slots (one decision period per step).
 
     :param scenario: a scenario name or path (``train``, ...); ``scenario_seed`` for procedural ones.
@@ -66,6 +65,7 @@ class PassiveTrainingVecEnv(VecEnv):
         if level not in self.roundabout.levels:
             raise ValueError(f"traffic level {level!r} is not one of {list(self.roundabout.levels)}")
         slots = self.roundabout.levels[level].max_vehicles
+        self.world = self
         self.driver = LearnedDriver(self.drivers)
         self.driver.given = {}
         self.sim = TrafficSimulator(
@@ -223,25 +223,3 @@ class PassiveTrainingVecEnv(VecEnv):
 
     def close(self) -> None:
         pass
-
-    def seed(self, seed: int | None = None) -> Sequence[None | int]:
-        self._seed = seed
-        return [seed] * self.num_envs
-
-    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
-        return [getattr(self, attr_name)] * len(self._indices(indices))
-
-    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
-        setattr(self, attr_name, value)
-
-    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        result = getattr(self, method_name)(*method_args, **method_kwargs)
-        return [result] * len(self._indices(indices))
-
-    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
-        return [False] * len(self._indices(indices))
-
-    def _indices(self, indices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        return [indices] if isinstance(indices, int) else list(indices)

@@ -16,7 +16,39 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 from hwround.envs.insertion import RoundaboutInsertionEnv
 
 
-class MultiActiveVecEnv(VecEnv):
+class OneWorldVecEnv(VecEnv):
+    """Slots that all live in one world (one roundabout): attributes and methods are the world's, asked once.
+
+    Subclasses set :attr:`world` (the object the slots share) and ``_seed`` (the seed of the next reset).
+    """
+
+    world: Any
+    _seed: int | None
+
+    def seed(self, seed: int | None = None) -> Sequence[None | int]:
+        self._seed = seed
+        return [seed] * self.num_envs
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [getattr(self.world, attr_name)] * len(self._indices(indices))
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        setattr(self.world, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        result = getattr(self.world, method_name)(*method_args, **method_kwargs)
+        return [result] * len(self._indices(indices))
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False] * len(self._indices(indices))
+
+    def _indices(self, indices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        return [indices] if isinstance(indices, int) else list(indices)
+
+
+class MultiActiveVecEnv(OneWorldVecEnv):
     """Present the ``task.actives`` actives of one :class:`RoundaboutInsertionEnv` as VecEnv slots.
 
     :param env: an insertion env (``config={"task": {"actives": k}}``) or its config dict.
@@ -24,6 +56,7 @@ class MultiActiveVecEnv(VecEnv):
 
     def __init__(self, env: RoundaboutInsertionEnv | dict) -> None:
         self.env = env if isinstance(env, RoundaboutInsertionEnv) else RoundaboutInsertionEnv(config=env)
+        self.world = self.env
         n = self.env.task.actives
         super().__init__(n, self.env.observation_space, self.env.action_space)
         self._actions = np.zeros(n, dtype=np.int64)
@@ -62,25 +95,3 @@ class MultiActiveVecEnv(VecEnv):
 
     def close(self) -> None:
         self.env.close()
-
-    def seed(self, seed: int | None = None) -> Sequence[None | int]:
-        self._seed = seed
-        return [seed] * self.num_envs
-
-    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
-        return [getattr(self.env, attr_name)] * len(self._indices(indices))
-
-    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
-        setattr(self.env, attr_name, value)
-
-    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        result = getattr(self.env, method_name)(*method_args, **method_kwargs)
-        return [result] * len(self._indices(indices))
-
-    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
-        return [False] * len(self._indices(indices))
-
-    def _indices(self, indices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        return [indices] if isinstance(indices, int) else list(indices)
