@@ -237,16 +237,22 @@ def negotiations(
     seed: int = 0,
     drivers: DriverConfig | None = None,
     simulation: SimulationConfig | None = None,
-    warmup: float = 60.0,
-    horizon: float = 4.0,
+    warmup: float | None = None,
+    horizon: float | None = None,
 ) -> list[Conflict]:
-    """The conflicts of ``duration`` simulated seconds after ``warmup`` (checked at every decision step)."""
+    """The conflicts of ``duration`` simulated seconds after ``warmup`` (default: the experiments' warm-up,
+    ``TrafficExperimentConfig.warmup``), checked at every decision step."""
     sim = TrafficSimulator(roundabout, level, drivers or DriverConfig(), simulation, seed=seed)
-    sim.run(warmup)
-    return track_conflicts(sim, duration, horizon)
+    sim.run(TrafficExperimentConfig().warmup if warmup is None else warmup)
+    return track_conflicts(sim, duration, CONFLICT_HORIZON if horizon is None else horizon)
 
 
-def track_conflicts(sim: TrafficSimulator, duration: float, horizon: float = 4.0) -> list[Conflict]:
+#: A circulating vehicle due at a waiting entrant's zone within this many seconds is in conflict with it: the
+#: upper end of critical gaps (HCM 2010: 4.1-5.2 s; ours 3.2-5.5 s) less the entrant's time to move off.
+CONFLICT_HORIZON = 4.0
+
+
+def track_conflicts(sim: TrafficSimulator, duration: float, horizon: float = CONFLICT_HORIZON) -> list[Conflict]:
     """Simulate ``duration`` seconds of ``sim`` and return the conflicts resolved meanwhile (see
     :class:`Conflict`; ``horizon``: how soon a circulating vehicle must be due at the zone, s)."""
     t, drivers, roundabout = sim.table, sim.drivers, sim.roundabout
