@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from hwround.reporting import table
 
@@ -76,6 +77,7 @@ class ComparisonRun:
     reach: np.ndarray  # 1.0 if the episode reached its goal
     decisions: np.ndarray  # (episodes, 3): decisions per output state (Permitted, Not Permitted, Caution)
     meta: dict
+    config: dict  # the run's exact config (config.yaml)
     command: str
     evaluation: dict | None  # the protocol's JSON (``hwround evaluate``), None until evaluated
 
@@ -136,6 +138,7 @@ def load_run(folder: Path, evals: Path) -> ComparisonRun:
         reach=np.array([r["outcome"] == "reach" for r in rows], dtype=float),
         decisions=np.array([[int(r["permitted"]), int(r["not_permitted"]), int(r["caution"])] for r in rows]),
         meta=meta,
+        config=yaml.safe_load((folder / "config.yaml").read_text()) if (folder / "config.yaml").exists() else {},
         # The command as the benchmark runs it from the project root (``train_command.txt`` keeps the exact one).
         command="hwround " + " ".join(train_command(meta["algorithm"], int(meta["seed"]))),
         evaluation=json.loads(evaluation.read_text()) if evaluation.exists() else None,
@@ -242,6 +245,22 @@ def ranking_rows(runs: list[ComparisonRun]) -> list[list[str]]:
         )
     rows.sort(key=lambda row: -float(row[2].split(" ")[0]))
     return rows
+
+
+def hyperparameter_rows(runs: list[ComparisonRun]) -> tuple[list[str], list[list[str]]]:
+    """Per algorithm, the ``algorithm`` block of its runs' config (the first seed's; seeds differ in nothing else)."""
+    configs = {}
+    for r in runs:
+        configs.setdefault(r.algorithm, r.config.get("algorithm", {}))
+    keys = [k for k in next(iter(configs.values()), {}) if k not in ("name", "anchor_coef", "linear_decay")]
+    rows = [
+        [LABELS[a], *("-" if k in PPO_ONLY and a != "ppo" else str(c.get(k)) for k in keys)] for a, c in configs.items()
+    ]
+    return ["algorithm", *keys], rows
+
+
+#: Settings only PPO reads (the others' configs carry the schema's defaults, unused).
+PPO_ONLY = ("batch_size", "n_epochs", "clip_range")
 
 
 def claims(runs: list[ComparisonRun], target: float) -> list[str]:
@@ -387,6 +406,15 @@ def write_report(
             ],
             evaluation_rows(runs),
         ),
+        "",
+        "## Hyperparameters (each run's config.yaml)",
+        "",
+        "No search: the hyperparameters every algorithm has (learning rate, gamma, entropy and value weights, "
+        "gradient clipping) are one shared set, the schema's defaults; what is an algorithm's own is its paper's "
+        "or its library's default (A3C's t_max 5, SB3 A2C's n_steps 5 with RMSprop, PPO's Atari horizon of 128 "
+        "with 4 epochs, minibatches of 64, clip 0.2, GAE 0.95). n_steps None is D-A3C's whole episode.",
+        "",
+        table(*hyperparameter_rows(runs)),
         "",
         "## The paper's claims against the data",
         "",
