@@ -144,5 +144,6 @@ def test_the_report_gives_the_figures_of_its_run_data(tmp_path):
     assert "D-A3C: 2 of 2 seeds reach a moving average of 0.9 (episodes: [190, 190])" in text
     assert "A3C: 0 of 2 seeds" in text
     assert "2 of 2 seeds at or above 0.95: always Permitted" in text
+    assert "D-A3C: mixed (2 of 2); A3C: mixed (2 of 2); A2C (SB3): always Permitted (2 of 2)" in text
     row = next(line for line in text.splitlines() if line.strip().startswith("|") and "D-A3C |    0 |" in line)
     assert "190" in row and "0.8" in row  # episodes to 0.9; the training Permitted share 8 / 10

@@ -263,9 +263,29 @@ def hyperparameter_rows(runs: list[ComparisonRun]) -> tuple[list[str], list[list
 PPO_ONLY = ("batch_size", "n_epochs", "clip_range")
 
 
+def greedy_policy(run: ComparisonRun) -> str:
+    """What the run's deterministic policy does in the protocol: ``always <state>`` when one output state makes
+    at least :data:`ALWAYS_SHARE` of its decisions, else ``mixed``."""
+    mean = run.level("mean")
+    for key, name in (("share_permitted", "Permitted"), ("share_not_permitted", "Not Permitted")):
+        if mean[key] >= ALWAYS_SHARE:
+            return f"always {name}"
+    return "always Caution" if mean["share_caution"] >= ALWAYS_SHARE else "mixed"
+
+
 def claims(runs: list[ComparisonRun], target: float) -> list[str]:
-    """The paper's two claims, each checked against the data (sentences with the numbers)."""
+    """The paper's two claims, each checked against the data (sentences with the numbers), and what every
+    algorithm's greedy policy converged to."""
     out = []
+    converged = []
+    for algorithm in ALGORITHMS:
+        done = [r for r in runs if r.algorithm == algorithm and r.evaluation is not None]
+        if done:
+            kinds = [greedy_policy(r) for r in done]
+            summary = ", ".join(f"{k} ({kinds.count(k)} of {len(kinds)})" for k in dict.fromkeys(kinds))
+            converged.append(f"{LABELS[algorithm]}: {summary}")
+    if converged:
+        out.append("**What each greedy policy is at the end** (protocol decisions): " + "; ".join(converged) + ".")
     by = {a: [r for r in runs if r.algorithm == a] for a in ALGORITHMS}
     if by["da3c"] and by["a3c"]:
         parts = []
