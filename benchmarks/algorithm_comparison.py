@@ -19,6 +19,7 @@ and the report is regenerated from what is there:
 
     .venv/bin/python benchmarks/algorithm_comparison.py                    # the whole comparison (resumes)
     .venv/bin/python benchmarks/algorithm_comparison.py --seeds 3          # one more seed of every algorithm
+    .venv/bin/python benchmarks/algorithm_comparison.py --frames 160000    # every run on to a larger budget
     .venv/bin/python benchmarks/algorithm_comparison.py --report           # only the report, from committed data
 """
 
@@ -52,9 +53,13 @@ def _hwround(args: list[str]) -> list[str]:
     return [sys.executable, "-m", "hwround", *args]
 
 
-def finished(run: Path) -> bool:
+def finished(run: Path, frames: int | None) -> bool:
+    """Whether the run is done: finished, and (with ``frames``) trained on at least that budget."""
     meta = run / "meta.json"
-    return meta.exists() and "finished" in json.loads(meta.read_text()) and (run / "model.zip").exists()
+    if not (meta.exists() and (run / "model.zip").exists()):
+        return False
+    data = json.loads(meta.read_text())
+    return "finished" in data and (frames is None or data["frames"] >= frames)
 
 
 def _relative(path: Path) -> str:
@@ -67,13 +72,15 @@ def run_one(algorithm: str, seed: int, runs: Path, results: Path, frames: int | 
     """Train (or resume, or skip) one run, evaluate it (unless done), and copy its small files to ``results``."""
     run = runs / f"compare_{algorithm}_seed{seed}"
     args = train_command(algorithm, seed, _relative(runs), frames)
-    if not finished(run):
+    evals = results / "evals"
+    if not finished(run, frames):
         resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
         if not resume and run.exists():
             shutil.rmtree(run)  # killed before its first checkpoint: nothing to keep
         print(f"training {run.name}: hwround {shlex.join(args + resume)}", flush=True)
         subprocess.run(_hwround(args + resume), check=True, cwd=ROOT)
-    evals = results / "evals"
+        for old in evals.glob(f"{run.name}*"):
+            old.unlink()  # the evaluation of a shorter run (a larger --frames goes on from it)
     if not (evals / f"{run.name}.json").exists():
         command = evaluate_command(run.name, episodes, _relative(runs), _relative(evals))
         print(f"evaluating {run.name}: hwround {shlex.join(command)}", flush=True)
