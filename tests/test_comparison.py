@@ -147,3 +147,26 @@ def test_the_report_gives_the_figures_of_its_run_data(tmp_path):
     assert "D-A3C: mixed (2 of 2); A3C: mixed (2 of 2); A2C (SB3): always Permitted (2 of 2)" in text
     row = next(line for line in text.splitlines() if line.strip().startswith("|") and "D-A3C |    0 |" in line)
     assert "190" in row and "0.8" in row  # episodes to 0.9; the training Permitted share 8 / 10
+
+
+def test_the_committed_comparison_regenerates_from_its_run_data(tmp_path):
+    import importlib.util
+    import shutil
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    data = root / "results" / "algorithm_comparison"
+    runs = load_runs(data)
+    assert runs, "results/algorithm_comparison holds the comparison's run data"
+    shutil.copytree(data, tmp_path / "algorithm_comparison")
+    shutil.copyfile(root / "results" / "table1_train.csv", tmp_path / "table1_train.csv")
+    spec = importlib.util.spec_from_file_location(
+        "algorithm_comparison", root / "benchmarks" / "algorithm_comparison.py"
+    )
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.main(["--report", "--results", str(tmp_path)]) == 0
+    text = (tmp_path / "algorithm_comparison.md").read_text()
+    for run in runs:
+        assert f"--name {run.name}`" in text  # every run's row, with the commands that made it
+    assert (tmp_path / "algorithm_comparison.png").stat().st_size > 10_000
