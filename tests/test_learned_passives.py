@@ -258,3 +258,11 @@ def test_a_conflict_is_resolved_by_who_reaches_the_zone_first():
     assert conflicts[0].timid_yielded is True
     assert Conflict(0, 0.2, 0.7, entrant_first=True).timid_yielded is False
     assert Conflict(0, 0.5, 0.5, entrant_first=True).timid_yielded is None
+
+
+def test_collisions_count_once_per_pair_of_vehicles():
+    from hwround.traffic.metrics import passive_collisions
+    from hwround.traffic.simulator import TrafficLog
+
+    log = TrafficLog(collisions=[(1.0, 3, 4, True), (1.1, 4, 3, True), (1.2, 3, 4, True), (2.0, 5, 9, False)])
+    assert passive_collisions(log) == [(1.0, 3, 4, True)]  # the active's collision (not passive) is not counted

@@ -41,6 +41,19 @@ class TrafficFigures:
     yielder_aggressiveness: float
 
 
+def passive_collisions(log: TrafficLog) -> list[tuple[float, int, int, bool]]:
+    """The passive-passive collisions, one per pair of vehicles (its first step: two vehicles that overlap stay
+    in the log at every step they overlap)."""
+    seen: set[tuple[int, int]] = set()
+    out = []
+    for c in log.collisions:
+        pair = (min(c[1], c[2]), max(c[1], c[2]))
+        if c[3] and pair not in seen:
+            seen.add(pair)
+            out.append(c)
+    return out
+
+
 def traffic_figures(log: TrafficLog, n_legs: int, start: float, end: float) -> TrafficFigures:
     """Figures of the events between ``start`` and ``end`` (simulated seconds)."""
     span = end - start
@@ -65,7 +78,7 @@ def traffic_figures(log: TrafficLog, n_legs: int, start: float, end: float) -> T
         mean_delay=float(delay.mean()) if len(delay) else float("nan"),
         finished=len(log.finished),
         max_time_in_system=float(max(in_system)) if in_system else 0.0,
-        collisions=sum(1 for c in log.collisions if c[3]),
+        collisions=len(passive_collisions(log)),
         deadlocks=len(log.deadlocks),
         yields_per_hour=len(yields) / hours,
         yielder_aggressiveness=float(np.mean(yields)) if yields else float("nan"),
@@ -187,7 +200,7 @@ def soak_run(job: tuple[str, str, int, float], drivers: DriverConfig | None = No
         level=level,
         seed=seed,
         simulated=sim.time,
-        collisions=[c for c in log.collisions if c[3]],
+        collisions=passive_collisions(log),
         deadlocks=list(log.deadlocks),
         max_in_system=max([f[5] - f[3] for f in log.finished] + ages_alive),
         finished=len(log.finished),
