@@ -110,7 +110,6 @@ def _conflicts(view: DriverView, config: LearnedDriverConfig) -> np.ndarray:
     has_zone = np.isfinite(to_zone[rows, leg])
     out = np.ones((n, 5), dtype=np.float64)
     out[:, 1] = np.where(has_zone, entering[rows, leg], 0.0)
-    out[:, 4] = 0.0
     out[:, 0] = np.where(has_zone, np.minimum(to_zone[rows, leg], config.horizon) / config.horizon, 1.0)
     # Vehicle j crosses i's zone from the other direction: it passes the same leg, the other way in, not yet out.
     j_start = to_zone[:, leg].T  # (i, j): j's distance to i's zone (inf: j does not pass it, or has left it)
