@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -56,6 +57,21 @@ def train_and_ship() -> None:
             run(["train", "--config", CONFIG, "--out", "runs", *resume])
         note = "learned passives: one shared driving policy, D-A3C, every passive of train a learner slot"
         run(["ship", "--run", str(run_dir), "--to", PASSIVES, "--which", "model", "--note", note])
+    keep_run_files(run_dir)
+
+
+#: A run's small files kept in results/runs/ (its curve and the data the curve is drawn from).
+KEPT = ("config.yaml", "meta.json", "evals.csv", "episodes.csv", "curve.png", "progress.csv")
+
+
+def keep_run_files(run_dir: Path) -> None:
+    """Copy a run's small files to ``results/runs/<run>/`` (committed: the curve and its data)."""
+    kept = Path("results/runs") / run_dir.name
+    if run_dir.is_dir():
+        kept.mkdir(parents=True, exist_ok=True)
+        for name in KEPT:
+            if (run_dir / name).exists():
+                shutil.copyfile(run_dir / name, kept / name)
 
 
 def benchmarks() -> None:
