@@ -78,6 +78,12 @@ def benchmarks() -> None:
     results = Path("benchmarks/results")
     script(["benchmarks/soak.py", "--learned", PASSIVES], results / "soak_learned.txt")
     script(["benchmarks/sim_speed.py", "--learned", PASSIVES], results / "sim_speed_learned.txt")
+    if not (results / "passive_observation.md").exists():
+        subprocess.run(
+            [PYTHON, "benchmarks/passive_observation.py", "--out", str(results / "passive_observation.md")],
+            cwd=ROOT,
+            check=True,
+        )
     if not (results / "traffic_learned.md").exists():
         subprocess.run(
             [PYTHON, "benchmarks/traffic.py", "--learned", PASSIVES, "--out", str(results / "traffic_learned.md")],
