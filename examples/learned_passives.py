@@ -36,28 +36,34 @@ def run(argv: list[str]) -> None:
         raise SystemExit(f"failed: hwround {shlex.join(argv)}")
 
 
-def script(args: list[str], out: Path) -> None:
-    """A benchmark script whose stdout is kept in ``out`` (skipped when ``out`` exists)."""
+def script(args: list[str], out: Path, capture: bool = False) -> None:
+    """A benchmark script, skipped when ``out`` exists; ``capture``: its stdout is ``out`` (else it writes ``out``)."""
     if out.exists():
         print(f"skip (done): {out}")
         return
     command = [PYTHON, *args]
     print("$ " + shlex.join(command), flush=True)
-    result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, check=True)
-    print(result.stdout)
-    out.write_text(f"Made by `{shlex.join(['python', *args])}`.\n\n" + result.stdout)
+    result = subprocess.run(command, cwd=ROOT, capture_output=capture, text=True, check=True)
+    if capture:
+        print(result.stdout)
+        out.write_text(f"Made by `{shlex.join(['python', *args])}`.\n\n" + result.stdout)
 
 
-def train_and_ship() -> None:
-    run_dir = Path("runs") / CONFIG
-    if not Path(PASSIVES).exists():
-        done = (run_dir / "meta.json").exists() and "finished" in json.loads((run_dir / "meta.json").read_text())
-        if not done:
+def finished(run_dir: Path) -> bool:
+    meta = run_dir / "meta.json"
+    return meta.exists() and "finished" in json.loads(meta.read_text())
+
+
+def train_and_ship_run(config: str, model: str, note: str) -> Path:
+    """``hwround train --config config`` (resumed if killed, skipped if finished), its last network shipped to
+    ``model`` (skipped if there); returns the run folder."""
+    run_dir = Path("runs") / config
+    if not Path(model).exists():
+        if not finished(run_dir):
             resume = ["--resume"] if (run_dir / "checkpoint.zip").exists() else []
-            run(["train", "--config", CONFIG, "--out", "runs", *resume])
-        note = "learned passives: one shared driving policy, D-A3C, every passive of train a learner slot"
-        run(["ship", "--run", str(run_dir), "--to", PASSIVES, "--which", "model", "--note", note])
-    keep_run_files(run_dir)
+            run(["train", "--config", config, "--out", "runs", *resume])
+        run(["ship", "--run", str(run_dir), "--to", model, "--which", "model", "--note", note])
+    return run_dir
 
 
 #: A run's small files kept in results/runs/ (its curve and the data the curve is drawn from).
@@ -76,62 +82,23 @@ def keep_run_files(run_dir: Path) -> None:
 
 def benchmarks() -> None:
     results = Path("benchmarks/results")
-    script(["benchmarks/soak.py", "--learned", PASSIVES], results / "soak_learned.txt")
-    script(["benchmarks/sim_speed.py", "--learned", PASSIVES], results / "sim_speed_learned.txt")
-    if not (results / "passive_observation.md").exists():
-        subprocess.run(
-            [PYTHON, "benchmarks/passive_observation.py", "--out", str(results / "passive_observation.md")],
-            cwd=ROOT,
-            check=True,
-        )
-    if not (results / "traffic_learned.md").exists():
-        subprocess.run(
-            [PYTHON, "benchmarks/traffic.py", "--learned", PASSIVES, "--out", str(results / "traffic_learned.md")],
-            cwd=ROOT,
-            check=True,
-        )
-    if not Path("results/negotiation.md").exists():
-        subprocess.run([PYTHON, "benchmarks/negotiation.py", "--learned", PASSIVES], cwd=ROOT, check=True)
+    script(["benchmarks/soak.py", "--learned", PASSIVES], results / "soak_learned.txt", capture=True)
+    script(["benchmarks/sim_speed.py", "--learned", PASSIVES], results / "sim_speed_learned.txt", capture=True)
+    out = results / "passive_observation.md"
+    script(["benchmarks/passive_observation.py", "--out", str(out)], out)
+    out = results / "traffic_learned.md"
+    script(["benchmarks/traffic.py", "--learned", PASSIVES, "--out", str(out)], out)
+    script(["benchmarks/negotiation.py", "--learned", PASSIVES], Path("results/negotiation.md"))
     video = Path("results/videos/train_high_gap3_seed1.mp4")
     if not video.exists():
-        run(
-            [
-                "render",
-                "--policy",
-                "gap:3",
-                "--passives",
-                PASSIVES,
-                "--level",
-                "high",
-                "--seed",
-                "1",
-                "--out",
-                str(video.parent),
-            ]
-        )
+        args = ["--passives", PASSIVES, "--level", "high", "--seed", "1", "--out", str(video.parent)]
+        run(["render", "--policy", "gap:3", *args])
 
 
 def cross_table(episodes: int) -> Path:
     """The active trained against rule-based passives and the one trained against learned passives, each
     evaluated against both kinds of traffic."""
-    if not Path(ACTIVE_LEARNED).exists():
-        run_dir = Path("runs") / "da3c_train_learned_passives"
-        if not ((run_dir / "meta.json").exists() and "finished" in json.loads((run_dir / "meta.json").read_text())):
-            resume = ["--resume"] if (run_dir / "checkpoint.zip").exists() else []
-            run(["train", "--config", "da3c_train_learned_passives", "--out", "runs", *resume])
-        run(
-            [
-                "ship",
-                "--run",
-                str(run_dir),
-                "--to",
-                ACTIVE_LEARNED,
-                "--which",
-                "model",
-                "--note",
-                "D-A3C trained against learned passives",
-            ]
-        )
+    train_and_ship_run("da3c_train_learned_passives", ACTIVE_LEARNED, "D-A3C trained against learned passives")
     rows, commands = [], []
     for model, path in (("D-A3C (rule-based passives)", ACTIVE_RULE), ("D-A3C (learned passives)", ACTIVE_LEARNED)):
         for traffic, spec in (("rule-based", "rule"), ("learned", PASSIVES)):
@@ -178,7 +145,8 @@ def main() -> None:
     parser.add_argument("--cross", action="store_true", help="also the active against learned passives")
     parser.add_argument("--episodes", type=int, default=3000, help="protocol episodes per level of the cross table")
     args = parser.parse_args()
-    train_and_ship()
+    note = "learned passives: one shared driving policy, D-A3C, every passive of train a learner slot"
+    keep_run_files(train_and_ship_run(CONFIG, PASSIVES, note))
     benchmarks()
     if args.cross:
         print(f"wrote {cross_table(args.episodes)}")
