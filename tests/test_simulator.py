@@ -238,7 +238,7 @@ def test_a_new_driver_plugs_in_by_name(train):
 
 
 def test_an_unknown_driver_is_refused_by_name(train):
-    with pytest.raises(ValueError, match=r"driver policy 'learnt' is not registered; allowed: \['rule'\]"):
+    with pytest.raises(ValueError, match=r"driver policy 'learnt' is not registered; allowed: \['learned', 'rule'\]"):
         TrafficSimulator(train, "low", DriverConfig(policy="learnt"))
 
 
