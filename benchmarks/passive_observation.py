@@ -102,12 +102,7 @@ def raster_cost(repeats: int = 500) -> float:
     env.reset(seed=0)
     active, sim = env.actives[0], env.sim
     row = env.row(active)
-    n = sim.n
-    boxes = np.empty((n, 5))
-    boxes[:, :2] = sim.view.xy
-    boxes[:, 2] = np.arctan2(sim.view.cos_sin[:, 1], sim.view.cos_sin[:, 0])
-    boxes[:, 3] = sim.vehicles.length[:n]
-    boxes[:, 4] = sim.vehicles.width[:n]
+    boxes = env.vehicle_boxes()
     start = time.perf_counter()
     for _ in range(repeats):
         env.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes, active.static)

@@ -565,18 +565,25 @@ class RoundaboutInsertionEnv(AbstractEnv):
 
     # ------------------------------------------------------------------------------------------ observing
 
-    def _frame(self, active: Active) -> np.ndarray:
-        obs = self.task.observation
-        if not self._observation_enabled:
-            return np.zeros((len(obs.layers), obs.size, obs.size), dtype=np.uint8)
+    def vehicle_boxes(self) -> np.ndarray:
+        """Every vehicle on the road as a box (n, 5): x, y, heading, length, width (what the obstacles layer draws,
+        before perception noise)."""
         sim = self.sim
-        row = self.row(active)
         n = sim.n
         boxes = np.empty((n, 5))
         boxes[:, :2] = sim.view.xy
         boxes[:, 2] = np.arctan2(sim.view.cos_sin[:, 1], sim.view.cos_sin[:, 0])
         boxes[:, 3] = sim.vehicles.length[:n]
         boxes[:, 4] = sim.vehicles.width[:n]
+        return boxes
+
+    def _frame(self, active: Active) -> np.ndarray:
+        obs = self.task.observation
+        if not self._observation_enabled:
+            return np.zeros((len(obs.layers), obs.size, obs.size), dtype=np.uint8)
+        sim = self.sim
+        row = self.row(active)
+        boxes = self.vehicle_boxes()
         if self.task.perception_noise.enabled:
             boxes = perceive(boxes, row, self.task.perception_noise, active.rng)
         return self.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes, active.static)

@@ -138,15 +138,13 @@ class PassiveTrainingVecEnv(OneWorldVecEnv):
                 sim.remove_vehicle(int(vid))
         self.returns += rewards
         self.lengths += self.ids >= 0
-        ended = np.flatnonzero(dones)
-        if len(ended):
-            last = self._observations()
-            for k in ended:
-                infos[k]["terminal_observation"] = last[k]
-                infos[k]["TimeLimit.truncated"] = False
-                infos[k]["episode"] = {"r": float(self.returns[k]), "l": int(self.lengths[k]), "t": sim.time}
-                self.returns[k], self.lengths[k] = 0.0, 0
-                self.ids[k] = -1
+        for k in np.flatnonzero(dones):
+            # Its vehicle has left the road: a trip's end is terminal, so nothing reads this but SB3's checks.
+            infos[k]["terminal_observation"] = OFF_MAP
+            infos[k]["TimeLimit.truncated"] = False
+            infos[k]["episode"] = {"r": float(self.returns[k]), "l": int(self.lengths[k]), "t": sim.time}
+            self.returns[k], self.lengths[k] = 0.0, 0
+            self.ids[k] = -1
         for k in np.flatnonzero(self.ids < 0):
             self._spawn(int(k))
         return self._observations(), rewards.astype(np.float32), dones, infos
