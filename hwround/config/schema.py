@@ -206,6 +206,16 @@ class PassiveRewardConfig:
     safety_time: float = param(
         1.0, doc="the safety gap: distance driven in this time (the paper's d_s)", gt=0.0, le=10.0, unit="s"
     )
+    cut_in: float = param(
+        0.0,
+        doc="per decision, cost of an entrant inside its entry's conflict zone while a circulating vehicle is due "
+        "there within cut_in_time, times (1 - aggr.): the paper's c_f for the active, here for the passives; 0: off",
+        ge=0.0,
+        le=10.0,
+    )
+    cut_in_time: float = param(
+        3.0, doc="a circulating vehicle due within this time is cut in on (the paper's 3 s)", gt=0.0, le=20.0, unit="s"
+    )
 
 
 @dataclass(frozen=True)

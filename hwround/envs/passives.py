@@ -30,6 +30,7 @@ from hwround.traffic.drivers.learned import (
     OBSERVATION_SIZE,
     LearnedDriver,
     available_time,
+    cutting_in,
     desired_speed,
     step_rewards,
     terminal_reward,
@@ -193,6 +194,11 @@ class PassiveTrainingVecEnv(OneWorldVecEnv):
         out[slots[~on]] = self.learned.reward.progress * gone_progress[~on] / self.longest_route
         if on.any():
             r = rows[on]
+            cut = (
+                cutting_in(self.driver.observe(sim.driver_view())[r], self.learned)
+                if self.learned.reward.cut_in
+                else None
+            )
             desired = desired_speed(
                 veh.target_speed[r], veh.lateral_acceleration[r], t.kappa_at(veh.route[r], sim.view.front[r])
             )
@@ -204,6 +210,7 @@ class PassiveTrainingVecEnv(OneWorldVecEnv):
                 veh.aggressiveness[r],
                 self.longest_route,
                 self.learned.reward,
+                cut,
             )
         return out
 

@@ -140,13 +140,27 @@ def step_rewards(
     aggressiveness: np.ndarray,
     longest_route: float,
     reward: PassiveRewardConfig,
+    cutting_in: np.ndarray | None = None,
 ) -> np.ndarray:
     """The per-decision reward of each passive: ``progress * ds / L_max - overspeed * max(0, v - v_d) / v_d
-    - safety * (1 - a) * [gap < v * safety_time]`` (``ds`` metres driven since the last decision)."""
+    - (1 - a) * (safety * [gap < v * safety_time] + cut_in * [cutting in])`` (``ds`` metres driven since the
+    last decision; ``cutting_in``: see :func:`cutting_in`)."""
     timid = 1.0 - np.clip(aggressiveness, 0.0, 1.0)
     excess = np.maximum(speed - desired, 0.0) / np.maximum(desired, 0.1)
     close = leader_gap < speed * reward.safety_time
-    return reward.progress * progress / longest_route - reward.overspeed * excess - reward.safety * timid * close
+    danger = reward.safety * close
+    if cutting_in is not None:
+        danger = danger + reward.cut_in * cutting_in
+    return reward.progress * progress / longest_route - reward.overspeed * excess - timid * danger
+
+
+def cutting_in(obs: np.ndarray, config: LearnedDriverConfig) -> np.ndarray:
+    """Which passives cut in, from their observations: an entrant inside its entry's conflict zone while the
+    most pressing circulating vehicle is due there within ``reward.cut_in_time``."""
+    f = {name: k for k, name in enumerate(FEATURES)}
+    inside = (obs[:, f["to_zone"]] <= 0.0) & (obs[:, f["entering_zone"]] == 1.0) & (obs[:, f["on_road"]] == 1.0)
+    due = obs[:, f["other_time"]] * config.time_scale < config.reward.cut_in_time
+    return inside & due
 
 
 def terminal_reward(outcome: str, aggressiveness: float, reward: PassiveRewardConfig) -> float:
