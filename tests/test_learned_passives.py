@@ -266,3 +266,28 @@ def test_collisions_count_once_per_pair_of_vehicles():
 
     log = TrafficLog(collisions=[(1.0, 3, 4, True), (1.1, 4, 3, True), (1.2, 3, 4, True), (2.0, 5, 9, False)])
     assert passive_collisions(log) == [(1.0, 3, 4, True)]  # the active's collision (not passive) is not counted
+
+
+def test_the_cut_in_cost_falls_on_an_entrant_inside_its_zone_with_a_circulating_car_due(two_cars):
+    from hwround.traffic.drivers.learned import cutting_in
+
+    sim, a, b = two_cars
+    cfg = LearnedDriverConfig(reward=PassiveRewardConfig(cut_in=0.05))
+    longest = float(sim.table.length.max())
+    # 10 m before its line: not cutting in yet.
+    assert not cutting_in(observations(sim.driver_view(), cfg, longest), cfg).any()
+    sim.vehicles.s[a] += 12.0  # its front 2 m into the zone; the circulating car due in 2 s (< 3 s)
+    sim.refresh_view()
+    assert cutting_in(observations(sim.driver_view(), cfg, longest), cfg).tolist() == [a == 0, a == 1]
+    r = cfg.reward
+    got = step_rewards(
+        np.array([0.0]),
+        np.array([5.0]),
+        np.array([10.0]),
+        np.array([50.0]),
+        np.array([0.2]),
+        200.0,
+        r,
+        np.array([True]),
+    )
+    assert got[0] == pytest.approx(-0.8 * 0.05)  # weighed by timidity, 1 - 0.2
