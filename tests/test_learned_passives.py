@@ -291,3 +291,11 @@ def test_the_cut_in_cost_falls_on_an_entrant_inside_its_zone_with_a_circulating_
         np.array([True]),
     )
     assert got[0] == pytest.approx(-0.8 * 0.05)  # weighed by timidity, 1 - 0.2
+
+
+def test_a_model_with_another_number_of_actions_is_refused_by_name():
+    cfg = DriverConfig(learned=LearnedDriverConfig(accelerations=(1.0, 0.0, -2.0, -4.0)))
+    with pytest.raises(
+        ValueError, match=r"chooses among 3 actions; drivers.learned.accelerations = \[1.0, 0.0, -2.0, -4.0\] has 4"
+    ):
+        LearnedDriver(cfg, policy=constant_policy(0))

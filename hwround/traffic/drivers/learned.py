@@ -223,6 +223,10 @@ class NumpyPolicy:
     def input_size(self) -> int:
         return self.layers[0][0].shape[1]
 
+    @property
+    def output_size(self) -> int:
+        return self.layers[-1][0].shape[0]
+
     def logits(self, obs: np.ndarray) -> np.ndarray:
         x = np.asarray(obs, np.float32)
         for k, (w, b) in enumerate(self.layers):
@@ -269,6 +273,8 @@ class LearnedDriver:
         self.learned = config.learned
         self.accelerations = np.asarray(self.learned.accelerations, dtype=float)
         self._policy = policy
+        if policy is not None:
+            self._check_actions()
         self.held = np.zeros(0)
         self.last_action = np.zeros(0, dtype=np.int64)
         #: Actions chosen outside (a training env's learners), by vehicle id; used instead of the policy's.
@@ -283,7 +289,17 @@ class LearnedDriver:
                     f"{self.learned.model} takes {self._policy.input_size} inputs; the learned driver gives "
                     f"{OBSERVATION_SIZE} ({', '.join(FEATURES)})"
                 )
+            self._check_actions()
         return self._policy
+
+    def _check_actions(self) -> None:
+        outputs = self._policy.output_size
+        if outputs != len(self.accelerations):
+            raise ValueError(
+                f"{self.learned.model} chooses among {outputs} actions; drivers.learned.accelerations = "
+                f"{list(self.learned.accelerations)} has {len(self.accelerations)}: set the accelerations it was "
+                "trained with (its card's config)"
+            )
 
     def reset(self, capacity: int) -> None:
         self.held = np.zeros(capacity)
