@@ -299,3 +299,18 @@ def test_a_model_with_another_number_of_actions_is_refused_by_name():
         ValueError, match=r"chooses among 3 actions; drivers.learned.accelerations = \[1.0, 0.0, -2.0, -4.0\] has 4"
     ):
         LearnedDriver(cfg, policy=constant_policy(0))
+
+
+def test_a_models_actions_come_from_its_run_config(tmp_path, untrained_model):
+    import shutil
+
+    import yaml
+
+    from hwround.traffic.drivers.learned import learned_drivers
+
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copyfile(untrained_model, run / "model.zip")
+    (run / "config.yaml").write_text(yaml.safe_dump({"task": {"drivers": {"learned": {"accelerations": [1, 0, -3]}}}}))
+    assert learned_drivers(run / "model.zip").learned.accelerations == (1.0, 0.0, -3.0)
+    assert learned_drivers(untrained_model).learned.accelerations == LearnedDriverConfig().accelerations  # no card

@@ -340,11 +340,36 @@ class LearnedDriver:
 
 
 def learned_drivers(model: str | Path, base: DriverConfig | None = None) -> DriverConfig:
-    """``base`` (default: the default drivers) switched to the learned driver of ``model``."""
+    """``base`` (default: the default drivers) switched to the learned driver of ``model``, with the actions it
+    was trained with when its card or run config says (:func:`trained_accelerations`)."""
     from dataclasses import replace
 
     base = base or DriverConfig()
-    return replace(base, policy="learned", learned=replace(base.learned, model=str(model)))
+    learned = replace(base.learned, model=str(model))
+    accelerations = trained_accelerations(model)
+    if accelerations is not None:
+        learned = replace(learned, accelerations=accelerations)
+    return replace(base, policy="learned", learned=learned)
+
+
+def trained_accelerations(model: str | Path) -> tuple[float, ...] | None:
+    """The ``drivers.learned.accelerations`` a model was trained with: from its card (``<model>.json``, written by
+    ``hwround ship``) or its run's ``config.yaml`` beside it; None when neither says."""
+    import json
+
+    import yaml
+
+    path = Path(model)
+    card, run_config = path.with_suffix(".json"), path.parent / "config.yaml"
+    config = None
+    if card.is_file():
+        config = json.loads(card.read_text()).get("config")
+    elif run_config.is_file():
+        config = yaml.safe_load(run_config.read_text())
+    try:
+        return tuple(float(a) for a in config["task"]["drivers"]["learned"]["accelerations"])
+    except (TypeError, KeyError):
+        return None
 
 
 def passives_task(spec: str | None) -> dict:
@@ -354,4 +379,8 @@ def passives_task(spec: str | None) -> dict:
         return {}
     if spec == "rule":
         return {"drivers": {"policy": "rule"}}
-    return {"drivers": {"policy": "learned", "learned": {"model": str(spec)}}}
+    learned: dict = {"model": str(spec)}
+    accelerations = trained_accelerations(spec)
+    if accelerations is not None:
+        learned["accelerations"] = list(accelerations)
+    return {"drivers": {"policy": "learned", "learned": learned}}
