@@ -14,7 +14,7 @@ from hwround.scenarios import make_scenario
 from hwround.traffic import TrafficSimulator
 from hwround.traffic.drivers import make_driver
 from hwround.traffic.drivers.learned import (
-    FEATURES,
+    FEATURE_INDEX,
     OBSERVATION_SIZE,
     LearnedDriver,
     NumpyPolicy,
@@ -23,7 +23,7 @@ from hwround.traffic.drivers.learned import (
     terminal_reward,
 )
 
-F = {name: k for k, name in enumerate(FEATURES)}
+F = FEATURE_INDEX
 
 
 def constant_policy(action: int) -> NumpyPolicy:

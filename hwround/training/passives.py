@@ -23,17 +23,16 @@ from hwround.traffic.drivers.learned import NumpyPolicy
 MAX_DECISIONS_PER_TRIP = 400
 
 
-def make_passive_env(
-    scenario: str, level: str, drivers: DriverConfig, simulation: SimulationConfig, scenario_seed: int = 0
-) -> PassiveTrainingVecEnv:
-    return PassiveTrainingVecEnv(scenario, level, drivers, simulation, scenario_seed=scenario_seed)
-
-
 def passive_env_factory(cfg: TrainConfig) -> Callable[[], PassiveTrainingVecEnv]:
     """A picklable factory of one learner's env: ``task.scenario`` at the first level of ``level_mix``."""
     task = cfg.task
     return functools.partial(
-        make_passive_env, task.scenario, cfg.level_mix[0], task.drivers, task.simulation, task.scenario_seed
+        PassiveTrainingVecEnv,
+        task.scenario,
+        cfg.level_mix[0],
+        task.drivers,
+        task.simulation,
+        scenario_seed=task.scenario_seed,
     )
 
 

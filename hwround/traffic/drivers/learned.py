@@ -53,6 +53,8 @@ FEATURES = (
     "other_speed",
 )
 OBSERVATION_SIZE = len(FEATURES)
+#: Feature name -> its column in the observation.
+FEATURE_INDEX = {name: k for k, name in enumerate(FEATURES)}
 #: What each feature is clipped to (time ratios may exceed 1: a late driver).
 CLIP = 1.5
 
@@ -157,7 +159,7 @@ def step_rewards(
 def cutting_in(obs: np.ndarray, config: LearnedDriverConfig) -> np.ndarray:
     """Which passives cut in, from their observations: an entrant inside its entry's conflict zone while the
     most pressing circulating vehicle is due there within ``reward.cut_in_time``."""
-    f = {name: k for k, name in enumerate(FEATURES)}
+    f = FEATURE_INDEX
     inside = (obs[:, f["to_zone"]] <= 0.0) & (obs[:, f["entering_zone"]] == 1.0) & (obs[:, f["on_road"]] == 1.0)
     due = obs[:, f["other_time"]] * config.time_scale < config.reward.cut_in_time
     return inside & due
