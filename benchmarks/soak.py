@@ -11,8 +11,10 @@ import argparse
 import functools
 import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 
 from hwround.config import SimulationConfig
+from hwround.config.schema import ShieldConfig
 from hwround.reporting import table
 from hwround.traffic.drivers.learned import learned_drivers
 from hwround.traffic.metrics import SOAK_JOBS, soak_run
@@ -21,9 +23,13 @@ from hwround.traffic.metrics import SOAK_JOBS, soak_run
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--learned", help="a learned-driver model: soak its traffic instead of the rule-based one")
+    parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
     args = parser.parse_args()
     drivers = learned_drivers(args.learned) if args.learned else None
-    print(f"passives: {'learned, ' + args.learned if args.learned else 'rule-based'}")
+    if drivers is not None and args.no_shield:
+        drivers = replace(drivers, learned=replace(drivers.learned, shield=ShieldConfig(enabled=False)))
+    shielded = "" if drivers is None else (", shielded" if drivers.learned.shield.enabled else ", bare policy")
+    print(f"passives: {'learned, ' + args.learned if args.learned else 'rule-based'}{shielded}")
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("forkserver")) as pool:
         results = list(pool.map(functools.partial(soak_run, drivers=drivers), SOAK_JOBS))
     rows = [
@@ -36,11 +42,25 @@ def main() -> None:
             len(r.collisions),
             len(r.deadlocks),
             r.max_in_system,
+            "-" if r.overridden is None else f"{r.overridden:.3f}",
         ]
         for r in results
     ]
     print(
-        table(["scenario", "level", "seed", "minutes", "passives", "collisions", "deadlocks", "longest stay (s)"], rows)
+        table(
+            [
+                "scenario",
+                "level",
+                "seed",
+                "minutes",
+                "passives",
+                "collisions",
+                "deadlocks",
+                "longest stay (s)",
+                "shield share",
+            ],
+            rows,
+        )
     )
     print(
         f"\ntotal {sum(r.simulated for r in results) / 60.0:.0f} simulated minutes; "

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from hwround.cli import main
-from hwround.config.schema import DriverConfig, LearnedDriverConfig, PassiveRewardConfig
+from hwround.config.schema import DriverConfig, LearnedDriverConfig, PassiveRewardConfig, ShieldConfig
 from hwround.envs.passives import PassiveTrainingVecEnv
 from hwround.scenarios import make_scenario
 from hwround.traffic import TrafficSimulator
@@ -18,12 +18,17 @@ from hwround.traffic.drivers.learned import (
     OBSERVATION_SIZE,
     LearnedDriver,
     NumpyPolicy,
+    held_motion,
     observations,
+    queue_leaders,
+    shield,
     step_rewards,
     terminal_reward,
 )
 
 F = FEATURE_INDEX
+#: The learned driver without its shield: the policy's actions as chosen.
+BARE = DriverConfig(learned=LearnedDriverConfig(shield=ShieldConfig(enabled=False)))
 
 
 def constant_policy(action: int) -> NumpyPolicy:
@@ -35,8 +40,12 @@ def constant_policy(action: int) -> NumpyPolicy:
 
 @pytest.fixture
 def two_cars():
-    """An entrant at leg 0 (route 0 -> 1), front 10 m before its yield line at 4 m/s, and a circulating car
-    (route 2 -> 1) whose front is 10 m before leg 0's conflict zone at 5 m/s (train's route table: the zone is
+    return make_two_cars()
+
+
+def make_two_cars():
+    """The two cars of the tests: an entrant at leg 0 (route 0 -> 1), front 10 m before its yield line at 4 m/s,
+    and a circulating car (route 2 -> 1) whose front is 10 m before leg 0's conflict zone at 5 m/s (train's route table: the zone is
     50-58.9 m along the entering route and 86.5-94.3 m along the circulating one)."""
     roundabout = make_scenario("train")
     sim = TrafficSimulator(roundabout, "high", seed=0, arrival_rates=np.zeros(roundabout.n_legs))
@@ -125,7 +134,7 @@ def test_the_numpy_forward_pass_equals_sb3s(tmp_path):
 
 def test_the_driver_holds_its_chosen_acceleration_between_decisions(two_cars):
     sim, a, b = two_cars
-    driver = LearnedDriver(DriverConfig(), policy=constant_policy(0))  # always accelerate: +1 m/s^2
+    driver = LearnedDriver(BARE, policy=constant_policy(0))  # always accelerate: +1 m/s^2 (the shield off)
     sim.policy = driver
     driver.reset(sim.capacity)
     for r in range(sim.n):
@@ -314,3 +323,126 @@ def test_a_models_actions_come_from_its_run_config(tmp_path, untrained_model):
     (run / "config.yaml").write_text(yaml.safe_dump({"task": {"drivers": {"learned": {"accelerations": [1, 0, -3]}}}}))
     assert learned_drivers(run / "model.zip").learned.accelerations == (1.0, 0.0, -3.0)
     assert learned_drivers(untrained_model).learned.accelerations == LearnedDriverConfig().accelerations  # no card
+
+
+# ------------------------------------------------------------------------------------------------ the shield
+
+ACCELERATIONS = np.array([1.0, 0.0, -2.0])  # accelerate, keep, brake: indices 0, 1, 2
+
+
+def shield_obs(speed, leader_gap=None, leader_speed=0.0, to_line=-10.0, entering=0.0, committed=1.0, other_time=None):
+    """One observation row with the features the shield reads, in metres, m/s and s (scaled as the driver's)."""
+    cfg = LearnedDriverConfig()
+    obs = np.zeros((1, OBSERVATION_SIZE), dtype=np.float32)
+    obs[0, F["speed"]] = speed / cfg.speed_scale
+    obs[0, F["leader_gap"]] = 1.0 if leader_gap is None else leader_gap / cfg.horizon
+    obs[0, F["leader_speed"]] = leader_speed / cfg.speed_scale
+    obs[0, F["to_yield_line"]] = to_line / cfg.horizon
+    obs[0, F["entering_zone"]] = entering
+    obs[0, F["committed"]] = committed
+    obs[0, F["other_time"]] = 1.0 if other_time is None else other_time / cfg.time_scale
+    return obs
+
+
+def shielded(obs, action, **kw):
+    return int(shield(obs, np.array([action]), ACCELERATIONS, LearnedDriverConfig(), 0.2, **kw)[0])
+
+
+def test_held_motion_by_hand():
+    v, d = held_motion(np.array([4.0, 0.2, 3.0]), np.array([-2.0, -2.0, 1.0]), 0.2)
+    # 4 - 2 * 0.2 = 3.6, 4 * 0.2 - 0.04 = 0.76; 0.2 m/s stops after 0.1 s: 0.2^2 / 4 = 0.01; 3.2, 0.6 + 0.02.
+    np.testing.assert_allclose(v, [3.6, 0.0, 3.2], atol=1e-6)
+    np.testing.assert_allclose(d, [0.76, 0.01, 0.62], atol=1e-6)
+
+
+def test_the_shield_keeps_room_behind_the_leader_by_hand():
+    # 10 m/s towards a stopped leader; the stop after each action held 0.2 s at -2 m/s^2 (margin 1 m):
+    # accelerate 2.02 + 10.2^2 / 4 = 28.03 m, keep 2 + 25 = 27 m, brake 1.96 + 9.6^2 / 4 = 25 m.
+    assert shielded(shield_obs(10.0, leader_gap=30.0), 0) == 0  # 28.03 <= 29: safe as chosen
+    assert shielded(shield_obs(10.0, leader_gap=28.5), 0) == 1  # 28.03 > 27.5 >= 27: keep
+    assert shielded(shield_obs(10.0, leader_gap=26.5), 0) == 2  # only the brake (25 <= 25.5)
+    assert shielded(shield_obs(10.0, leader_gap=20.0), 1) == 2  # nothing is safe: the strongest brake
+    # A leader at 10 m/s stops in 25 m too: 20 + 25 - 28.03 >= 1.
+    assert shielded(shield_obs(10.0, leader_gap=20.0, leader_speed=10.0), 0) == 0
+    # A chosen brake is never replaced by anything stronger than itself, nor raised.
+    assert shielded(shield_obs(10.0, leader_gap=5.0), 2) == 2
+    # The queue leader counts as a leader too (here: stopped 20 m ahead where the observed leader is far).
+    assert shielded(shield_obs(10.0), 0, queue_gap=np.array([20.0]), queue_speed=np.array([0.0])) == 2
+    assert shielded(shield_obs(10.0), 0, queue_gap=np.array([np.inf]), queue_speed=np.array([0.0])) == 0
+
+
+def test_the_shield_stops_an_entrant_at_its_line_only_while_a_crossing_vehicle_is_due_by_hand():
+    entrant = {"entering": 1.0, "committed": 0.0}
+    # 8 m/s, 18 m before the line, a crossing vehicle due in 3 s (< 4.5 + 18 / 8): the room is 17 m;
+    # keep needs 1.6 + 16 = 17.6 m, brake 1.56 + 7.6^2 / 4 = 16 m.
+    assert shielded(shield_obs(8.0, to_line=18.0, other_time=3.0, **entrant), 1) == 2
+    # 20 m before it: keep (17.6) and accelerate (1.62 + 8.2^2 / 4 = 18.43) fit in 19 m.
+    assert shielded(shield_obs(8.0, to_line=20.0, other_time=3.0, **entrant), 0) == 0
+    # Due only in 8 s (> 4.5 + 18 / 8 = 6.75 s): no yield check.
+    assert shielded(shield_obs(8.0, to_line=18.0, other_time=8.0, **entrant), 1) == 1
+    # 10 m before the line nothing stops it: going on beats stopping in the zone, the check is dropped.
+    assert shielded(shield_obs(8.0, to_line=10.0, other_time=3.0, **entrant), 0) == 0
+    # Stopped at the line: it may keep (stay), not accelerate.
+    assert shielded(shield_obs(0.0, to_line=0.5, other_time=3.0, **entrant), 0) == 1
+    # A committed vehicle (entering for everyone) and a circulating one are not stopped at any line.
+    assert shielded(shield_obs(8.0, to_line=18.0, other_time=3.0, entering=1.0, committed=1.0), 1) == 1
+    assert shielded(shield_obs(8.0, to_line=18.0, other_time=3.0, entering=0.0, committed=0.0), 1) == 1
+
+
+def test_queue_leaders_are_the_next_unmerged_vehicle_of_the_same_approach(two_cars):
+    sim, a, b = two_cars
+    behind = sim.row_of(sim.add_vehicle(sim.vehicles.route[a], 20.0, 6.0, length=4.5))
+    sim.refresh_view()
+    gap, speed = queue_leaders(sim.driver_view())
+    # The entrant's centre is at 37.75 m, the new one's at 20 m: 17.75 - 4.5 = 13.25 m, the leader at 4 m/s.
+    assert gap[behind] == pytest.approx(13.25) and speed[behind] == pytest.approx(4.0)
+    assert np.isinf(gap[a]) and np.isinf(gap[b])  # nobody ahead on their approaches
+
+
+def test_the_shield_holds_the_entrant_at_its_line_until_the_circulating_car_has_passed(two_cars):
+    # The two cars: the circulating one is due at leg 0's zone in 2 s; the entrant, 10 m before its line at
+    # 4 m/s, is told to accelerate throughout. Shielded, it crosses its line only after the circulating car has
+    # left the zone, and then goes on.
+    sim, a, b = two_cars
+    driver = LearnedDriver(DriverConfig(), policy=constant_policy(0))
+    sim.policy = driver
+    driver.reset(sim.capacity)
+    for r in range(sim.n):
+        driver.spawned(r)
+    entrant, circulating = int(sim.vehicles.id[a]), int(sim.vehicles.id[b])
+    line = sim.table.stop_s[sim.vehicles.route[a]]
+    zone_end = sim.table.span_end[sim.vehicles.route[b], 0]
+    crossed_at = passed_at = None
+    for _ in range(int(8.0 / sim.dt)):
+        sim.step()
+        row, other = sim.find_row(entrant), sim.find_row(circulating)
+        if passed_at is None and sim.view.front[other] - sim.vehicles.length[other] > zone_end:
+            passed_at = sim.time
+        if crossed_at is None and sim.view.front[row] > line:
+            crossed_at = sim.time
+    assert passed_at is not None and crossed_at is not None and crossed_at > passed_at
+    assert driver.overrides > 0 and driver.decisions > driver.overrides
+    # Bare, the same policy crosses first.
+    sim2, a2, _ = make_two_cars()
+    bare = LearnedDriver(BARE, policy=constant_policy(0))
+    sim2.policy = bare
+    bare.reset(sim2.capacity)
+    for r in range(sim2.n):
+        bare.spawned(r)
+    sim2.run(2.0)
+    assert sim2.view.front[sim2.row_of(int(sim2.vehicles.id[a2]))] > line
+
+
+def test_new_vehicles_of_the_learned_driver_enter_at_speeds_it_can_stop_from():
+    roundabout = make_scenario("train")
+    sim = TrafficSimulator(
+        roundabout, "high", DriverConfig(policy="learned"), seed=0, arrival_rates=np.zeros(roundabout.n_legs)
+    )
+    assert sim.policy.braking == 2.0
+    first = sim.row_of(sim.add_vehicle(roundabout.route(0, 1).index, 12.0, 0.0, length=4.5))
+    new = sim.spawn_at(0)
+    row = sim.row_of(new)
+    space = sim.vehicles.s[first] - 2.25 - sim.vehicles.length[row]
+    min_gap = sim.vehicles.min_gap[row]
+    # At most the speed that stops in the free space at 2 m/s^2 (the rule-based style would allow more).
+    assert sim.vehicles.v[row] <= np.sqrt(2 * 2.0 * (space - min_gap)) + 1e-9

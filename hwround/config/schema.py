@@ -219,6 +219,36 @@ class PassiveRewardConfig:
 
 
 @dataclass(frozen=True)
+class ShieldConfig:
+    """The learned passives' safety shield (``drivers.learned.shield``): before a chosen action is held for a
+    decision period, a kinematic check replaces it by the strongest safe one where it would leave the driver unable
+    to stop behind its leader, or an entrant unable to stop at its yield line while a crossing vehicle is due within
+    ``gap`` (a shield in the sense of Alshiekh et al., AAAI 2018: the policy chooses among the safe actions)."""
+
+    enabled: bool = param(
+        True,
+        doc="check every chosen action (off: the policy's action is driven as chosen, as the passives' training "
+        "configs train it)",
+    )
+    gap: float = param(
+        4.5,
+        doc="an entrant may pass its yield line only while the most pressing crossing vehicle is due at its "
+        "conflict zone this much later than the entrant at the line (an entry at +1 m/s^2 from a stop is slow: 3 s "
+        "left collisions in the soak)",
+        ge=0.0,
+        le=15.0,
+        unit="s",
+    )
+    margin: float = param(
+        1.0,
+        doc="the room kept in both checks: bumper to bumper behind a stopped leader, before the yield line",
+        ge=0.0,
+        le=10.0,
+        unit="m",
+    )
+
+
+@dataclass(frozen=True)
 class LearnedDriverConfig:
     """The learned passive driver (``drivers.policy: learned``): one shared policy for every passive, its style
     from its inputs (target speed, aggressiveness, distance to goal, elapsed-time ratio)."""
@@ -255,6 +285,7 @@ class LearnedDriverConfig:
     )
     time_budget_slack: float = param(10.0, doc="see time_budget_factor", ge=0.0, le=600.0, unit="s")
     reward: PassiveRewardConfig = param(PassiveRewardConfig(), doc="the reward the shared policy is trained on")
+    shield: ShieldConfig = param(ShieldConfig(), doc="the safety shield over the policy's actions (off by default)")
 
 
 @dataclass(frozen=True)

@@ -180,6 +180,8 @@ class SoakResult:
     deadlocks: list
     max_in_system: float
     finished: int
+    #: Share of the learned passives' decisions their safety shield replaced (None: no shield drove).
+    overridden: float | None = None
 
 
 def soak_run(job: tuple[str, str, int, float], drivers: DriverConfig | None = None) -> SoakResult:
@@ -204,7 +206,14 @@ def soak_run(job: tuple[str, str, int, float], drivers: DriverConfig | None = No
         deadlocks=list(log.deadlocks),
         max_in_system=max([f[5] - f[3] for f in log.finished] + ages_alive),
         finished=len(log.finished),
+        overridden=shield_share(sim.policy),
     )
+
+
+def shield_share(driver) -> float | None:
+    """Share of a learned driver's decisions its shield replaced; None for a driver without a working shield."""
+    decisions = getattr(driver, "decisions", 0)
+    return getattr(driver, "overrides", 0) / decisions if decisions else None
 
 
 #: The soak of the test suite: every level of train, campus and random, two seeds, 3400 s each (1020 min).

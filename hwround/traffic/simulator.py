@@ -388,7 +388,8 @@ class TrafficSimulator:
     def spawn_at(self, leg: int) -> int | None:
         """A new passive at the start of ``leg``'s approach (route drawn from :attr:`destinations`, style drawn),
         as an arrival gets one: only where it fits behind the last vehicle from that leg, at a speed it can
-        stop from behind it. Returns its id, or None when there is no room."""
+        stop from behind it (at its comfortable deceleration, or the driver's ``braking`` if that is weaker).
+        Returns its id, or None when there is no room."""
         vehicle_id = self._spawn_passive(leg)
         if vehicle_id is not None:
             self.refresh_view()
@@ -410,6 +411,9 @@ class TrafficSimulator:
         if space < s0 + 1.0:
             return None
         b = float(styles.params["comfort_deceleration"][0])
+        braking = getattr(self.policy, "braking", None)  # optional in the driver contract
+        if braking is not None:
+            b = min(b, float(braking))
         speed = float(min(styles.target_speed[0], np.sqrt(max(0.0, 2.0 * b * (space - s0)))))
         self.log.spawned += 1
         return self._insert(route, length / 2, speed, styles, external=False)

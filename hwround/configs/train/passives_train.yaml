@@ -19,6 +19,10 @@ network:
   heads: [64, 64]        # SB3's default MLP for vector observations
 task:
   scenario: train
+  drivers:
+    learned:
+      shield:
+        enabled: false   # trained bare: the policy's own actions drive (the shield applies when it drives)
 level_mix: [high]
 frames: 3000000
 seed: 0

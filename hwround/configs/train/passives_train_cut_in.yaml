@@ -23,6 +23,8 @@ task:
   scenario: train
   drivers:
     learned:
+      shield:
+        enabled: false   # trained bare: the policy's own actions drive (the shield applies when it drives)
       reward:
         cut_in: 0.05
 level_mix: [high]

@@ -22,6 +22,8 @@ task:
   scenario: train
   drivers:
     learned:
+      shield:
+        enabled: false   # trained bare: the policy's own actions drive (the shield applies when it drives)
       accelerations: [1.0, 0.0, -2.0, -4.0]
 level_mix: [high]
 frames: 3000000

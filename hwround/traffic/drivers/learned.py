@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hwround.config.schema import DriverConfig, LearnedDriverConfig, PassiveRewardConfig
+from hwround.config.schema import DriverConfig, LearnedDriverConfig, PassiveRewardConfig, SimulationConfig
 from hwround.traffic.drivers.base import DriverDecision
 from hwround.traffic.view import DriverView, arrival_times
 
@@ -178,6 +178,94 @@ def terminal_reward(outcome: str, aggressiveness: float, reward: PassiveRewardCo
     raise ValueError(f"outcome {outcome!r} is not allowed; allowed: reach, crash, time_over")
 
 
+# ------------------------------------------------------------------------------------------------ the shield
+
+
+def held_motion(v: np.ndarray, a: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
+    """Speed and distance after holding acceleration ``a`` for ``period`` s from speed ``v`` (a braking vehicle
+    stops and stays): ``v' = max(v + a T, 0)``, ``d = v T + a T^2 / 2``, or ``v^2 / (2 |a|)`` if it stops first."""
+    v_end = v + a * period
+    stops = v_end < 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d_stop = v * v / (-2.0 * np.where(stops, a, -1.0))
+    d = np.where(stops, d_stop, v * period + 0.5 * a * period * period)
+    return np.maximum(v_end, 0.0), d
+
+
+def queue_leaders(view: DriverView) -> tuple[np.ndarray, np.ndarray]:
+    """Per vehicle, the gap (bumper to bumper, m; inf: none) to and speed of the nearest vehicle ahead on the same
+    approach that has not merged yet (its front short of its route's merge point): the queue leader, which the
+    simulator's nearest leader can hide behind a circulating vehicle that projects closer near the merge."""
+    veh, t = view.vehicles, view.table
+    route, s, length = veh.route, veh.s, veh.length
+    front = view.traffic.front
+    approaching = front < t.merge_s[route] + length
+    same = (t.entry[route][None, :] == t.entry[route][:, None]) & approaching[None, :] & (s[None, :] > s[:, None])
+    gap = np.where(same, s[None, :] - s[:, None] - (length[None, :] + length[:, None]) / 2, np.inf)
+    nearest = gap.argmin(axis=1) if len(s) else np.zeros(0, dtype=np.int64)
+    rows = np.arange(len(s))
+    return gap[rows, nearest], veh.v[nearest]
+
+
+def shield(
+    obs: np.ndarray,
+    actions: np.ndarray,
+    accelerations: np.ndarray,
+    config: LearnedDriverConfig,
+    period: float,
+    queue_gap: np.ndarray | None = None,
+    queue_speed: np.ndarray | None = None,
+) -> np.ndarray:
+    """The actions the shield lets through (``drivers.learned.shield``), from each passive's observation.
+
+    An action is safe when, held for ``period`` s and followed by the strongest brake ``b`` (the most negative
+    of ``accelerations``), it leaves (1) at least ``margin`` behind the leader once both have stopped, the leader
+    braking at ``b`` from now: ``gap + v_l^2 / 2b - (d + v'^2 / 2b) >= margin``; and (2), for an entrant not yet
+    committed while the most pressing crossing vehicle is due within ``gap`` s of the entrant's own arrival at its
+    yield line (``to_yield_line / max(v, 1 m/s)``, as the rule-based gap acceptance), a stop before that line:
+    ``d + v'^2 / 2b <= max(to_yield_line - margin, 0)``. Where no action passes (2) the entrant can no longer stop
+    before the line and check (2) is dropped: stopping inside the conflict zone would be worse than going on. A
+    chosen action that is not safe becomes the safe one of highest acceleration below it, else the strongest brake.
+    Check (1) holds for the queue leader too where ``queue_gap`` / ``queue_speed`` are given
+    (:func:`queue_leaders`).
+    """
+    f, cfg = FEATURE_INDEX, config.shield
+    vs, horizon = config.speed_scale, config.horizon
+    acc = np.asarray(accelerations, dtype=float)
+    brake = -float(acc.min())
+    v = obs[:, f["speed"]].astype(float)[:, None] * vs
+    v_end, d = held_motion(v, acc[None, :], period)  # (n, K)
+    needed = d + v_end * v_end / (2.0 * brake)
+    # (1) The leader: a gap of 1 (the horizon) or more means none within sight.
+    gap = obs[:, f["leader_gap"]].astype(float)[:, None] * horizon
+    v_leader = obs[:, f["leader_speed"]].astype(float)[:, None] * vs
+    has_leader = obs[:, f["leader_gap"]][:, None] < 1.0
+    safe = ~has_leader | (gap + v_leader * v_leader / (2.0 * brake) - needed >= cfg.margin)
+    if queue_gap is not None:
+        q_gap, q_speed = np.asarray(queue_gap, float)[:, None], np.asarray(queue_speed, float)[:, None]
+        safe &= ~np.isfinite(q_gap) | (q_gap + q_speed * q_speed / (2.0 * brake) - needed >= cfg.margin)
+    # (2) The yield line.
+    to_line = obs[:, f["to_yield_line"]].astype(float) * horizon
+    reach = np.maximum(to_line, 0.0) / np.maximum(v[:, 0], 1.0)
+    yields = (
+        (obs[:, f["entering_zone"]] == 1.0)
+        & (obs[:, f["committed"]] == 0.0)
+        & (obs[:, f["other_time"]] * config.time_scale < cfg.gap + reach)
+    )
+    room = np.maximum(to_line - cfg.margin, 0.0)[:, None]
+    stops = needed <= room + 1e-9
+    yields &= stops.any(axis=1)
+    safe &= ~yields[:, None] | stops
+    rows = np.arange(len(actions))
+    chosen = np.asarray(actions, dtype=np.int64)
+    ok = safe[rows, chosen]
+    # The safe action of highest acceleration not above the chosen one's; none: the strongest brake.
+    below = safe & (acc[None, :] <= acc[chosen][:, None])
+    best = np.where(below, acc[None, :], -np.inf).argmax(axis=1)
+    fallback = np.where(below.any(axis=1), best, int(acc.argmin()))
+    return np.where(ok, chosen, fallback)
+
+
 # ------------------------------------------------------------------------------------------------ the policy
 
 
@@ -281,6 +369,12 @@ class LearnedDriver:
         self.last_action = np.zeros(0, dtype=np.int64)
         #: Actions chosen outside (a training env's learners), by vehicle id; used instead of the policy's.
         self.given: dict[int, int] | None = None
+        #: The shield's record: rows whose chosen action it replaced at the last decision, and running counts.
+        self.overridden = np.zeros(0, dtype=bool)
+        self.decisions = 0
+        self.overrides = 0
+        self.period = 1.0 / SimulationConfig().decision_frequency
+        self._last_decision: float | None = None
 
     @property
     def policy(self) -> NumpyPolicy:
@@ -294,6 +388,11 @@ class LearnedDriver:
             self._check_actions()
         return self._policy
 
+    @property
+    def braking(self) -> float:
+        """The strongest deceleration among the actions (m/s^2): new vehicles enter at speeds it can stop from."""
+        return float(-self.accelerations.min())
+
     def _check_actions(self) -> None:
         outputs = self._policy.output_size
         if outputs != len(self.accelerations):
@@ -306,6 +405,7 @@ class LearnedDriver:
     def reset(self, capacity: int) -> None:
         self.held = np.zeros(capacity)
         self.last_action = np.full(capacity, 1, dtype=np.int64)  # keep speed until the first decision
+        self._last_decision = None
 
     def spawned(self, row: int) -> None:
         self.held[row] = 0.0
@@ -322,14 +422,30 @@ class LearnedDriver:
     def act(self, view: DriverView) -> DriverDecision:
         n = view.n
         if view.decide and n:
+            obs = self.observe(view)
             if self.given is not None:
                 ids = view.vehicles.id
                 actions = np.array([self.given.get(int(i), 1) for i in ids], dtype=np.int64)
             else:
-                actions = self.choose(self.observe(view), view.rng)
+                actions = self.choose(obs, view.rng)
+            if self.learned.shield.enabled:
+                queue_gap, queue_speed = queue_leaders(view)
+                period = self._period(view.time)
+                safe = shield(obs, actions, self.accelerations, self.learned, period, queue_gap, queue_speed)
+                self.overridden = safe != actions
+                self.decisions += n
+                self.overrides += int(self.overridden.sum())
+                actions = safe
             self.last_action[:n] = actions
             self.held[:n] = self.accelerations[actions]
         return DriverDecision(self.held[:n].copy())
+
+    def _period(self, time: float) -> float:
+        """The decision period (s), measured between decisions; the default simulation's before the second."""
+        if self._last_decision is not None and time > self._last_decision:
+            self.period = time - self._last_decision
+        self._last_decision = time
+        return self.period
 
     def choose(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """The shared policy's action per row: its most likely one, or a sample (``deterministic: false``)."""
