@@ -45,8 +45,8 @@ def two_cars():
 
 def make_two_cars():
     """The two cars of the tests: an entrant at leg 0 (route 0 -> 1), front 10 m before its yield line at 4 m/s,
-    and a circulating car (route 2 -> 1) whose front is 10 m before leg 0's conflict zone at 5 m/s (train's route table: the zone is
-    50-58.9 m along the entering route and 86.5-94.3 m along the circulating one)."""
+    and a circulating car (route 2 -> 1) whose front is 10 m before leg 0's conflict zone at 5 m/s (train's route
+    table: the zone is 50-58.9 m along the entering route and 86.5-94.3 m along the circulating one)."""
     roundabout = make_scenario("train")
     sim = TrafficSimulator(roundabout, "high", seed=0, arrival_rates=np.zeros(roundabout.n_legs))
     entrant = roundabout.route(0, 1).index
