@@ -53,6 +53,7 @@ def timid_yield_share(conflicts: list[Conflict]) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--learned", help="a learned-driver model (its traffic beside the rule-based one)")
+    parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
     parser.add_argument("--scenario", default="train")
     parser.add_argument("--levels", nargs="+", default=["medium", "high"])
     parser.add_argument("--duration", type=float, default=3600.0, help="simulated seconds per level and seed")
@@ -61,7 +62,7 @@ def main() -> None:
     args = parser.parse_args()
     kinds = {"rule-based": None}
     if args.learned:
-        kinds["learned"] = learned_drivers(args.learned)
+        kinds["learned"] = learned_drivers(args.learned, shield=not args.no_shield)
     roundabout = make_scenario(args.scenario)
     found: dict[str, list[Conflict]] = {}
     for name, drivers in kinds.items():
@@ -73,9 +74,9 @@ def main() -> None:
         ]
         print(f"{name}: {len(found[name])} conflicts", flush=True)
     command = "python benchmarks/negotiation.py " + " ".join(
-        f"--{k} {' '.join(map(str, v)) if isinstance(v, list) else v}"
+        f"--{k.replace('_', '-')}" if v is True else f"--{k} {' '.join(map(str, v)) if isinstance(v, list) else v}"
         for k, v in vars(args).items()
-        if v is not None and k != "out"
+        if v is not None and v is not False and k != "out"
     )
     lines = [
         "# Negotiation at the conflict zones",

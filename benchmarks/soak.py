@@ -11,10 +11,8 @@ import argparse
 import functools
 import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
 
 from hwround.config import SimulationConfig
-from hwround.config.schema import ShieldConfig
 from hwround.reporting import table
 from hwround.traffic.drivers.learned import learned_drivers
 from hwround.traffic.metrics import SOAK_JOBS, soak_run
@@ -25,9 +23,7 @@ def main() -> None:
     parser.add_argument("--learned", help="a learned-driver model: soak its traffic instead of the rule-based one")
     parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
     args = parser.parse_args()
-    drivers = learned_drivers(args.learned) if args.learned else None
-    if drivers is not None and args.no_shield:
-        drivers = replace(drivers, learned=replace(drivers.learned, shield=ShieldConfig(enabled=False)))
+    drivers = learned_drivers(args.learned, shield=not args.no_shield) if args.learned else None
     shielded = "" if drivers is None else (", shielded" if drivers.learned.shield.enabled else ", bare policy")
     print(f"passives: {'learned, ' + args.learned if args.learned else 'rule-based'}{shielded}")
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("forkserver")) as pool:

@@ -30,8 +30,9 @@ def main() -> None:
     parser.add_argument("--scenarios", nargs="+", default=["train", "campus"])
     parser.add_argument("--out", help="also write the tables to this markdown file")
     parser.add_argument("--learned", help="a learned-driver model: its traffic instead of the rule-based one")
+    parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
     args = parser.parse_args()
-    drivers = learned_drivers(args.learned) if args.learned else None
+    drivers = learned_drivers(args.learned, shield=not args.no_shield) if args.learned else None
 
     sections = []
     results = []
@@ -56,9 +57,12 @@ def main() -> None:
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         command = "python benchmarks/traffic.py " + " ".join(
-            f"--{k} {' '.join(v) if isinstance(v, list) else v}" for k, v in vars(args).items() if v is not None
+            f"--{k.replace('_', '-')}" if v is True else f"--{k} {' '.join(v) if isinstance(v, list) else v}"
+            for k, v in vars(args).items()
+            if v is not None and v is not False
         )
-        kind = f"learned passives ({args.learned})" if args.learned else "rule-based passives"
+        shield = ", no shield" if args.no_shield else ", shielded"
+        kind = f"learned passives ({args.learned}{shield})" if args.learned else "rule-based passives"
         Path(args.out).write_text(
             f"# Traffic figures: {kind}\n\nMade by `{command}`.\n\n" + "\n\n".join(sections) + "\n"
         )

@@ -83,6 +83,8 @@ def keep_run_files(run_dir: Path) -> None:
 def benchmarks() -> None:
     results = Path("benchmarks/results")
     script(["benchmarks/soak.py", "--learned", PASSIVES], results / "soak_learned.txt", capture=True)
+    bare = ["--learned", PASSIVES, "--no-shield"]
+    script(["benchmarks/soak.py", *bare], results / "soak_learned_bare.txt", capture=True)
     script(["benchmarks/sim_speed.py", "--learned", PASSIVES], results / "sim_speed_learned.txt", capture=True)
     out = results / "passive_observation.md"
     script(["benchmarks/passive_observation.py", "--out", str(out)], out)
@@ -95,14 +97,22 @@ def benchmarks() -> None:
         run(["render", "--policy", "gap:3", *args])
 
 
+#: Cells of the cross table that an earlier command made (Table 1's row of the shipped agent): (model, passives,
+#: episodes) -> the results/ name of its evaluation.
+DONE = {(ACTIVE_RULE, "rule", 3000): "table1_train_anchored"}
+
+
 def cross_table(episodes: int) -> Path:
     """The active trained against rule-based passives and the one trained against learned passives, each
     evaluated against both kinds of traffic."""
     train_and_ship_run("da3c_train_learned_passives", ACTIVE_LEARNED, "D-A3C trained against learned passives")
     rows, commands = [], []
+    cells: dict[str, list[tuple[str, dict]]] = {}
     for model, path in (("D-A3C (rule-based passives)", ACTIVE_RULE), ("D-A3C (learned passives)", ACTIVE_LEARNED)):
         for traffic, spec in (("rule-based", "rule"), ("learned", PASSIVES)):
             name = f"cross_{Path(path).stem}_{'rule' if spec == 'rule' else 'learned'}"
+            if (path, spec, episodes) in DONE:  # the same command's evaluation, already in results/
+                name = DONE[(path, spec, episodes)]
             if not Path(f"results/{name}.json").exists():
                 run(
                     [
@@ -122,22 +132,58 @@ def cross_table(episodes: int) -> Path:
                     ]
                 )
             data = json.loads(Path(f"results/{name}.json").read_text())
-            mean = next(s for s in data["summary"] if s["level"] == "mean")
-            rows.append(
-                [model, traffic, f"{mean['reaches']:.3f}", f"{mean['crashes']:.3f}", f"{mean['time_overs']:.3f}"]
-            )
+            for summary in data["summary"]:
+                cells.setdefault(summary["level"], []).append((f"{model} vs {traffic}", summary))
+                rows.append(
+                    [
+                        model,
+                        traffic,
+                        summary["level"],
+                        summary["episodes"],
+                        f"{summary['reaches']:.3f}",
+                        f"{summary['crashes']:.3f}",
+                        f"{summary['time_overs']:.3f}",
+                    ]
+                )
             commands.append(f"- {model} against {traffic} passives: `{data['command']}`")
     text = (
         "# The cross table: the active trained against each kind of passives, evaluated against both\n\n"
-        f"Made by `python examples/learned_passives.py --cross` (train, 3 levels x {episodes} episodes, mean):\n\n"
+        f"Made by `python examples/learned_passives.py --cross` (train, 3 levels x {episodes} episodes; "
+        "learned passives with their shield, the default):\n\n"
         + "\n".join(commands)
         + "\n\n"
-        + table(["agent", "passives", "reach", "crash", "time-over"], rows)
-        + "\n"
+        + table(["agent", "passives", "level", "episodes", "reach", "crash", "time-over"], rows)
+        + "\n\n![the cross table](cross_table.png)\n"
     )
     out = Path("results/cross_table.md")
     out.write_text(text)
+    plot_cross_table(cells, out.with_suffix(".png"))
     return out
+
+
+def plot_cross_table(cells: dict[str, list[tuple[str, dict]]], out: Path) -> None:
+    """Reach and crash rates of the four cells by traffic level, as grouped bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    levels = list(cells)
+    names = [name for name, _ in cells[levels[0]]]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    width = 0.8 / len(names)
+    for ax, key, title in zip(axes, ("reaches", "crashes"), ("reach rate", "crash rate")):
+        for k, name in enumerate(names):
+            values = [dict(cells[level])[name][key] for level in levels]
+            ax.bar([i + k * width for i in range(len(levels))], values, width, label=name)
+        ax.set_xticks([i + width * (len(names) - 1) / 2 for i in range(len(levels))], levels)
+        ax.set_title(title)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=8, loc="lower left")
+    fig.suptitle("D-A3C trained against rule-based or learned passives, evaluated against both (train)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
 
 
 def main() -> None:

@@ -457,13 +457,14 @@ class LearnedDriver:
         return (p.cumsum(axis=1) > rng.random((len(p), 1))).argmax(axis=1)
 
 
-def learned_drivers(model: str | Path, base: DriverConfig | None = None) -> DriverConfig:
+def learned_drivers(model: str | Path, base: DriverConfig | None = None, shield: bool = True) -> DriverConfig:
     """``base`` (default: the default drivers) switched to the learned driver of ``model``, with the actions it
-    was trained with when its card or run config says (:func:`trained_accelerations`)."""
+    was trained with when its card or run config says (:func:`trained_accelerations`); ``shield``: whether its
+    safety shield checks the policy's actions."""
     from dataclasses import replace
 
     base = base or DriverConfig()
-    learned = replace(base.learned, model=str(model))
+    learned = replace(base.learned, model=str(model), shield=replace(base.learned.shield, enabled=shield))
     accelerations = trained_accelerations(model)
     if accelerations is not None:
         learned = replace(learned, accelerations=accelerations)
