@@ -97,9 +97,9 @@ def benchmarks() -> None:
         run(["render", "--policy", "gap:3", *args])
 
 
-#: Cells of the cross table that an earlier command made (Table 1's row of the shipped agent): (model, passives,
-#: episodes) -> the results/ name of its evaluation.
-DONE = {(ACTIVE_RULE, "rule", 3000): "table1_train_anchored"}
+#: Cells of the cross table that an earlier command made with at least as many episodes (Table 1's row of the
+#: shipped agent, 3,000 per level): (model, passives) -> (episodes per level, the results/ name of its evaluation).
+DONE = {(ACTIVE_RULE, "rule"): (3000, "table1_train_anchored")}
 
 
 def cross_table(episodes: int) -> Path:
@@ -111,8 +111,9 @@ def cross_table(episodes: int) -> Path:
     for model, path in (("D-A3C (rule-based passives)", ACTIVE_RULE), ("D-A3C (learned passives)", ACTIVE_LEARNED)):
         for traffic, spec in (("rule-based", "rule"), ("learned", PASSIVES)):
             name = f"cross_{Path(path).stem}_{'rule' if spec == 'rule' else 'learned'}"
-            if (path, spec, episodes) in DONE:  # the same command's evaluation, already in results/
-                name = DONE[(path, spec, episodes)]
+            done = DONE.get((path, spec))
+            if done is not None and done[0] >= episodes:  # the same protocol, already in results/
+                name = done[1]
             if not Path(f"results/{name}.json").exists():
                 run(
                     [
@@ -148,7 +149,8 @@ def cross_table(episodes: int) -> Path:
             commands.append(f"- {model} against {traffic} passives: `{data['command']}`")
     text = (
         "# The cross table: the active trained against each kind of passives, evaluated against both\n\n"
-        f"Made by `python examples/learned_passives.py --cross` (train, 3 levels x {episodes} episodes; "
+        f"Made by `python examples/learned_passives.py --cross --episodes {episodes}` (train, 3 levels x {episodes} "
+        "episodes or more; "
         "learned passives with their shield, the default):\n\n"
         + "\n".join(commands)
         + "\n\n"

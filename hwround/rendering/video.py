@@ -89,7 +89,8 @@ class EpisodeRecorder:
         surf.blit(font.render(text, True, TEXT), pos)
 
     def _passive_actions(self, surf) -> None:
-        """Learned passives: the action each chose last, written on it (+ accelerate, = keep, - brake)."""
+        """Learned passives: the action each drives, written on it (+ accelerate, = keep, - brake; with ! where
+        the safety shield replaced the policy's choice)."""
         sim = self.env.sim
         driver = sim.policy
         if not isinstance(driver, LearnedDriver):
@@ -98,6 +99,8 @@ class EpisodeRecorder:
         pixels = self._renderer.world_to_pixel(sim.view.xy[:n])
         for row in np.flatnonzero(~sim.vehicles.external[:n]):
             symbol, color = ACTION_MARKS[int(driver.last_action[row])]
+            if driver.overridden[row]:
+                symbol += "!"
             text = self._font.render(symbol, True, color)
             x, y = pixels[row]
             surf.blit(text, (x - text.get_width() // 2, y - text.get_height() // 2))

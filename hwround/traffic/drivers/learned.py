@@ -369,7 +369,7 @@ class LearnedDriver:
         self.last_action = np.zeros(0, dtype=np.int64)
         #: Actions chosen outside (a training env's learners), by vehicle id; used instead of the policy's.
         self.given: dict[int, int] | None = None
-        #: The shield's record: rows whose chosen action it replaced at the last decision, and running counts.
+        #: The shield's record: per row, whether it replaced the action driven now; running counts.
         self.overridden = np.zeros(0, dtype=bool)
         self.decisions = 0
         self.overrides = 0
@@ -405,15 +405,18 @@ class LearnedDriver:
     def reset(self, capacity: int) -> None:
         self.held = np.zeros(capacity)
         self.last_action = np.full(capacity, 1, dtype=np.int64)  # keep speed until the first decision
+        self.overridden = np.zeros(capacity, dtype=bool)
         self._last_decision = None
 
     def spawned(self, row: int) -> None:
         self.held[row] = 0.0
         self.last_action[row] = 1
+        self.overridden[row] = False
 
     def removed(self, row: int, last: int) -> None:
         self.held[row] = self.held[last]
         self.last_action[row] = self.last_action[last]
+        self.overridden[row] = self.overridden[last]
 
     def observe(self, view: DriverView) -> np.ndarray:
         """Every live row's observation (what the policy sees)."""
@@ -432,7 +435,7 @@ class LearnedDriver:
                 queue_gap, queue_speed = queue_leaders(view)
                 period = self._period(view.time)
                 safe = shield(obs, actions, self.accelerations, self.learned, period, queue_gap, queue_speed)
-                self.overridden = safe != actions
+                self.overridden[:n] = safe != actions
                 self.decisions += n
                 self.overrides += int(self.overridden.sum())
                 actions = safe
