@@ -22,9 +22,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--learned", help="a learned-driver model: soak its traffic instead of the rule-based one")
     parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
+    parser.add_argument("--shield-gap", type=float, help="the learned passives' shield gap (s; default: the config's)")
     args = parser.parse_args()
-    drivers = learned_drivers(args.learned, shield=not args.no_shield) if args.learned else None
-    shielded = "" if drivers is None else (", shielded" if drivers.learned.shield.enabled else ", bare policy")
+    drivers = (
+        learned_drivers(args.learned, shield=not args.no_shield, shield_gap=args.shield_gap) if args.learned else None
+    )
+    shield = None if drivers is None else drivers.learned.shield
+    shielded = "" if shield is None else (f", shielded (gap {shield.gap:g} s)" if shield.enabled else ", bare policy")
     print(f"passives: {'learned, ' + args.learned if args.learned else 'rule-based'}{shielded}")
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("forkserver")) as pool:
         results = list(pool.map(functools.partial(soak_run, drivers=drivers), SOAK_JOBS))

@@ -31,8 +31,11 @@ def main() -> None:
     parser.add_argument("--out", help="also write the tables to this markdown file")
     parser.add_argument("--learned", help="a learned-driver model: its traffic instead of the rule-based one")
     parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
+    parser.add_argument("--shield-gap", type=float, help="the learned passives' shield gap (s; default: the config's)")
     args = parser.parse_args()
-    drivers = learned_drivers(args.learned, shield=not args.no_shield) if args.learned else None
+    drivers = (
+        learned_drivers(args.learned, shield=not args.no_shield, shield_gap=args.shield_gap) if args.learned else None
+    )
 
     sections = []
     results = []

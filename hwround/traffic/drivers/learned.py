@@ -19,6 +19,12 @@ vehicle at once (arrays ``(n, OBSERVATION_SIZE)``, each feature scaled into abou
 scenario's longest route (the reference's normalisation), a small cost for exceeding the desired speed and for
 a gap to the leader shorter than ``safety_time`` (weighed by timidity), and the terminal terms: reaching the
 route's end, a crash (costlier for a timid driver), a time-out (costlier for an aggressive one).
+
+**Shield** (:func:`shield`, ``drivers.learned.shield``, on by default; the policy trains without it): a kinematic
+check that replaces a chosen action which would leave the driver unable to stop behind its leader (or its queue
+leader), or an entrant unable to stop at its yield line while a crossing vehicle is due. The bare policy collides
+at the merges (``benchmarks/soak.py --no-shield``); the shield is what makes its traffic nearly as safe as the
+rule-based one.
 """
 
 from __future__ import annotations
@@ -349,7 +355,8 @@ class LearnedDriver:
     """The :class:`~hwround.traffic.drivers.Driver` of learned passives (``drivers.policy: learned``).
 
     At each decision step it computes every live passive's observation, runs one batched forward pass of the
-    shared policy, and holds each passive's chosen acceleration until the next decision. Rows of external
+    shared policy, lets the shield check the chosen actions (when enabled), and holds each passive's
+    acceleration until the next decision. Rows of external
     vehicles are ignored (the simulator drives them).
 
     :param config: the drivers' config (``config.learned``: model, actions, observation scales).
@@ -460,14 +467,19 @@ class LearnedDriver:
         return (p.cumsum(axis=1) > rng.random((len(p), 1))).argmax(axis=1)
 
 
-def learned_drivers(model: str | Path, base: DriverConfig | None = None, shield: bool = True) -> DriverConfig:
+def learned_drivers(
+    model: str | Path, base: DriverConfig | None = None, shield: bool = True, shield_gap: float | None = None
+) -> DriverConfig:
     """``base`` (default: the default drivers) switched to the learned driver of ``model``, with the actions it
     was trained with when its card or run config says (:func:`trained_accelerations`); ``shield``: whether its
-    safety shield checks the policy's actions."""
+    safety shield checks the policy's actions; ``shield_gap``: its gap (None: the config's)."""
     from dataclasses import replace
 
     base = base or DriverConfig()
-    learned = replace(base.learned, model=str(model), shield=replace(base.learned.shield, enabled=shield))
+    checks = replace(base.learned.shield, enabled=shield)
+    if shield_gap is not None:
+        checks = replace(checks, gap=float(shield_gap))
+    learned = replace(base.learned, model=str(model), shield=checks)
     accelerations = trained_accelerations(model)
     if accelerations is not None:
         learned = replace(learned, accelerations=accelerations)
