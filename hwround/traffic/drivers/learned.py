@@ -432,13 +432,15 @@ class LearnedDriver:
     def act(self, view: DriverView) -> DriverDecision:
         n = view.n
         if view.decide and n:
-            obs = self.observe(view)
+            obs = None  # computed only where it is read: a training env's learners choose from their own copy
             if self.given is not None:
                 ids = view.vehicles.id
                 actions = np.array([self.given.get(int(i), 1) for i in ids], dtype=np.int64)
             else:
+                obs = self.observe(view)
                 actions = self.choose(obs, view.rng)
             if self.learned.shield.enabled:
+                obs = self.observe(view) if obs is None else obs
                 queue_gap, queue_speed = queue_leaders(view)
                 period = self._period(view.time)
                 safe = shield(obs, actions, self.accelerations, self.learned, period, queue_gap, queue_speed)
