@@ -64,7 +64,9 @@ def main() -> None:
             for k, v in vars(args).items()
             if v is not None and v is not False
         )
-        shield = ", no shield" if args.no_shield else f", shielded (gap {drivers.learned.shield.gap:g} s)" if drivers else ""
+        shield = ", no shield"
+        if drivers is not None and not args.no_shield:
+            shield = f", shielded (gap {drivers.learned.shield.gap:g} s)"
         kind = f"learned passives ({args.learned}{shield})" if args.learned else "rule-based passives"
         Path(args.out).write_text(
             f"# Traffic figures: {kind}\n\nMade by `{command}`.\n\n" + "\n\n".join(sections) + "\n"
