@@ -165,13 +165,13 @@ def test_drivers_policy_learned_selects_the_learned_driver_by_one_config_switch(
 
 
 def test_the_training_env_gives_every_passive_a_slot_and_ends_trips_as_the_reward_says():
-    env = PassiveTrainingVecEnv("train", "high", seed=3)
+    env = PassiveTrainingVecEnv("train", "high", seed=5)  # a seed whose never-braking passives crash early
     assert env.num_envs == 8  # train's high level: at most 8 passives
     obs = env.reset()
     assert obs.shape == (8, OBSERVATION_SIZE) and ((obs[:, F["on_road"]] == 1.0) == (env.ids >= 0)).all()
     outcomes, returns = [], []
     for _ in range(1500):
-        obs, rewards, dones, infos = env.step(np.zeros(8, dtype=np.int64))  # always accelerate: many crashes
+        obs, rewards, dones, infos = env.step(np.zeros(8, dtype=np.int64))  # never brake: crashes
         for k in np.flatnonzero(dones):
             info = infos[k]
             outcomes.append(info["outcome"])
@@ -444,5 +444,25 @@ def test_new_vehicles_of_the_learned_driver_enter_at_speeds_it_can_stop_from():
     row = sim.row_of(new)
     space = sim.vehicles.s[first] - 2.25 - sim.vehicles.length[row]
     min_gap = sim.vehicles.min_gap[row]
-    # At most the speed that stops in the free space at 2 m/s^2 (the rule-based style would allow more).
-    assert sim.vehicles.v[row] <= np.sqrt(2 * 2.0 * (space - min_gap)) + 1e-9
+    # At most the speed that stops in the free space at 2 m/s^2 after one decision period (0.2 s) at that
+    # speed: v T + v^2 / 4 <= room (the rule-based style would allow more).
+    v = sim.vehicles.v[row]
+    assert v > 0.0 and v * 0.2 + v * v / 4.0 <= space - min_gap + 1e-9
+
+
+def test_new_vehicles_of_the_learned_driver_can_stop_before_their_yield_line():
+    roundabout = make_scenario("train")
+    sim = TrafficSimulator(
+        roundabout, "high", DriverConfig(policy="learned"), seed=0, arrival_rates=np.zeros(roundabout.n_legs)
+    )
+    speeds = []
+    for _ in range(20):  # an empty approach: only the yield line limits the speed, or the style's target
+        row = sim.row_of(sim.spawn_at(0))
+        veh = sim.vehicles
+        room = sim.table.stop_s[veh.route[row]] - veh.length[row] - veh.min_gap[row]
+        v = veh.v[row]
+        assert v * 0.2 + v * v / 4.0 <= room + 1e-9
+        assert v == pytest.approx(min(veh.target_speed[row], -0.4 + np.sqrt(0.16 + 4.0 * room)))
+        speeds.append(v)
+        sim.remove_vehicle(int(veh.id[row]))
+    assert min(speeds) < max(speeds)  # drawn styles: both limits occur

@@ -7,7 +7,7 @@ import pytest
 
 from hwround.config import DriverConfig
 from hwround.traffic.collisions import box_corners, colliding_pairs
-from hwround.traffic.idm import ballistic_step, curve_speed, idm_acceleration
+from hwround.traffic.idm import ballistic_step, curve_speed, idm_acceleration, stopping_speed
 from hwround.traffic.style import interpolate, sample_styles
 from hwround.traffic.view import STOPPED_SPEED, arrival_times
 
@@ -66,6 +66,13 @@ def test_ballistic_step_never_reverses():
     np.testing.assert_allclose(v, [10.5, 0.0, 0.0])
     # 10 m/s for 0.5 s at +1 m/s^2: 5.125 m; 1 m/s braking at 4 m/s^2 stops after 1/8 m.
     np.testing.assert_allclose(d, [5.125, 0.125, 0.0])
+
+
+def test_stopping_speed():
+    # 25 m at 2 m/s^2: v^2 / 4 = 25, v = 10; after 0.5 s of reaction, v / 2 + v^2 / 4 = 25: v = -1 + sqrt(101).
+    assert stopping_speed(25.0, 2.0) == pytest.approx(10.0)
+    assert stopping_speed(25.0, 2.0, 0.5) == pytest.approx(-1.0 + math.sqrt(101.0))
+    assert stopping_speed(-3.0, 2.0, 0.5) == 0.0  # no room: stand still
 
 
 def test_style_interpolation():

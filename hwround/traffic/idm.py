@@ -64,3 +64,11 @@ def ballistic_step(speed: np.ndarray, acceleration: np.ndarray, dt: float) -> tu
     for q in range(len(speed)):
         new_speed[q], distance[q] = ballistic_rule(speed[q], acceleration[q], dt)
     return new_speed, distance
+
+
+def stopping_speed(distance: float, deceleration: float, reaction: float = 0.0) -> float:
+    """The highest speed from which a vehicle that keeps its speed for ``reaction`` s and then brakes at
+    ``deceleration`` stops within ``distance``: the root of ``v T + v^2 / 2b = D``,
+    ``v = -b T + sqrt((b T)^2 + 2 b D)`` (0 for ``D <= 0``; ``sqrt(2 b D)`` without a reaction time)."""
+    b, d = float(deceleration), max(0.0, float(distance))
+    return float(-b * reaction + np.sqrt((b * reaction) ** 2 + 2.0 * b * d))

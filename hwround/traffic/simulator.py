@@ -26,6 +26,7 @@ from hwround.config.schema import DriverConfig, SimulationConfig, TrafficLevelCo
 from hwround.scenarios.roundabout import Roundabout
 from hwround.traffic.collisions import colliding_pairs
 from hwround.traffic.drivers import Driver, DriverDecision, make_driver
+from hwround.traffic.idm import stopping_speed
 from hwround.traffic.kernels import advance_vehicles, leader_gaps
 from hwround.traffic.routes import RouteTable, build_route_table
 from hwround.traffic.state import VehicleState
@@ -410,13 +411,27 @@ class TrafficSimulator:
         s0 = float(styles.params["min_gap"][0])
         if space < s0 + 1.0:
             return None
-        b = float(styles.params["comfort_deceleration"][0])
-        braking = getattr(self.policy, "braking", None)  # optional in the driver contract
-        if braking is not None:
-            b = min(b, float(braking))
-        speed = float(min(styles.target_speed[0], np.sqrt(max(0.0, 2.0 * b * (space - s0)))))
+        speed = min(float(styles.target_speed[0]), self._spawn_limit(route, length, space - s0, s0, styles))
         self.log.spawned += 1
         return self._insert(route, length / 2, speed, styles, external=False)
+
+    def _spawn_limit(self, route: int, length: float, room: float, min_gap: float, styles: Styles) -> float:
+        """The fastest a new vehicle may enter with ``room`` metres to stop behind its approach's last vehicle.
+
+        Rule-based drivers (no ``braking`` in the driver contract) stop there at their style's comfortable
+        deceleration. A driver that declares ``braking`` (the learned one, whose brake is bounded and whose
+        actions hold for a decision period) gets the weaker of the two rates, one decision period of reaction,
+        and must also be able to stop ``min_gap`` short of its yield line: a conflict that is due when it
+        appears must not find it past the point where it can still yield (traced as the cause of entry crashes).
+        """
+        b = float(styles.params["comfort_deceleration"][0])
+        braking = getattr(self.policy, "braking", None)  # optional in the driver contract
+        if braking is None:
+            return stopping_speed(room, b)
+        b = min(b, float(braking))
+        reaction = self.decision_every * self.dt
+        to_line = float(self.table.stop_s[route]) - length - min_gap  # the front enters at s = length
+        return min(stopping_speed(room, b, reaction), stopping_speed(to_line, b, reaction))
 
     def _free_flow_time(self, route: int, front: float, target_speed: float, lateral_acceleration: float) -> float:
         """Time to reach the yield line from ``front`` alone on the road, at the desired-speed profile."""

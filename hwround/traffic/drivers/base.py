@@ -29,8 +29,9 @@ class Driver(Protocol):
     """What drives the passives: the rule-based driver implements it; a learned shared policy can too.
 
     Optional: a ``braking`` attribute (m/s^2, positive), the strongest deceleration the driver uses; a new
-    vehicle then enters at a speed it can stop from at that rate behind the last vehicle of its approach
-    (without it: at its style's comfortable deceleration, as the rule-based driver can).
+    vehicle then enters at a speed it can stop from at that rate, after one decision period, both behind the
+    last vehicle of its approach and before its yield line (without it: behind the last vehicle, at its
+    style's comfortable deceleration, as the rule-based driver can).
     """
 
     def reset(self, capacity: int) -> None:
