@@ -466,3 +466,16 @@ def test_new_vehicles_of_the_learned_driver_can_stop_before_their_yield_line():
         speeds.append(v)
         sim.remove_vehicle(int(veh.id[row]))
     assert min(speeds) < max(speeds)  # drawn styles: both limits occur
+
+
+def test_the_shipped_shielded_passives_do_not_collide():
+    # Two 25-minute runs in which, before new vehicles could always stop before their yield line, an entrant
+    # spawned too fast crashed (at 1,345 s and 1,399 s); benchmarks/soak.py --learned runs all 1,020 minutes.
+    from hwround.traffic.drivers.learned import learned_drivers
+    from hwround.traffic.metrics import soak_run
+
+    drivers = learned_drivers(LearnedDriverConfig().model)
+    for job in (("train", "medium", 1, 1500.0), ("train", "high", 1, 1500.0)):
+        result = soak_run(job, drivers=drivers)
+        assert result.finished > 300 and result.collisions == [] and result.deadlocks == []
+        assert 0.0 < result.overridden < 0.2  # the shield works, and the policy still drives
