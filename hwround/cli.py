@@ -188,6 +188,9 @@ def _evaluate(args: argparse.Namespace) -> int:
     from hwround.traffic.drivers.learned import passives_task
 
     writable_dir(args.out)
+    name = args.name or f"evaluate_{args.scenario}"
+    # Finished chunks are kept here until the results are written: a killed run resumes from them.
+    checkpoint = Path(args.out) / f"{name}.partial.jsonl"
     summaries, records = evaluate(
         args.policy,
         args.scenario,
@@ -197,9 +200,9 @@ def _evaluate(args: argparse.Namespace) -> int:
         args.seed,
         args.aggressiveness,
         task={**noise_task(args.noise), **passives_task(args.passives)},
+        checkpoint=checkpoint,
     )
     print(markdown(summaries))
-    name = args.name or f"evaluate_{args.scenario}"
     meta = {
         "scenario": args.scenario,
         "episodes_per_level": args.episodes,
@@ -211,6 +214,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     }
     for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
         print(f"wrote {path}")
+    checkpoint.unlink()
     return 0
 
 
@@ -412,7 +416,13 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("files", nargs="+")
     val.set_defaults(func=_validate)
 
-    ev = sub.add_parser("evaluate", help="the paper's protocol: reaches / crashes / time-overs per traffic level")
+    ev = sub.add_parser(
+        "evaluate",
+        help="the paper's protocol: reaches / crashes / time-overs per traffic level",
+        description="The paper's protocol: reaches / crashes / time-overs per traffic level. Finished chunks are "
+        "kept in <out>/<name>.partial.jsonl until the results are written: the same command run again after a "
+        "kill resumes from them, with the same table as an uninterrupted run.",
+    )
     ev.add_argument(
         "--policy",
         nargs="+",

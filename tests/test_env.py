@@ -1,6 +1,8 @@
 """The insertion env: spaces, observation geometry with hand-placed vehicles, actions, outcomes, reward terms,
 noise, several actives, baselines and the evaluation protocol."""
 
+import json
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -355,6 +357,37 @@ def test_evaluation_is_worker_independent(tmp_path):
     assert rates.reaches + rates.crashes + rates.time_overs == pytest.approx(1.0)
     paths = write_results(*one, tmp_path, "x", "hwround evaluate ...", {})
     assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_a_killed_evaluation_resumes_from_its_checkpoint_with_the_same_table(tmp_path, monkeypatch):
+    from hwround.evaluation import evaluate, protocol
+
+    monkeypatch.setattr(protocol, "CHUNK", 1)  # three chunks of one episode
+    args = (["rule:20"], "train", 3, ["low"])
+    full = evaluate(*args, workers=1, progress=False)
+    run_chunk, calls = protocol.run_chunk, []
+
+    def killed_at_the_second_chunk(job):
+        calls.append(job[4])
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return run_chunk(job)
+
+    checkpoint = tmp_path / "x.partial.jsonl"
+    monkeypatch.setattr(protocol, "run_chunk", killed_at_the_second_chunk)
+    with pytest.raises(KeyboardInterrupt):
+        evaluate(*args, workers=1, progress=False, checkpoint=checkpoint)
+    assert len(checkpoint.read_text().splitlines()) == 2  # the header and the first chunk
+    with checkpoint.open("a") as fh:
+        fh.write('{"job": ["rule:20", "low", 1], "rec')  # a line torn by the kill
+    calls.clear()
+    monkeypatch.setattr(protocol, "run_chunk", lambda job: calls.append(job[4]) or run_chunk(job))
+    resumed = evaluate(*args, workers=1, progress=False, checkpoint=checkpoint)
+    assert calls == [1, 2] and resumed == full  # only the unfinished chunks ran; the same records and table
+    chunks = [json.loads(line)["job"] for line in checkpoint.read_text().splitlines()[1:]]
+    assert chunks == [["rule:20", "low", c] for c in (0, 1, 2)]  # the torn line is gone
+    with pytest.raises(ValueError, match="another evaluation \\(differs in: seed\\); delete it"):
+        evaluate(*args, workers=1, seed=1, progress=False, checkpoint=checkpoint)
 
 
 def test_single_active_entry_is_drawn_per_episode():

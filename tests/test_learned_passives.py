@@ -229,6 +229,7 @@ def test_the_active_meets_learned_passives_by_one_switch_in_evaluate_and_render(
     args = ["--policy", "gap:3", "--episodes", "2", "--levels", "low", "--out", str(tmp_path)]
     assert main(["evaluate", *args, "--passives", str(untrained_model), "--name", "learned"]) == 0
     assert json.loads((tmp_path / "learned.json").read_text())["passives"] == str(untrained_model)
+    assert not (tmp_path / "learned.partial.jsonl").exists()  # the checkpoint goes once the results are written
     assert (
         main(
             [

@@ -9,8 +9,10 @@ randomness, so the same seeds give the same table whatever the number of worker 
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import multiprocessing as mp
+import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -90,6 +92,77 @@ def run_chunk(job: tuple) -> list[EpisodeRecord]:
         )
     env.close()
     return records
+
+
+def _referenced_files(value) -> list[str]:
+    """Model files (``.zip``) named anywhere in a policy list or task override."""
+    if isinstance(value, dict):
+        return [f for v in value.values() for f in _referenced_files(v)]
+    if isinstance(value, (list, tuple)):
+        return [f for v in value for f in _referenced_files(v)]
+    return [value] if isinstance(value, str) and value.endswith(".zip") and Path(value).is_file() else []
+
+
+def _sha256(path: str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+class ChunkLog:
+    """The finished chunks of one evaluation, appended to a JSON-lines file as they finish, so that a run
+    killed part-way resumes where it stopped and gives the table an uninterrupted run gives (chunks are the
+    unit of randomness).
+
+    The first line identifies the evaluation: its arguments and the SHA-256 of every model file they name.
+    A file that identifies another evaluation is refused, not overwritten.
+
+    :param path: the JSON-lines file (made if missing).
+    :param key: what identifies the evaluation (JSON-serialisable).
+    """
+
+    def __init__(self, path: Path, key: dict) -> None:
+        self.path = Path(path)
+        self.key = json.loads(json.dumps(key))  # as it reads back
+        self.done: dict[tuple[str, str, int], list[EpisodeRecord]] = {}
+        if self.path.exists() and self.path.stat().st_size:
+            lines = self.path.read_text().splitlines()
+            header = json.loads(lines[0]).get("evaluation")
+            if header != self.key:
+                differ = sorted(
+                    k for k in set(header or {}) | set(self.key) if (header or {}).get(k) != self.key.get(k)
+                )
+                raise ValueError(
+                    f"{self.path} holds the chunks of another evaluation (differs in: {', '.join(differ)}); "
+                    "delete it to start this one afresh"
+                )
+            kept = lines[:1]
+            for line in lines[1:]:
+                try:
+                    entry = json.loads(line)
+                except json.JSONDecodeError:  # the last line of a run killed while writing it
+                    self.path.write_text("\n".join(kept) + "\n")  # dropped, so that new lines follow whole ones
+                    break
+                self.done[tuple(entry["job"])] = [EpisodeRecord(**r) for r in entry["records"]]
+                kept.append(line)
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.path.write_text(json.dumps({"evaluation": self.key}) + "\n")
+
+    @staticmethod
+    def job_id(job: tuple) -> tuple[str, str, int]:
+        """``(policy, level, chunk)`` of a :func:`run_chunk` job."""
+        return (job[0], job[2], job[4])
+
+    def append(self, job: tuple, records: list[EpisodeRecord]) -> None:
+        """Record a finished chunk (flushed to disk at once)."""
+        entry = {"job": list(self.job_id(job)), "records": [asdict(r) for r in records]}
+        with self.path.open("a") as fh:
+            fh.write(json.dumps(entry) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def _run_identified(job: tuple) -> tuple[tuple, list[EpisodeRecord]]:
+    return job, run_chunk(job)
 
 
 @dataclass(frozen=True)
@@ -174,11 +247,14 @@ def evaluate(
     aggressiveness: float | None = None,
     progress: bool = True,
     task: dict | None = None,
+    checkpoint: str | Path | None = None,
 ) -> tuple[list[LevelSummary], list[EpisodeRecord]]:
     """Evaluate each policy for ``episodes`` episodes per traffic level of ``scenario``.
 
     ``task`` overrides :class:`~hwround.config.schema.TaskConfig` keys (a mapping, merged over the defaults):
-    a variant of the task, e.g. noise on, or another time limit.
+    a variant of the task, e.g. noise on, or another time limit. ``checkpoint``: a JSON-lines file that keeps
+    the finished chunks (:class:`ChunkLog`); a run that finds it resumes from it. The caller deletes it once
+    the results are written.
     """
     from hwround.baselines import make_policy
     from hwround.config import load_scenario_config
@@ -202,17 +278,40 @@ def evaluate(
         for li, level in enumerate(levels)
         for chunk in range(-(-episodes // CHUNK))
     ]
-    records: list[EpisodeRecord] = []
-    bar = tqdm(total=len(jobs), desc=f"evaluate {scenario}", unit="chunk", disable=not progress)
+    log = None
+    if checkpoint is not None:
+        key = {
+            "policies": list(policies),
+            "scenario": scenario,
+            "episodes": episodes,
+            "levels": levels,
+            "seed": seed,
+            "aggressiveness": aggressiveness,
+            "task": task,
+            "files": {f: _sha256(f) for f in _referenced_files([policies, task])},
+        }
+        log = ChunkLog(Path(checkpoint), key)
+    done = {} if log is None else log.done
+    records = [r for job in jobs if ChunkLog.job_id(job) in done for r in done[ChunkLog.job_id(job)]]
+    todo = [job for job in jobs if ChunkLog.job_id(job) not in done]
+    bar = tqdm(
+        total=len(jobs), initial=len(jobs) - len(todo), desc=f"evaluate {scenario}", unit="chunk", disable=not progress
+    )
     if workers == 1:
-        for job in jobs:
-            records += run_chunk(job)
-            bar.update()
+        results = map(_run_identified, todo)
     else:
-        with mp.get_context("forkserver").Pool(workers) as pool:
-            for chunk_records in pool.imap_unordered(run_chunk, jobs):
-                records += chunk_records
-                bar.update()
+        pool = mp.get_context("forkserver").Pool(workers)
+        results = pool.imap_unordered(_run_identified, todo)
+    try:
+        for job, chunk_records in results:
+            records += chunk_records
+            if log is not None:
+                log.append(job, chunk_records)
+            bar.update()
+    finally:
+        if workers > 1:
+            pool.terminate()
+            pool.join()
     bar.close()
     records.sort(key=lambda r: (policies.index(r.policy), levels.index(r.level), r.episode))
     return summarize(records, levels), records
