@@ -469,6 +469,24 @@ def test_new_vehicles_of_the_learned_driver_can_stop_before_their_yield_line():
     assert min(speeds) < max(speeds)  # drawn styles: both limits occur
 
 
+def test_a_level_mix_caps_the_passives_on_the_road_by_the_level_drawn():
+    env = PassiveTrainingVecEnv("train", ["low", "high"], seed=0, level_period=5.0)
+    assert env.num_envs == 8  # the largest level's slots
+    env.reset()
+    seen, before = {}, set(env.ids[env.ids >= 0].tolist())
+    for _ in range(400):  # 80 simulated s: 16 draws
+        obs = env.step(np.ones(8, dtype=np.int64))[0]
+        now = set(env.ids[env.ids >= 0].tolist())
+        if now - before:  # new vehicles only up to the level's maximum (after a drop, trips on the road end)
+            assert len(now) <= {"low": 4, "high": 8}[env.level]
+        assert (obs[:, F["on_road"]] == 1.0).sum() == len(now)
+        seen[env.level] = max(seen.get(env.level, 0), len(now))
+        before = now
+    assert set(seen) == {"low", "high"} and seen["high"] > 4
+    with pytest.raises(ValueError, match="traffic level 'rush' is not one of"):
+        PassiveTrainingVecEnv("train", ["low", "rush"])
+
+
 def test_the_shipped_shielded_passives_do_not_collide():
     # Two 25-minute runs in which, before new vehicles could always stop before their yield line, an entrant
     # spawned too fast crashed (at 1,345 s and 1,399 s); benchmarks/soak.py --learned runs all 1,020 minutes.

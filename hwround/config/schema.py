@@ -848,7 +848,8 @@ class TrainConfig:
     agent: Literal["active", "passives"] = param(
         "active",
         doc="what learns: the active's insertion task, or the passives' shared driving policy (every passive of "
-        "task.scenario at the first level of level_mix a learner slot: multi-agent, as Bacchiani et al. 2019)",
+        "task.scenario a learner slot: multi-agent, as Bacchiani et al. 2019; level_mix caps how many drive, "
+        "the level drawn every 300 simulated s)",
     )
     algorithm: AlgorithmConfig = param(AlgorithmConfig(), doc="the algorithm")
     network: NetworkConfig = param(NetworkConfig(), doc="the network")

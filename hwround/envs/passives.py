@@ -6,8 +6,10 @@ each slot keeps its own frozen copy of the network for its vehicle's whole episo
 when that episode ends (:mod:`sb3_dA3C.common.learner`).
 
 The roundabout holds exactly as many learned passives as the level's maximum (``max_vehicles``: 4 / 6 / 8 on
-``train``), each driven by its slot's action through the :class:`~hwround.traffic.drivers.LearnedDriver` (the
-same observation the driver computes when it drives on its own). A slot's episode is its vehicle's trip, from the
+``train``; with several levels, as many slots as the largest, and the level drawn anew every ``level_period``
+simulated seconds caps how many of them drive: the others wait off the map), each driven by its slot's action
+through the :class:`~hwround.traffic.drivers.LearnedDriver` (the same observation the driver computes when it
+drives on its own). A slot's episode is its vehicle's trip, from the
 start of an approach to the end of its route (reach), a collision (crash: both vehicles leave) or its available
 time running out (time-over: it leaves). Its slot then gets a new vehicle at a random entry with room; when no
 entry has room, the slot waits off the map (an observation of zeros, ``on_road`` = 0, reward 0) and retries at
@@ -16,6 +18,7 @@ every decision.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -38,33 +41,46 @@ from hwround.traffic.drivers.learned import (
 
 #: The observation of a slot waiting off the map for room to appear.
 OFF_MAP = np.zeros(OBSERVATION_SIZE, dtype=np.float32)
+#: Simulated seconds between two draws of the level when several are mixed: a few trips each (30-60 s on train).
+LEVEL_PERIOD = 300.0
 
 
 class PassiveTrainingVecEnv(OneWorldVecEnv):
     """The learned passives of one roundabout as VecEnv slots (one decision period per step).
 
     :param scenario: a scenario name or path (``train``, ...); ``scenario_seed`` for procedural ones.
-    :param level: the traffic level whose ``max_vehicles`` is the number of slots.
+    :param level: the traffic level whose ``max_vehicles`` is the number of slots; several (the training
+        config's ``level_mix``): one drawn uniformly every ``level_period`` simulated seconds.
     :param drivers: styles (aggressiveness U[...], target speeds, sizes) and ``drivers.learned`` (actions,
         observation scales, reward).
     :param simulation: the simulator's numerics (its decision frequency is the slots' step).
     :param seed: seed of the traffic (spawn entries, routes, styles).
+    :param level_period: simulated seconds between two draws of the level (several levels only).
     """
 
     def __init__(
         self,
         scenario: str = "train",
-        level: str = "high",
+        level: str | Sequence[str] = "high",
         drivers: DriverConfig | None = None,
         simulation: SimulationConfig | None = None,
         scenario_seed: int = 0,
         seed: int = 0,
+        level_period: float = LEVEL_PERIOD,
     ) -> None:
         self.drivers = drivers or DriverConfig()
         self.learned = self.drivers.learned
         self.roundabout = make_scenario(scenario, seed=scenario_seed)
-        if level not in self.roundabout.levels:
-            raise ValueError(f"traffic level {level!r} is not one of {list(self.roundabout.levels)}")
+        self.levels = [level] if isinstance(level, str) else list(level)
+        for name in self.levels:
+            if name not in self.roundabout.levels:
+                raise ValueError(f"traffic level {name!r} is not one of {list(self.roundabout.levels)}")
+        if not self.levels or not level_period > 0.0:
+            raise ValueError(f"need at least one level and level_period > 0 s, got {level!r} and {level_period!r}")
+        self.level_period = float(level_period)
+        self.level = self.levels[0]
+        self._level_until = np.inf
+        level = max(self.levels, key=lambda name: self.roundabout.levels[name].max_vehicles)
         slots = self.roundabout.levels[level].max_vehicles
         self.world = self
         self.driver = LearnedDriver(self.drivers)
@@ -102,6 +118,7 @@ class PassiveTrainingVecEnv(OneWorldVecEnv):
         self.ids[:] = -1
         self.returns[:] = 0.0
         self.lengths[:] = 0
+        self._draw_level()
         for k in range(self.num_envs):
             self._spawn(k)
         return self._observations()
@@ -146,14 +163,25 @@ class PassiveTrainingVecEnv(OneWorldVecEnv):
             infos[k]["episode"] = {"r": float(self.returns[k]), "l": int(self.lengths[k]), "t": sim.time}
             self.returns[k], self.lengths[k] = 0.0, 0
             self.ids[k] = -1
+        if sim.time >= self._level_until:
+            self._draw_level()
         for k in np.flatnonzero(self.ids < 0):
             self._spawn(int(k))
         return self._observations(), rewards.astype(np.float32), dones, infos
 
     # ------------------------------------------------------------------------------------------ parts
 
+    def _draw_level(self) -> None:
+        """The level of the next ``level_period`` seconds (a single level: kept for good)."""
+        if len(self.levels) > 1:
+            self.level = self.levels[int(self.rng.integers(len(self.levels)))]
+            self._level_until = self.sim.time + self.level_period
+
     def _spawn(self, k: int) -> None:
-        """A new vehicle for slot ``k`` at a random entry with room (none: the slot stays off the map)."""
+        """A new vehicle for slot ``k`` at a random entry with room (none, or the level's maximum on the road:
+        the slot stays off the map)."""
+        if int((self.ids >= 0).sum()) >= self.roundabout.levels[self.level].max_vehicles:
+            return
         for leg in self.rng.permutation(self.roundabout.n_legs):
             vid = self.sim.spawn_at(int(leg))
             if vid is not None:

@@ -24,12 +24,13 @@ MAX_DECISIONS_PER_TRIP = 400
 
 
 def passive_env_factory(cfg: TrainConfig) -> Callable[[], PassiveTrainingVecEnv]:
-    """A picklable factory of one learner's env: ``task.scenario`` at the first level of ``level_mix``."""
+    """A picklable factory of one learner's env: ``task.scenario`` at the levels of ``level_mix`` (several: one
+    drawn every :data:`~hwround.envs.passives.LEVEL_PERIOD` simulated seconds)."""
     task = cfg.task
     return functools.partial(
         PassiveTrainingVecEnv,
         task.scenario,
-        cfg.level_mix[0],
+        cfg.level_mix[0] if len(cfg.level_mix) == 1 else list(cfg.level_mix),
         task.drivers,
         task.simulation,
         scenario_seed=task.scenario_seed,
