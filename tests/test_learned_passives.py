@@ -410,6 +410,7 @@ def test_the_shield_holds_the_entrant_at_its_line_until_the_circulating_car_has_
     driver.reset(sim.capacity)
     for r in range(sim.n):
         driver.spawned(r)
+    driver.overridden[sim.n :] = True  # stale rows beyond the live ones (vehicles gone) are not counted
     entrant, circulating = int(sim.vehicles.id[a]), int(sim.vehicles.id[b])
     line = sim.table.stop_s[sim.vehicles.route[a]]
     zone_end = sim.table.span_end[sim.vehicles.route[b], 0]
@@ -423,6 +424,7 @@ def test_the_shield_holds_the_entrant_at_its_line_until_the_circulating_car_has_
             crossed_at = sim.time
     assert passed_at is not None and crossed_at is not None and crossed_at > passed_at
     assert driver.overrides > 0 and driver.decisions > driver.overrides
+    assert (driver.chosen[: sim.n] == 0).all()  # the policy's choice is kept beside the action driven
     # Bare, the same policy crosses first.
     sim2, a2, _ = make_two_cars()
     bare = LearnedDriver(BARE, policy=constant_policy(0))

@@ -128,6 +128,28 @@ class CapacityPoint:
     hcm: float  # HCM 2010 capacity at that circulating flow
 
 
+def capacity_simulator(
+    roundabout: Roundabout,
+    circulating_demand: float,
+    subject: int = 0,
+    seed: int = 0,
+    drivers: DriverConfig | None = None,
+    simulation: SimulationConfig | None = None,
+) -> TrafficSimulator:
+    """The simulator of one point of :func:`capacity_curve`: leg ``subject`` saturated (3,600 arrivals/h spread
+    over the other exits), ``circulating_demand`` arrivals/h at the upstream leg all driving past the subject
+    leg to the exit just after it, the level cap lifted (100 vehicles)."""
+    n = roundabout.n_legs
+    upstream, past = (subject - 1) % n, (subject + 1) % n
+    rates = np.zeros(n)
+    rates[subject] = 3600.0
+    rates[upstream] = circulating_demand
+    dest = (1.0 - np.eye(n)) / (n - 1)
+    dest[upstream] = np.eye(n)[past]
+    level = TrafficLevelConfig(max_vehicles=100, arrival_rate=1.0)
+    return TrafficSimulator(roundabout, level, drivers, simulation, seed=seed, arrival_rates=rates, destinations=dest)
+
+
 def capacity_curve(
     roundabout: Roundabout,
     circulating_demands: list[float],
@@ -148,19 +170,9 @@ def capacity_curve(
     the drivers limit the flows.
     """
     n = roundabout.n_legs
-    upstream = (subject - 1) % n
-    past = (subject + 1) % n
     points = []
-    level = TrafficLevelConfig(max_vehicles=100, arrival_rate=1.0)
     for k, demand in enumerate(tqdm(circulating_demands, desc="capacity curve", disable=not progress)):
-        rates = np.zeros(n)
-        rates[subject] = 3600.0
-        rates[upstream] = demand
-        dest = (1.0 - np.eye(n)) / (n - 1)
-        dest[upstream] = np.eye(n)[past]
-        sim = TrafficSimulator(
-            roundabout, level, drivers, simulation, seed=seed + k, arrival_rates=rates, destinations=dest
-        )
+        sim = capacity_simulator(roundabout, demand, subject, seed + k, drivers, simulation)
         sim.run(warmup + duration)
         fig = traffic_figures(sim.log, n, warmup, warmup + duration)
         vc = float(fig.circulating_flow[subject])

@@ -376,7 +376,9 @@ class LearnedDriver:
         self.last_action = np.zeros(0, dtype=np.int64)
         #: Actions chosen outside (a training env's learners), by vehicle id; used instead of the policy's.
         self.given: dict[int, int] | None = None
-        #: The shield's record: per row, whether it replaced the action driven now; running counts.
+        #: The shield's record: per row, the action the policy chose and whether the shield replaced it by the
+        #: one driven now (``last_action``); running counts.
+        self.chosen = np.zeros(0, dtype=np.int64)
         self.overridden = np.zeros(0, dtype=bool)
         self.decisions = 0
         self.overrides = 0
@@ -412,17 +414,20 @@ class LearnedDriver:
     def reset(self, capacity: int) -> None:
         self.held = np.zeros(capacity)
         self.last_action = np.full(capacity, 1, dtype=np.int64)  # keep speed until the first decision
+        self.chosen = np.full(capacity, 1, dtype=np.int64)
         self.overridden = np.zeros(capacity, dtype=bool)
         self._last_decision = None
 
     def spawned(self, row: int) -> None:
         self.held[row] = 0.0
         self.last_action[row] = 1
+        self.chosen[row] = 1
         self.overridden[row] = False
 
     def removed(self, row: int, last: int) -> None:
         self.held[row] = self.held[last]
         self.last_action[row] = self.last_action[last]
+        self.chosen[row] = self.chosen[last]
         self.overridden[row] = self.overridden[last]
 
     def observe(self, view: DriverView) -> np.ndarray:
@@ -439,6 +444,7 @@ class LearnedDriver:
             else:
                 obs = self.observe(view)
                 actions = self.choose(obs, view.rng)
+            self.chosen[:n] = actions
             if self.learned.shield.enabled:
                 obs = self.observe(view) if obs is None else obs
                 queue_gap, queue_speed = queue_leaders(view)
@@ -446,7 +452,7 @@ class LearnedDriver:
                 safe = shield(obs, actions, self.accelerations, self.learned, period, queue_gap, queue_speed)
                 self.overridden[:n] = safe != actions
                 self.decisions += n
-                self.overrides += int(self.overridden.sum())
+                self.overrides += int(self.overridden[:n].sum())
                 actions = safe
             self.last_action[:n] = actions
             self.held[:n] = self.accelerations[actions]
