@@ -273,3 +273,20 @@ def test_vehicle_state_swap_remove_moves_the_last_row_whole():
     state.s[0] = 7.0  # the views follow the arrays they look at
     assert live.s[0] == 7.0
     assert VehicleState.empty(2).route.tolist() == [-1, -1] and VehicleState.empty(2).v.dtype == np.float64
+
+
+def test_the_capacity_setup_saturates_the_subject_leg_and_sends_the_upstream_leg_past_it():
+    from hwround.scenarios import make_scenario
+    from hwround.traffic.metrics import capacity_simulator, traffic_figures
+
+    roundabout = make_scenario("train")
+    sim = capacity_simulator(roundabout, 900.0, subject=0, seed=0)
+    sim.run(300.0)
+    t, veh = sim.table, sim.vehicles
+    entries, exits = t.entry[veh.route[: sim.n]], t.exit[veh.route[: sim.n]]
+    assert set(entries) <= {0, 2}  # leg 1 has no demand
+    assert (exits[entries == 2] == 1).all()  # the upstream leg (2) drives past leg 0 to the exit after it (1)
+    assert (exits[entries == 0] != 0).all()
+    fig = traffic_figures(sim.log, roundabout.n_legs, 60.0, 300.0)
+    assert fig.circulating_flow[0] > 300.0  # the upstream demand circulates past leg 0
+    assert (entries == 0).sum() >= 3  # a queue waits at the saturated leg
