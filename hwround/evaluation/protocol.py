@@ -103,6 +103,14 @@ def _referenced_files(value) -> list[str]:
     return [value] if isinstance(value, str) and value.endswith(".zip") and Path(value).is_file() else []
 
 
+def _parses(line: str) -> bool:
+    try:
+        json.loads(line)
+    except json.JSONDecodeError:
+        return False
+    return True
+
+
 def _sha256(path: str) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
@@ -112,8 +120,9 @@ class ChunkLog:
     killed part-way resumes where it stopped and gives the table an uninterrupted run gives (chunks are the
     unit of randomness).
 
-    The first line identifies the evaluation: its arguments and the SHA-256 of every model file they name.
-    A file that identifies another evaluation is refused, not overwritten.
+    The first line identifies the evaluation: its arguments and the SHA-256 of every model file they name (not
+    the code: resume with the code that started the run). A file that identifies another evaluation is refused,
+    not overwritten.
 
     :param path: the JSON-lines file (made if missing).
     :param key: what identifies the evaluation (JSON-serialisable).
@@ -123,8 +132,10 @@ class ChunkLog:
         self.path = Path(path)
         self.key = json.loads(json.dumps(key))  # as it reads back
         self.done: dict[tuple[str, str, int], list[EpisodeRecord]] = {}
-        if self.path.exists() and self.path.stat().st_size:
-            lines = self.path.read_text().splitlines()
+        lines = self.path.read_text().splitlines() if self.path.exists() else []
+        if lines and not _parses(lines[0]):
+            lines = []  # killed while writing its first line: nothing to resume
+        if lines:
             header = json.loads(lines[0]).get("evaluation")
             if header != self.key:
                 differ = sorted(
