@@ -91,6 +91,8 @@ def benchmarks() -> None:
     out = results / "traffic_learned.md"
     script(["benchmarks/traffic.py", "--learned", PASSIVES, "--out", str(out)], out)
     script(["benchmarks/negotiation.py", "--learned", PASSIVES], Path("results/negotiation.md"))
+    out = results / "shield_decisions.md"
+    script(["benchmarks/shield_decisions.py", "--learned", PASSIVES, "--out", str(out)], out)
     video = Path("results/videos/train_high_gap3_seed1.mp4")
     if not video.exists():
         args = ["--passives", PASSIVES, "--level", "high", "--seed", "1", "--out", str(video.parent)]
@@ -100,6 +102,12 @@ def benchmarks() -> None:
 #: Cells of the cross table that an earlier command made with at least as many episodes (Table 1's row of the
 #: shipped agent, 3,000 per level): (model, passives) -> (episodes per level, the results/ name of its evaluation).
 DONE = {(ACTIVE_RULE, "rule"): (3000, "table1_train_anchored")}
+
+
+def evaluated_episodes(name: str) -> int:
+    """Episodes per level of the evaluation ``results/<name>.json`` (0: none yet)."""
+    path = Path(f"results/{name}.json")
+    return int(json.loads(path.read_text()).get("episodes_per_level", 0)) if path.exists() else 0
 
 
 def cross_table(episodes: int) -> Path:
@@ -114,7 +122,7 @@ def cross_table(episodes: int) -> Path:
             done = DONE.get((path, spec))
             if done is not None and done[0] >= episodes:  # the same protocol, already in results/
                 name = done[1]
-            if not Path(f"results/{name}.json").exists():
+            if evaluated_episodes(name) < episodes:  # missing, or made with fewer episodes: (re)made
                 run(
                     [
                         "evaluate",
