@@ -165,3 +165,14 @@ def test_an_anchored_run_from_a_model_then_shipped_with_its_card(run, tmp_path, 
 def test_every_shipped_training_config_loads(name):
     cfg = load_train_config(name)
     assert cfg.name == name  # the run folder is named after the file a user typed
+
+
+def test_the_curve_shows_output_states_or_for_a_passives_run_the_mean_return():
+    from hwround.training.curves import bottom_series
+
+    active = [{"rollout/share_permitted": "0.5", "rollout/share_not_permitted": "0.3", "rollout/share_caution": "0.2"}]
+    label, series = bottom_series(active)
+    assert label == "output-state share" and list(series) == ["permitted", "not permitted", "caution"]
+    passives = [{"rollout/share_permitted": "0.0", "rollout/share_caution": "0.0", "rollout/ep_rew_mean": "1.5"}]
+    label, series = bottom_series(passives)
+    assert label == "mean return" and series["mean return (last 100)"].tolist() == [1.5]

@@ -7,6 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
+#: The active's output states, as the learners log their shares (``rollout/share_<state>``).
+STATES = ("permitted", "not_permitted", "caution")
+SHARES = "output-state share"
+
 
 def _read_csv(path: Path) -> list[dict[str, str]]:
     with path.open() as fh:
@@ -27,9 +31,21 @@ def training_log(folder: Path) -> list[dict[str, str]]:
     return sorted(rows, key=lambda r: float(r.get("time/total_timesteps") or 0))
 
 
+def bottom_series(log: list[dict[str, str]]) -> tuple[str, dict[str, np.ndarray]]:
+    """What the lower panel shows: the share of each output state the learners chose, or, for a run without output
+    states (the passives': their shares stay 0), the mean return of the last 100 episodes."""
+    states = {s: _column(log, f"rollout/share_{s}") for s in STATES if f"rollout/share_{s}" in log[0]}
+    if any(np.nansum(v) > 0 for v in states.values()):
+        return SHARES, {state.replace("_", " "): share for state, share in states.items()}
+    if "rollout/ep_rew_mean" in log[0]:
+        return "mean return", {"mean return (last 100)": _column(log, "rollout/ep_rew_mean")}
+    return SHARES, {}
+
+
 def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
     """Write ``curve.png``: the training success rate and the periodic evaluations against frames (top), the
-    share of each output state the learners chose (bottom)."""
+    share of each output state the learners chose (bottom; a run without output states, the passives': the mean
+    return)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -50,10 +66,9 @@ def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
                 color="0.6",
                 label="training success (last 100 episodes)",
             )
-        for state, color in (("permitted", "tab:green"), ("not_permitted", "tab:red"), ("caution", "tab:orange")):
-            key = f"rollout/share_{state}"
-            if key in log[0]:
-                bottom.plot(frames, _column(log, key), color=color, label=state.replace("_", " "))
+        ylabel, series = bottom_series(log)
+        for (label, values), color in zip(series.items(), ("tab:green", "tab:red", "tab:orange")):
+            bottom.plot(frames, values, color=color if ylabel == SHARES else "0.3", label=label)
     if evals:
         frames = _column(evals, "frames")
         for key, color in (("reach", "tab:blue"), ("crash", "tab:red"), ("time_over", "tab:purple")):
@@ -63,8 +78,10 @@ def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
     top.grid(alpha=0.3)
     top.legend(loc="center right", fontsize=8)
     top.set_title(folder.name)
-    bottom.set_ylim(-0.02, 1.02)
-    bottom.set_ylabel("output-state share")
+    ylabel = bottom_series(log)[0] if log else SHARES
+    if ylabel == SHARES:
+        bottom.set_ylim(-0.02, 1.02)
+    bottom.set_ylabel(ylabel)
     bottom.set_xlabel("frames (decisions, all learners)")
     bottom.grid(alpha=0.3)
     if bottom.lines:
