@@ -80,14 +80,14 @@ class PassiveTrainingVecEnv(OneWorldVecEnv):
         self.level_period = float(level_period)
         self.level = self.levels[0]
         self._level_until = np.inf
-        level = max(self.levels, key=lambda name: self.roundabout.levels[name].max_vehicles)
-        slots = self.roundabout.levels[level].max_vehicles
+        largest = max(self.levels, key=lambda name: self.roundabout.levels[name].max_vehicles)
+        slots = self.roundabout.levels[largest].max_vehicles
         self.world = self
         self.driver = LearnedDriver(self.drivers)
         self.driver.given = {}
         self.sim = TrafficSimulator(
             self.roundabout,
-            level,
+            largest,
             self.drivers,
             simulation,
             policy=self.driver,

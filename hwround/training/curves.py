@@ -56,6 +56,7 @@ def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
     log = training_log(folder)
     evals = _read_csv(folder / "evals.csv") if (folder / "evals.csv").exists() else []
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, height_ratios=(2, 1))
+    ylabel = SHARES
     if log:
         frames = _column(log, "time/total_timesteps")
         if "rollout/success_rate" in log[0]:
@@ -78,7 +79,6 @@ def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
     top.grid(alpha=0.3)
     top.legend(loc="center right", fontsize=8)
     top.set_title(folder.name)
-    ylabel = bottom_series(log)[0] if log else SHARES
     if ylabel == SHARES:
         bottom.set_ylim(-0.02, 1.02)
     bottom.set_ylabel(ylabel)
