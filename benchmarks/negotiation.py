@@ -20,9 +20,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from learned_args import add_learned_arguments, learned_from_args  # noqa: E402
+from report import command_line  # noqa: E402
+
 from hwround.reporting import table  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
-from hwround.traffic.drivers.learned import learned_drivers  # noqa: E402
 from hwround.traffic.metrics import Conflict, negotiations  # noqa: E402
 
 #: Aggressiveness bins (the passives' U[0, 1] in thirds).
@@ -52,8 +54,7 @@ def timid_yield_share(conflicts: list[Conflict]) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--learned", help="a learned-driver model (its traffic beside the rule-based one)")
-    parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
+    add_learned_arguments(parser, "a learned-driver model (its traffic beside the rule-based one)")
     parser.add_argument("--scenario", default="train")
     parser.add_argument("--levels", nargs="+", default=["medium", "high"])
     parser.add_argument("--duration", type=float, default=3600.0, help="simulated seconds per level and seed")
@@ -62,7 +63,7 @@ def main() -> None:
     args = parser.parse_args()
     kinds = {"rule-based": None}
     if args.learned:
-        kinds["learned"] = learned_drivers(args.learned, shield=not args.no_shield)
+        kinds["learned"] = learned_from_args(args)
     roundabout = make_scenario(args.scenario)
     found: dict[str, list[Conflict]] = {}
     for name, drivers in kinds.items():
@@ -73,11 +74,7 @@ def main() -> None:
             for c in negotiations(roundabout, level, args.duration, seed=seed, drivers=drivers)
         ]
         print(f"{name}: {len(found[name])} conflicts", flush=True)
-    command = "python benchmarks/negotiation.py " + " ".join(
-        f"--{k.replace('_', '-')}" if v is True else f"--{k} {' '.join(map(str, v)) if isinstance(v, list) else v}"
-        for k, v in vars(args).items()
-        if v is not None and v is not False and k != "out"
-    )
+    command = command_line("negotiation.py", args, skip=("out",))
     lines = [
         "# Negotiation at the conflict zones",
         "",

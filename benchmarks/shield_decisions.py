@@ -20,9 +20,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from learned_args import add_learned_arguments, learned_from_args, shield_flags  # noqa: E402
+
 from hwround.reporting import table  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
-from hwround.traffic.drivers.learned import FEATURE_INDEX, learned_drivers  # noqa: E402
+from hwround.traffic.drivers.learned import FEATURE_INDEX  # noqa: E402
 from hwround.traffic.metrics import capacity_simulator, traffic_figures  # noqa: E402
 
 #: Bins of the crossing vehicle's time to the zone (s); the last: none due within the observation's time scale.
@@ -67,7 +69,7 @@ def accelerate_share(actions: np.ndarray) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--learned", required=True, help="a learned-driver model")
+    add_learned_arguments(parser, "a learned-driver model (required)")
     parser.add_argument("--demands", type=float, nargs="+", default=[400.0, 800.0, 1200.0], help="veh/h upstream")
     parser.add_argument("--duration", type=float, default=600.0, help="measured simulated seconds per demand")
     parser.add_argument("--warmup", type=float, default=120.0)
@@ -75,7 +77,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="also write the table to this markdown file")
     args = parser.parse_args()
     roundabout = make_scenario("train", args.seed)
-    drivers = learned_drivers(args.learned)
+    if not args.learned:
+        parser.error("--learned MODEL is required")
+    drivers = learned_from_args(args)
     rows = []
     for k, demand in enumerate(args.demands):
         sim = capacity_simulator(roundabout, demand, seed=args.seed + k, drivers=drivers)
@@ -96,7 +100,7 @@ def main() -> None:
             )
     text = (
         f"# At the yield line of a busy entry: the policy's choice and the shield's (`{args.learned}`)\n\n"
-        f"Made by `python benchmarks/shield_decisions.py --learned {args.learned}"
+        f"Made by `python benchmarks/shield_decisions.py --learned {args.learned}{shield_flags(args)}"
         f"{' --demands ' + ' '.join(f'{d:g}' for d in args.demands)} --duration {args.duration:g}`: decisions of "
         f"entrants waiting at train's leg 0 (front within {AT_LINE:g} m of the line, slower than "
         f"{WAITING_SPEED:g} m/s), {args.duration:.0f} s after {args.warmup:.0f} s of warm-up per demand.\n\n"

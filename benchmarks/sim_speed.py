@@ -18,11 +18,11 @@ import time
 
 import gymnasium as gym
 import highway_env  # noqa: F401  (registers the envs)
+from learned_args import add_learned_arguments, learned_from_args
 
 from hwround.config.schema import DriverConfig
 from hwround.scenarios import make_scenario
 from hwround.traffic import TrafficSimulator
-from hwround.traffic.drivers.learned import learned_drivers
 
 SIMULATION_HZ = 15
 POLICY_HZ = 5
@@ -64,8 +64,7 @@ def highway_env_rate(seconds: float) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=20.0, help="wall-clock seconds per simulator")
-    parser.add_argument("--learned", help="a learned-driver model: measure its traffic too")
-    parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
+    add_learned_arguments(parser, "a learned-driver model: measure its traffic too")
     args = parser.parse_args()
     ours, mean_vehicles = hwround_rate(args.seconds)
     theirs = highway_env_rate(args.seconds)
@@ -73,7 +72,7 @@ def main() -> None:
     print(f"highway-env roundabout-generic-v0 (8 vehicles):        {theirs:8.1f} simulated s / wall s")
     print(f"ratio: {ours / theirs:.1f}x  (target >= 20x)")
     if args.learned:
-        learned, mean_learned = hwround_rate(args.seconds, learned_drivers(args.learned, shield=not args.no_shield))
+        learned, mean_learned = hwround_rate(args.seconds, learned_from_args(args))
         print(f"hwround train/high, learned passives (mean {mean_learned:.1f}): {learned:8.1f} simulated s / wall s")
         print(
             f"learned / highway-env: {learned / theirs:.1f}x (target >= 10x); "

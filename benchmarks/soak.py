@@ -12,24 +12,19 @@ import functools
 import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor
 
+from learned_args import add_learned_arguments, learned_from_args, shield_label
+
 from hwround.config import SimulationConfig
 from hwround.reporting import table
-from hwround.traffic.drivers.learned import learned_drivers
 from hwround.traffic.metrics import SOAK_JOBS, soak_run
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--learned", help="a learned-driver model: soak its traffic instead of the rule-based one")
-    parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
-    parser.add_argument("--shield-gap", type=float, help="the learned passives' shield gap (s; default: the config's)")
+    add_learned_arguments(parser, "a learned-driver model: soak its traffic instead of the rule-based one")
     args = parser.parse_args()
-    drivers = (
-        learned_drivers(args.learned, shield=not args.no_shield, shield_gap=args.shield_gap) if args.learned else None
-    )
-    shield = None if drivers is None else drivers.learned.shield
-    shielded = "" if shield is None else (f", shielded (gap {shield.gap:g} s)" if shield.enabled else ", bare policy")
-    print(f"passives: {'learned, ' + args.learned if args.learned else 'rule-based'}{shielded}")
+    drivers = learned_from_args(args)
+    print(f"passives: {'learned, ' + args.learned if args.learned else 'rule-based'}{shield_label(drivers)}")
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("forkserver")) as pool:
         results = list(pool.map(functools.partial(soak_run, drivers=drivers), SOAK_JOBS))
     rows = [

@@ -15,9 +15,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from learned_args import add_learned_arguments, learned_from_args, shield_label
+from report import command_line
+
 from hwround.reporting import capacity_table, figures_table
 from hwround.scenarios import make_scenario
-from hwround.traffic.drivers.learned import learned_drivers
 from hwround.traffic.metrics import capacity_curve, simulate_figures
 
 CIRCULATING_DEMANDS = [0.0, 200.0, 400.0, 600.0, 800.0, 1000.0, 1200.0, 1500.0]
@@ -29,13 +31,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--scenarios", nargs="+", default=["train", "campus"])
     parser.add_argument("--out", help="also write the tables to this markdown file")
-    parser.add_argument("--learned", help="a learned-driver model: its traffic instead of the rule-based one")
-    parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
-    parser.add_argument("--shield-gap", type=float, help="the learned passives' shield gap (s; default: the config's)")
+    add_learned_arguments(parser, "a learned-driver model: its traffic instead of the rule-based one")
     args = parser.parse_args()
-    drivers = (
-        learned_drivers(args.learned, shield=not args.no_shield, shield_gap=args.shield_gap) if args.learned else None
-    )
+    drivers = learned_from_args(args)
 
     sections = []
     results = []
@@ -59,15 +57,8 @@ def main() -> None:
         print(sections[-1], "\n", flush=True)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        command = "python benchmarks/traffic.py " + " ".join(
-            f"--{k.replace('_', '-')}" if v is True else f"--{k} {' '.join(v) if isinstance(v, list) else v}"
-            for k, v in vars(args).items()
-            if v is not None and v is not False
-        )
-        shield = ", no shield"
-        if drivers is not None and not args.no_shield:
-            shield = f", shielded (gap {drivers.learned.shield.gap:g} s)"
-        kind = f"learned passives ({args.learned}{shield})" if args.learned else "rule-based passives"
+        command = command_line("traffic.py", args)
+        kind = f"learned passives ({args.learned}{shield_label(drivers)})" if args.learned else "rule-based passives"
         Path(args.out).write_text(
             f"# Traffic figures: {kind}\n\nMade by `{command}`.\n\n" + "\n\n".join(sections) + "\n"
         )

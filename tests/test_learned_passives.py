@@ -2,6 +2,7 @@
 driver contract in the simulator, the config switch, the multi-agent training env and ``hwround train``."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -16,8 +17,11 @@ from hwround.traffic.drivers import make_driver
 from hwround.traffic.drivers.learned import (
     FEATURE_INDEX,
     OBSERVATION_SIZE,
+    Crossings,
     LearnedDriver,
     NumpyPolicy,
+    crossings,
+    entry_gap,
     held_motion,
     observations,
     queue_leaders,
@@ -331,11 +335,21 @@ def test_a_models_actions_come_from_its_run_config(tmp_path, untrained_model):
 ACCELERATIONS = np.array([1.0, 0.0, -2.0])  # accelerate, keep, brake: indices 0, 1, 2
 
 
-def shield_obs(speed, leader_gap=None, leader_speed=0.0, to_line=-10.0, entering=0.0, committed=1.0, other_time=None):
+def shield_obs(
+    speed,
+    leader_gap=None,
+    leader_speed=0.0,
+    to_line=-10.0,
+    entering=0.0,
+    committed=1.0,
+    other_time=None,
+    aggressiveness=0.0,
+):
     """One observation row with the features the shield reads, in metres, m/s and s (scaled as the driver's)."""
     cfg = LearnedDriverConfig()
     obs = np.zeros((1, OBSERVATION_SIZE), dtype=np.float32)
     obs[0, F["speed"]] = speed / cfg.speed_scale
+    obs[0, F["aggressiveness"]] = aggressiveness
     obs[0, F["leader_gap"]] = 1.0 if leader_gap is None else leader_gap / cfg.horizon
     obs[0, F["leader_speed"]] = leader_speed / cfg.speed_scale
     obs[0, F["to_yield_line"]] = to_line / cfg.horizon
@@ -345,8 +359,8 @@ def shield_obs(speed, leader_gap=None, leader_speed=0.0, to_line=-10.0, entering
     return obs
 
 
-def shielded(obs, action, **kw):
-    return int(shield(obs, np.array([action]), ACCELERATIONS, LearnedDriverConfig(), 0.2, **kw)[0])
+def shielded(obs, action, config=None, **kw):
+    return int(shield(obs, np.array([action]), ACCELERATIONS, config or LearnedDriverConfig(), 0.2, **kw)[0])
 
 
 def test_held_motion_by_hand():
@@ -388,6 +402,108 @@ def test_the_shield_stops_an_entrant_at_its_line_only_while_a_crossing_vehicle_i
     # A committed vehicle (entering for everyone) and a circulating one are not stopped at any line.
     assert shielded(shield_obs(8.0, to_line=18.0, other_time=3.0, entering=1.0, committed=1.0), 1) == 1
     assert shielded(shield_obs(8.0, to_line=18.0, other_time=3.0, entering=0.0, committed=0.0), 1) == 1
+
+
+def test_entry_gaps_shrink_with_aggressiveness_by_hand():
+    graded = ShieldConfig(gap=4.5, aggressive_gap=3.0)
+    # 4.5 + (3 - 4.5) a, a clipped to [0, 1].
+    np.testing.assert_allclose(entry_gap(np.array([0.0, 0.5, 1.0, 1.4, -0.2]), graded), [4.5, 3.75, 3.0, 3.0, 4.5])
+    np.testing.assert_allclose(entry_gap(np.array([0.0, 1.0]), ShieldConfig(gap=4.5)), [4.5, 4.5])
+    # Stopped at its line (reach 0.5 / 1 m/s = 0.5 s), a crossing vehicle due in 4 s: a timid entrant waits
+    # (4 < 4.5 + 0.5), an aggressive one goes (4 >= 3 + 0.5).
+    config = LearnedDriverConfig(shield=graded)
+    stopped = {"to_line": 0.5, "other_time": 4.0, "entering": 1.0, "committed": 0.0}
+    assert shielded(shield_obs(0.0, aggressiveness=0.0, **stopped), 0, config) == 1
+    assert shielded(shield_obs(0.0, aggressiveness=1.0, **stopped), 0, config) == 0
+
+
+def protocol_rows(circulating_to_zone: float, entrant_to_line: float):
+    """An entrant stopped near or past leg 0's yield line (row 0) and a circulating car at 10 m/s whose next zone
+    is leg 1's, 5 m ahead, and leg 0's ``circulating_to_zone`` m ahead (row 1); no crossing vehicle is due."""
+    entrant = shield_obs(0.0, to_line=entrant_to_line, entering=1.0, committed=0.0)
+    circulating = shield_obs(10.0)
+    crossing = Crossings(
+        zone_leg=np.array([0, 1]),
+        to_zone=np.array([[max(entrant_to_line, 0.0), np.inf], [circulating_to_zone, 5.0]]),
+        entering=np.array([[True, False], [False, False]]),
+        unstoppable=np.array([False, False]),
+    )
+    return np.vstack([entrant, circulating]), crossing
+
+
+def test_the_crossing_protocol_keeps_circulating_cars_able_to_stop_before_a_crossed_zone_by_hand():
+    def chosen(to_zone, to_line=-1.0):
+        obs, crossing = protocol_rows(to_zone, to_line)
+        return shield(obs, np.array([0, 0]), ACCELERATIONS, LearnedDriverConfig(), 0.2, crossing=crossing).tolist()
+
+    # The entrant is past its line; leg 0's zone is the circulating car's second. Stops after 0.2 s (margin 1 m):
+    # accelerate 28.03 m, keep 27 m, brake 25 m (as the leader test).
+    assert chosen(30.0) == [0, 0]  # 28.03 <= 29
+    assert chosen(28.5) == [0, 1]  # keep: 27 <= 27.5
+    assert chosen(26.5) == [0, 2]  # brake: 25 <= 25.5
+    assert chosen(20.0) == [0, 0]  # too close to stop: it goes on
+    # The entrant waits 0.5 m before its line and can stop there: nobody crosses, nobody yields.
+    obs, crossing = protocol_rows(26.5, 0.5)
+    obs[0, F["other_time"]] = 0.1  # a crossing vehicle due now holds it
+    assert shield(obs, np.array([0, 0]), ACCELERATIONS, LearnedDriverConfig(), 0.2, crossing=crossing).tolist() == [
+        1,
+        0,
+    ]
+    # An entrant whose crossing vehicle could no longer stop waits, however late that vehicle is due.
+    entrant = shield_obs(0.0, to_line=0.5, entering=1.0, committed=0.0)
+    held = Crossings(np.array([0]), np.array([[0.5]]), np.array([[True]]), unstoppable=np.array([True]))
+    assert shielded(entrant, 0, crossing=held) == 1
+    assert shielded(entrant, 0, crossing=replace(held, unstoppable=np.array([False]))) == 0
+
+
+def test_crossings_of_the_two_cars_by_hand(two_cars):
+    sim, a, b = two_cars
+    # The circulating car is 10 m before leg 0's zone at 5 m/s: it stops in 25 / 4 = 6.25 m (brake 2 m/s^2),
+    # 10 - 6.25 >= 1 m; 5 m before it, 5 - 6.25 < 1 m: it no longer can.
+    found = crossings(sim.driver_view(), brake=2.0, margin=1.0)
+    assert found.zone_leg[a] == 0 and found.zone_leg[b] == 0
+    assert found.to_zone[a, 0] == pytest.approx(10.0, abs=0.05) and found.to_zone[b, 0] == pytest.approx(10.0)
+    assert found.entering[a, 0] and not found.entering[b, 0]
+    assert not found.unstoppable.any()
+    sim.vehicles.s[b] += 5.0
+    sim.refresh_view()
+    closer = crossings(sim.driver_view(), brake=2.0, margin=1.0)
+    assert closer.unstoppable[a] and not closer.unstoppable[b]  # only entrants are held by it
+
+
+def protocol_run(yield_to_entrants: bool):
+    """An aggressive entrant stopped 1 m before leg 0's line takes a 4.5 s gap (its gap: 3 s + 1 s to its line)
+    to a circulating car 45 m before the zone at 10 m/s; both are told to accelerate throughout. Returns when the
+    entrant's rear left the zone, when the circulating car's front reached it, the collisions logged."""
+    roundabout = make_scenario("train")
+    sim = TrafficSimulator(roundabout, "high", seed=0, arrival_rates=np.zeros(roundabout.n_legs))
+    t = sim.table
+    enter, ring = roundabout.route(0, 1).index, roundabout.route(2, 1).index
+    e = sim.add_vehicle(enter, t.stop_s[enter] - 1.0 - 2.25, 0.0, length=4.5, aggressiveness=1.0, target_speed=9.0)
+    c = sim.add_vehicle(ring, t.span_start[ring, 0] - 45.0 - 2.25, 10.0, length=4.5, target_speed=12.0)
+    checks = ShieldConfig(aggressive_gap=3.0, yield_to_entrants=yield_to_entrants)
+    driver = LearnedDriver(DriverConfig(learned=LearnedDriverConfig(shield=checks)), policy=constant_policy(0))
+    sim.policy = driver
+    driver.reset(sim.capacity)
+    for r in range(sim.n):
+        driver.spawned(r)
+    left = reached = None
+    for _ in range(int(10.0 / sim.dt)):
+        sim.step()
+        re, rc = sim.find_row(e), sim.find_row(c)
+        if left is None and re is not None and sim.view.front[re] - 4.5 > t.span_end[enter, 0]:
+            left = sim.time
+        if reached is None and rc is not None and sim.view.front[rc] > t.span_start[ring, 0]:
+            reached = sim.time
+    return left, reached, len(sim.log.collisions)
+
+
+def test_with_the_crossing_protocol_the_circulating_car_yields_to_an_entrant_that_took_a_short_gap():
+    left, reached, collisions = protocol_run(yield_to_entrants=True)
+    assert left is not None and reached is not None and reached > left and collisions == 0
+    # Without it the entrant's 1 m/s^2 is too slow for the gap it took: the circulating car runs into it.
+    left, reached, collisions = protocol_run(yield_to_entrants=False)
+    assert reached < left and collisions > 0
 
 
 def test_queue_leaders_are_the_next_unmerged_vehicle_of_the_same_approach(two_cars):
@@ -500,3 +616,29 @@ def test_the_shipped_shielded_passives_do_not_collide():
         result = soak_run(job, drivers=drivers)
         assert result.finished > 300 and result.collisions == [] and result.deadlocks == []
         assert 0.0 < result.overridden < 0.2  # the shield works, and the policy still drives
+
+
+def test_the_benchmarks_learned_options_reach_the_shield_and_their_made_by_line_replays_them(monkeypatch):
+    import argparse
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from learned_args import add_learned_arguments, learned_from_args, shield_label
+    from report import command_line
+
+    parser = argparse.ArgumentParser()
+    add_learned_arguments(parser, "a model")
+    parser.add_argument("--scenarios", nargs="+", default=["train"])
+    argv = ["--learned", "m.zip", "--shield-gap", "3", "--aggressive-gap", "1.5", "--yield-to-entrants"]
+    args = parser.parse_args(argv)
+    shield_config = learned_from_args(args).learned.shield
+    assert (shield_config.gap, shield_config.aggressive_gap, shield_config.yield_to_entrants) == (3.0, 1.5, True)
+    label = shield_label(learned_from_args(args))
+    assert label == ", shielded (gap 3 s timid .. 1.5 s aggressive, circulating yield to crossing entrants)"
+    assert learned_from_args(parser.parse_args([])) is None
+    # The Made-by line parses back to the same options, a False boolean-optional one included.
+    for given in (argv, ["--learned", "m.zip", "--no-yield-to-entrants", "--no-shield", "--scenarios", "a", "b"]):
+        args = parser.parse_args(given)
+        line = command_line("traffic.py", args)
+        assert line.startswith("python benchmarks/traffic.py ")
+        assert parser.parse_args(line.split()[2:]) == args

@@ -239,6 +239,21 @@ class ShieldConfig:
         le=15.0,
         unit="s",
     )
+    aggressive_gap: float | None = param(
+        None,
+        doc="the gap an entrant of aggressiveness 1 accepts; an entrant of aggressiveness a accepts gap + "
+        "(aggressive_gap - gap) a, so that timid entrants wait for longer gaps than aggressive ones, as the "
+        "rule-based critical gap (None: gap for all)",
+        ge=0.0,
+        le=15.0,
+        unit="s",
+    )
+    yield_to_entrants: bool = param(
+        False,
+        doc="a crossing protocol: an entrant passes its yield line only while every circulating vehicle bound for "
+        "its zone can still stop before it, and a circulating vehicle keeps able to stop before a zone an entrant "
+        "is crossing (off: the circulating vehicles never yield; entrants rely on the gap alone)",
+    )
     margin: float = param(
         1.0,
         doc="the room kept in both checks: bumper to bumper behind a stopped leader, before the yield line",

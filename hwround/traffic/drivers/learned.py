@@ -24,17 +24,27 @@ route's end, a crash (costlier for a timid driver), a time-out (costlier for an 
 check that replaces a chosen action which would leave the driver unable to stop behind its leader (or its queue
 leader), or an entrant unable to stop at its yield line while a crossing vehicle is due. The bare policy collides
 at the merges (``benchmarks/soak.py --no-shield``); the shield is what makes its traffic nearly as safe as the
-rule-based one.
+rule-based one. Two options of it (off by default): ``aggressive_gap`` grades the entrants' gap by aggressiveness,
+and ``yield_to_entrants`` adds a crossing protocol (an entrant goes only while every circulating vehicle bound for
+its zone can still stop before it, and those then keep able to stop until it has crossed), so that entrants may
+take gaps shorter than their own slow entry and the circulating drivers give way by braking.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from hwround.config.schema import DriverConfig, LearnedDriverConfig, PassiveRewardConfig, SimulationConfig
+from hwround.config.schema import (
+    DriverConfig,
+    LearnedDriverConfig,
+    PassiveRewardConfig,
+    ShieldConfig,
+    SimulationConfig,
+)
 from hwround.traffic.drivers.base import DriverDecision
 from hwround.traffic.view import DriverView, arrival_times
 
@@ -103,19 +113,28 @@ def desired_speed(target_speed: np.ndarray, lateral_acceleration: np.ndarray, ka
     return np.minimum(target_speed, curve)
 
 
+def next_zones(view: DriverView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The conflict zones ahead of every live row: ``to_zone`` (n, L), front to leg l's zone start on its route
+    (0 inside it; inf where the route does not pass it or the rear has left it), and the next one's ``leg`` (n,)
+    with ``has_zone`` (n,) where there is one."""
+    veh, t = view.vehicles, view.table
+    front, route = view.traffic.front, veh.route
+    rear = front - veh.length
+    start, end = t.span_start[route], t.span_end[route]  # (n, L), NaN where the route does not pass leg l
+    ahead = np.isfinite(start) & (end > rear[:, None])  # a zone not yet left behind
+    to_zone = np.where(ahead, np.maximum(start - front[:, None], 0.0), np.inf)
+    leg = np.argmin(to_zone, axis=1) if view.n else np.zeros(0, dtype=np.int64)
+    return to_zone, leg, np.isfinite(to_zone[np.arange(view.n), leg])
+
+
 def _conflicts(view: DriverView, config: LearnedDriverConfig) -> np.ndarray:
     """Features 12..16 of :data:`FEATURES`: the next conflict zone ahead and its most pressing crossing vehicle."""
     veh, t = view.vehicles, view.table
     n = view.n
-    front, route, v = view.traffic.front, veh.route, veh.v
-    rear = front - veh.length
-    start, end = t.span_start[route], t.span_end[route]  # (n, L), NaN where the route does not pass leg l
-    entering = t.span_entering[route]
-    ahead = np.isfinite(start) & (end > rear[:, None])  # a zone not yet left behind
-    to_zone = np.where(ahead, np.maximum(start - front[:, None], 0.0), np.inf)
-    leg = np.argmin(to_zone, axis=1)
+    v = veh.v
+    entering = t.span_entering[veh.route]
+    to_zone, leg, has_zone = next_zones(view)
     rows = np.arange(n)
-    has_zone = np.isfinite(to_zone[rows, leg])
     out = np.ones((n, 5), dtype=np.float64)
     out[:, 1] = np.where(has_zone, entering[rows, leg], 0.0)
     out[:, 0] = np.where(has_zone, np.minimum(to_zone[rows, leg], config.horizon) / config.horizon, 1.0)
@@ -213,6 +232,54 @@ def queue_leaders(view: DriverView) -> tuple[np.ndarray, np.ndarray]:
     return gap[rows, nearest], veh.v[nearest]
 
 
+def entry_gap(aggressiveness: np.ndarray, config: ShieldConfig) -> np.ndarray:
+    """Per entrant, the gap (s) the shield requires: ``gap + (aggressive_gap - gap) a`` (``a`` clipped to [0, 1];
+    ``gap`` for all without ``aggressive_gap``)."""
+    a = np.clip(np.asarray(aggressiveness, dtype=float), 0.0, 1.0)
+    if config.aggressive_gap is None:
+        return np.full_like(a, config.gap)
+    return config.gap + (config.aggressive_gap - config.gap) * a
+
+
+@dataclass(frozen=True)
+class Crossings:
+    """What the crossing protocol (``shield.yield_to_entrants``) reads beyond the observation, per live row."""
+
+    #: The leg of the next conflict zone on the route; -1 for none.
+    zone_leg: np.ndarray
+    #: (n, L): front to leg l's zone start (0 inside it; inf where the route does not pass it or has left it).
+    to_zone: np.ndarray
+    #: (n, L): whether the route enters the roundabout at leg l.
+    entering: np.ndarray
+    #: For an entrant: a circulating vehicle bound for its zone can no longer stop before it (or is in it).
+    unstoppable: np.ndarray
+
+
+def crossings(view: DriverView, brake: float, margin: float) -> Crossings:
+    """:class:`Crossings` of every live row: a circulating vehicle ``d`` m before an entrant's zone at speed ``v``
+    cannot stop before it braking at ``brake`` when ``d - v^2 / 2b < margin`` (one inside has ``d = 0``)."""
+    to_zone, leg, has_zone = next_zones(view)
+    entering = view.table.span_entering[view.vehicles.route]  # (n, L)
+    v = view.vehicles.v
+    # j is bound for i's zone from the ring: j passes leg(i) without entering there, and has not left it.
+    d = to_zone[:, leg].T  # (i, j): j's distance to i's next zone
+    ring = ~entering[:, leg].T & np.isfinite(d)
+    cannot_stop = d - v[None, :] * v[None, :] / (2.0 * brake) < margin
+    rows = np.arange(view.n)
+    entrant = has_zone & entering[rows, leg]
+    unstoppable = entrant & (ring & cannot_stop).any(axis=1)
+    return Crossings(zone_leg=np.where(has_zone, leg, -1), to_zone=to_zone, entering=entering, unstoppable=unstoppable)
+
+
+def _safe_choice(safe: np.ndarray, chosen: np.ndarray, acc: np.ndarray) -> np.ndarray:
+    """The chosen action where safe, else the safe one of highest acceleration below it, else the strongest brake."""
+    rows = np.arange(len(chosen))
+    below = safe & (acc[None, :] <= acc[chosen][:, None])
+    best = np.where(below, acc[None, :], -np.inf).argmax(axis=1)
+    fallback = np.where(below.any(axis=1), best, int(acc.argmin()))
+    return np.where(safe[rows, chosen], chosen, fallback)
+
+
 def shield(
     obs: np.ndarray,
     actions: np.ndarray,
@@ -221,19 +288,29 @@ def shield(
     period: float,
     queue_gap: np.ndarray | None = None,
     queue_speed: np.ndarray | None = None,
+    crossing: Crossings | None = None,
 ) -> np.ndarray:
     """The actions the shield lets through (``drivers.learned.shield``), from each passive's observation.
 
     An action is safe when, held for ``period`` s and followed by the strongest brake ``b`` (the most negative
     of ``accelerations``), it leaves (1) at least ``margin`` behind the leader once both have stopped, the leader
     braking at ``b`` from now: ``gap + v_l^2 / 2b - (d + v'^2 / 2b) >= margin``; and (2), for an entrant not yet
-    committed while the most pressing crossing vehicle is due within ``gap`` s of the entrant's own arrival at its
-    yield line (``to_yield_line / max(v, 1 m/s)``, as the rule-based gap acceptance), a stop before that line:
+    committed while the most pressing crossing vehicle is due within its gap (:func:`entry_gap`) of the entrant's
+    own arrival at its yield line (``to_yield_line / max(v, 1 m/s)``, as the rule-based gap acceptance), a stop
+    before that line:
     ``d + v'^2 / 2b <= max(to_yield_line - margin, 0)``. Where no action passes (2) the entrant can no longer stop
     before the line and check (2) is dropped: stopping inside the conflict zone would be worse than going on. A
     chosen action that is not safe becomes the safe one of highest acceleration below it, else the strongest brake.
     Check (1) holds for the queue leader too where ``queue_gap`` / ``queue_speed`` are given
     (:func:`queue_leaders`).
+
+    With ``crossing`` (``shield.yield_to_entrants``; :func:`crossings`) a protocol at the conflict zones: check (2)
+    also holds an entrant while a circulating vehicle bound for its zone could no longer stop before it; and (3),
+    once an entrant is crossing (past its yield line, or its action leaves it unable to stop before the line), a
+    circulating vehicle bound for that zone (the next on its route or a later one: zones can lie close together)
+    keeps able to stop before it: ``d + v'^2 / 2b <= max(to_zone - margin, 0)``, dropped where no action can (it is
+    too close: it goes on, as the entrant's check foresaw).
+    Entrants decide first, so that (3) sees who crosses this decision.
     """
     f, cfg = FEATURE_INDEX, config.shield
     vs, horizon = config.speed_scale, config.horizon
@@ -256,20 +333,31 @@ def shield(
     yields = (
         (obs[:, f["entering_zone"]] == 1.0)
         & (obs[:, f["committed"]] == 0.0)
-        & (obs[:, f["other_time"]] * config.time_scale < cfg.gap + reach)
+        & (
+            (obs[:, f["other_time"]] * config.time_scale < entry_gap(obs[:, f["aggressiveness"]], cfg) + reach)
+            | (False if crossing is None else crossing.unstoppable)
+        )
     )
     room = np.maximum(to_line - cfg.margin, 0.0)[:, None]
     stops = needed <= room + 1e-9
     yields &= stops.any(axis=1)
     safe &= ~yields[:, None] | stops
-    rows = np.arange(len(actions))
-    chosen = np.asarray(actions, dtype=np.int64)
-    ok = safe[rows, chosen]
-    # The safe action of highest acceleration not above the chosen one's; none: the strongest brake.
-    below = safe & (acc[None, :] <= acc[chosen][:, None])
-    best = np.where(below, acc[None, :], -np.inf).argmax(axis=1)
-    fallback = np.where(below.any(axis=1), best, int(acc.argmin()))
-    return np.where(ok, chosen, fallback)
+    chosen = _safe_choice(safe, np.asarray(actions, dtype=np.int64), acc)
+    if crossing is None:
+        return chosen
+    # (3) Circulating vehicles keep able to stop before a zone an entrant crosses.
+    rows = np.arange(len(chosen))
+    entering = obs[:, f["entering_zone"]] == 1.0
+    crossing_now = entering & (crossing.zone_leg >= 0) & ((to_line <= 0.0) | ~stops[rows, chosen])
+    crossed = np.zeros(crossing.to_zone.shape[1], dtype=bool)
+    crossed[crossing.zone_leg[crossing_now]] = True
+    bound = crossed[None, :] & ~crossing.entering & (crossing.to_zone > 0.0)  # inf where not on the route
+    to_zone = np.where(bound, crossing.to_zone, np.inf).min(axis=1) if len(chosen) else np.zeros(0)
+    before = needed <= np.maximum(to_zone - cfg.margin, 0.0)[:, None] + 1e-9
+    circulating = np.isfinite(to_zone) & before.any(axis=1)
+    if not circulating.any():
+        return chosen
+    return _safe_choice(safe & (~circulating[:, None] | before), chosen, acc)
 
 
 # ------------------------------------------------------------------------------------------------ the policy
@@ -449,7 +537,9 @@ class LearnedDriver:
                 obs = self.observe(view) if obs is None else obs
                 queue_gap, queue_speed = queue_leaders(view)
                 period = self._period(view.time)
-                safe = shield(obs, actions, self.accelerations, self.learned, period, queue_gap, queue_speed)
+                checks = self.learned.shield
+                crossing = crossings(view, self.braking, checks.margin) if checks.yield_to_entrants else None
+                safe = shield(obs, actions, self.accelerations, self.learned, period, queue_gap, queue_speed, crossing)
                 self.overridden[:n] = safe != actions
                 self.decisions += n
                 self.overrides += int(self.overridden[:n].sum())
@@ -476,17 +566,27 @@ class LearnedDriver:
 
 
 def learned_drivers(
-    model: str | Path, base: DriverConfig | None = None, shield: bool = True, shield_gap: float | None = None
+    model: str | Path,
+    base: DriverConfig | None = None,
+    shield: bool = True,
+    shield_gap: float | None = None,
+    aggressive_gap: float | None = None,
+    yield_to_entrants: bool | None = None,
 ) -> DriverConfig:
     """``base`` (default: the default drivers) switched to the learned driver of ``model``, with the actions it
     was trained with when its card or run config says (:func:`trained_accelerations`); ``shield``: whether its
-    safety shield checks the policy's actions; ``shield_gap``: its gap (None: the config's)."""
+    safety shield checks the policy's actions; ``shield_gap`` / ``aggressive_gap``: its gaps (None: the config's;
+    :func:`entry_gap`); ``yield_to_entrants``: its crossing protocol (None: the config's; :func:`shield`)."""
     from dataclasses import replace
 
     base = base or DriverConfig()
     checks = replace(base.learned.shield, enabled=shield)
     if shield_gap is not None:
         checks = replace(checks, gap=float(shield_gap))
+    if aggressive_gap is not None:
+        checks = replace(checks, aggressive_gap=float(aggressive_gap))
+    if yield_to_entrants is not None:
+        checks = replace(checks, yield_to_entrants=bool(yield_to_entrants))
     learned = replace(base.learned, model=str(model), shield=checks)
     accelerations = trained_accelerations(model)
     if accelerations is not None:
