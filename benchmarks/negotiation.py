@@ -60,6 +60,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=3600.0, help="simulated seconds per level and seed")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--out", type=Path, default=ROOT / "results")
+    parser.add_argument("--name", default="negotiation", help="the report's file name in --out (.md and .png)")
     args = parser.parse_args()
     kinds = {"rule-based": None}
     if args.learned:
@@ -74,7 +75,7 @@ def main() -> None:
             for c in negotiations(roundabout, level, args.duration, seed=seed, drivers=drivers)
         ]
         print(f"{name}: {len(found[name])} conflicts", flush=True)
-    command = command_line("negotiation.py", args, skip=("out",))
+    command = command_line("negotiation.py", args, skip=("out",) + (("name",) if args.name == "negotiation" else ()))
     lines = [
         "# Negotiation at the conflict zones",
         "",
@@ -110,9 +111,9 @@ def main() -> None:
             table(["entrant \\ circulating", *BIN_NAMES], rows),
         ]
     args.out.mkdir(parents=True, exist_ok=True)
-    md = args.out / "negotiation.md"
+    md = args.out / f"{args.name}.md"
     md.write_text("\n".join(lines) + "\n")
-    png = plot(found, args.out / "negotiation.png")
+    png = plot(found, md.with_suffix(".png"))
     print(f"wrote {md} and {png}")
 
 

@@ -80,6 +80,11 @@ def keep_run_files(run_dir: Path) -> None:
                 shutil.copyfile(run_dir / name, kept / name)
 
 
+#: The shield's crossing protocol with entry gaps from 3 s (timid) to 1.5 s (aggressive): the options measured
+#: beside the default shield (``drivers.learned.shield`` in a config: gap, aggressive_gap, yield_to_entrants).
+PROTOCOL = ["--shield-gap", "3", "--aggressive-gap", "1.5", "--yield-to-entrants"]
+
+
 def benchmarks() -> None:
     results = Path("benchmarks/results")
     script(["benchmarks/soak.py", "--learned", PASSIVES], results / "soak_learned.txt", capture=True)
@@ -93,6 +98,18 @@ def benchmarks() -> None:
     script(["benchmarks/negotiation.py", "--learned", PASSIVES], Path("results/negotiation.md"))
     out = results / "shield_decisions.md"
     script(["benchmarks/shield_decisions.py", "--learned", PASSIVES, "--out", str(out)], out)
+    # The same model under the shield's crossing protocol, entry gaps graded by aggressiveness (an option).
+    protocol = ["--learned", PASSIVES, *PROTOCOL]
+    script(["benchmarks/soak.py", *protocol], results / "soak_learned_protocol.txt", capture=True)
+    out = results / "traffic_learned_protocol.md"
+    script(["benchmarks/traffic.py", *protocol, "--out", str(out)], out)
+    script(
+        ["benchmarks/negotiation.py", *protocol, "--name", "negotiation_protocol"],
+        Path("results/negotiation_protocol.md"),
+    )
+    out = results / "shield_decisions_protocol.md"
+    script(["benchmarks/shield_decisions.py", *protocol, "--out", str(out)], out)
+    script(["benchmarks/sim_speed.py", *protocol], results / "sim_speed_learned_protocol.txt", capture=True)
     video = Path("results/videos/train_high_gap3_seed1.mp4")
     if not video.exists():
         args = ["--passives", PASSIVES, "--level", "high", "--seed", "1", "--out", str(video.parent)]
