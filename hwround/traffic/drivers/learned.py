@@ -297,10 +297,10 @@ def shield(
     braking at ``b`` from now: ``gap + v_l^2 / 2b - (d + v'^2 / 2b) >= margin``; and (2), for an entrant not yet
     committed while the most pressing crossing vehicle is due within its gap (:func:`entry_gap`) of the entrant's
     own arrival at its yield line (``to_yield_line / max(v, 1 m/s)``, as the rule-based gap acceptance), a stop
-    before that line:
-    ``d + v'^2 / 2b <= max(to_yield_line - margin, 0)``. Where no action passes (2) the entrant can no longer stop
-    before the line and check (2) is dropped: stopping inside the conflict zone would be worse than going on. A
-    chosen action that is not safe becomes the safe one of highest acceleration below it, else the strongest brake.
+    before that line: ``d + v'^2 / 2b <= max(to_yield_line - margin, 0)``. Where no action passes (2) the entrant
+    can no longer stop before the line and check (2) is dropped: stopping inside the conflict zone would be worse
+    than going on. A chosen action that is not safe becomes the safe one of highest acceleration below it, else the
+    strongest brake.
     Check (1) holds for the queue leader too where ``queue_gap`` / ``queue_speed`` are given
     (:func:`queue_leaders`).
 
