@@ -92,6 +92,39 @@ def _passives_spec(text: str) -> str:
 PASSIVES_HELP = "the passives' driver: rule, or a learned-driver model (.zip) (default: the scenario's, rule)"
 
 
+def _shield_option(text: str) -> tuple[str, object]:
+    """An argparse type: ``KEY=VALUE`` of the learned passives' shield (``drivers.learned.shield``), checked
+    against the schema here, so a typo or a value out of range fails before any episode."""
+    import yaml
+
+    from hwround.config.schema import ShieldConfig
+
+    key, sep, raw = text.partition("=")
+    allowed = sorted(ShieldConfig.__dataclass_fields__)
+    if not sep or key not in allowed:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: KEY=VALUE with KEY one of {allowed}")
+    value = yaml.safe_load(raw)
+    try:
+        from_mapping(ShieldConfig, {key: value}, source="--passives-shield")
+    except ConfigError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return key, value
+
+
+SHIELD_HELP = (
+    "options of the learned passives' shield, KEY=VALUE (drivers.learned.shield; e.g. the crossing protocol: "
+    "gap=3 aggressive_gap=1.5 yield_to_entrants=true)"
+)
+
+
+def _passives_overrides(args: argparse.Namespace) -> dict:
+    """The task override of ``--passives`` and ``--passives-shield`` (a ValueError for shield options without a
+    learned-driver model)."""
+    from hwround.traffic.drivers.learned import passives_task
+
+    return passives_task(args.passives, dict(args.passives_shield or []))
+
+
 def _evaluation_noise() -> str:
     from hwround.task.noise import noise_presets
 
@@ -185,7 +218,6 @@ def _validate(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     from hwround.evaluation import evaluate, markdown, write_results
     from hwround.task.noise import noise_task
-    from hwround.traffic.drivers.learned import passives_task
 
     writable_dir(args.out)
     name = args.name or f"evaluate_{args.scenario}"
@@ -199,7 +231,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         args.workers,
         args.seed,
         args.aggressiveness,
-        task={**noise_task(args.noise), **passives_task(args.passives)},
+        task={**noise_task(args.noise), **_passives_overrides(args)},
         checkpoint=checkpoint,
     )
     print(markdown(summaries))
@@ -211,6 +243,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         "noise": args.noise,
         "noise_task": noise_task(args.noise),
         "passives": args.passives or "rule",
+        "passives_shield": dict(args.passives_shield or []),
     }
     for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
         print(f"wrote {path}")
@@ -330,6 +363,7 @@ def _render(args: argparse.Namespace) -> int:
         actives=args.actives,
         noise=args.noise,
         passives=args.passives,
+        passives_shield=dict(args.passives_shield or []),
     )
     for r in results:
         for path in r["paths"]:
@@ -435,6 +469,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--noise", type=_noise_spec, help=NOISE_HELP)
     ev.add_argument("--passives", type=_passives_spec, help=PASSIVES_HELP)
+    ev.add_argument("--passives-shield", nargs="+", type=_shield_option, metavar="KEY=VALUE", help=SHIELD_HELP)
     ev.set_defaults(func=_evaluate)
 
     ag = sub.add_parser(
@@ -524,6 +559,7 @@ def build_parser() -> argparse.ArgumentParser:
     rd.add_argument(
         "--passives", type=_passives_spec, help=f"{PASSIVES_HELP}; learned passives show their chosen actions"
     )
+    rd.add_argument("--passives-shield", nargs="+", type=_shield_option, metavar="KEY=VALUE", help=SHIELD_HELP)
     rd.set_defaults(func=_render)
 
     tr = sub.add_parser("train", help="train an agent: a run folder with model, config, curve; resumable")

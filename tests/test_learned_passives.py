@@ -256,6 +256,28 @@ def test_the_active_meets_learned_passives_by_one_switch_in_evaluate_and_render(
     assert "'missing.zip' is not allowed; allowed: rule, or an existing learned-driver .zip" in capsys.readouterr().err
 
 
+def test_the_shield_options_of_learned_passives_by_one_switch_in_evaluate(untrained_model, tmp_path, capsys):
+    from hwround.envs import RoundaboutInsertionEnv
+    from hwround.traffic.drivers.learned import passives_task
+
+    protocol = {"gap": 3.0, "aggressive_gap": 1.5, "yield_to_entrants": True}
+    env = RoundaboutInsertionEnv(config={"task": {"level": "low", **passives_task(str(untrained_model), protocol)}})
+    env.reset(seed=0)
+    shield_config = env.sim.policy.learned.shield
+    assert (shield_config.gap, shield_config.aggressive_gap, shield_config.yield_to_entrants) == (3.0, 1.5, True)
+    args = ["--policy", "gap:3", "--episodes", "2", "--levels", "low", "--out", str(tmp_path), "--name", "p"]
+    options = ["--passives-shield", "gap=3", "aggressive_gap=1.5", "yield_to_entrants=true"]
+    assert main(["evaluate", *args, "--passives", str(untrained_model), *options]) == 0
+    assert json.loads((tmp_path / "p.json").read_text())["passives_shield"] == protocol
+    # Without a model, and with a key or value the schema does not allow: errors that name them.
+    assert main(["evaluate", *args, *options]) == 2
+    assert "need learned passives (a model), not 'the default'" in capsys.readouterr().err
+    for bad, message in (("gap=30", "'gap' = 30"), ("yield=1", "KEY one of ['aggressive_gap'")):
+        with pytest.raises(SystemExit):
+            main(["evaluate", *args, "--passives", str(untrained_model), "--passives-shield", bad])
+        assert message in capsys.readouterr().err
+
+
 def test_a_conflict_is_resolved_by_who_reaches_the_zone_first():
     from hwround.traffic.metrics import Conflict, track_conflicts
 

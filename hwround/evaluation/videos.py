@@ -29,6 +29,7 @@ def record_episodes(
     actives: int = 1,
     noise: str | None = None,
     passives: str | None = None,
+    passives_shield: dict | None = None,
     size: tuple[int, int] = (720, 720),
     hold_seconds: float = 1.0,
 ) -> list[dict]:
@@ -36,8 +37,15 @@ def record_episodes(
 
     ``noise`` is a noise spec (:mod:`hwround.task.noise`, e.g. ``camera``): the observation layers then show the
     passives as perceived, and the active drives its perturbed path. ``passives``: ``rule`` or a learned-driver
-    model; learned passives show the action each last chose."""
-    task = {"scenario": scenario, "level": level, "actives": actives, **noise_task(noise), **passives_task(passives)}
+    model; learned passives show the action each last chose; ``passives_shield``: options of their shield
+    (``drivers.learned.shield``)."""
+    task = {
+        "scenario": scenario,
+        "level": level,
+        "actives": actives,
+        **noise_task(noise),
+        **passives_task(passives, passives_shield),
+    }
     env = RoundaboutInsertionEnv(config={"task": task})
     policy = make_policy(policy_spec, env, seed=seed)
     fps = env.task.simulation.frequency

@@ -614,14 +614,19 @@ def trained_accelerations(model: str | Path) -> tuple[float, ...] | None:
         return None
 
 
-def passives_task(spec: str | None) -> dict:
+def passives_task(spec: str | None, shield: dict | None = None) -> dict:
     """The task override that drives the passives by ``spec``: ``rule``, or a learned-driver model path (None:
-    no override, the config's drivers)."""
+    no override, the config's drivers); ``shield``: overrides of the learned passives' shield
+    (``drivers.learned.shield``, e.g. ``{"yield_to_entrants": True}``), only with a model."""
+    if shield and (spec is None or spec == "rule"):
+        raise ValueError(f"shield options {shield} need learned passives (a model), not {spec or 'the default'!r}")
     if spec is None:
         return {}
     if spec == "rule":
         return {"drivers": {"policy": "rule"}}
     learned: dict = {"model": str(spec)}
+    if shield:
+        learned["shield"] = dict(shield)
     accelerations = trained_accelerations(spec)
     if accelerations is not None:
         learned["accelerations"] = list(accelerations)
