@@ -83,6 +83,8 @@ def keep_run_files(run_dir: Path) -> None:
 #: The shield's crossing protocol with entry gaps from 3 s (timid) to 1.5 s (aggressive): the options measured
 #: beside the default shield (``drivers.learned.shield`` in a config: gap, aggressive_gap, yield_to_entrants).
 PROTOCOL = ["--shield-gap", "3", "--aggressive-gap", "1.5", "--yield-to-entrants"]
+#: The same for ``hwround evaluate`` and ``hwround render`` (``--passives-shield``).
+PROTOCOL_SHIELD = ["gap=3", "aggressive_gap=1.5", "yield_to_entrants=true"]
 
 
 def benchmarks() -> None:
@@ -114,6 +116,10 @@ def benchmarks() -> None:
     if not video.exists():
         args = ["--passives", PASSIVES, "--level", "high", "--seed", "1", "--out", str(video.parent)]
         run(["render", "--policy", "gap:3", *args])
+    video = Path("results/videos/protocol/train_high_gap3_seed1.mp4")
+    if not video.exists():
+        args = ["--passives", PASSIVES, "--passives-shield", *PROTOCOL_SHIELD, "--level", "high", "--seed", "1"]
+        run(["render", "--policy", "gap:3", *args, "--out", str(video.parent)])
 
 
 #: Cells of the cross table that an earlier command made with at least as many episodes (Table 1's row of the
