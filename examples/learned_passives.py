@@ -127,6 +127,10 @@ def benchmarks() -> None:
 DONE = {(ACTIVE_RULE, "rule"): (3000, "table1_train_anchored")}
 
 
+#: The cross table's traffics: (its name, the ``--passives`` spec).
+TRAFFICS = (("rule-based", "rule"), ("learned", PASSIVES))
+
+
 def evaluated_episodes(name: str) -> int:
     """Episodes per level of the evaluation ``results/<name>.json`` (0: none yet)."""
     path = Path(f"results/{name}.json")
@@ -139,50 +143,38 @@ def cross_table(episodes: int) -> Path:
     train_and_ship_run("da3c_train_learned_passives", ACTIVE_LEARNED, "D-A3C trained against learned passives")
     rows, commands = [], []
     cells: dict[str, list[tuple[str, dict]]] = {}
-    for model, path in (("D-A3C (rule-based passives)", ACTIVE_RULE), ("D-A3C (learned passives)", ACTIVE_LEARNED)):
-        for traffic, spec in (("rule-based", "rule"), ("learned", PASSIVES)):
-            name = f"cross_{Path(path).stem}_{'rule' if spec == 'rule' else 'learned'}"
-            done = DONE.get((path, spec))
-            if done is not None and done[0] >= episodes:  # the same protocol, already in results/
-                name = done[1]
-            if evaluated_episodes(name) < episodes:  # missing, or made with fewer episodes: (re)made
-                run(
-                    [
-                        "evaluate",
-                        "--policy",
-                        path,
-                        "--scenario",
-                        "train",
-                        "--episodes",
-                        str(episodes),
-                        "--passives",
-                        spec,
-                        "--out",
-                        "results",
-                        "--name",
-                        name,
-                    ]
-                )
-            data = json.loads(Path(f"results/{name}.json").read_text())
-            for summary in data["summary"]:
-                cells.setdefault(summary["level"], []).append((f"{model} vs {traffic}", summary))
-                rows.append(
-                    [
-                        model,
-                        traffic,
-                        summary["level"],
-                        summary["episodes"],
-                        f"{summary['reaches']:.3f}",
-                        f"{summary['crashes']:.3f}",
-                        f"{summary['time_overs']:.3f}",
-                    ]
-                )
-            commands.append(f"- {model} against {traffic} passives: `{data['command']}`")
+    agents = (("D-A3C (rule-based passives)", ACTIVE_RULE), ("D-A3C (learned passives)", ACTIVE_LEARNED))
+    # The four cells, and a fifth: the shipped agent against learned passives under the crossing protocol.
+    wanted = [(model, path, traffic, spec, []) for model, path in agents for traffic, spec in TRAFFICS]
+    wanted.append((*agents[0], "learned, crossing protocol", PASSIVES, ["--passives-shield", *PROTOCOL_SHIELD]))
+    for model, path, traffic, spec, shield in wanted:
+        name = f"cross_{Path(path).stem}_{'rule' if spec == 'rule' else 'learned'}{'_protocol' if shield else ''}"
+        done = DONE.get((path, spec))
+        if done is not None and done[0] >= episodes and not shield:  # the same protocol, already in results/
+            name = done[1]
+        if evaluated_episodes(name) < episodes:  # missing, or made with fewer episodes: (re)made
+            args = ["--policy", path, "--scenario", "train", "--episodes", str(episodes), "--passives", spec, *shield]
+            run(["evaluate", *args, "--out", "results", "--name", name])
+        data = json.loads(Path(f"results/{name}.json").read_text())
+        for summary in data["summary"]:
+            cells.setdefault(summary["level"], []).append((f"{model} vs {traffic}", summary))
+            rows.append(
+                [
+                    model,
+                    traffic,
+                    summary["level"],
+                    summary["episodes"],
+                    f"{summary['reaches']:.3f}",
+                    f"{summary['crashes']:.3f}",
+                    f"{summary['time_overs']:.3f}",
+                ]
+            )
+        commands.append(f"- {model} against {traffic} passives: `{data['command']}`")
     text = (
         "# The cross table: the active trained against each kind of passives, evaluated against both\n\n"
         f"Made by `python examples/learned_passives.py --cross --episodes {episodes}` (train, 3 levels x {episodes} "
         "episodes or more; "
-        "learned passives with their shield, the default):\n\n"
+        "learned passives with their shield, the default, and in the last cell with its crossing protocol):\n\n"
         + "\n".join(commands)
         + "\n\n"
         + table(["agent", "passives", "level", "episodes", "reach", "crash", "time-over"], rows)
@@ -195,7 +187,7 @@ def cross_table(episodes: int) -> Path:
 
 
 def plot_cross_table(cells: dict[str, list[tuple[str, dict]]], out: Path) -> None:
-    """Reach and crash rates of the four cells by traffic level, as grouped bars."""
+    """Reach and crash rates of the cells by traffic level, as grouped bars."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -203,7 +195,7 @@ def plot_cross_table(cells: dict[str, list[tuple[str, dict]]], out: Path) -> Non
 
     levels = list(cells)
     names = [name for name, _ in cells[levels[0]]]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
     width = 0.8 / len(names)
     for ax, key, title in zip(axes, ("reaches", "crashes"), ("reach rate", "crash rate")):
         for k, name in enumerate(names):
@@ -212,9 +204,10 @@ def plot_cross_table(cells: dict[str, list[tuple[str, dict]]], out: Path) -> Non
         ax.set_xticks([i + width * (len(names) - 1) / 2 for i in range(len(levels))], levels)
         ax.set_title(title)
         ax.grid(axis="y", alpha=0.3)
-    axes[0].legend(fontsize=8, loc="lower left")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=8, loc="lower center", ncol=3)  # below the bars, hiding none
     fig.suptitle("D-A3C trained against rule-based or learned passives, evaluated against both (train)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
     fig.savefig(out, dpi=120)
     plt.close(fig)
 
