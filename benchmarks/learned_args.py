@@ -40,16 +40,6 @@ def learned_from_args(args: argparse.Namespace) -> DriverConfig | None:
     )
 
 
-def shield_flags(args: argparse.Namespace) -> str:
-    """The shield options given, as they are typed (for a report's Made-by line)."""
-    flags = " --no-shield" if args.no_shield else ""
-    flags += "" if args.shield_gap is None else f" --shield-gap {args.shield_gap:g}"
-    flags += "" if args.aggressive_gap is None else f" --aggressive-gap {args.aggressive_gap:g}"
-    if args.yield_to_entrants is not None:
-        flags += " --yield-to-entrants" if args.yield_to_entrants else " --no-yield-to-entrants"
-    return flags
-
-
 def shield_label(drivers: DriverConfig | None) -> str:
     """``""`` for rule-based drivers, else ``", shielded (gap ...)"`` or ``", bare policy"``."""
     if drivers is None:
