@@ -34,7 +34,7 @@ def learned_from_args(args: argparse.Namespace) -> DriverConfig | None:
     return learned_drivers(
         args.learned,
         shield=not args.no_shield,
-        shield_gap=args.shield_gap,
+        gap=args.shield_gap,
         aggressive_gap=args.aggressive_gap,
         yield_to_entrants=args.yield_to_entrants,
     )

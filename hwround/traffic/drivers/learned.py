@@ -566,27 +566,16 @@ class LearnedDriver:
 
 
 def learned_drivers(
-    model: str | Path,
-    base: DriverConfig | None = None,
-    shield: bool = True,
-    shield_gap: float | None = None,
-    aggressive_gap: float | None = None,
-    yield_to_entrants: bool | None = None,
+    model: str | Path, base: DriverConfig | None = None, shield: bool = True, **options: object
 ) -> DriverConfig:
     """``base`` (default: the default drivers) switched to the learned driver of ``model``, with the actions it
     was trained with when its card or run config says (:func:`trained_accelerations`); ``shield``: whether its
-    safety shield checks the policy's actions; ``shield_gap`` / ``aggressive_gap``: its gaps (None: the config's;
-    :func:`entry_gap`); ``yield_to_entrants``: its crossing protocol (None: the config's; :func:`shield`)."""
+    safety shield checks the policy's actions; ``options``: other fields of its :class:`ShieldConfig` (``gap``,
+    ``aggressive_gap``, ``yield_to_entrants``, ...; None: the config's)."""
     from dataclasses import replace
 
     base = base or DriverConfig()
-    checks = replace(base.learned.shield, enabled=shield)
-    if shield_gap is not None:
-        checks = replace(checks, gap=float(shield_gap))
-    if aggressive_gap is not None:
-        checks = replace(checks, aggressive_gap=float(aggressive_gap))
-    if yield_to_entrants is not None:
-        checks = replace(checks, yield_to_entrants=bool(yield_to_entrants))
+    checks = replace(base.learned.shield, enabled=shield, **{k: v for k, v in options.items() if v is not None})
     learned = replace(base.learned, model=str(model), shield=checks)
     accelerations = trained_accelerations(model)
     if accelerations is not None:
