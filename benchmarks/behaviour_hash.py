@@ -25,6 +25,7 @@ import numpy as np
 
 from hwround.baselines import make_policy
 from hwround.envs import MultiActiveVecEnv, RoundaboutInsertionEnv
+from hwround.outputs import strict_json
 from hwround.scenarios import make_scenario
 from hwround.traffic import TrafficSimulator
 
@@ -118,7 +119,7 @@ def main() -> None:
     for key in ("env/medium/noise", "vec/medium/3 actives"):
         print(f"{key}: {digests[key]}")
     if args.out is not None:
-        args.out.write_text(json.dumps(digests, indent=2) + "\n")
+        args.out.write_text(strict_json(digests) + "\n")
         print(f"wrote {args.out}")
     if args.compare is not None:
         before = json.loads(args.compare.read_text())

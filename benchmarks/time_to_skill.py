@@ -25,6 +25,8 @@ import platform
 import sys
 from pathlib import Path
 
+from hwround.outputs import strict_json
+
 GOAL_S = 3600.0
 
 
@@ -135,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     r = report(run, args.threshold, args.stages)
     args.results.mkdir(parents=True, exist_ok=True)
     (args.results / f"{args.name}.md").write_text(markdown(r))
-    (args.results / f"{args.name}.json").write_text(json.dumps(r, indent=2))
+    (args.results / f"{args.name}.json").write_text(strict_json(r))
     print(markdown(r))
     return 0
 

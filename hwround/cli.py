@@ -7,6 +7,7 @@ import math
 import os
 import shlex
 import sys
+import tempfile
 from pathlib import Path
 
 from hwround.baselines.policies import SPECS
@@ -14,6 +15,9 @@ from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenar
 from hwround.config.loader import MAP_DEFAULTS
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig, TrainConfig
 from hwround.config.validation import from_mapping
+from hwround.evaluation.protocol import MAX_EPISODES
+from hwround.outputs import FORCE_FLAG, refuse_overwrite
+from sb3_dA3C.common.model_file import inspect_model_file
 
 # Keys only a training config has (a traffic experiment and a scenario have none of them).
 TRAIN_KEYS = frozenset({"algorithm", "frames", "network", "level_mix", "init_from"})
@@ -21,22 +25,45 @@ TRAIN_KEYS = frozenset({"algorithm", "frames", "network", "level_mix", "init_fro
 # ------------------------------------------------------------------------------------------ argument checks
 
 
-def _bounded(kind: type, low: float, strict: bool = False):
-    """An argparse type: a finite ``kind`` (int or float) >= ``low`` (> ``low`` when ``strict``)."""
+def _bounded(kind: type, low: float, strict: bool = False, high: float | None = None):
+    """An argparse type: a finite ``kind`` (int or float) >= ``low`` (> ``low`` when ``strict``), <= ``high``."""
     symbol = ">" if strict else ">="
     noun = "an integer" if kind is int else "a number"
+    upper = "" if high is None else f" and <= {high:,g}"
 
     def convert(text: str):
         try:
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not {noun}") from None
-        if not math.isfinite(value) or (value <= low if strict else value < low):
-            raise argparse.ArgumentTypeError(f"{text} is not allowed; allowed: {noun} {symbol} {low:g}")
+        too_low = value <= low if strict else value < low
+        if not math.isfinite(value) or too_low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{text} is not allowed; allowed: {noun} {symbol} {low:g}{upper}")
         return value
 
     convert.__name__ = kind.__name__  # argparse names the type in its messages
     return convert
+
+
+def _aggressiveness_bounds() -> tuple[float, float]:
+    """The active's aggressiveness the env accepts (``TaskConfig.aggressiveness``'s bounds: one source)."""
+    from dataclasses import fields
+
+    from hwround.config.schema import TaskConfig
+
+    meta = {f.name: f for f in fields(TaskConfig)}["aggressiveness"].metadata
+    return meta["ge"], meta["le"]
+
+
+AGGRESSIVENESS_LOW, AGGRESSIVENESS_HIGH = _aggressiveness_bounds()
+#: An argparse type for a fixed aggressiveness, refused at parsing (before any worker) outside the env's range.
+_aggressiveness_value = _bounded(float, AGGRESSIVENESS_LOW, high=AGGRESSIVENESS_HIGH)
+AGGRESSIVENESS_RANGE = f"from {AGGRESSIVENESS_LOW:g} to {AGGRESSIVENESS_HIGH:g}; the paper trains in [0, 1]"
+FORCE_HELP = "replace results that another command made (without it, they are kept and the command refuses)"
+
+
+def _force_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(FORCE_FLAG, action="store_true", help=FORCE_HELP)
 
 
 def writable_dir(path: str | Path, _named: Path | None = None) -> Path:
@@ -50,6 +77,10 @@ def writable_dir(path: str | Path, _named: Path | None = None) -> Path:
         raise ValueError(f"cannot write to {named}: {probe} is a file, not a folder")
     if not os.access(probe, os.W_OK | os.X_OK):
         raise ValueError(f"cannot write to {named}: {probe} is not writable")
+    try:  # os.access says yes to root even where the file system says no (/proc, a read-only mount)
+        os.rmdir(tempfile.mkdtemp(dir=probe, prefix=".hwround-write-probe-"))
+    except OSError as err:
+        raise ValueError(f"cannot write to {named}: {probe} refuses new files ({err.strerror or err})") from None
     return path
 
 
@@ -147,6 +178,7 @@ def _simulate(args: argparse.Namespace) -> int:
     )
     if args.png:
         writable_file(args.png)
+        refuse_overwrite([args.png], None, args.force, "choose another --png")
     roundabout = make_scenario(cfg.scenario, cfg.seed)
     print(describe_roundabout(roundabout))
     sim, fig, _ = simulate_experiment(roundabout, cfg)
@@ -221,8 +253,16 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     writable_dir(args.out)
     name = args.name or f"evaluate_{args.scenario}"
+    out = Path(args.out)
+    refuse_overwrite(
+        [out / f"{name}{suffix}" for suffix in (".md", ".json", ".csv", "_episodes.csv")],
+        args.command_line,
+        args.force,
+        "choose another --out or --name",
+        records=[out / f"{name}.json", out / f"{name}.md"],
+    )
     # Finished chunks are kept here until the results are written: a killed run resumes from them.
-    checkpoint = Path(args.out) / f"{name}.partial.jsonl"
+    checkpoint = out / f"{name}.partial.jsonl"
     summaries, records = evaluate(
         args.policy,
         args.scenario,
@@ -247,7 +287,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     }
     for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
         print(f"wrote {path}")
-    checkpoint.unlink()
+    checkpoint.unlink(missing_ok=True)
     return 0
 
 
@@ -255,22 +295,37 @@ def _aggressiveness(args: argparse.Namespace) -> int:
     from hwround.evaluation.aggressiveness import PAPER_VALUES, markdown, sweep, write_sweep
 
     writable_dir(args.out)
+    name = args.name or f"aggressiveness_{args.scenario}"
+    _refuse_sweep_overwrite(args, name)
     values = tuple(args.values) if args.values else PAPER_VALUES
     rows = sweep(args.policy, args.scenario, values, args.episodes, args.levels, args.workers, args.seed)
     print(markdown(rows))
-    for path in write_sweep(rows, Path(args.out), args.name or f"aggressiveness_{args.scenario}", args.command_line):
+    for path in write_sweep(rows, Path(args.out), name, args.command_line):
         print(f"wrote {path}")
     return 0
+
+
+def _refuse_sweep_overwrite(args: argparse.Namespace, name: str) -> None:
+    """A sweep writes ``<name>.md`` (which names its command), ``.csv`` and ``.png``."""
+    out = Path(args.out)
+    refuse_overwrite(
+        [out / f"{name}{suffix}" for suffix in (".md", ".csv", ".png")],
+        args.command_line,
+        args.force,
+        "choose another --out or --name",
+        records=[out / f"{name}.md"],
+    )
 
 
 def _robustness(args: argparse.Namespace) -> int:
     from hwround.evaluation.robustness import DEFAULT_SCALES, markdown, sweep, write_sweep
 
     writable_dir(args.out)
+    name = args.name or f"robustness_{args.scenario}"
+    _refuse_sweep_overwrite(args, name)
     scales = tuple(args.scales) if args.scales else DEFAULT_SCALES
     rows = sweep(args.policy, args.preset, scales, args.scenario, args.episodes, args.levels, args.workers, args.seed)
     print(markdown(rows))
-    name = args.name or f"robustness_{args.scenario}"
     for path in write_sweep(rows, Path(args.out), name, args.command_line, args.preset):
         print(f"wrote {path}")
     return 0
@@ -281,9 +336,11 @@ def _replay(args: argparse.Namespace) -> int:
     from hwround.replay.decisions import markdown, write_replay
 
     writable_dir(args.out)
+    out = Path(args.out)
+    refuse_overwrite([out / "replay.md", out / "replay.json"], args.command_line, args.force, "choose another --out")
     for spec in args.policy:
-        if spec.endswith(".zip") and not Path(spec).is_file():
-            raise FileNotFoundError(f"model file not found: {spec}")
+        if spec.endswith(".zip"):
+            inspect_model_file(spec)  # no file, or no model: named before any sequence is replayed
     config, recorded, sequences = _replay_inputs(args)
     env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
     references = {"recorded drivers": sequences}
@@ -339,6 +396,7 @@ def _label(args: argparse.Namespace) -> int:
     from hwround.replay.labels import label_sequences, write_labels
 
     writable_file(args.out)
+    refuse_overwrite([args.out], None, args.force, "choose another --out (a labels file holds a person's work)")
     config, recorded, sequences = _replay_inputs(args)
     env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
     labels = label_sequences(env, sequences[: args.max_sequences], args.labeller, speed=args.speed)
@@ -348,9 +406,11 @@ def _label(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    from hwround.evaluation.videos import record_episodes
+    from hwround.evaluation.videos import record_episodes, video_paths
 
     writable_dir(args.out)
+    targets = video_paths(args.policy, args.scenario, args.level, args.episodes, args.seed, args.out, args.gif)
+    refuse_overwrite(targets, None, args.force, "choose another --out or --seed")
     results = record_episodes(
         args.policy,
         args.scenario,
@@ -385,7 +445,14 @@ def _train(args: argparse.Namespace) -> int:
     # A curriculum is a sequence of runs behind the same call.
     run = train_curriculum if cfg.curriculum.noise is not None else train
     try:
-        folder = run(cfg, args.out, resume=args.resume, progress=not args.no_progress, command=args.command_line)
+        folder = run(
+            cfg,
+            args.out,
+            resume=args.resume,
+            progress=not args.no_progress,
+            command=args.command_line,
+            force=args.force,
+        )
     except KeyboardInterrupt:
         seed = "" if args.seed is None else f" --seed {args.seed}"
         print(
@@ -399,7 +466,7 @@ def _train(args: argparse.Namespace) -> int:
 def _ship(args: argparse.Namespace) -> int:
     from hwround.training.run import ship
 
-    model, card = ship(args.run, args.to, args.which, args.note)
+    model, card = ship(args.run, args.to, args.which, args.note, force=args.force)
     print(f"wrote {model} and its card {card}")
     return 0
 
@@ -415,12 +482,18 @@ def _demo(args: argparse.Namespace) -> int:
 def _protocol_arguments(parser: argparse.ArgumentParser, episodes: int, per: str, name: str) -> None:
     """The protocol's options every evaluating command shares: scenario, episodes, levels, workers, seed, output."""
     parser.add_argument("--scenario", default="train")
-    parser.add_argument("--episodes", type=_bounded(int, 1), default=episodes, help=f"episodes per {per}")
+    parser.add_argument(
+        "--episodes",
+        type=_bounded(int, 1, high=MAX_EPISODES),
+        default=episodes,
+        help=f"episodes per {per} (at most {MAX_EPISODES:,})",
+    )
     parser.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
     parser.add_argument("--workers", type=_bounded(int, 1), default=2)
     parser.add_argument("--seed", type=_bounded(int, 0), default=0)
     parser.add_argument("--out", default="results")
     parser.add_argument("--name", help=f"file name stem of the results (default: {name})")
+    _force_argument(parser)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -441,6 +514,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument("--png", help="write a picture of the final state here")
     sim.add_argument("--capacity", action="store_true", help="also measure the entry-capacity curve of leg 0")
+    sim.add_argument(FORCE_FLAG, action="store_true", help="replace an existing --png")
     sim.set_defaults(func=_simulate)
 
     sc = sub.add_parser("scenarios", help="list the shipped scenarios")
@@ -465,7 +539,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _protocol_arguments(ev, 3000, "traffic level", "evaluate_<scenario>")
     ev.add_argument(
-        "--aggressiveness", type=_bounded(float, -5.0), help="fix the active's aggressiveness (default: U[0, 1])"
+        "--aggressiveness",
+        type=_aggressiveness_value,
+        help=f"fix the active's aggressiveness, {AGGRESSIVENESS_RANGE} (default: U[0, 1])",
     )
     ev.add_argument("--noise", type=_noise_spec, help=NOISE_HELP)
     ev.add_argument("--passives", type=_passives_spec, help=PASSIVES_HELP)
@@ -480,8 +556,8 @@ def build_parser() -> argparse.ArgumentParser:
     ag.add_argument(
         "--values",
         nargs="+",
-        type=_bounded(float, -5.0),
-        help="aggressiveness values (default: the paper's -1 ... 2 in steps of 0.25)",
+        type=_aggressiveness_value,
+        help=f"aggressiveness values, {AGGRESSIVENESS_RANGE} (default: the paper's -1 ... 2 in steps of 0.25)",
     )
     ag.set_defaults(func=_aggressiveness)
 
@@ -508,9 +584,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument(
         "--aggressiveness",
         nargs="+",
-        type=_bounded(float, -5.0),
+        type=_aggressiveness_value,
         default=[-1.0, 0.5, 1.0],
-        help="the active's aggressiveness (default: the paper's -1, 0.5, 1)",
+        help=f"the active's aggressiveness, {AGGRESSIVENESS_RANGE} (default: the paper's -1, 0.5, 1)",
     )
     rp.add_argument(
         "--stop-speed",
@@ -526,6 +602,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="write videos of the N sequences each policy matched least (at the first aggressiveness)",
     )
     rp.add_argument("--out", default="results/replay")
+    _force_argument(rp)
     rp.add_argument("--no-progress", action="store_true", help="no progress bar")
     rp.set_defaults(func=_replay)
 
@@ -534,6 +611,7 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--tracks", nargs="+", required=True, help="INTERACTION-format track CSVs recorded on that map")
     lb.add_argument("--labeller", required=True, help="your name or a code (goes into the labels file)")
     lb.add_argument("--out", required=True, help="the labels file to write (JSON)")
+    _force_argument(lb)
     lb.add_argument("--stop-speed", type=_bounded(float, 0.0, strict=True), default=1.5, help="as for replay")
     lb.add_argument("--max-sequences", type=_bounded(int, 1), help="label only the first N sequences")
     lb.add_argument("--speed", type=_bounded(float, 0.0), default=1.0, help="playback speed (1: real time)")
@@ -546,6 +624,7 @@ def build_parser() -> argparse.ArgumentParser:
     rd.add_argument("--episodes", type=_bounded(int, 1), default=1)
     rd.add_argument("--seed", type=_bounded(int, 0), default=0)
     rd.add_argument("--out", default="videos")
+    _force_argument(rd)
     rd.add_argument("--layers", action="store_true", help="add the 4 semantic layers of the observation")
     rd.add_argument("--gif", action="store_true", help="write a GIF beside each MP4")
     rd.add_argument("--actives", type=_bounded(int, 1), default=1, help="actives in the roundabout at once")
@@ -565,7 +644,12 @@ def build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("train", help="train an agent: a run folder with model, config, curve; resumable")
     tr.add_argument("--config", required=True, help="a training YAML, or the name of one in hwround/configs/train")
     tr.add_argument("--out", default="runs", help="the run goes to OUT/<name of the config>")
-    tr.add_argument("--resume", action="store_true", help="go on from the run folder's checkpoint")
+    tr.add_argument(
+        "--resume",
+        action="store_true",
+        help="go on from the run folder's checkpoint, with the same config and options (a finished run: nothing)",
+    )
+    tr.add_argument(FORCE_FLAG, action="store_true", help="delete an existing run folder and start afresh")
     tr.add_argument("--frames", type=_bounded(int, 1), help="override the config's frame budget")
     tr.add_argument(
         "--seed",
@@ -580,6 +664,7 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("--to", required=True, help="the model file to write, e.g. models/train_da3c.zip")
     sh.add_argument("--which", choices=("best", "model"), default="best", help="best.zip (default) or model.zip")
     sh.add_argument("--note", default="", help="what the model is, in a sentence (goes on the card)")
+    sh.add_argument(FORCE_FLAG, action="store_true", help="replace an existing model at --to and its card")
     sh.set_defaults(func=_ship)
 
     demo = sub.add_parser("demo", help="the main job on the embedded default (what `make demo` runs)")
@@ -599,7 +684,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"a command is required: one of {', '.join(parser.commands)}")
     try:
         return args.func(args)
-    except (ConfigError, FileNotFoundError, ValueError) as err:
+    except (ConfigError, OSError, ValueError) as err:
+        # OSError: a missing file, a refused overwrite, a folder that cannot be written after all.
         print(f"error: {err}", file=sys.stderr)
         return 2
 

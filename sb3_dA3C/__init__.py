@@ -8,7 +8,8 @@ train the very same network (``policy_kwargs={"features_extractor_class": Insert
 """
 
 from sb3_dA3C.a3c import A3C
+from sb3_dA3C.common.model_file import ModelFile, ModelFileError, inspect_model_file
 from sb3_dA3C.da3c import DA3C
 from sb3_dA3C.extractors import InsertionExtractor
 
-__all__ = ["A3C", "DA3C", "InsertionExtractor"]
+__all__ = ["A3C", "DA3C", "InsertionExtractor", "ModelFile", "ModelFileError", "inspect_model_file"]

@@ -386,7 +386,7 @@ def test_a_killed_evaluation_resumes_from_its_checkpoint_with_the_same_table(tmp
     assert calls == [1, 2] and resumed == full  # only the unfinished chunks ran; the same records and table
     chunks = [json.loads(line)["job"] for line in checkpoint.read_text().splitlines()[1:]]
     assert chunks == [["rule:20", "low", c] for c in (0, 1, 2)]  # the torn line is gone
-    with pytest.raises(ValueError, match="another evaluation \\(differs in: seed\\); delete it"):
+    with pytest.raises(ValueError, match=r"another evaluation \(differs in: seed\); run that evaluation's command"):
         evaluate(*args, workers=1, seed=1, progress=False, checkpoint=checkpoint)
 
 

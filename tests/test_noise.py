@@ -162,7 +162,8 @@ def test_a_curriculum_trains_end_to_end_and_resumes_without_training_again(tmp_p
     assert yaml.safe_load((root / "stage0_x1" / "config.yaml").read_text())["task"]["perception_noise"]["enabled"]
     train_curriculum(cfg, tmp_path, resume=True, progress=False, command="test")
     assert json.loads((root / "stage0_x1" / "meta.json").read_text()) == stage  # finished: not run again
-    assert len(json.loads((root / "meta.json").read_text())["sessions"]) == 2
+    # A finished curriculum's resume trains nothing and records no session.
+    assert len(json.loads((root / "meta.json").read_text())["sessions"]) == 1
 
 
 def test_cli_noise_and_robustness(tmp_path, capsys):

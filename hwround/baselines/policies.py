@@ -283,33 +283,32 @@ def make_policy(spec: str, env=None, seed: int = 0):
     if spec in CONSTANT_POLICIES:
         return CONSTANT_POLICIES[spec](env, seed)
     if spec.endswith(".zip"):
-        return load_model(spec)
+        return load_model(spec, env)
     raise ValueError(f"unknown policy {spec!r}; allowed: {SPECS}")
 
 
-def load_model(path: str):
-    """Load a saved model with the first algorithm class that accepts it (SB3 PPO / A2C, sb3_dA3C when present)."""
+def load_model(path: str, env=None):
+    """Load a saved model with the class that saved it (read from the file: sb3_dA3C's DA3C / A3C, SB3's PPO /
+    A2C). Given ``env``, a model trained on another observation space is refused, naming both spaces.
+
+    :raises FileNotFoundError: no file at ``path``.
+    :raises ValueError: the file is no model (text, truncated, another archive), or one of another algorithm
+        or observation space.
+    """
     from pathlib import Path
 
-    if not Path(path).is_file():
-        raise FileNotFoundError(f"model file not found: {path}")
-    classes = []
-    try:
-        import sb3_dA3C
-
-        classes += [getattr(sb3_dA3C, name) for name in ("DA3C", "A3C") if hasattr(sb3_dA3C, name)]
-    except ImportError:  # pragma: no cover
-        pass
     from stable_baselines3 import A2C, PPO
 
-    classes += [PPO, A2C]
-    errors = []
-    for cls in classes:
-        try:
-            model = cls.load(path, device="cpu")
-            model.uses_observation = True
-            model.name = Path(path).name
-            return model
-        except Exception as err:  # noqa: BLE001 - try the next algorithm
-            errors.append(f"{cls.__name__}: {err}")
-    raise ValueError(f"no algorithm could load {path}: " + "; ".join(errors))
+    from sb3_dA3C import A3C, DA3C
+    from sb3_dA3C.common.model_file import check_observation_space, inspect_model_file
+
+    saved = inspect_model_file(path)
+    classes = {"DA3C": DA3C, "A3C": A3C, "PPO": PPO, "A2C": A2C}
+    if saved.algorithm not in classes:
+        raise ValueError(f"{path} holds a model of an algorithm hwround does not load; allowed: {sorted(classes)}")
+    if env is not None:
+        check_observation_space(saved, env.observation_space, f"{type(env.unwrapped).__name__}")
+    model = classes[saved.algorithm].load(path, device="cpu")
+    model.uses_observation = True
+    model.name = Path(path).name
+    return model

@@ -884,6 +884,11 @@ class TrainConfig:
     )
     imitation: ImitationConfig = param(ImitationConfig(), doc="warm start by imitation (off by default)")
     frames: int = param(400_000, doc="frame (decision) budget over all learners", ge=1, le=10**10)
+    extrapolated_aggressiveness: bool = param(
+        False,
+        doc="allow task.aggressiveness outside the paper's training range [0, 1] (outside it is the paper's "
+        "evaluation sweep: the reward's alpha = 1 - aggressiveness is clipped at 0, so above 1 danger costs nothing)",
+    )
     seed: int = param(0, doc="seed of the network and of the learners' traffic", ge=0)
     checkpoint_every: int = param(
         25_000, doc="frames between checkpoints (a killed run resumes from the last)", ge=1, le=10**10

@@ -147,7 +147,24 @@ class RoundaboutInsertionEnv(AbstractEnv):
     # ------------------------------------------------------------------------------------------ config
 
     def configure(self, config: dict | None) -> None:
-        """highway-env's ``configure``; a ``task`` mapping is merged key by key over the current task config."""
+        """highway-env's ``configure``; a ``task`` mapping is merged key by key over the current task config.
+
+        A key highway-env's and this env's defaults lack (a typo such as ``taks``) is refused, naming it."""
+        if config:
+            if not isinstance(config, Mapping):
+                raise ValueError(f"config = {config!r} is not allowed; allowed: a mapping of config keys")
+            known = self.default_config()
+            unknown = sorted(set(config) - set(known))
+            if unknown:
+                raise ValueError(
+                    f"unknown config key(s) {unknown}; allowed: {sorted(known)} (the task's settings go in 'task')"
+                )
+            task = config.get("task")
+            if task is not None and not isinstance(task, (Mapping, TaskConfig)):
+                raise ValueError(
+                    f"config['task'] = {task!r} is not allowed; allowed: a mapping of TaskConfig keys (e.g. "
+                    "{'level': 'low'}) or a TaskConfig"
+                )
         if config and "task" in config and isinstance(config["task"], Mapping):
             current = self.config.get("task") if hasattr(self, "config") else None
             base = to_mapping(current) if isinstance(current, TaskConfig) else {}
@@ -629,12 +646,30 @@ class RoundaboutInsertionEnv(AbstractEnv):
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                f'You can specify the render_mode at initialization, e.g. gym.make("{self._spec_id()}", '
+                'render_mode="rgb_array")'
+            )
             return None
         from hwround.rendering import TrafficRenderer
 
         if self._renderer is None:
             self._renderer = TrafficRenderer(self.roundabout)
         return self._renderer.render_traffic(self.sim)
+
+    def _spec_id(self) -> str:
+        spec = getattr(self, "spec", None)
+        return spec.id if spec is not None else type(self).__name__
+
+    def __getstate__(self) -> dict:
+        """Pickled without the renderer and the viewer (pygame windows do not pickle): the next ``render()`` makes
+        them again. Everything else, the traffic and every random generator, is kept."""
+        state = self.__dict__.copy()
+        for key in ("_renderer", "viewer", "_record_video_wrapper"):
+            if key in state:
+                state[key] = None
+        return state
 
     def close(self) -> None:
         self._renderer = None

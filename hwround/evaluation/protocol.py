@@ -19,10 +19,14 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from hwround.outputs import json_safe, strict_json
 from hwround.reporting import table
 
 #: Episodes per chunk of continuous traffic (a protocol constant: changing it changes the table).
 CHUNK = 50
+#: Most episodes per traffic level one evaluation runs (the paper's 3,000 x 33; ~2 days on 2 cores): a typo of
+#: a few zeros fails at once instead of filling memory with chunks.
+MAX_EPISODES = 100_000
 
 
 @dataclass(frozen=True)
@@ -124,7 +128,7 @@ class ChunkLog:
     the code: resume with the code that started the run). A file that identifies another evaluation is refused,
     not overwritten.
 
-    :param path: the JSON-lines file (made if missing).
+    :param path: the JSON-lines file (made with the first finished chunk).
     :param key: what identifies the evaluation (JSON-serialisable).
     """
 
@@ -135,28 +139,26 @@ class ChunkLog:
         lines = self.path.read_text().splitlines() if self.path.exists() else []
         if lines and not _parses(lines[0]):
             lines = []  # killed while writing its first line: nothing to resume
-        if lines:
-            header = json.loads(lines[0]).get("evaluation")
-            if header != self.key:
-                differ = sorted(
-                    k for k in set(header or {}) | set(self.key) if (header or {}).get(k) != self.key.get(k)
-                )
-                raise ValueError(
-                    f"{self.path} holds the chunks of another evaluation (differs in: {', '.join(differ)}); "
-                    "delete it to start this one afresh"
-                )
-            kept = lines[:1]
-            for line in lines[1:]:
-                try:
-                    entry = json.loads(line)
-                except json.JSONDecodeError:  # the last line of a run killed while writing it
-                    self.path.write_text("\n".join(kept) + "\n")  # dropped, so that new lines follow whole ones
-                    break
-                self.done[tuple(entry["job"])] = [EpisodeRecord(**r) for r in entry["records"]]
-                kept.append(line)
-        else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.path.write_text(json.dumps({"evaluation": self.key}) + "\n")
+        # A header without chunks (an evaluation that failed before its first chunk) holds nothing to lose.
+        self._started = len(lines) > 1
+        if not self._started:
+            return
+        header = json.loads(lines[0]).get("evaluation")
+        if header != self.key:
+            differ = sorted(k for k in set(header or {}) | set(self.key) if (header or {}).get(k) != self.key.get(k))
+            raise ValueError(
+                f"{self.path} holds the finished chunks of another evaluation (differs in: {', '.join(differ)}); "
+                "run that evaluation's command again to finish it, or delete the file to start this one afresh"
+            )
+        kept = lines[:1]
+        for line in lines[1:]:
+            try:
+                entry = json.loads(line)
+            except json.JSONDecodeError:  # the last line of a run killed while writing it
+                self.path.write_text("\n".join(kept) + "\n")  # dropped, so that new lines follow whole ones
+                break
+            self.done[tuple(entry["job"])] = [_record(r) for r in entry["records"]]
+            kept.append(line)
 
     @staticmethod
     def job_id(job: tuple) -> tuple[str, str, int]:
@@ -165,11 +167,21 @@ class ChunkLog:
 
     def append(self, job: tuple, records: list[EpisodeRecord]) -> None:
         """Record a finished chunk (flushed to disk at once)."""
+        if not self._started:  # the header goes with the first chunk: a failed start leaves no file behind
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.path.write_text(json.dumps({"evaluation": self.key}) + "\n")
+            self._started = True
         entry = {"job": list(self.job_id(job)), "records": [asdict(r) for r in records]}
         with self.path.open("a") as fh:
-            fh.write(json.dumps(entry) + "\n")
+            fh.write(json.dumps(json_safe(entry), allow_nan=False) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
+
+
+def _record(fields: dict) -> EpisodeRecord:
+    """An :class:`EpisodeRecord` read back from strict JSON (where the NaN of a never-crossed line is null)."""
+    stop = fields["stop_line_time"]
+    return EpisodeRecord(**{**fields, "stop_line_time": float("nan") if stop is None else stop})
 
 
 def _run_identified(job: tuple) -> tuple[tuple, list[EpisodeRecord]]:
@@ -248,6 +260,24 @@ def summarize(records: list[EpisodeRecord], levels: list[str]) -> list[LevelSumm
     return out
 
 
+def check_policies(policies: list[str], task: dict, level: str) -> None:
+    """Fail on a bad policy spec, or a model file that is no model or was trained on another observation space
+    than ``task``'s, naming it (before any worker starts)."""
+    from hwround.baselines import make_policy
+    from hwround.envs.insertion import RoundaboutInsertionEnv
+    from sb3_dA3C.common.model_file import check_observation_space, inspect_model_file
+
+    models = [spec for spec in policies if spec.endswith(".zip")]
+    for spec in policies:
+        if spec not in models:
+            make_policy(spec)
+    if models:
+        env = RoundaboutInsertionEnv(config={"task": {**task, "level": level}})
+        for spec in models:
+            check_observation_space(inspect_model_file(spec), env.observation_space, "the insertion task")
+        env.close()
+
+
 def evaluate(
     policies: list[str],
     scenario: str = "train",
@@ -267,7 +297,6 @@ def evaluate(
     the finished chunks (:class:`ChunkLog`); a run that finds it resumes from it. The caller deletes it once
     the results are written.
     """
-    from hwround.baselines import make_policy
     from hwround.config import load_scenario_config
 
     scenario_cfg = load_scenario_config(scenario)
@@ -275,20 +304,21 @@ def evaluate(
     for level in levels:
         if level not in scenario_cfg.levels:
             raise ValueError(f"level {level!r} is not one of {list(scenario_cfg.levels)}")
-    for spec in policies:
-        if not spec.endswith(".zip"):
-            make_policy(spec)  # fail on a bad spec before starting workers
-        elif not Path(spec).is_file():
-            raise FileNotFoundError(f"model file not found: {spec}")
-    if episodes < 1 or workers < 1:
-        raise ValueError(f"episodes and workers must be >= 1, got {episodes} and {workers}")
+    if not 1 <= episodes <= MAX_EPISODES or workers < 1:
+        raise ValueError(
+            f"episodes = {episodes}, workers = {workers} is not allowed; allowed: 1 <= episodes <= {MAX_EPISODES:,} "
+            "per level, workers >= 1"
+        )
     task = {**(task or {}), "scenario": scenario}
-    jobs = [
-        (spec, task, level, li, chunk, min(CHUNK, episodes - chunk * CHUNK), seed, aggressiveness)
-        for spec in policies
-        for li, level in enumerate(levels)
-        for chunk in range(-(-episodes // CHUNK))
-    ]
+    check_policies(policies, task, levels[0])  # a bad spec or model fails here, before any worker starts
+    n_chunks = -(-episodes // CHUNK)
+
+    def jobs():  # made as they are consumed: their number grows with the episodes asked for
+        for spec in policies:
+            for li, level in enumerate(levels):
+                for chunk in range(n_chunks):
+                    yield (spec, task, level, li, chunk, min(CHUNK, episodes - chunk * CHUNK), seed, aggressiveness)
+
     log = None
     if checkpoint is not None:
         key = {
@@ -303,11 +333,11 @@ def evaluate(
         }
         log = ChunkLog(Path(checkpoint), key)
     done = {} if log is None else log.done
-    records = [r for job in jobs if ChunkLog.job_id(job) in done for r in done[ChunkLog.job_id(job)]]
-    todo = [job for job in jobs if ChunkLog.job_id(job) not in done]
-    bar = tqdm(
-        total=len(jobs), initial=len(jobs) - len(todo), desc=f"evaluate {scenario}", unit="chunk", disable=not progress
-    )
+    records = [r for job in jobs() if ChunkLog.job_id(job) in done for r in done[ChunkLog.job_id(job)]]
+    todo = (job for job in jobs() if ChunkLog.job_id(job) not in done)
+    total = len(policies) * len(levels) * n_chunks
+    finished = sum(1 for job in jobs() if ChunkLog.job_id(job) in done)
+    bar = tqdm(total=total, initial=finished, desc=f"evaluate {scenario}", unit="chunk", disable=not progress)
     if workers == 1:
         results = map(_run_identified, todo)
     else:
@@ -367,7 +397,7 @@ def write_results(summaries, records, out: Path, name: str, command: str, meta: 
     md = out / f"{name}.md"
     md.write_text(f"# {name}\n\nMade by `{command}`.\n\n{markdown(summaries)}\n")
     js = out / f"{name}.json"
-    js.write_text(json.dumps({"command": command, **meta, "summary": [asdict(s) for s in summaries]}, indent=2))
+    js.write_text(strict_json({"command": command, **meta, "summary": [asdict(s) for s in summaries]}))
     paths = [md, js]
     for path, rows in ((out / f"{name}.csv", summaries), (out / f"{name}_episodes.csv", records)):
         with path.open("w", newline="") as fh:

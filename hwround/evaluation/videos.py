@@ -17,6 +17,20 @@ from hwround.task.noise import noise_task
 from hwround.traffic.drivers.learned import passives_task
 
 
+def video_name(policy_spec: str, scenario: str, level: str, seed: int) -> str:
+    """The MP4 file name of one episode's video."""
+    label = Path(policy_spec).stem if policy_spec.endswith(".zip") else policy_spec.replace(":", "")
+    return f"{scenario}_{level}_{label}_seed{seed}.mp4"
+
+
+def video_paths(
+    policy_spec: str, scenario: str, level: str, episodes: int, seed: int, out: str | Path, gif: bool = False
+) -> list[Path]:
+    """Every file :func:`record_episodes` writes for these arguments (checked before any episode runs)."""
+    paths = [Path(out) / video_name(policy_spec, scenario, level, seed + k) for k in range(episodes)]
+    return paths + ([p.with_suffix(".gif") for p in paths] if gif else [])
+
+
 def record_episodes(
     policy_spec: str,
     scenario: str = "train",
@@ -70,9 +84,7 @@ def record_episodes(
         simulated = len(recorder.frames)
         outcome = env.actives[0].outcome if actives == 1 else ", ".join(a.outcome for a in env.actives)
         recorder.finish(env.actives[0].outcome if actives == 1 else None, hold=int(hold_seconds * fps))
-        label = Path(policy_spec).stem if policy_spec.endswith(".zip") else policy_spec.replace(":", "")
-        name = f"{scenario}_{level}_{label}_seed{seed + k}.mp4"
-        paths = recorder.write(Path(out) / name, fps, gif)
+        paths = recorder.write(Path(out) / video_name(policy_spec, scenario, level, seed + k), fps, gif)
         results.append(
             {
                 "paths": paths,

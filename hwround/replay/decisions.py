@@ -15,7 +15,6 @@ yield line against a policy's, frame by frame.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -23,6 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from hwround.outputs import strict_json
 from hwround.replay.replay import RecordedVehicle, ReplayInsertionEnv
 from hwround.reporting import table
 from hwround.scenarios import Roundabout
@@ -211,5 +211,5 @@ def write_replay(results: Sequence[ReplayResult], out: Path, command: str, meta:
     )
     js = out / "replay.json"
     rows = [{**asdict(r), "match": r.match} for r in results]
-    js.write_text(json.dumps({"command": command, **meta, "results": rows}, indent=2))
+    js.write_text(strict_json({"command": command, **meta, "results": rows}))
     return [md, js]

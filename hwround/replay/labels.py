@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hwround.outputs import strict_json
 from hwround.replay.decisions import DecisionSequence
 from hwround.replay.replay import ReplayInsertionEnv
 
@@ -116,7 +117,7 @@ def write_labels(labels: dict, path: str | Path, meta: dict | None = None) -> Pa
     """Write one person's labels: ``{"labeller", "sequences": [{"track_id", "entry", "times", "enter"}], ...}``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({**(meta or {}), **labels}, indent=2))
+    path.write_text(strict_json({**(meta or {}), **labels}))
     return path
 
 

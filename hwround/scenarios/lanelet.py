@@ -224,12 +224,28 @@ def _angle(center: np.ndarray, point: np.ndarray) -> float:
     return math.atan2(-d[1], d[0]) % (2 * math.pi)
 
 
+def check_osm_document(path: FilePath) -> None:
+    """Refuse a file that is no OSM XML document (empty, not XML, another XML) before lanelet2 reads it: its
+    own error ("No document element found") names neither the file nor the cause."""
+    import xml.etree.ElementTree as ET
+
+    if path.stat().st_size == 0:
+        raise GeometryError(f"{path} is empty; allowed: a lanelet2 map in OSM XML (<osm> with nodes, ways, relations)")
+    try:
+        root = next(ET.iterparse(path, events=("start",)))[1]
+    except (ET.ParseError, StopIteration) as err:
+        raise GeometryError(f"{path} is not an OSM XML map: not XML ({err})") from None
+    if root.tag != "osm":
+        raise GeometryError(f"{path} is not an OSM XML map: its root element is <{root.tag}>, not <osm>")
+
+
 def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Roundabout:
     """Read the roundabout of the lanelet2 map at ``path``; ``config`` gives its name, traffic levels and time
     limit. Raises :class:`GeometryError` naming what the map lacks (a ring, yield elements, paired exits)."""
     path = FilePath(path)
     if not path.is_file():
         raise FileNotFoundError(f"map file not found: {path}")
+    check_osm_document(path)
     ll2 = _lanelet2()
     lanelet_map = ll2.io.load(str(path), map_projector())
     g = _MapGraph(lanelet_map)

@@ -43,6 +43,16 @@ class Canvas:
         self.surface = pygame.Surface(shape)
         self.origin, self.resolution = origin, resolution
 
+    def __getstate__(self) -> dict:
+        # A pygame Surface does not pickle: its pixels do.
+        return {**self.__dict__, "surface": pygame.surfarray.array3d(self.surface)}
+
+    def __setstate__(self, state: dict) -> None:
+        pixels = state.pop("surface")
+        self.__dict__.update(state)
+        self.surface = pygame.Surface(pixels.shape[:2])
+        pygame.surfarray.blit_array(self.surface, pixels)
+
     def clear(self) -> None:
         self.surface.fill((0, 0, 0))
 

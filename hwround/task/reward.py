@@ -1,6 +1,7 @@
 """The paper's reward, term by term (section Reward): r_t = r_danger + r_terminal + r_indecision + r_speed.
 
-Every term is a small pure function of the quantities the paper names; ``alpha = 1 - aggressiveness``.
+Every term is a small pure function of the quantities the paper names; ``alpha = 1 - aggressiveness``, clipped
+at 0 (:func:`alpha`).
 """
 
 from __future__ import annotations
@@ -12,8 +13,14 @@ OUTCOMES = ("reach", "crash", "time_over")
 
 
 def alpha(aggressiveness: float) -> float:
-    """alpha = 1 - aggressiveness: how much danger costs this driver (values outside [0, 1] allowed)."""
-    return 1.0 - aggressiveness
+    """alpha = max(0, 1 - aggressiveness): how much danger costs this driver.
+
+    The paper trains with aggressiveness in [0, 1], where alpha = 1 - aggressiveness in [0, 1]. Its evaluation
+    sweeps beyond (-1 to 2); there, a timid driver (aggressiveness < 0) weighs danger more (alpha > 1), but
+    alpha is clipped at 0 above aggressiveness 1, so that no aggressiveness the env accepts makes a crash pay
+    (at aggressiveness 2, 1 - 2 = -1 would turn -beta - gamma * alpha into +1.6) or tailgating earn reward.
+    """
+    return max(0.0, 1.0 - aggressiveness)
 
 
 def safety_distance_violated(gap_to_leader: float, speed: float, cfg: RewardConfig) -> bool:

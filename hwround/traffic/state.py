@@ -45,6 +45,13 @@ class PackedRows:
             cls._names = tuple(f.name for f in fields(cls))  # type: ignore[arg-type]
         return cls._names
 
+    def __getstate__(self) -> dict:
+        # The cached row views share memory with the arrays; a copy (deepcopy, pickle) would turn them into
+        # arrays of their own and read stale rows. They are made again on the copy's first use.
+        state = self.__dict__.copy()
+        state.pop("_views", None)
+        return state
+
     def swap_remove(self, row: int, last: int) -> None:
         """Free ``row`` by copying row ``last`` (the last live row) into it."""
         if row != last:

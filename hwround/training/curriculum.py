@@ -31,7 +31,7 @@ import yaml
 from hwround.config.schema import CurriculumConfig, TaskConfig, TrainConfig
 from hwround.config.validation import from_mapping, to_mapping
 from hwround.task.noise import noise_task
-from hwround.training.run import Run, train
+from hwround.training.run import Run, prepare_run_folder, train
 
 #: The columns of ``curriculum.csv``.
 STAGE_FIELDS = ("stage", "repeat", "scale", "folder", "frames", "wall_s", "reach", "crash", "time_over", "advanced")
@@ -90,15 +90,24 @@ def run_stage(stage: TrainConfig, out: Path, progress: bool, command: str) -> Pa
 
 
 def train_curriculum(
-    cfg: TrainConfig, out: str | Path = "runs", resume: bool = False, progress: bool = True, command: str = ""
+    cfg: TrainConfig,
+    out: str | Path = "runs",
+    resume: bool = False,
+    progress: bool = True,
+    command: str = "",
+    force: bool = False,
 ) -> Path:
-    """Run (or resume) the curriculum ``cfg.curriculum`` describes in ``out/<cfg.name>``; returns that folder."""
+    """Run (or resume) the curriculum ``cfg.curriculum`` describes in ``out/<cfg.name>``; returns that folder.
+
+    ``resume`` continues the same curriculum only (its config compared with the saved one); a finished one
+    trains nothing. ``force`` deletes an existing folder before a new curriculum."""
     cur = cfg.curriculum
     if cur.noise is None:
         raise ValueError(f"{cfg.name}: curriculum.noise is not set; allowed: a noise preset of configs/noise.yaml")
     root = Path(out) / cfg.name
-    if not resume and root.exists() and any(root.iterdir()):
-        raise ValueError(f"run folder {root} exists: pass --resume to go on with it, or choose another --out")
+    if prepare_run_folder(cfg, root, resume, force):
+        print(f"{root}: the curriculum already finished; nothing to train")
+        return root
     run = Run(cfg, root)
     run.start(command)
     run.meta["frames_budget"] = cur.stage_frames * len(cur.scales)  # without repeats

@@ -32,6 +32,7 @@ from stable_baselines3.common.logger import configure
 from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_yaml
 from hwround.config.schema import TrainConfig
 from hwround.config.validation import from_mapping, to_mapping
+from hwround.outputs import strict_json
 from hwround.training.algorithms import build_model, env_factory, load_for_resume
 from hwround.training.callbacks import EpisodeLog, OutputStateShares, ProtocolEvaluation
 from hwround.training.curves import plot_run
@@ -63,6 +64,14 @@ def load_train_config(path: str | Path) -> TrainConfig:
         for name in names:
             if name not in levels:
                 raise ConfigError(str(path), key, name, f"levels of {cfg.task.scenario}: {list(levels)}")
+    low, high = cfg.task.aggressiveness
+    if cfg.agent == "active" and not cfg.extrapolated_aggressiveness and (low < 0.0 or high > 1.0):
+        raise ConfigError(
+            str(path),
+            "task.aggressiveness",
+            [low, high],
+            "a range inside [0, 1], the paper's training range (or extrapolated_aggressiveness: true)",
+        )
     teacher = cfg.imitation.teacher
     if teacher is not None:
         from hwround.baselines import BASELINE_SPECS, make_policy
@@ -210,12 +219,59 @@ class Run:
         self.write_meta()
 
     def write_meta(self) -> None:
-        self.meta_path.write_text(json.dumps(self.meta, indent=2))
+        self.meta_path.write_text(strict_json(self.meta))
 
     def checkpoint(self, model) -> None:
         atomic_save(model, self.checkpoint_path)
         self.meta.update({"frames": int(model.num_timesteps), "wall_s": round(self.wall(), 1)})
         self.write_meta()
+
+
+def config_differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
+    """The dotted keys whose values differ between two config mappings (a key one of them lacks counts)."""
+    if isinstance(saved, dict) and isinstance(current, dict):
+        out: list[str] = []
+        for key in list(saved) + [k for k in current if k not in saved]:
+            out += config_differences(saved.get(key), current.get(key), f"{prefix}{key}.")
+        return out
+    return [] if saved == current else [prefix.rstrip(".")]
+
+
+def prepare_run_folder(cfg: TrainConfig, folder: Path, resume: bool, force: bool = False) -> bool:
+    """Check the run folder before anything is written; True when ``resume`` finds the run already finished.
+
+    A new run refuses a folder that holds files (``force`` deletes them first). A resume needs the folder's
+    checkpoint and continues the same run only: ``cfg`` must equal the saved ``config.yaml``, key by key (the
+    keys that differ are named), except ``frames``, the run's total budget, which a resume may raise. A run is
+    finished when it wrote its ``model.zip`` and has trained ``cfg.frames`` or more.
+    """
+    if not resume:
+        if folder.exists() and any(folder.iterdir()):
+            if not force:
+                raise ValueError(
+                    f"run folder {folder} exists: pass --resume to go on with it, --force to delete it and start "
+                    "afresh, or choose another --out"
+                )
+            import shutil
+
+            shutil.rmtree(folder)
+        return False
+    saved_path = folder / "config.yaml"
+    if not saved_path.is_file():
+        raise FileNotFoundError(f"nothing to resume in {folder}: no config.yaml (start it without --resume)")
+    differ = [k for k in config_differences(yaml.safe_load(saved_path.read_text()), to_mapping(cfg)) if k != "frames"]
+    if differ:
+        raise ValueError(
+            f"--resume continues the run in {folder} with the config it started with; this command's config "
+            f"differs in: {', '.join(differ)} (resume with the same config and options, or start another run)"
+        )
+    meta_path = folder / "meta.json"
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    if "finished" in meta and (folder / "model.zip").is_file() and int(meta.get("frames", 0)) >= cfg.frames:
+        return True
+    if cfg.curriculum.noise is None and not (folder / "checkpoint.zip").exists():
+        raise FileNotFoundError(f"nothing to resume in {folder}: no checkpoint.zip")
+    return False
 
 
 def train(
@@ -224,28 +280,28 @@ def train(
     resume: bool = False,
     progress: bool = True,
     command: str | None = None,
+    force: bool = False,
 ) -> Path:
     """Run (or resume) the training ``cfg`` describes in ``out/<name>``; returns the run folder.
 
-    ``command`` is what the run's metadata names as the command that trains it (default: this process's).
+    ``cfg.frames`` is the run's whole budget: a resumed run trains only the frames its checkpoint lacks, and
+    resuming a finished run trains nothing. ``command`` is what the run's metadata names as the command that
+    trains it (default: this process's). ``force`` deletes an existing run folder before a new run.
     """
     folder = Path(out) / cfg.name
-    if not resume and folder.exists() and any(folder.iterdir()):
-        raise ValueError(f"run folder {folder} exists: pass --resume to go on with it, or choose another --out")
+    if prepare_run_folder(cfg, folder, resume, force):
+        meta = json.loads((folder / "meta.json").read_text())
+        print(f"{folder}: already finished ({meta['frames']} of {cfg.frames} frames); nothing to train")
+        return folder
+    if not resume and cfg.init_from is not None and not Path(cfg.init_from).is_file():
+        raise FileNotFoundError(f"init_from: no model file at {cfg.init_from}")
     run = Run(cfg, folder)
-    if resume and not run.checkpoint_path.exists():
-        raise FileNotFoundError(f"nothing to resume in {folder}: no checkpoint.zip")
+    model = load_for_resume(cfg, str(run.checkpoint_path)) if resume else build_model(cfg)
     run.start(command or "hwround " + " ".join(shlex.quote(a) for a in sys.argv[1:]))
-
     if resume:
-        model = load_for_resume(cfg, str(run.checkpoint_path))
-        if model.num_timesteps >= cfg.frames:
-            print(f"{folder}: already trained {model.num_timesteps} of {cfg.frames} frames")
+        print(f"{folder}: resuming at {model.num_timesteps} of {cfg.frames} frames")
     else:
-        model = build_model(cfg)
         if cfg.init_from is not None:
-            if not Path(cfg.init_from).is_file():
-                raise FileNotFoundError(f"init_from: no model file at {cfg.init_from}")
             model.set_parameters(cfg.init_from, exact_match=False)
         if cfg.imitation.teacher is not None:
             _warm_start(cfg, model, run, progress)
@@ -286,16 +342,19 @@ def train(
             Checkpoints(cfg.checkpoint_every, run),
         ]
     )
-    try:
-        model.learn(
-            total_timesteps=cfg.frames,
-            callback=callbacks,
-            log_interval=_log_interval(cfg),
-            reset_num_timesteps=not resume,
-            progress_bar=progress,
-        )
-    finally:
-        run.checkpoint(model)  # a Ctrl-C or a failing learner keeps what was learned
+    # SB3 counts a resumed learn()'s budget on top of the model's frames: pass only what is left of the run's.
+    remaining = cfg.frames - int(model.num_timesteps) if resume else cfg.frames
+    if remaining > 0:
+        try:
+            model.learn(
+                total_timesteps=remaining,
+                callback=callbacks,
+                log_interval=_log_interval(cfg),
+                reset_num_timesteps=not resume,
+                progress_bar=progress,
+            )
+        finally:
+            run.checkpoint(model)  # a Ctrl-C or a failing learner keeps what was learned
     done = _previous_evals(folder)
     if not done or done[-1]["frames"] < model.num_timesteps - evaluation.every // 10:
         evaluator.evaluate_now()  # the end of the run, unless an evaluation was just made
@@ -345,7 +404,7 @@ def _warm_start(cfg: TrainConfig, model, run: Run, progress: bool) -> None:
         "wall_s": round(time.time() - t0, 1),
         "rounds": rounds,
     }
-    (run.folder / "imitation.json").write_text(json.dumps(summary, indent=2))
+    (run.folder / "imitation.json").write_text(strict_json(summary))
     last = rounds[-1]["epochs"][-1]
     print(
         f"imitation of {im.teacher}: {len(demos)} decisions, {im.dagger_rounds} DAgger rounds, held-out accuracy "
@@ -386,11 +445,17 @@ def with_seed(cfg: TrainConfig, seed: int | None) -> TrainConfig:
 SHIPPABLE = ("best", "model")
 
 
-def ship(run_folder: str | Path, target: str | Path, which: str = "best", note: str = "") -> tuple[Path, Path]:
+def ship(
+    run_folder: str | Path, target: str | Path, which: str = "best", note: str = "", force: bool = False
+) -> tuple[Path, Path]:
     """Copy a run's ``best.zip`` (or ``model.zip``) to ``target`` and write its card beside it (``.json``): the
-    command that trains it again, its exact config, seed, frames, wall time, git commits and every evaluation of
-    the run. Returns the model's and the card's paths."""
+    command that trains it again, its exact config, seed, frames, wall time, git commits, whether the run had
+    finished, and every evaluation of the run. Returns the model's and the card's paths.
+
+    An existing ``target`` or card is refused (a shipped model is what users keep) unless ``force``."""
     import shutil
+
+    from hwround.outputs import OverwriteRefused
 
     if which not in SHIPPABLE:
         raise ValueError(f"which = {which!r} is not allowed; allowed: {SHIPPABLE}")
@@ -402,6 +467,13 @@ def ship(run_folder: str | Path, target: str | Path, which: str = "best", note: 
     target = Path(target)
     if target.suffix != ".zip":
         raise ValueError(f"target {target} is not allowed; allowed: a path ending in .zip")
+    card_path = target.with_suffix(".json")
+    existing = [p for p in (target, card_path) if p.exists()]
+    if existing and not force:
+        raise OverwriteRefused(
+            f"refusing to replace {' and '.join(map(str, existing))}: pass --force to replace the shipped model, "
+            "or choose another --to"
+        )
     meta = json.loads((folder / "meta.json").read_text())
     evals = _previous_evals(folder)
     if which == "best":
@@ -420,6 +492,9 @@ def ship(run_folder: str | Path, target: str | Path, which: str = "best", note: 
         "rl_frames": frames,
         "run_frames": meta["frames"],
         "run_wall_s": meta["wall_s"],
+        # A killed run's best.zip ships too, but says so: its budget was not spent.
+        "run_finished": "finished" in meta,
+        "run_frames_budget": meta.get("frames_budget"),
         "git_commits": [{"commit": s["git_commit"], "dirty": s["git_dirty"]} for s in meta["sessions"]],
         "imitation": json.loads(imitation.read_text()) if imitation.exists() else None,
         "evaluations_of_the_run": evals,
@@ -427,6 +502,5 @@ def ship(run_folder: str | Path, target: str | Path, which: str = "best", note: 
     }
     target.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(source, target)
-    card_path = target.with_suffix(".json")
-    card_path.write_text(json.dumps(card, indent=2) + "\n")
+    card_path.write_text(strict_json(card) + "\n")
     return target, card_path

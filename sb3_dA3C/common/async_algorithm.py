@@ -14,13 +14,11 @@ from __future__ import annotations
 import contextlib
 import functools
 import importlib
-import json
 import math
 import os
 import sys
 import tempfile
 import time
-import zipfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
@@ -37,6 +35,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from sb3_dA3C.common.backend import Backend
 from sb3_dA3C.common.learner import LearnerSpec, WorkerReport
 from sb3_dA3C.common.local_backend import LocalBackend
+from sb3_dA3C.common.model_file import inspect_model_file
 from sb3_dA3C.common.ray_backend import RayBackend, require_ray
 from sb3_dA3C.common.shared_adam import SharedAdam
 from sb3_dA3C.extractors import InsertionExtractor
@@ -126,15 +125,13 @@ def _check_hyperparameters(
 
 def saved_algorithm(path: str | os.PathLike) -> str | None:
     """Which sb3_dA3C algorithm saved the model file at ``path``: ``"DA3C"`` (whole-episode updates, no
-    ``n_steps``), ``"A3C"``, or None for a file of another library or no model file at all."""
-    try:
-        with zipfile.ZipFile(path) as archive:
-            data = json.loads(archive.read("data"))
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return None
-    if "n_workers" not in data:
-        return None
-    return "DA3C" if data.get("n_steps") is None else "A3C"
+    ``n_steps``), ``"A3C"``, or None for a model of another library.
+
+    :raises FileNotFoundError: no file at ``path``.
+    :raises ModelFileError: the file is no model at all (text, a truncated or damaged archive, ...).
+    """
+    algorithm = inspect_model_file(path).algorithm
+    return algorithm if algorithm in ("DA3C", "A3C") else None
 
 
 class AsyncActorCritic(BaseAlgorithm):
@@ -375,6 +372,8 @@ class AsyncActorCritic(BaseAlgorithm):
             reset_num_timesteps=False)`` resumes, losing at most the work since that checkpoint.
         :param checkpoint_path: where checkpoints go.
         """
+        if not _is_int(total_timesteps) or total_timesteps < 1:
+            raise ValueError(f"total_timesteps = {total_timesteps!r} is not allowed; allowed: an integer >= 1")
         if checkpoint_every is not None and (checkpoint_every < 1 or not checkpoint_path):
             raise ValueError("checkpoint_every needs a positive number of updates and a checkpoint_path")
         if self.env_factory is None:
@@ -500,10 +499,12 @@ class AsyncActorCritic(BaseAlgorithm):
                 path = path.with_suffix(".zip")  # as SB3: a path without a suffix may mean its .zip
             if not path.is_file():
                 raise FileNotFoundError(f"no model file at {path}")
-            saved, family = saved_algorithm(path), "DA3C" if cls.default_n_steps is None else "A3C"
+            saved = inspect_model_file(path).algorithm
+            family = "DA3C" if cls.default_n_steps is None else "A3C"
             if saved != family:
-                what = f"a {saved} model" if saved else "a model of another library (not sb3_dA3C: PPO, A2C, ...)"
-                how = f"{saved}.load" if saved else "the algorithm class that saved it"
+                ours = saved in ("DA3C", "A3C")
+                what = f"a {saved} model" if ours else f"a model of another library ({saved}, not sb3_dA3C)"
+                how = f"{saved}.load" if saved in ("DA3C", "A3C", "PPO", "A2C") else "the class that saved it"
                 raise ValueError(f"{path} holds {what}; {cls.__name__}.load cannot load it: use {how}")
             path = str(path)
         factory = env_factory_of(env) if env is not None else None

@@ -1,0 +1,97 @@
+"""What users keep is never replaced without a word: the checks every writing command makes first.
+
+A results file names the command that made it (a JSON's ``"command"``, a Markdown's ``Made by `...```
+line). Running that same command again rewrites the same results, so it may replace them; any other command
+(other arguments, another policy) is refused unless it passes ``--force``. A file that records no command
+(a video, a model, a labels file) is refused whenever it exists.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import shlex
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+#: The flag that lets a command replace what another command made.
+FORCE_FLAG = "--force"
+_MADE_BY = re.compile(r"Made by `(?P<command>[^`]+)`")
+
+
+class OverwriteRefused(FileExistsError):
+    """A command would replace files another command made; the message names them and the way out."""
+
+
+def recorded_command(path: str | Path) -> str | None:
+    """The command a results file says made it, or None (no such record, or not a results file)."""
+    path = Path(path)
+    try:
+        if path.suffix == ".json":
+            data = json.loads(path.read_text())
+            command = data.get("command") if isinstance(data, dict) else None
+            return command if isinstance(command, str) else None
+        if path.suffix == ".md":
+            match = _MADE_BY.search(path.read_text()[:4000])
+            return match["command"] if match else None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    return None
+
+
+def without_force(command: str) -> list[str]:
+    """``command``'s words without ``--force`` (a forced run and a plain rerun are the same command)."""
+    try:
+        words = shlex.split(command)
+    except ValueError:
+        words = command.split()
+    return [w for w in words if w != FORCE_FLAG]
+
+
+def refuse_overwrite(
+    targets: Iterable[str | Path],
+    command: str | None,
+    force: bool = False,
+    instead: str = "choose another --out",
+    records: Iterable[str | Path] = (),
+) -> None:
+    """Raise :class:`OverwriteRefused` when a target exists that another command made, unless ``force``.
+
+    :param targets: the files (or folders) the command is about to write.
+    :param command: the command line about to write them (None: nothing may be replaced).
+    :param force: the user passed ``--force``.
+    :param instead: what else the user can do, for the message.
+    :param records: the files that record who made the targets (default: each target records itself);
+        a target is this command's own when every existing record names this command.
+    """
+    existing = [Path(t) for t in targets if Path(t).exists()]
+    if force or not existing:
+        return
+    makers = {recorded_command(r) for r in (records or existing) if Path(r).exists()}
+    if command is not None and makers and all(m is not None for m in makers):
+        if all(without_force(m) == without_force(command) for m in makers):
+            return  # the same command again: it writes the same results
+    named = ", ".join(str(p) for p in existing[:4]) + (f" and {len(existing) - 4} more" if len(existing) > 4 else "")
+    made = sorted(m for m in makers if m)
+    by = f" (made by `{made[0]}`)" if len(made) == 1 else ""
+    raise OverwriteRefused(f"refusing to replace {named}{by}: pass {FORCE_FLAG} to replace it, or {instead}")
+
+
+def strict_json(value: Any) -> str:
+    """``value`` as strict JSON (indented): NaN and infinities become null, which every JSON reader takes."""
+    return json.dumps(json_safe(value), indent=2, allow_nan=False)
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if hasattr(value, "item") and callable(value.item) and getattr(value, "shape", None) == ():
+        return json_safe(value.item())  # a numpy scalar
+    return value
