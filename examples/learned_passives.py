@@ -154,7 +154,8 @@ def cross_table(episodes: int) -> Path:
             name = done[1]
         if evaluated_episodes(name) < episodes:  # missing, or made with fewer episodes: (re)made
             args = ["--policy", path, "--scenario", "train", "--episodes", str(episodes), "--passives", spec, *shield]
-            run(["evaluate", *args, "--out", "results", "--name", name])
+            remake = ["--force"] if evaluated_episodes(name) else []  # replaces the smaller evaluation on purpose
+            run(["evaluate", *args, "--out", "results", "--name", name, *remake])
         data = json.loads(Path(f"results/{name}.json").read_text())
         for summary in data["summary"]:
             cells.setdefault(summary["level"], []).append((f"{model} vs {traffic}", summary))

@@ -59,6 +59,8 @@ AGGRESSIVENESS_LOW, AGGRESSIVENESS_HIGH = _aggressiveness_bounds()
 #: An argparse type for a fixed aggressiveness, refused at parsing (before any worker) outside the env's range.
 _aggressiveness_value = _bounded(float, AGGRESSIVENESS_LOW, high=AGGRESSIVENESS_HIGH)
 AGGRESSIVENESS_RANGE = f"from {AGGRESSIVENESS_LOW:g} to {AGGRESSIVENESS_HIGH:g}; the paper trains in [0, 1]"
+#: Most videos one render writes (each is an episode rendered at every simulated frame: ~1 s of work each).
+MAX_VIDEOS = 1000
 FORCE_HELP = "replace results that another command made (without it, they are kept and the command refuses)"
 
 
@@ -621,7 +623,9 @@ def build_parser() -> argparse.ArgumentParser:
     rd.add_argument("--policy", default="gap:5", help=SPECS)
     rd.add_argument("--scenario", default="train")
     rd.add_argument("--level", default="high")
-    rd.add_argument("--episodes", type=_bounded(int, 1), default=1)
+    rd.add_argument(
+        "--episodes", type=_bounded(int, 1, high=MAX_VIDEOS), default=1, help=f"videos to write (at most {MAX_VIDEOS})"
+    )
     rd.add_argument("--seed", type=_bounded(int, 0), default=0)
     rd.add_argument("--out", default="videos")
     _force_argument(rd)

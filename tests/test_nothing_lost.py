@@ -371,3 +371,19 @@ def test_aggressiveness_options_name_both_bounds_and_refuse_at_parsing(capsys):
     with pytest.raises(SystemExit):
         main(["evaluate", "--help"])
     assert "from -5 to 5" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["train", "--config", "smoke", "--frames", "100000000000"], "'frames' = 100000000000 is not allowed"),
+        (["render", "--episodes", "10000000000000"], "allowed: an integer >= 1 and <= 1,000"),
+    ],
+)
+def test_runaway_budgets_of_train_and_render_are_refused(tmp_path, capsys, argv, message):
+    try:
+        code = main([*argv, "--out", str(tmp_path)])
+    except SystemExit as exit_:
+        code = exit_.code
+    assert code == 2 and message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # refused before anything is written

@@ -198,10 +198,10 @@ def test_cli_replay_writes_the_table(osm, own_episodes, tmp_path, capsys):
         ],
     }
     path = write_labels(labels, tmp_path / "labels.json")
-    assert (
-        main([*args[:-1], "--labels", str(path), "--aggressiveness", "0.5", "--out", str(tmp_path), "--no-progress"])
-        == 0
-    )
+    again = [*args[:-1], "--labels", str(path), "--aggressiveness", "0.5", "--out", str(tmp_path), "--no-progress"]
+    assert main(again) == 2  # another command's replay.md is kept...
+    assert "refusing to replace" in capsys.readouterr().err
+    assert main([*again, "--force"]) == 0  # ...unless it is to be replaced
     rows = json.loads((tmp_path / "replay.json").read_text())["results"]
     assert [r["reference"] for r in rows] == ["recorded drivers", "profile >=75%", "profile >=50%", "profile >0%"]
     assert all(r["agent_stays_human_enters"] == 0 for r in rows[1:])  # nobody of the profiles ever enters

@@ -31,7 +31,7 @@ from stable_baselines3.common.logger import configure
 
 from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_yaml
 from hwround.config.schema import TrainConfig
-from hwround.config.validation import from_mapping, to_mapping
+from hwround.config.validation import check_scalar, from_mapping, to_mapping
 from hwround.outputs import strict_json
 from hwround.training.algorithms import build_model, env_factory, load_for_resume
 from hwround.training.callbacks import EpisodeLog, OutputStateShares, ProtocolEvaluation
@@ -267,7 +267,9 @@ def prepare_run_folder(cfg: TrainConfig, folder: Path, resume: bool, force: bool
         )
     meta_path = folder / "meta.json"
     meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
-    if "finished" in meta and (folder / "model.zip").is_file() and int(meta.get("frames", 0)) >= cfg.frames:
+    # A curriculum's budget is its stages' (curriculum.stage_frames each), not ``frames``.
+    spent = cfg.curriculum.noise is not None or int(meta.get("frames", 0)) >= cfg.frames
+    if "finished" in meta and (folder / "model.zip").is_file() and spent:
         return True
     if cfg.curriculum.noise is None and not (folder / "checkpoint.zip").exists():
         raise FileNotFoundError(f"nothing to resume in {folder}: no checkpoint.zip")
@@ -433,12 +435,18 @@ def _log_interval(cfg: TrainConfig) -> int:
 
 
 def with_frames(cfg: TrainConfig, frames: int | None) -> TrainConfig:
-    return cfg if frames is None else replace(cfg, frames=frames)
+    """``cfg`` with another frame budget, checked against the schema's bounds as the config's own would be."""
+    if frames is None:
+        return cfg
+    return replace(cfg, frames=check_scalar(TrainConfig, "frames", frames, int, source="--frames"))
 
 
 def with_seed(cfg: TrainConfig, seed: int | None) -> TrainConfig:
     """``cfg`` with another seed, named ``<name>_seed<seed>`` so that each seed has its own run folder."""
-    return cfg if seed is None else replace(cfg, seed=seed, name=f"{cfg.name}_seed{seed}")
+    if seed is None:
+        return cfg
+    seed = check_scalar(TrainConfig, "seed", seed, int, source="--seed")
+    return replace(cfg, seed=seed, name=f"{cfg.name}_seed{seed}")
 
 
 #: Files of a run folder that ``ship`` may copy: the best periodic evaluation, or the run's last network.
