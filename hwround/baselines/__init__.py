@@ -1,6 +1,8 @@
 """Baseline policies: the paper's distance rule, a conflict-aware rule, critical-gap acceptance, random and
-constant policies (always Permitted, always Caution, always wait)."""
+constant policies (always Permitted, always Caution, always wait), and the oracle (perfect foresight on env
+snapshots: the benchmark's ceiling)."""
 
+from hwround.baselines.oracle import OraclePolicy
 from hwround.baselines.policies import (
     BASELINE_SPECS,
     CONSTANT_POLICIES,
@@ -29,6 +31,7 @@ __all__ = [
     "RandomPolicy",
     "RuleBasedPolicy",
     "WaitPolicy",
+    "OraclePolicy",
     "load_model",
     "make_policy",
 ]

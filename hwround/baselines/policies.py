@@ -25,36 +25,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from hwround.baselines.base import NP, BaselinePolicy, P
 from hwround.task.actions import OutputState
 from hwround.traffic.style import interpolate
 from hwround.traffic.view import arrival_times
 
-P, NP = int(OutputState.PERMITTED), int(OutputState.NOT_PERMITTED)
 #: Time headway (s) gap acceptance keeps to the vehicle ahead (the usual 1 s rule of car following).
 HEADWAY = 1.0
 #: A front this close past the yield line is still at it (m): a car stopped at its line, replayed from a recording,
 #: stands there to the last millimetre either side.
 LINE_TOLERANCE = 0.01
-
-
-class BaselinePolicy:
-    """Base: ``predict(obs, state, episode_start, deterministic) -> (actions, state)`` like an SB3 model."""
-
-    uses_observation = True
-    name = "baseline"
-
-    def __init__(self, env=None, seed: int = 0) -> None:
-        self.env = env.unwrapped if env is not None else None
-        self.rng = np.random.default_rng(seed)
-
-    def act(self, active: int = 0) -> int:  # pragma: no cover - every baseline overrides it
-        """The output state for the env's active number ``active``."""
-        raise NotImplementedError
-
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        action = self.act()
-        batched = isinstance(observation, dict) and np.ndim(observation.get("vector")) == 2
-        return (np.array([action]) if batched else np.array(action)), state
 
 
 def safe_following_gap(
@@ -259,7 +239,8 @@ CONSTANT_POLICIES = {cls.name: cls for cls in (PermittedPolicy, CautionPolicy, W
 
 #: The baselines (they read the simulator or nothing), then every policy spec (a saved model too).
 BASELINE_SPECS = (
-    "rule:<metres>, conflict:<metres>, gap:<seconds>[,<seconds at aggressiveness 1>], random, permitted, caution, wait"
+    "rule:<metres>, conflict:<metres>, gap:<seconds>[,<seconds at aggressiveness 1>], random, permitted, caution, "
+    "wait, oracle[:<decisions between looks>] (perfect foresight: privileged and non-causal)"
 )
 SPECS = f"{BASELINE_SPECS}, <model>.zip"
 
@@ -276,6 +257,13 @@ def make_policy(spec: str, env=None, seed: int = 0):
                     raise ValueError(f"{arg!r} is not a pair; allowed: <seconds at aggressiveness 0>,<at 1>")
                 return CriticalGapPolicy((values[0], values[1]), env, seed)
             return classes[kind](float(arg), env, seed)
+        except ValueError as err:
+            raise ValueError(f"bad policy {spec!r}: {err}") from err
+    if kind == "oracle":
+        from hwround.baselines.oracle import OraclePolicy
+
+        try:
+            return OraclePolicy(int(arg) if arg else 1, env, seed)
         except ValueError as err:
             raise ValueError(f"bad policy {spec!r}: {err}") from err
     if spec == "random":

@@ -13,6 +13,7 @@ One instance may hold several actives (``task.actives``), each with its own obse
 
 from __future__ import annotations
 
+import copy
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -661,6 +662,41 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def _spec_id(self) -> str:
         spec = getattr(self, "spec", None)
         return spec.id if spec is not None else type(self).__name__
+
+    # ------------------------------------------------------------------------------------------ snapshots
+
+    def __deepcopy__(self, memo: dict) -> RoundaboutInsertionEnv:
+        """An exact copy: stepped with the same actions it gives the same observations, rewards and outcomes as
+        this env would (traffic, random generators, drivers' memory and the actives are copied). What never
+        changes once built is shared, not copied (geometry, route tables, rasters, configs, spaces, the learned
+        passives' weights), so a copy costs milliseconds. The copy has no viewer, renderer or step hooks."""
+        shared = [self.roundabout, getattr(self, "raster", None), getattr(self, "view", None), self.road]
+        shared += [self.observation_space, self.action_space, self.config.get("task")]
+        shared += [self._scenario_key, getattr(self, "_raster_key", None)]  # tuples of frozen configs
+        shared += list(getattr(self, "_static_cache", {}).values())
+        for active in self.actives:
+            shared += [active.static, active.path]
+        for part in shared:
+            if part is not None:
+                memo.setdefault(id(part), part)
+        for transient in (self._renderer, self.step_hooks):
+            memo[id(transient)] = [] if transient is self.step_hooks else None
+        return super().__deepcopy__(memo)
+
+    def snapshot(self) -> RoundaboutInsertionEnv:
+        """A copy of this env as it is now (see :meth:`__deepcopy__`): step it to look ahead, or hand it to
+        :meth:`restore` to put this env back to this moment, as often as needed."""
+        return copy.deepcopy(self)
+
+    def restore(self, snapshot: RoundaboutInsertionEnv) -> None:
+        """Put this env back to the moment ``snapshot`` (from :meth:`snapshot`) was taken; the snapshot itself is
+        left as it is, so it can be restored again. The viewer, renderer and step hooks stay this env's own."""
+        if type(snapshot) is not type(self):
+            name = type(self).__name__
+            raise TypeError(f"snapshot is a {type(snapshot).__name__}; allowed: a snapshot() of a {name}")
+        keep = {key: self.__dict__[key] for key in ("viewer", "_record_video_wrapper", "_renderer", "step_hooks")}
+        self.__dict__.update(copy.deepcopy(snapshot).__dict__)
+        self.__dict__.update(keep)
 
     def __getstate__(self) -> dict:
         """Pickled without the renderer and the viewer (pygame windows do not pickle): the next ``render()`` makes

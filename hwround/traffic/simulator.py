@@ -18,6 +18,7 @@ it will merge ahead of A (a virtual leader), or B has just diverged and its rear
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,6 +67,17 @@ class TrafficSimulator:
     ``0..n-1``); :attr:`view` holds their poses and leaders. Frames are drawn by
     :class:`hwround.rendering.TrafficRenderer` (rendering sits above traffic, which never imports it).
     """
+
+    def __deepcopy__(self, memo: dict) -> TrafficSimulator:
+        """An exact copy (the same future for the same inputs: state, random generator, driver memory) that
+        shares what never changes once built: the roundabout, the route tables and the configs."""
+        for part in (self.roundabout, self.table, self.level, self.drivers, self.config):
+            memo.setdefault(id(part), part)
+        clone = object.__new__(type(self))
+        memo[id(self)] = clone
+        for key, value in self.__dict__.items():
+            setattr(clone, key, copy.deepcopy(value, memo))
+        return clone
 
     def __init__(
         self,

@@ -363,6 +363,10 @@ def shield(
 # ------------------------------------------------------------------------------------------------ the policy
 
 
+def _relu(x: np.ndarray) -> np.ndarray:
+    return np.maximum(x, 0.0)
+
+
 class NumpyPolicy:
     """The shared policy's action head as numpy matrices: one batched forward pass for every passive costs
     microseconds, where torch costs tens of them per call.
@@ -373,7 +377,7 @@ class NumpyPolicy:
 
     ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
         "Tanh": np.tanh,
-        "ReLU": lambda x: np.maximum(x, 0.0),
+        "ReLU": _relu,  # a named function, not a lambda: the policy pickles
     }
 
     def __init__(self, layers: list[tuple[np.ndarray, np.ndarray]], activation: str = "Tanh") -> None:
@@ -381,6 +385,9 @@ class NumpyPolicy:
             raise ValueError(f"activation {activation!r} is not allowed; allowed: {sorted(self.ACTIVATIONS)}")
         self.layers = [(np.asarray(w, np.float32), np.asarray(b, np.float32)) for w, b in layers]
         self.activation = self.ACTIVATIONS[activation]
+
+    def __deepcopy__(self, memo: dict) -> NumpyPolicy:
+        return self  # weights never change once loaded: copies of an env share them
 
     @classmethod
     def from_sb3_policy(cls, policy) -> NumpyPolicy:
