@@ -14,6 +14,7 @@ One instance may hold several actives (``task.actives``), each with its own obse
 from __future__ import annotations
 
 import copy
+import types
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -669,19 +670,25 @@ class RoundaboutInsertionEnv(AbstractEnv):
         """An exact copy: stepped with the same actions it gives the same observations, rewards and outcomes as
         this env would (traffic, random generators, drivers' memory and the actives are copied). What never
         changes once built is shared, not copied (geometry, route tables, rasters, configs, spaces, the learned
-        passives' weights), so a copy costs milliseconds. The copy has no viewer, renderer or step hooks."""
+        passives' weights), so a copy costs milliseconds. The copy has no viewer and no renderer; of the step
+        hooks it keeps the plain functions (stateless, such as a replay's sync), not recorders' methods."""
+        for part in self.immutable_parts():
+            if part is not None:
+                memo.setdefault(id(part), part)
+        memo[id(self._renderer)] = None
+        memo[id(self.step_hooks)] = [h for h in self.step_hooks if isinstance(h, types.FunctionType)]
+        return super().__deepcopy__(memo)
+
+    def immutable_parts(self) -> list[Any]:
+        """What copies of this env share instead of copying: built once, never changed (a subclass that holds
+        more such parts adds them)."""
         shared = [self.roundabout, getattr(self, "raster", None), getattr(self, "view", None), self.road]
         shared += [self.observation_space, self.action_space, self.config.get("task")]
         shared += [self._scenario_key, getattr(self, "_raster_key", None)]  # tuples of frozen configs
         shared += list(getattr(self, "_static_cache", {}).values())
         for active in self.actives:
             shared += [active.static, active.path]
-        for part in shared:
-            if part is not None:
-                memo.setdefault(id(part), part)
-        for transient in (self._renderer, self.step_hooks):
-            memo[id(transient)] = [] if transient is self.step_hooks else None
-        return super().__deepcopy__(memo)
+        return shared
 
     def snapshot(self) -> RoundaboutInsertionEnv:
         """A copy of this env as it is now (see :meth:`__deepcopy__`): step it to look ahead, or hand it to

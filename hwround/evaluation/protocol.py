@@ -47,14 +47,26 @@ class EpisodeRecord:
     caution: int
 
 
-def _chunk_seed(seed: int, level_index: int, chunk: int) -> int:
+def chunk_seed(seed: int, level_index: int, chunk: int) -> int:
+    """The seed of one chunk: its episodes' seeds follow it (``chunk_seed + k``)."""
     return int(np.random.SeedSequence([seed, level_index, chunk]).generate_state(1)[0])
 
 
-def run_chunk(job: tuple) -> list[EpisodeRecord]:
+class EpisodeWatcher:
+    """Called around each episode of :func:`run_chunk` (benchmarks watch the protocol's own episodes this way)."""
+
+    def episode_start(self, env, policy) -> None:
+        """After the episode's reset, before its first decision."""
+
+    def episode_end(self, env, policy, record: EpisodeRecord) -> None:
+        """After its last decision, with what the protocol records of it."""
+
+
+def run_chunk(job: tuple, watcher: EpisodeWatcher | None = None) -> list[EpisodeRecord]:
     """Run one chunk: ``(policy_spec, task_overrides, level, level_index, chunk, n_episodes, seed, aggressiveness)``.
 
     ``aggressiveness`` None draws the active's aggressiveness per episode (U[0, 1]); a number fixes it.
+    ``watcher`` sees every episode (the records are the same with or without it).
     """
     import torch
 
@@ -64,13 +76,15 @@ def run_chunk(job: tuple) -> list[EpisodeRecord]:
 
     spec, task, level, level_index, chunk, n_episodes, seed, aggressiveness = job
     env = RoundaboutInsertionEnv(config={"task": {**task, "level": level}})
-    base = _chunk_seed(seed, level_index, chunk)
+    base = chunk_seed(seed, level_index, chunk)
     policy = make_policy(spec, env, seed=base)
     env.set_observation_enabled(getattr(policy, "uses_observation", True))
     options = {} if aggressiveness is None else {"aggressiveness": aggressiveness}
     records = []
     for k in range(n_episodes):
         obs, info = env.reset(seed=base + k, options={"keep_traffic": k > 0, **options})
+        if watcher is not None:
+            watcher.episode_start(env, policy)
         done = False
         while not done:
             action, _ = policy.predict(obs, deterministic=True)
@@ -78,22 +92,23 @@ def run_chunk(job: tuple) -> list[EpisodeRecord]:
             done = terminated or truncated
         active = env.actives[0]
         stop = info["stop_line_time"]
-        records.append(
-            EpisodeRecord(
-                spec,
-                level,
-                chunk,
-                chunk * CHUNK + k,
-                info["outcome"],
-                info["mean_speed"],
-                info["mean_passives"],
-                float("nan") if stop is None else stop,
-                active.episode_return,
-                active.decisions,
-                active.aggressiveness,
-                *active.state_counts,
-            )
+        record = EpisodeRecord(
+            spec,
+            level,
+            chunk,
+            chunk * CHUNK + k,
+            info["outcome"],
+            info["mean_speed"],
+            info["mean_passives"],
+            float("nan") if stop is None else stop,
+            active.episode_return,
+            active.decisions,
+            active.aggressiveness,
+            *active.state_counts,
         )
+        records.append(record)
+        if watcher is not None:
+            watcher.episode_end(env, policy, record)
     env.close()
     return records
 
@@ -358,10 +373,25 @@ def evaluate(
     return summarize(records, levels), records
 
 
+def is_oracle(policy: str) -> bool:
+    """Whether ``policy`` is the oracle (``oracle``, ``oracle:<n>``): the ceiling other rows are read against."""
+    return policy.partition(":")[0] == "oracle"
+
+
+def oracle_shares(summaries: list[LevelSummary]) -> list[float] | None:
+    """Each row's reach as a share of the oracle's at the same level (None when no oracle row is present)."""
+    ceiling = {s.level: s.reaches for s in summaries if is_oracle(s.policy)}
+    if not ceiling:
+        return None
+    return [s.reaches / ceiling[s.level] if ceiling.get(s.level) else float("nan") for s in summaries]
+
+
 def markdown(summaries: list[LevelSummary]) -> str:
+    """The protocol's table; with an oracle row, a column of each row's share of the oracle's reach."""
+    shares = oracle_shares(summaries)
     rows = [
         [
-            s.policy,
+            f"{s.policy} (privileged, non-causal)" if is_oracle(s.policy) else s.policy,
             s.level,
             s.episodes,
             f"{s.reaches:.3f}",
@@ -372,23 +402,22 @@ def markdown(summaries: list[LevelSummary]) -> str:
             f"{s.mean_passives:.2f}",
             f"{s.share_permitted:.2f} / {s.share_not_permitted:.2f} / {s.share_caution:.2f}",
         ]
-        for s in summaries
+        + ([f"{shares[k]:.3f}"] if shares is not None else [])
+        for k, s in enumerate(summaries)
     ]
-    return table(
-        [
-            "policy",
-            "level",
-            "episodes",
-            "reaches",
-            "crashes",
-            "time-overs",
-            "mean speed (m/s)",
-            "mean time to stop line (s)",
-            "mean passives present",
-            "decisions P / NP / C",
-        ],
-        rows,
-    )
+    headers = [
+        "policy",
+        "level",
+        "episodes",
+        "reaches",
+        "crashes",
+        "time-overs",
+        "mean speed (m/s)",
+        "mean time to stop line (s)",
+        "mean passives present",
+        "decisions P / NP / C",
+    ]
+    return table(headers + (["share of the oracle's reach"] if shares is not None else []), rows)
 
 
 def write_results(summaries, records, out: Path, name: str, command: str, meta: dict) -> list[Path]:

@@ -167,6 +167,9 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
         super().__init__(config)
         self.step_hooks.append(ReplayInsertionEnv.sync)
 
+    def immutable_parts(self) -> list:
+        return [*super().immutable_parts(), self.recorded, *self.recorded]  # the recording: shared by copies
+
     def start(self, ego: int, time: float, aggressiveness: float, target_speed: float | None = None, seed: int = 0):
         """Reset with recorded vehicle ``ego`` as the active, the recording at ``time``; returns reset()'s pair.
         ``target_speed`` (the policy's input) defaults to the middle of the task's range."""
