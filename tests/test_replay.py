@@ -259,3 +259,14 @@ def test_bad_labels_files_are_refused(tmp_path):
         load_labels([tmp_path / "bad.json"])
     with pytest.raises(FileNotFoundError, match="none.json"):
         load_labels([tmp_path / "none.json"])
+
+
+def test_the_oracle_runs_on_a_replay(osm, own_episodes):
+    """Usable wherever a policy spec is: its rollouts run on exact copies of the replay (which hold the ego at its
+    recorded poses, so the recorded future is what the oracle foresees)."""
+    roundabout = make_scenario(osm)
+    recorded = match_tracks(roundabout, load_tracks(own_episodes[0]))
+    sequences = decision_sequences(roundabout, recorded)
+    env = ReplayInsertionEnv(recorded, {"task": {"scenario": osm, "level": "high"}})
+    result = replay_decisions(env, "oracle", sequences[:2], 0.5, progress=False)
+    assert result.sequences == 2 and result.frames > 0

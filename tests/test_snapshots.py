@@ -172,3 +172,45 @@ def test_the_oracle_runs_under_the_protocol_and_names_itself(tmp_path):
 
     summaries, records = evaluate(["oracle"], "train", 3, levels=["high"], workers=1, progress=False)
     assert [r.outcome for r in records].count("crash") == 0 and summaries[-1].policy == "oracle"
+
+
+def test_copies_and_the_oracle_on_a_lanelet2_map(tmp_path):
+    pytest.importorskip("lanelet2")
+    from hwround.scenarios import make_scenario
+    from hwround.scenarios.lanelet import export_lanelet_map
+
+    osm = str(export_lanelet_map(make_scenario("train"), tmp_path / "train.osm"))
+    env = RoundaboutInsertionEnv(config={"task": {"scenario": osm, "level": "high"}})
+    env.reset(seed=4)
+    clone = env.snapshot()
+    actions = np.random.default_rng(4).integers(0, 3, 5000)
+    assert _same(_steps(clone, actions), _steps(env, actions))
+    oracle = make_policy("oracle", env)
+    env.reset(seed=5)
+    done = False
+    while not done:
+        _, _, done, _, info = env.step(oracle.act())
+    assert info["outcome"] != "crash"
+
+
+def test_the_oracle_plans_again_when_another_driver_overrides_it():
+    """As DAgger's teacher the oracle labels states a student reaches: a committed plan the student did not
+    follow is no longer the future, so the oracle looks again."""
+    env = RoundaboutInsertionEnv(config={"task": {"level": "low"}})
+    oracle = make_policy("oracle", env)
+    env.reset(seed=0)
+    assert oracle.act() == 0 and oracle.last_episode.committed_plan == "go"  # an empty road: go at once
+    looked = oracle.last_episode.rollouts
+    env.step(1)  # the student waits instead
+    oracle.act()
+    assert oracle.last_episode.rollouts > looked
+
+
+def test_the_oracle_labels_a_students_states_for_imitation():
+    from hwround.config.schema import ImitationConfig, TrainConfig
+    from hwround.training.algorithms import env_factory
+    from hwround.training.imitation import collect_demonstrations
+
+    env = env_factory(TrainConfig(name="oracle_teacher", level_mix=("high",)))()
+    demos = collect_demonstrations(env, ImitationConfig(teacher="oracle", decisions=60), gamma=0.99, progress=False)
+    assert len(demos) == 60 and set(np.unique(demos.action)) <= {0, 1, 2}

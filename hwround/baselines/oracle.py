@@ -9,12 +9,14 @@ env's own for the same actions) and drives the copy with a plan to the episode's
 
 It takes the first action of the first plan whose copy reaches, and otherwise waits (Not Permitted). Once a
 plan has reached, following it is certain to reach (the env is deterministic given the actions), so the oracle
-commits to it and plans no more. While no plan reaches it looks again every ``look_every`` decisions (between
-looks it waits): a coarser look costs reach, never safety.
+commits to it and plans no more, unless the action taken was not its own: then it plans again, so that it can
+label the states another driver reaches (DAgger's teacher). While no plan reaches it looks again every
+``look_every`` decisions, waiting in between: a coarser look costs reach, never safety.
 
-No policy that sees only what the active sees can do better on the same episode than the best plan here; the
-oracle's failures mark episodes where no wait-then-go entry reaches within the available time
-(:attr:`OraclePolicy.last_episode` says which plan reached and how many rollouts it took).
+So the oracle enters at the first moment from which going (or creeping, then going) reaches: no wait-then-go
+policy does better on the same episode, whatever it sees. Its failures are episodes where no such entry
+reaches within the available time (plans outside this family, e.g. stopping again after the line, are not
+tried). :attr:`OraclePolicy.last_episode` says which plan reached and how many rollouts it took.
 """
 
 from __future__ import annotations
@@ -61,6 +63,7 @@ class OraclePolicy(BaselinePolicy):
         self._queue: list[int] = []  # the committed plan's actions still to take
         self._held: int | None = None  # and the action held after them
         self._since_look = 0
+        self._said: int | None = None  # the action it last returned
         self.last_episode = OracleEpisode()
 
     def act(self, active: int = 0) -> int:
@@ -68,6 +71,14 @@ class OraclePolicy(BaselinePolicy):
         if env is None:
             raise ValueError("oracle needs the env it plans on: make_policy('oracle', env)")
         self._new_episode_check(env, active)
+        if self._held is not None and env.actives[active].last_action != self._said:
+            # Another driver took another action (the oracle labels a student's states, DAgger): the committed
+            # plan is no longer the future; plan again from here.
+            self._queue, self._held, self._since_look = [], None, 0
+        self._said = self._decide(env, active)
+        return self._said
+
+    def _decide(self, env, active: int) -> int:
         if self._held is not None:
             return self._queue.pop(0) if self._queue else self._held
         if self._since_look % self.look_every == 0:
