@@ -254,6 +254,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     from hwround.task.noise import noise_task
 
     writable_dir(args.out)
+    task = {**noise_task(args.noise), **_passives_overrides(args)}  # bad options are named before any refusal
     name = args.name or f"evaluate_{args.scenario}"
     out = Path(args.out)
     refuse_overwrite(
@@ -273,7 +274,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         args.workers,
         args.seed,
         args.aggressiveness,
-        task={**noise_task(args.noise), **_passives_overrides(args)},
+        task=task,
         checkpoint=checkpoint,
     )
     print(markdown(summaries))
@@ -411,6 +412,7 @@ def _render(args: argparse.Namespace) -> int:
     from hwround.evaluation.videos import record_episodes, video_paths
 
     writable_dir(args.out)
+    _passives_overrides(args)  # bad shield options are named before any refusal
     targets = video_paths(args.policy, args.scenario, args.level, args.episodes, args.seed, args.out, args.gif)
     refuse_overwrite(targets, None, args.force, "choose another --out or --seed")
     results = record_episodes(

@@ -216,6 +216,7 @@ class Run:
         )
         self.meta.setdefault("frames", 0)
         self.meta.setdefault("wall_s", 0.0)
+        self.meta.pop("finished", None)  # a session that trains: finished again only when it ends
         self.write_meta()
 
     def write_meta(self) -> None:
