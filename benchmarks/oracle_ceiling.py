@@ -131,8 +131,9 @@ def main() -> None:
         "",
         f"Made by `{command_line('oracle_ceiling.py', args)}`.",
         "",
-        "The oracle is privileged and non-causal (it plans on exact snapshots of the env): no policy that sees only "
-        "the active's view does better on these episodes. A failure is replayed from its first decision with "
+        "The oracle is privileged and non-causal (it plans on exact snapshots of the env): it enters at the first "
+        "moment from which going (or creeping, then going) reaches, so no wait-then-go policy does better on these "
+        "episodes. A failure is replayed from its first decision with "
         f"{args.long_limit:g} s available: *time-bound* if it then reaches (the available time, not the traffic, "
         "ruled it out), *impossible* if not.",
         "",
