@@ -292,12 +292,12 @@ def train(
     trains it (default: this process's). ``force`` deletes an existing run folder before a new run.
     """
     folder = Path(out) / cfg.name
+    if not resume and cfg.init_from is not None and not Path(cfg.init_from).is_file():
+        raise FileNotFoundError(f"init_from: no model file at {cfg.init_from}")  # before --force deletes anything
     if prepare_run_folder(cfg, folder, resume, force):
         meta = json.loads((folder / "meta.json").read_text())
         print(f"{folder}: already finished ({meta['frames']} of {cfg.frames} frames); nothing to train")
         return folder
-    if not resume and cfg.init_from is not None and not Path(cfg.init_from).is_file():
-        raise FileNotFoundError(f"init_from: no model file at {cfg.init_from}")
     run = Run(cfg, folder)
     model = load_for_resume(cfg, str(run.checkpoint_path)) if resume else build_model(cfg)
     run.start(command or "hwround " + " ".join(shlex.quote(a) for a in sys.argv[1:]))
