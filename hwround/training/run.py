@@ -464,7 +464,7 @@ def ship(
     An existing ``target`` or card is refused (a shipped model is what users keep) unless ``force``."""
     import shutil
 
-    from hwround.outputs import OverwriteRefused
+    from hwround.outputs import refuse_overwrite
 
     if which not in SHIPPABLE:
         raise ValueError(f"which = {which!r} is not allowed; allowed: {SHIPPABLE}")
@@ -477,12 +477,7 @@ def ship(
     if target.suffix != ".zip":
         raise ValueError(f"target {target} is not allowed; allowed: a path ending in .zip")
     card_path = target.with_suffix(".json")
-    existing = [p for p in (target, card_path) if p.exists()]
-    if existing and not force:
-        raise OverwriteRefused(
-            f"refusing to replace {' and '.join(map(str, existing))}: pass --force to replace the shipped model, "
-            "or choose another --to"
-        )
+    refuse_overwrite([target, card_path], None, force, "choose another --to")  # a shipped model is what users keep
     meta = json.loads((folder / "meta.json").read_text())
     evals = _previous_evals(folder)
     if which == "best":
