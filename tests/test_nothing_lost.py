@@ -56,8 +56,11 @@ def test_a_resumed_run_trains_only_what_its_budget_lacks(killed_run):
 
 def test_resuming_a_finished_run_trains_nothing(killed_run, capsys):
     folder, _ = killed_run
-    model, meta = (folder / "model.zip").read_bytes(), (folder / "meta.json").read_text()
     argv = ["train", "--config", "smoke", "--out", str(folder.parent), "--frames", "1500", "--resume", "--no-progress"]
+    if not (folder / "model.zip").exists():  # run alone: finish the killed run first
+        assert main(argv) == 0
+    capsys.readouterr()
+    model, meta = (folder / "model.zip").read_bytes(), (folder / "meta.json").read_text()
     assert main(argv) == 0
     assert "already finished" in capsys.readouterr().out
     assert (folder / "model.zip").read_bytes() == model and (folder / "meta.json").read_text() == meta
@@ -94,21 +97,25 @@ def test_a_new_run_refuses_a_used_folder_unless_forced(tmp_path):
 
 def test_ship_refuses_to_replace_a_model_and_says_when_a_run_is_unfinished(killed_run, tmp_path, capsys):
     folder, _ = killed_run
-    unfinished = tmp_path / "unfinished"
-    unfinished.mkdir()
-    for name in ("best.zip", "config.yaml", "evals.csv"):
-        (unfinished / name).write_bytes((folder / name).read_bytes())
-    meta = json.loads((folder / "meta.json").read_text())
-    del meta["finished"]
-    (unfinished / "meta.json").write_text(json.dumps(meta))
+    runs = {}
+    for state in ("unfinished", "finished"):
+        copy = runs[state] = tmp_path / state
+        copy.mkdir()
+        for name in ("best.zip", "config.yaml", "evals.csv"):
+            (copy / name).write_bytes((folder / name).read_bytes())
+        meta = json.loads((folder / "meta.json").read_text())
+        meta.pop("finished", None)
+        if state == "finished":
+            meta["finished"] = "2026-12-21 12:00:00"
+        (copy / "meta.json").write_text(json.dumps(meta))
     target = tmp_path / "models" / "agent.zip"
-    assert main(["ship", "--run", str(unfinished), "--to", str(target)]) == 0
+    assert main(["ship", "--run", str(runs["unfinished"]), "--to", str(target)]) == 0
     card = strict_load(target.with_suffix(".json").read_text())
     assert card["run_finished"] is False
     kept = target.read_bytes()
-    assert main(["ship", "--run", str(folder), "--to", str(target)]) == 2
+    assert main(["ship", "--run", str(runs["finished"]), "--to", str(target)]) == 2
     assert "refusing to replace" in capsys.readouterr().err and target.read_bytes() == kept
-    assert main(["ship", "--run", str(folder), "--to", str(target), "--force"]) == 0
+    assert main(["ship", "--run", str(runs["finished"]), "--to", str(target), "--force"]) == 0
     assert strict_load(target.with_suffix(".json").read_text())["run_finished"] is True
 
 
