@@ -209,6 +209,16 @@ def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str
     return out
 
 
+def config_differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
+    """The dotted keys whose values differ between two config mappings (a key one of them lacks counts)."""
+    if isinstance(saved, dict) and isinstance(current, dict):
+        out: list[str] = []
+        for key in list(saved) + [k for k in current if k not in saved]:
+            out += config_differences(saved.get(key), current.get(key), f"{prefix}{key}.")
+        return out
+    return [] if saved == current else [prefix.rstrip(".")]
+
+
 def to_mapping(obj: Any) -> Any:
     """Plain (YAML-serializable) form of a config object."""
     if dataclasses.is_dataclass(obj):

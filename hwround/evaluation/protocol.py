@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from hwround.config.validation import config_differences
 from hwround.outputs import json_safe, strict_json
 from hwround.reporting import table
 
@@ -160,7 +161,7 @@ class ChunkLog:
             return
         header = json.loads(lines[0]).get("evaluation")
         if header != self.key:
-            differ = sorted(k for k in set(header or {}) | set(self.key) if (header or {}).get(k) != self.key.get(k))
+            differ = config_differences(header or {}, self.key)
             raise ValueError(
                 f"{self.path} holds the finished chunks of another evaluation (differs in: {', '.join(differ)}); "
                 "run that evaluation's command again to finish it, or delete the file to start this one afresh"

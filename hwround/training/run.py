@@ -31,7 +31,7 @@ from stable_baselines3.common.logger import configure
 
 from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_yaml
 from hwround.config.schema import TrainConfig
-from hwround.config.validation import check_scalar, from_mapping, to_mapping
+from hwround.config.validation import check_scalar, config_differences, from_mapping, to_mapping
 from hwround.outputs import strict_json
 from hwround.training.algorithms import build_model, env_factory, load_for_resume
 from hwround.training.callbacks import EpisodeLog, OutputStateShares, ProtocolEvaluation
@@ -226,16 +226,6 @@ class Run:
         atomic_save(model, self.checkpoint_path)
         self.meta.update({"frames": int(model.num_timesteps), "wall_s": round(self.wall(), 1)})
         self.write_meta()
-
-
-def config_differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
-    """The dotted keys whose values differ between two config mappings (a key one of them lacks counts)."""
-    if isinstance(saved, dict) and isinstance(current, dict):
-        out: list[str] = []
-        for key in list(saved) + [k for k in current if k not in saved]:
-            out += config_differences(saved.get(key), current.get(key), f"{prefix}{key}.")
-        return out
-    return [] if saved == current else [prefix.rstrip(".")]
 
 
 def prepare_run_folder(cfg: TrainConfig, folder: Path, resume: bool, force: bool = False) -> bool:
