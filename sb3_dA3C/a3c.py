@@ -42,6 +42,9 @@ class A3C(AsyncActorCritic):
         backend: str = "local",
         backend_kwargs: dict[str, Any] | None = None,
         anchor_coef: float = 0.0,
+        aux_coef: float = 0.0,
+        aux_targets: int = 0,
+        hold: tuple[int, int] = (1, 1),
         _init_setup_model: bool = True,
     ) -> None:
         super().__init__(
@@ -63,5 +66,8 @@ class A3C(AsyncActorCritic):
             backend=backend,
             backend_kwargs=backend_kwargs,
             anchor_coef=anchor_coef,
+            aux_coef=aux_coef,
+            aux_targets=aux_targets,
+            hold=hold,
             _init_setup_model=_init_setup_model,
         )

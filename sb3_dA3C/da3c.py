@@ -45,6 +45,9 @@ class DA3C(AsyncActorCritic):
         backend: str = "local",
         backend_kwargs: dict[str, Any] | None = None,
         anchor_coef: float = 0.0,
+        aux_coef: float = 0.0,
+        aux_targets: int = 0,
+        hold: tuple[int, int] = (1, 1),
         _init_setup_model: bool = True,
     ) -> None:
         super().__init__(
@@ -66,5 +69,8 @@ class DA3C(AsyncActorCritic):
             backend=backend,
             backend_kwargs=backend_kwargs,
             anchor_coef=anchor_coef,
+            aux_coef=aux_coef,
+            aux_targets=aux_targets,
+            hold=hold,
             _init_setup_model=_init_setup_model,
         )

@@ -28,7 +28,6 @@ import numpy as np
 from hwround.baselines.base import NP, BaselinePolicy, P
 from hwround.task.actions import OutputState
 from hwround.traffic.style import interpolate
-from hwround.traffic.view import arrival_times
 
 #: Time headway (s) gap acceptance keeps to the vehicle ahead (the usual 1 s rule of car following).
 HEADWAY = 1.0
@@ -174,21 +173,9 @@ class CriticalGapPolicy(BaselinePolicy):
             return NP
         if front > t.stop_s[active.route] + LINE_TOLERANCE:
             return P
-        n, leg = sim.n, active.entry
-        routes = sim.vehicles.route[:n]
-        merge = t.span_end[routes, leg]
-        crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
-        crosses[row] = False
-        distance = merge - sim.view.front
-        inside = (
-            crosses
-            & (sim.view.front > t.span_start[routes, leg])
-            & (sim.vehicles.s[:n] - sim.vehicles.length[:n] / 2 < merge)
-        )
-        if inside.any():
+        lag, inside = env.merge_lag(active)
+        if inside:
             return NP
-        coming = crosses & (distance > 0)
-        lag = np.where(coming, arrival_times(distance, sim.vehicles.v[:n]), np.inf).min(initial=np.inf)
         return P if lag > self.critical_gap_for(active.aggressiveness) else NP
 
 

@@ -632,6 +632,30 @@ class NoisePresets:
 
 
 @dataclass(frozen=True)
+class AuxiliaryTargetsConfig:
+    """Simulator quantities of the active's situation, put in ``info["auxiliary_targets"]`` for learners that
+    train their features to predict them (``algorithm.aux_coef``). Training only: never an input, never a label
+    for the action, and off in every evaluation (see :mod:`hwround.task.auxiliary`)."""
+
+    enabled: bool = param(False, doc="compute the targets each decision (they cost ~2 % of a step)")
+    lag_horizon: float = param(
+        10.0,
+        doc="the lag to the next conflicting vehicle is clipped here and divided by it (gap acceptance reads "
+        "lags of 2-6 s; beyond 10 s the merge is free)",
+        gt=0.5,
+        le=120.0,
+        unit="s",
+    )
+    distance_scale: float = param(
+        50.0,
+        doc="distances (to the yield line, to the leader) are clipped to +-this and divided by it (the view's extent)",
+        gt=1.0,
+        le=1000.0,
+        unit="m",
+    )
+
+
+@dataclass(frozen=True)
 class StartConfig:
     """Where and how fast the active appears: only where it fits (:mod:`hwround.task.spawn`)."""
 
@@ -721,6 +745,9 @@ class TaskConfig:
     path_noise: PathNoiseConfig = param(PathNoiseConfig(), doc="Bezier noise on the active's path")
     drivers: DriverConfig = param(DriverConfig(), doc="the passives")
     simulation: SimulationConfig = param(SimulationConfig(), doc="numerics")
+    auxiliary_targets: AuxiliaryTargetsConfig = param(
+        AuxiliaryTargetsConfig(), doc="training-only prediction targets in the info (off by default)"
+    )
 
     def check(self) -> tuple[str, object, str] | None:
         return _range_problem(self, ("target_speed", "aggressiveness"))
@@ -765,9 +792,32 @@ class AlgorithmConfig:
         le=100.0,
     )
 
+    aux_coef: float = param(
+        0.0,
+        doc="da3c, a3c: weight of the auxiliary loss that trains the shared features to predict the simulator's "
+        "task.auxiliary_targets (a documented deviation: a training signal for the features, never for the action; "
+        "hwround.task.auxiliary); 0: off",
+        ge=0.0,
+        le=100.0,
+    )
+    hold: tuple[int, ...] = param(
+        (1, 1),
+        doc="da3c, a3c: [min, max] decisions a sampled output state is kept for while training (exploration "
+        "consistent in time; evaluations decide every step); [1, 1]: every decision samples",
+        ge=1,
+        le=1000,
+    )
+
     def check(self) -> tuple[str, object, str] | None:
-        if self.anchor_coef > 0 and self.name not in ("da3c", "a3c"):
+        ours = ("da3c", "a3c")
+        if self.anchor_coef > 0 and self.name not in ours:
             return "anchor_coef", self.anchor_coef, f"0 for {self.name} (the anchor is sb3_dA3C's: da3c, a3c)"
+        if self.aux_coef > 0 and self.name not in ours:
+            return "aux_coef", self.aux_coef, f"0 for {self.name} (the auxiliary head is sb3_dA3C's: da3c, a3c)"
+        if len(self.hold) != 2 or self.hold[0] > self.hold[1]:
+            return "hold", list(self.hold), "a list [min, max] of decisions with 1 <= min <= max"
+        if tuple(self.hold) != (1, 1) and self.name not in ours:
+            return "hold", list(self.hold), f"[1, 1] for {self.name} (holding is sb3_dA3C's learners': da3c, a3c)"
         return None
 
 

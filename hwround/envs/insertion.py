@@ -29,6 +29,7 @@ from hwround.config.schema import StartConfig, TaskConfig
 from hwround.config.validation import check_scalar, deep_merge, from_mapping, to_mapping
 from hwround.scenarios import Roundabout, make_scenario
 from hwround.task.actions import OutputState, command_acceleration, curve_speed
+from hwround.task.auxiliary import auxiliary_targets
 from hwround.task.layers import resolve_layers
 from hwround.task.observation import EgoView, WorldRaster, perceive
 from hwround.task.path_noise import perturb_polyline
@@ -43,6 +44,7 @@ from hwround.task.reward import (
 from hwround.task.spawn import Start, find_start
 from hwround.traffic import TrafficSimulator
 from hwround.traffic.kernels import lane_leader
+from hwround.traffic.view import arrival_times
 
 #: Spacing (m) of the places a new active among driving ones may take when no drawn start fits.
 SCAN_STEP = 0.5
@@ -500,6 +502,33 @@ class RoundaboutInsertionEnv(AbstractEnv):
         )
         return int(leader), float(gap)
 
+    def merge_lag(self, active: Active) -> tuple[float, bool]:
+        """How the active's merge looks now: the seconds until the next vehicle that crosses its entry's
+        conflict zone reaches the merge point (inf: none coming), and whether one is inside that zone.
+
+        Gap acceptance (:class:`~hwround.baselines.CriticalGapPolicy`) and the auxiliary targets read it."""
+        sim, t = self.sim, self.sim.table
+        row = self.row(active)
+        n, leg = sim.n, active.entry
+        routes = sim.vehicles.route[:n]
+        merge = t.span_end[routes, leg]
+        crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
+        crosses[row] = False
+        distance = merge - sim.view.front
+        inside = (
+            crosses
+            & (sim.view.front > t.span_start[routes, leg])
+            & (sim.vehicles.s[:n] - sim.vehicles.length[:n] / 2 < merge)
+        )
+        coming = crosses & (distance > 0)
+        lag = np.where(coming, arrival_times(distance, sim.vehicles.v[:n]), np.inf).min(initial=np.inf)
+        return float(lag), bool(inside.any())
+
+    def distance_to_stop_line(self, active: Active) -> float:
+        """Metres from the active's front bumper to its yield line (negative once past it)."""
+        row = self.row(active)
+        return float(self.sim.table.stop_s[active.route] - self.sim.view.front[row])
+
     def _acceleration(self, active: Active) -> float:
         row = self.row(active)
         sim, a = self.sim, self.task.action
@@ -642,7 +671,15 @@ class RoundaboutInsertionEnv(AbstractEnv):
         )
         if active.outcome is not None:
             info["is_success"] = active.outcome == "reach"
+        elif self.task.auxiliary_targets.enabled:
+            info["auxiliary_targets"] = self.auxiliary_targets(active)
         return info
+
+    def auxiliary_targets(self, active: Active) -> np.ndarray:
+        """The training-only prediction targets of :mod:`hwround.task.auxiliary` for ``active`` (on the road)."""
+        lag, occupied = self.merge_lag(active)
+        _, gap = self.active_leader(active)
+        return auxiliary_targets(lag, occupied, self.distance_to_stop_line(active), gap, self.task.auxiliary_targets)
 
     # ------------------------------------------------------------------------------------------ rendering
 

@@ -17,6 +17,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from hwround.config.schema import TrainConfig
 from hwround.config.validation import to_mapping
+from hwround.task.auxiliary import TARGETS as AUXILIARY_TARGETS
 from hwround.training.envs import make_training_env
 from sb3_dA3C import A3C, DA3C, InsertionExtractor
 
@@ -75,7 +76,13 @@ def build_model(cfg: TrainConfig, tensorboard_log: str | None = None):
     )
     policy = POLICIES[cfg.agent]
     if a.name in ("da3c", "a3c"):
-        extra = {"gae_lambda": a.gae_lambda, "anchor_coef": a.anchor_coef}
+        extra = {
+            "gae_lambda": a.gae_lambda,
+            "anchor_coef": a.anchor_coef,
+            "aux_coef": a.aux_coef,
+            "aux_targets": len(AUXILIARY_TARGETS) if a.aux_coef > 0 else 0,
+            "hold": tuple(a.hold),
+        }
         if a.name == "a3c":
             extra["n_steps"] = n_steps
         return ALGORITHMS[a.name](policy, env_factory(cfg), n_workers=a.learners, **common, **extra)

@@ -106,6 +106,13 @@ def load_train_config(path: str | Path) -> TrainConfig:
                 raise ConfigError(str(path), key, value, "null for agent: passives (the active's tools)")
         if not cfg.network.heads:
             raise ConfigError(str(path), "network.heads", [], "hidden layers of the passives' MLP, e.g. [64, 64]")
+    if cfg.algorithm.aux_coef > 0 and not cfg.task.auxiliary_targets.enabled:
+        raise ConfigError(
+            str(path),
+            "task.auxiliary_targets.enabled",
+            False,
+            "true when algorithm.aux_coef > 0 (the env computes the targets the auxiliary loss needs)",
+        )
     if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
         raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
     return cfg
@@ -315,7 +322,7 @@ def train(
     evaluator = ProtocolEvaluation(
         folder,
         cfg.task.scenario,
-        {k: v for k, v in to_mapping(cfg.task).items() if k not in ("scenario", "level")},
+        _evaluated_task(cfg),
         evaluation.every,
         evaluation.episodes,
         list(evaluation.levels),
@@ -369,6 +376,13 @@ def train(
     run.write_meta()
     plot_run(folder)
     return folder
+
+
+def _evaluated_task(cfg: TrainConfig) -> dict[str, Any]:
+    """The task the periodic evaluations drive (their own scenario and levels; no training-only targets)."""
+    task = {k: v for k, v in to_mapping(cfg.task).items() if k not in ("scenario", "level")}
+    task["auxiliary_targets"] = {**task["auxiliary_targets"], "enabled": False}
+    return task
 
 
 def _warm_start(cfg: TrainConfig, model, run: Run, progress: bool) -> None:

@@ -36,6 +36,7 @@ from sb3_dA3C.common.backend import Backend
 from sb3_dA3C.common.learner import LearnerSpec, WorkerReport
 from sb3_dA3C.common.local_backend import LocalBackend
 from sb3_dA3C.common.model_file import inspect_model_file
+from sb3_dA3C.common.policies import AUXILIARY_POLICIES, AuxiliaryHeadMixin
 from sb3_dA3C.common.ray_backend import RayBackend, require_ray
 from sb3_dA3C.common.shared_adam import SharedAdam
 from sb3_dA3C.extractors import InsertionExtractor
@@ -123,6 +124,31 @@ def _check_hyperparameters(
             raise ValueError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
 
 
+def _check_auxiliary(aux_coef: Any, aux_targets: Any, hold: Any) -> None:
+    """Refuse auxiliary and hold settings that cannot train, naming the value and what is allowed."""
+    if not _is_number(aux_coef) or not 0.0 <= float(aux_coef) < math.inf:
+        raise ValueError(f"aux_coef = {aux_coef!r} is not allowed; allowed: a finite number >= 0")
+    if not _is_int(aux_targets) or aux_targets < 0:
+        raise ValueError(f"aux_targets = {aux_targets!r} is not allowed; allowed: an integer >= 0")
+    if aux_coef > 0 and aux_targets == 0:
+        raise ValueError("aux_coef > 0 needs aux_targets: how many targets the env puts in its info")
+    ok = isinstance(hold, (tuple, list)) and len(hold) == 2 and all(_is_int(h) for h in hold)
+    if not ok or not 1 <= hold[0] <= hold[1]:
+        raise ValueError(f"hold = {hold!r} is not allowed; allowed: (min, max) integers with 1 <= min <= max")
+
+
+def _auxiliary_policy(policy: str | type) -> type:
+    """The policy class with an auxiliary head for a policy name (or a class that has the head already)."""
+    if isinstance(policy, type) and issubclass(policy, AuxiliaryHeadMixin):
+        return policy
+    if isinstance(policy, str) and policy in AUXILIARY_POLICIES:
+        return AUXILIARY_POLICIES[policy]
+    raise ValueError(
+        f"aux_targets needs one of the policy names {sorted(AUXILIARY_POLICIES)} or a class of "
+        f"sb3_dA3C.common.policies, got {policy!r}"
+    )
+
+
 def saved_algorithm(path: str | os.PathLike) -> str | None:
     """Which sb3_dA3C algorithm saved the model file at ``path``: ``"DA3C"`` (whole-episode updates, no
     ``n_steps``), ``"A3C"``, or None for a model of another library.
@@ -161,6 +187,14 @@ class AsyncActorCritic(BaseAlgorithm):
     :param anchor_coef: weight of KL(pi_0 || pi) on the visited states (:mod:`sb3_dA3C.common.losses`), pi_0 a
         frozen copy of the network taken by :meth:`set_anchor` (or when ``learn()`` first runs): fine-tuning that
         refines a warm start instead of replacing it. 0 (default): no anchor. Discrete actions only.
+    :param aux_coef: weight of the auxiliary loss (:mod:`sb3_dA3C.common.losses`): a linear head on the shared
+        features predicts the ``aux_targets`` numbers the env puts in ``info["auxiliary_targets"]`` (for the
+        observation of that step; steps without them are left out). 0 (default): none. Discrete actions only.
+    :param aux_targets: how many auxiliary targets the env gives (the head's width); needed with ``aux_coef``.
+        The policy is then the SB3 policy of the same name with that head (:mod:`sb3_dA3C.common.policies`).
+    :param hold: (min, max): while training, a sampled action is kept for a number of decisions drawn uniformly
+        in [min, max] (exploration that is consistent in time; only sampled steps enter the policy gradient).
+        Acting with ``predict()`` (evaluations) decides every step. (1, 1) (default): every step samples.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {
@@ -190,6 +224,9 @@ class AsyncActorCritic(BaseAlgorithm):
         backend: str = "local",
         backend_kwargs: dict[str, Any] | None = None,
         anchor_coef: float = 0.0,
+        aux_coef: float = 0.0,
+        aux_targets: int = 0,
+        hold: tuple[int, int] = (1, 1),
         _init_setup_model: bool = True,
     ) -> None:
         if backend not in BACKENDS:
@@ -206,6 +243,7 @@ class AsyncActorCritic(BaseAlgorithm):
         _check_hyperparameters(n_workers, n_steps, learning_rate, gamma, gae_lambda, ent_coef, vf_coef, max_grad_norm)
         if not _is_number(anchor_coef) or not 0.0 <= float(anchor_coef) < math.inf:
             raise ValueError(f"anchor_coef = {anchor_coef!r} is not allowed; allowed: a finite number >= 0")
+        _check_auxiliary(aux_coef, aux_targets, hold)
         if str(device) != "cpu":
             raise ValueError(f"learners share CPU memory: device must be 'cpu', got {device!r}")
         try:
@@ -230,6 +268,9 @@ class AsyncActorCritic(BaseAlgorithm):
             raise ValueError(
                 f"MlpPolicy needs a flat observation, got shape {space.shape}; use CnnPolicy or MultiInputPolicy"
             )
+        if aux_targets:
+            policy = _auxiliary_policy(policy)
+            policy_kwargs["auxiliary_targets"] = int(aux_targets)
         super().__init__(
             policy,
             probe,
@@ -249,8 +290,11 @@ class AsyncActorCritic(BaseAlgorithm):
         self.gae_lambda = gae_lambda
         self.anchor_coef = float(anchor_coef)
         self.anchor_set = False  # whether anchor_policy holds a reference yet (saved with the model)
-        if self.anchor_coef > 0 and not isinstance(self.action_space, gym.spaces.Discrete):
-            raise ValueError(f"anchor_coef > 0 needs a Discrete action space, got {self.action_space}")
+        self.aux_coef, self.aux_targets = float(aux_coef), int(aux_targets)
+        self.hold = (int(hold[0]), int(hold[1]))
+        for name, value in (("anchor_coef", self.anchor_coef), ("aux_coef", self.aux_coef)):
+            if value > 0 and not isinstance(self.action_space, gym.spaces.Discrete):
+                raise ValueError(f"{name} > 0 needs a Discrete action space, got {self.action_space}")
         self.updates = np.zeros(n_workers, dtype=np.int64)  # optimizer steps applied, per learner
         self.worker_episodes = np.zeros(n_workers, dtype=np.int64)  # episodes finished, per learner
         if _init_setup_model:
@@ -340,6 +384,8 @@ class AsyncActorCritic(BaseAlgorithm):
             seed=self.seed,
             anchor_coef=self.anchor_coef,
             anchor_state=None if self.anchor_policy is None else self.anchor_policy.state_dict(),
+            aux_coef=self.aux_coef,
+            hold=self.hold,
         )
 
     def _make_backend(self) -> Backend:

@@ -65,6 +65,9 @@ class LearnerSpec:
     gae_lambda: float = 1.0
     anchor_coef: float = 0.0
     anchor_state: dict[str, torch.Tensor] | None = None  # the reference policy's parameters (None: no anchor)
+    aux_coef: float = 0.0
+    aux_key: str = "auxiliary_targets"
+    hold: tuple[int, int] = (1, 1)  # decisions a sampled action is kept for: drawn uniformly in [min, max]
 
     def make_policy(self) -> BasePolicy:
         return self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs)
@@ -171,33 +174,67 @@ def _stack(batch: list) -> Any:
 
 
 class Slot:
-    """One learner of the paper's multi-agent scheme: a frozen copy of the network and its current segment."""
+    """One learner of the paper's multi-agent scheme: a frozen copy of the network and its current segment.
 
-    def __init__(self, policy: BasePolicy, anchor: BasePolicy | None = None) -> None:
+    With ``hold`` = (min, max) above (1, 1), exploration is consistent in time: a sampled action is kept for a
+    number of decisions drawn uniformly in [min, max] (a semi-MDP option whose length does not depend on the
+    network), and only the decisions where it was sampled enter the policy-gradient and entropy terms.
+    """
+
+    def __init__(
+        self,
+        policy: BasePolicy,
+        anchor: BasePolicy | None = None,
+        hold: tuple[int, int] = (1, 1),
+        rng: np.random.Generator | None = None,
+    ) -> None:
         self.policy = policy
         self.anchor = anchor
         self.policy.set_training_mode(False)
         # The fast path below reads an ActorCriticPolicy's parts; other policies sample through SB3's API.
         self.discrete = isinstance(policy.action_space, gym.spaces.Discrete) and isinstance(policy, ActorCriticPolicy)
+        self.hold = (int(hold[0]), int(hold[1]))
+        self.rng = rng if rng is not None else np.random.default_rng()
+        self._held: np.ndarray | None = None
+        self._hold_left = 0
+        self.last_sampled = True  # whether act()'s last action was sampled (False: held from before)
         self.observations: list[Any] = []
         self.actions: list[np.ndarray] = []
         self.rewards: list[float] = []
+        self.sampled: list[bool] = []  # whether the action of each step was sampled there (not held)
+        self.targets: list[np.ndarray | None] = []  # auxiliary targets of each step (None: none given)
 
     def act(self, obs: Any) -> np.ndarray:
-        """The frozen copy's (sampled) action for one observation, as the policy outputs it (not clipped)."""
+        """The frozen copy's (sampled, or held) action for one observation, as the policy outputs it."""
+        self.last_sampled = self._hold_left == 0
+        if not self.last_sampled:
+            self._hold_left -= 1
+            return self._held
         policy = self.policy
         with torch.no_grad():
             tensor = _to_tensor(obs)
             if self.discrete:
                 # What CategoricalDistribution samples, without building the distribution object each step.
-                return torch.multinomial(torch.softmax(_logits(policy, tensor), dim=-1), 1).numpy()[0, 0]
-            action = policy.get_distribution(tensor).get_actions()
-        return action.numpy()[0]
+                action = torch.multinomial(torch.softmax(_logits(policy, tensor), dim=-1), 1).numpy()[0, 0]
+            else:
+                action = policy.get_distribution(tensor).get_actions().numpy()[0]
+        if self.hold != (1, 1):
+            self._held = action
+            self._hold_left = int(self.rng.integers(self.hold[0], self.hold[1] + 1)) - 1
+        return action
 
-    def record(self, obs: Any, action: np.ndarray, reward: float) -> None:
+    def end_episode(self) -> None:
+        """The next episode samples its first action afresh."""
+        self._hold_left = 0
+
+    def record(
+        self, obs: Any, action: np.ndarray, reward: float, sampled: bool = True, target: np.ndarray | None = None
+    ) -> None:
         self.observations.append(obs)
         self.actions.append(action)
         self.rewards.append(float(reward))
+        self.sampled.append(sampled)
+        self.targets.append(target)
 
     def gradient(self, bootstrap_obs: Any | None, spec: LearnerSpec) -> tuple[list[torch.Tensor | None], dict]:
         """The actor-critic gradient of the segment (see :mod:`sb3_dA3C.common.losses`), then clear it.
@@ -215,13 +252,16 @@ class Slot:
         batch = _to_tensor(_stack(self.observations), batched=True)
         actions = torch.as_tensor(np.array(self.actions))
         anchor_kl = None
-        if self.anchor is None:
+        aux = None
+        if self.anchor is None and spec.aux_coef == 0.0:
             values, log_prob, entropy = policy.evaluate_actions(batch, actions)
         else:
-            values, log_prob, entropy, all_log_probs = _evaluate_discrete(policy, batch, actions)
-            with torch.no_grad():
-                reference = torch.log_softmax(_logits(self.anchor, batch), dim=-1)
-            anchor_kl = categorical_kl(reference, all_log_probs)
+            values, log_prob, entropy, all_log_probs, features = _evaluate_discrete(policy, batch, actions)
+            if self.anchor is not None:
+                with torch.no_grad():
+                    reference = torch.log_softmax(_logits(self.anchor, batch), dim=-1)
+                anchor_kl = categorical_kl(reference, all_log_probs)
+            aux = self._auxiliary(policy, features)
         rewards = np.array(self.rewards)
         if spec.gae_lambda == 1.0:
             returns = discounted_returns(rewards, spec.gamma, bootstrap)
@@ -231,15 +271,34 @@ class Slot:
         returns = torch.as_tensor(returns, dtype=torch.float32)
         if entropy is None:  # distributions without a closed-form entropy
             entropy = -log_prob
+        sampled = None if all(self.sampled) else torch.as_tensor(self.sampled, dtype=torch.float32)
         loss, parts = actor_critic_loss(
-            log_prob, values.flatten(), entropy, returns, spec.vf_coef, spec.ent_coef, anchor_kl, spec.anchor_coef
+            log_prob,
+            values.flatten(),
+            entropy,
+            returns,
+            spec.vf_coef,
+            spec.ent_coef,
+            anchor_kl,
+            spec.anchor_coef,
+            sampled=sampled,
+            aux=aux,
+            aux_coef=spec.aux_coef,
         )
         policy.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(policy.parameters(), spec.max_grad_norm)
         grads = [None if p.grad is None else p.grad.detach().clone() for p in policy.parameters()]
-        self.observations, self.actions, self.rewards = [], [], []
+        self.observations, self.actions, self.rewards, self.sampled, self.targets = [], [], [], [], []
         return grads, parts
+
+    def _auxiliary(self, policy: ActorCriticPolicy, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:
+        """(predictions, targets) of the auxiliary head on the steps that have targets; None without any."""
+        steps = [t for t, target in enumerate(self.targets) if target is not None]
+        if not steps:
+            return None
+        targets = torch.as_tensor(np.stack([self.targets[t] for t in steps]), dtype=torch.float32)
+        return policy.predict_auxiliary(features[steps]), targets
 
     def __len__(self) -> int:
         return len(self.rewards)
@@ -253,9 +312,10 @@ def _logits(policy: ActorCriticPolicy, obs: Any) -> torch.Tensor:
 
 def _evaluate_discrete(
     policy: ActorCriticPolicy, obs: Any, actions: torch.Tensor
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, Any]:
     """``evaluate_actions`` of a Discrete ActorCriticPolicy (values, log pi(a_t | s_t), entropy), plus the
-    log-probabilities of every action, which the anchor's KL needs, from one pass through the network."""
+    log-probabilities of every action, which the anchor's KL needs, and the shared features, which the
+    auxiliary head reads, from one pass through the network."""
     features = policy.extract_features(obs)
     if policy.share_features_extractor:
         latent_pi, latent_vf = policy.mlp_extractor(features)
@@ -266,7 +326,7 @@ def _evaluate_discrete(
     all_log_probs = torch.log_softmax(policy.action_net(latent_pi), dim=-1)
     log_prob = all_log_probs.gather(1, actions.long().reshape(-1, 1)).squeeze(1)
     entropy = -(all_log_probs.exp() * all_log_probs).sum(dim=-1)
-    return policy.value_net(latent_vf), log_prob, entropy, all_log_probs
+    return policy.value_net(latent_vf), log_prob, entropy, all_log_probs, features
 
 
 def _env_action(action: np.ndarray, space: gym.Space) -> np.ndarray:
@@ -288,7 +348,8 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
             env.seed(spec.seed + 1000 * worker)
         obs = env.reset()
         anchor = spec.make_anchor()  # frozen: one copy serves every slot
-        slots = [Slot(spec.make_policy(), anchor) for _ in range(env.num_envs)]
+        rng = np.random.default_rng(None if spec.seed is None else spec.seed + 1000 * worker)
+        slots = [Slot(spec.make_policy(), anchor, spec.hold, rng) for _ in range(env.num_envs)]
         for slot in slots:
             exchange.pull(slot.policy)  # each slot's frozen copy for its first episode / segment
         rewards: list[float] = []
@@ -300,7 +361,10 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
             next_obs, step_rewards, step_dones, step_infos = env.step(_env_action(actions, spec.action_space))
             updates, losses = 0, {}
             for k, slot in enumerate(slots):
-                slot.record(slot_obs[k], actions[k], step_rewards[k])
+                target = step_infos[k].get(spec.aux_key) if spec.aux_coef else None
+                slot.record(slot_obs[k], actions[k], step_rewards[k], slot.last_sampled, target)
+                if step_dones[k]:
+                    slot.end_episode()
                 rewards.append(float(step_rewards[k]))
                 dones.append(bool(step_dones[k]))
                 infos.append(step_infos[k])

@@ -20,6 +20,19 @@ With an anchor (a frozen reference policy pi_0, for example a warm start by imit
 on the states the learner visited: a pull back towards what pi_0 does where pi drifts from it, as the
 behaviour-cloning term of DAPG (Rajeswaran et al. 2018) or the KL penalty of KL-regularised RL (Jaques et al.
 2019), so that the policy gradient refines the reference policy rather than replacing it.
+
+With temporally consistent exploration (an action sampled at step t and held for the next decisions), the
+policy-gradient and entropy means run over the sampled steps only (m_t = 1 where a_t was sampled, 0 where it
+was held): the policy is then a semi-MDP's, whose option lengths do not depend on theta,
+
+           -sum_t m_t log pi(a_t | s_t) A_t / sum_t m_t  -  ent_coef * sum_t m_t H(pi(. | s_t)) / sum_t m_t
+
+and R_t still sums every step's reward. With auxiliary targets y_t (simulator quantities a head W_aux on the
+shared features phi predicts; UNREAL, Jaderberg et al. 2017) the loss gains
+
+           + aux_coef * mean_t || W_aux phi(s_t) - y_t ||^2
+
+over the steps that have targets: a training signal for the features only, never for the action.
 """
 
 from __future__ import annotations
@@ -73,15 +86,25 @@ def actor_critic_loss(
     ent_coef: float,
     anchor_kl: torch.Tensor | None = None,
     anchor_coef: float = 0.0,
+    sampled: torch.Tensor | None = None,
+    aux: tuple[torch.Tensor, torch.Tensor] | None = None,
+    aux_coef: float = 0.0,
 ) -> tuple[torch.Tensor, dict[str, float]]:
-    """The loss above and its parts (policy, value, entropy, and the anchor's KL when given), for logging.
+    """The loss above and its parts (policy, value, entropy, and the anchor's KL and the auxiliary error when
+    given), for logging.
 
-    ``anchor_kl`` holds KL(pi_0(. | s_t) || pi(. | s_t)) per step (:func:`categorical_kl`).
+    ``anchor_kl`` holds KL(pi_0(. | s_t) || pi(. | s_t)) per step (:func:`categorical_kl`); ``sampled`` the
+    mask m_t (None: every action was sampled); ``aux`` the auxiliary head's predictions and their targets.
     """
     advantages = returns - values
-    policy_loss = -(log_probs * advantages.detach()).mean()
     value_loss = advantages.pow(2).mean()
-    entropy_mean = entropy.mean()
+    if sampled is None:
+        policy_loss = -(log_probs * advantages.detach()).mean()
+        entropy_mean = entropy.mean()
+    else:
+        count = sampled.sum().clamp(min=1.0)  # an A3C segment may hold one action throughout
+        policy_loss = -(sampled * log_probs * advantages.detach()).sum() / count
+        entropy_mean = (sampled * entropy).sum() / count
     loss = policy_loss + vf_coef * value_loss - ent_coef * entropy_mean
     parts = {
         "policy_loss": float(policy_loss.detach()),
@@ -92,4 +115,14 @@ def actor_critic_loss(
         kl_mean = anchor_kl.mean()
         loss = loss + anchor_coef * kl_mean
         parts["anchor_kl"] = float(kl_mean.detach())
+    if aux is not None:
+        predicted, targets = aux
+        aux_loss = auxiliary_loss(predicted, targets)
+        loss = loss + aux_coef * aux_loss
+        parts["aux_loss"] = float(aux_loss.detach())
     return loss, parts
+
+
+def auxiliary_loss(predicted: torch.Tensor, targets: torch.Tensor) -> torch.Tensor:
+    """mean_t || y_hat_t - y_t ||^2: squared errors summed over the targets, averaged over the steps."""
+    return (predicted - targets).pow(2).sum(dim=-1).mean()

@@ -1,0 +1,193 @@
+"""The learner-side options of issue 26, each against hand-computed values: exploration held in time
+(``hold``), the auxiliary targets the env computes, and the auxiliary head and loss that read them."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.utils import ConstantSchedule
+
+from hwround.config.schema import AuxiliaryTargetsConfig
+from hwround.task.auxiliary import TARGETS, auxiliary_targets
+from sb3_dA3C import DA3C
+from sb3_dA3C.common.learner import LearnerSpec, Slot
+from sb3_dA3C.common.losses import actor_critic_loss, auxiliary_loss
+from sb3_dA3C.common.policies import AuxiliaryMlpPolicy
+from tests.test_env import circulating, make_env, place_active, quiet
+
+
+def _spec(policy_class=ActorCriticPolicy, policy_kwargs=None, **changes) -> LearnerSpec:
+    env = gym.make("CartPole-v1")
+    spec = LearnerSpec(
+        env_factory=None,
+        policy_class=policy_class,
+        policy_kwargs=policy_kwargs or {},
+        observation_space=env.observation_space,
+        action_space=env.action_space,
+        lr_schedule=ConstantSchedule(1e-2),
+        n_steps=None,
+        gamma=0.99,
+        ent_coef=0.01,
+        vf_coef=0.5,
+        max_grad_norm=1e9,  # no clipping: the gradients below are compared to hand-derived ones
+        seed=0,
+    )
+    return dataclasses.replace(spec, **changes)
+
+
+# ---------------------------------------------------------------------------------------------- the loss
+
+
+def test_held_steps_leave_the_policy_gradient_and_entropy_means():
+    returns = torch.tensor([1.5, 1.0, 2.0])
+    values = torch.tensor([1.0, 1.5, 1.0])
+    log_probs = torch.log(torch.tensor([0.5, 0.25, 0.5]))
+    entropy = torch.tensor([0.6, 0.3, 0.9])
+    sampled = torch.tensor([1.0, 0.0, 1.0])  # step 1 held the action sampled at step 0
+    _, parts = actor_critic_loss(log_probs, values, entropy, returns, 0.5, 0.01, sampled=sampled)
+    # A = [0.5, -0.5, 1.0]: policy = -(ln .5 * .5 + ln .5 * 1) / 2; entropy = (0.6 + 0.9) / 2
+    assert parts["policy_loss"] == pytest.approx(-(np.log(0.5) * 0.5 + np.log(0.5) * 1.0) / 2)
+    assert parts["entropy_loss"] == pytest.approx(-0.75)
+    assert parts["value_loss"] == pytest.approx((0.25 + 0.25 + 1.0) / 3)  # the critic learns every step
+    every = actor_critic_loss(log_probs, values, entropy, returns, 0.5, 0.01, sampled=torch.ones(3))[1]
+    assert every == actor_critic_loss(log_probs, values, entropy, returns, 0.5, 0.01)[1]
+    nothing = actor_critic_loss(log_probs, values, entropy, returns, 0.5, 0.01, sampled=torch.zeros(3))[1]
+    assert nothing["policy_loss"] == 0.0  # an A3C segment that only held: no division by zero
+
+
+def test_auxiliary_loss_hand_values():
+    predicted = torch.tensor([[0.5, 1.0], [0.0, 0.0]])
+    targets = torch.tensor([[1.0, 1.0], [0.0, 2.0]])
+    # (0.25 + 0) and (0 + 4), averaged over the 2 steps
+    assert float(auxiliary_loss(predicted, targets)) == pytest.approx(2.125)
+    returns, values, log_probs, entropy = torch.zeros(2), torch.zeros(2), torch.zeros(2), torch.zeros(2)
+    loss, parts = actor_critic_loss(
+        log_probs, values, entropy, returns, 0.5, 0.0, aux=(predicted, targets), aux_coef=0.4
+    )
+    assert parts["aux_loss"] == pytest.approx(2.125) and float(loss) == pytest.approx(0.4 * 2.125)
+
+
+# ---------------------------------------------------------------------------------------------- the slot
+
+
+def test_hold_keeps_each_sampled_action_for_its_drawn_length():
+    spec = _spec()
+    torch.manual_seed(0)
+    slot = Slot(spec.make_policy(), hold=(3, 3), rng=np.random.default_rng(0))
+    env = gym.make("CartPole-v1")
+    obs, _ = env.reset(seed=0)
+    actions, sampled = [], []
+    for _ in range(9):
+        actions.append(int(slot.act(obs)))
+        sampled.append(slot.last_sampled)
+    assert sampled == [True, False, False] * 3
+    assert all(actions[k] == actions[k - k % 3] for k in range(9))
+    slot.end_episode()  # a new episode samples at once
+    slot.act(obs)
+    assert slot.last_sampled
+
+
+def test_hold_lengths_are_uniform_in_the_range():
+    slot = Slot(_spec().make_policy(), hold=(1, 4), rng=np.random.default_rng(3))
+    obs = np.zeros(4, dtype=np.float32)
+    runs, length = [], 0
+    for _ in range(4000):
+        slot.act(obs)
+        if slot.last_sampled and length:
+            runs.append(length)
+            length = 0
+        length += 1
+    counts = np.bincount(runs, minlength=5)[1:]
+    assert set(runs) == {1, 2, 3, 4} and counts.min() > 0.8 * counts.mean()
+
+
+def test_auxiliary_gradient_is_the_hand_derived_one_on_the_steps_with_targets():
+    """The head's gradient is d/dW mean_t ||W phi_t + b - y_t||^2 = 2 mean_t (y_hat_t - y_t) phi_t^T over the
+    steps that have targets (the last step, without one, is left out)."""
+    spec = _spec(AuxiliaryMlpPolicy, {"auxiliary_targets": 2})
+    torch.manual_seed(0)
+    policy = spec.make_policy()
+    with_aux = dataclasses.replace(spec, aux_coef=1.0)
+    obs = np.random.default_rng(0).normal(size=(4, 4)).astype(np.float32)
+    targets = [np.array([0.5, -1.0], np.float32), np.array([1.0, 0.0], np.float32), np.array([0.2, 0.3], np.float32)]
+    slot = Slot(policy)
+    for t in range(4):
+        slot.record(obs[t], np.array(t % 2), 0.0, True, targets[t] if t < 3 else None)
+    grads, parts = slot.gradient(None, with_aux)
+    names = [name for name, _ in policy.named_parameters()]
+    weight_grad = grads[names.index("aux_net.weight")]
+    with torch.no_grad():
+        phi = policy.extract_features(torch.as_tensor(obs[:3]))
+        error = policy.aux_net(phi) - torch.as_tensor(np.stack(targets))
+    torch.testing.assert_close(weight_grad, 2 * error.T @ phi / 3, rtol=1e-5, atol=1e-6)
+    assert parts["aux_loss"] == pytest.approx(float(error.pow(2).sum(-1).mean()), rel=1e-5)
+    # Without the weight the head gets no gradient, and the rest is the plain actor-critic gradient.
+    for t in range(4):
+        slot.record(obs[t], np.array(t % 2), 0.0, True, targets[t] if t < 3 else None)
+    plain, parts = slot.gradient(None, spec)
+    assert "aux_loss" not in parts and plain[names.index("aux_net.weight")] is None
+
+
+# ---------------------------------------------------------------------------------------------- the targets
+
+
+def test_auxiliary_targets_hand_values():
+    cfg = AuxiliaryTargetsConfig(enabled=True, lag_horizon=10.0, distance_scale=50.0)
+    np.testing.assert_allclose(auxiliary_targets(4.0, False, 25.0, 10.0, cfg), [0.4, 0.0, 0.5, 0.2])
+    np.testing.assert_allclose(auxiliary_targets(np.inf, True, -80.0, np.inf, cfg), [1.0, 1.0, -1.0, 1.0])
+    assert len(TARGETS) == 4 and auxiliary_targets(1.0, False, 0.0, 1.0, cfg).dtype == np.float32
+
+
+def test_the_env_puts_the_targets_in_the_info_only_when_asked():
+    env = make_env(auxiliary_targets={"enabled": True})
+    env.reset(seed=0, options={"entry": 0, "exit": 1, "aggressiveness": 0.25, "target_speed": 10.0})
+    quiet(env)
+    place_active(env, 10.0)
+    circulating(env, 6.0 * 3.0, 6.0)  # 3 s from the merge point at 6 m/s
+    lag, occupied = env.merge_lag(env.actives[0])
+    assert lag == pytest.approx(3.0) and not occupied
+    _, _, _, _, info = env.step(1)  # Not Permitted: the active slows towards its line
+    y = info["auxiliary_targets"]
+    assert y.shape == (len(TARGETS),)
+    assert y[0] == pytest.approx(env.merge_lag(env.actives[0])[0] / 10.0)
+    assert y[2] == pytest.approx(env.distance_to_stop_line(env.actives[0]) / 50.0)
+    assert y[3] == 1.0  # nothing ahead on the approach
+    plain = make_env()
+    plain.reset(seed=0)
+    assert "auxiliary_targets" not in plain.step(0)[4]
+
+
+# ---------------------------------------------------------------------------------------------- the algorithm
+
+
+def test_da3c_with_an_auxiliary_head_saves_and_loads_it(tmp_path):
+    model = DA3C("MlpPolicy", "CartPole-v1", aux_coef=0.5, aux_targets=3, hold=(2, 5), seed=0)
+    assert isinstance(model.policy, AuxiliaryMlpPolicy) and model.policy.aux_net.out_features == 3
+    model.save(tmp_path / "m.zip")
+    loaded = DA3C.load(tmp_path / "m.zip")
+    assert isinstance(loaded.policy, AuxiliaryMlpPolicy) and loaded.aux_coef == 0.5
+    assert tuple(loaded.hold) == (2, 5)
+    torch.testing.assert_close(loaded.policy.aux_net.weight, model.policy.aux_net.weight)
+    obs = np.zeros(4, dtype=np.float32)
+    assert loaded.predict(obs, deterministic=True)[0] == model.predict(obs, deterministic=True)[0]
+
+
+@pytest.mark.parametrize(
+    "kwargs, named",
+    [
+        ({"hold": (3, 1)}, "hold = (3, 1)"),
+        ({"hold": (0, 2)}, "hold = (0, 2)"),
+        ({"hold": 4}, "hold = 4"),
+        ({"aux_coef": -1.0, "aux_targets": 2}, "aux_coef = -1.0"),
+        ({"aux_coef": 1.0}, "aux_coef > 0 needs aux_targets"),
+        ({"aux_targets": -2}, "aux_targets = -2"),
+    ],
+)
+def test_bad_learner_options_are_named(kwargs, named):
+    with pytest.raises(ValueError, match=named.replace("(", r"\(").replace(")", r"\)")):
+        DA3C("MlpPolicy", "CartPole-v1", **kwargs)
