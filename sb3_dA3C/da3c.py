@@ -48,6 +48,7 @@ class DA3C(AsyncActorCritic):
         aux_coef: float = 0.0,
         aux_targets: int = 0,
         hold: tuple[int, int] = (1, 1),
+        policy_warmup: int = 0,
         _init_setup_model: bool = True,
     ) -> None:
         super().__init__(
@@ -72,5 +73,6 @@ class DA3C(AsyncActorCritic):
             aux_coef=aux_coef,
             aux_targets=aux_targets,
             hold=hold,
+            policy_warmup=policy_warmup,
             _init_setup_model=_init_setup_model,
         )

@@ -191,3 +191,66 @@ def test_da3c_with_an_auxiliary_head_saves_and_loads_it(tmp_path):
 def test_bad_learner_options_are_named(kwargs, named):
     with pytest.raises(ValueError, match=named.replace("(", r"\(").replace(")", r"\)")):
         DA3C("MlpPolicy", "CartPole-v1", **kwargs)
+
+
+# ---------------------------------------------------------------------------------------------- critic warm-up
+
+
+def test_a_warming_critic_leaves_the_policy_where_it_is():
+    returns = torch.tensor([1.5, 1.0, 2.0])
+    values = torch.tensor([1.0, 1.5, 1.0])
+    log_probs = torch.log(torch.tensor([0.5, 0.25, 0.5]))
+    entropy = torch.tensor([0.6, 0.3, 0.9])
+    loss, _ = actor_critic_loss(log_probs, values, entropy, returns, 0.5, 0.01, policy_coef=0.0)
+    assert float(loss) == pytest.approx(0.5 * (0.25 + 0.25 + 1.0) / 3)  # the value term alone
+    spec = _spec()
+    torch.manual_seed(0)
+    slot = Slot(spec.make_policy())
+    obs = np.random.default_rng(1).normal(size=(3, 4)).astype(np.float32)
+    for t in range(3):
+        slot.record(obs[t], np.array(t % 2), 1.0)
+    grads, _ = slot.gradient(None, spec, policy_learns=False)
+    names = [name for name, _ in slot.policy.named_parameters()]
+    # Zero for the policy head (Adam's moments start at 0, so it does not move), the critic's not.
+    assert not grads[names.index("action_net.weight")].any() and grads[names.index("value_net.weight")].any()
+
+
+def test_the_warm_up_counts_every_learners_frames_from_the_runs_start():
+    spec = _spec(policy_warmup=1000, n_workers=2)
+    assert not spec.policy_learns(499) and spec.policy_learns(500)
+    resumed = dataclasses.replace(spec, frames_at_start=900)  # a resumed run goes on counting
+    assert not resumed.policy_learns(49) and resumed.policy_learns(50)
+    assert _spec().policy_learns(0)
+
+
+# ---------------------------------------------------------------------------------------------- configs
+
+
+@pytest.mark.parametrize(
+    "changes, named",
+    [
+        ({"algorithm": {"aux_coef": 1.0}}, "task.auxiliary_targets.enabled"),
+        ({"algorithm": {"name": "a2c", "hold": [1, 4]}}, "hold"),
+        ({"algorithm": {"name": "ppo", "aux_coef": 1.0}, "task": {"auxiliary_targets": {"enabled": True}}}, "aux_coef"),
+        ({"algorithm": {"hold": [4, 2]}}, "hold"),
+        ({"algorithm": {"name": "a2c", "policy_warmup": 1000}}, "policy_warmup"),
+    ],
+)
+def test_training_configs_refuse_options_their_algorithm_lacks(tmp_path, changes, named):
+    import yaml
+
+    from hwround.config import ConfigError
+    from hwround.training.run import load_train_config
+
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump({"name": "c", **changes}))
+    with pytest.raises(ConfigError, match=named):
+        load_train_config(path)
+
+
+def test_the_shipped_from_scratch_config_loads():
+    from hwround.training.run import load_train_config
+
+    cfg = load_train_config("scratch_da3c")
+    assert cfg.algorithm.aux_coef > 0 and cfg.task.auxiliary_targets.enabled
+    assert cfg.init_from is None and cfg.imitation.teacher is None and cfg.algorithm.anchor_coef == 0

@@ -808,8 +808,18 @@ class AlgorithmConfig:
         le=1000,
     )
 
+    policy_warmup: int = param(
+        0,
+        doc="da3c, a3c: frames at the start of a run during which only the critic and the auxiliary head learn "
+        "(the policy keeps its initial near-uniform output while the features form); 0: off",
+        ge=0,
+        le=10**9,
+    )
+
     def check(self) -> tuple[str, object, str] | None:
         ours = ("da3c", "a3c")
+        if self.policy_warmup > 0 and self.name not in ours:
+            return "policy_warmup", self.policy_warmup, f"0 for {self.name} (sb3_dA3C's learners: da3c, a3c)"
         if self.anchor_coef > 0 and self.name not in ours:
             return "anchor_coef", self.anchor_coef, f"0 for {self.name} (the anchor is sb3_dA3C's: da3c, a3c)"
         if self.aux_coef > 0 and self.name not in ours:

@@ -82,6 +82,7 @@ def build_model(cfg: TrainConfig, tensorboard_log: str | None = None):
             "aux_coef": a.aux_coef,
             "aux_targets": len(AUXILIARY_TARGETS) if a.aux_coef > 0 else 0,
             "hold": tuple(a.hold),
+            "policy_warmup": a.policy_warmup,
         }
         if a.name == "a3c":
             extra["n_steps"] = n_steps

@@ -195,6 +195,8 @@ class AsyncActorCritic(BaseAlgorithm):
     :param hold: (min, max): while training, a sampled action is kept for a number of decisions drawn uniformly
         in [min, max] (exploration that is consistent in time; only sampled steps enter the policy gradient).
         Acting with ``predict()`` (evaluations) decides every step. (1, 1) (default): every step samples.
+    :param policy_warmup: frames (counted as ``num_timesteps``, so a resumed run goes on counting) during which
+        only the critic and the auxiliary head learn; the policy keeps its initial output. 0 (default): none.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {
@@ -227,6 +229,7 @@ class AsyncActorCritic(BaseAlgorithm):
         aux_coef: float = 0.0,
         aux_targets: int = 0,
         hold: tuple[int, int] = (1, 1),
+        policy_warmup: int = 0,
         _init_setup_model: bool = True,
     ) -> None:
         if backend not in BACKENDS:
@@ -292,6 +295,9 @@ class AsyncActorCritic(BaseAlgorithm):
         self.anchor_set = False  # whether anchor_policy holds a reference yet (saved with the model)
         self.aux_coef, self.aux_targets = float(aux_coef), int(aux_targets)
         self.hold = (int(hold[0]), int(hold[1]))
+        if not _is_int(policy_warmup) or policy_warmup < 0:
+            raise ValueError(f"policy_warmup = {policy_warmup!r} is not allowed; allowed: an integer >= 0 (frames)")
+        self.policy_warmup = int(policy_warmup)
         for name, value in (("anchor_coef", self.anchor_coef), ("aux_coef", self.aux_coef)):
             if value > 0 and not isinstance(self.action_space, gym.spaces.Discrete):
                 raise ValueError(f"{name} > 0 needs a Discrete action space, got {self.action_space}")
@@ -386,6 +392,9 @@ class AsyncActorCritic(BaseAlgorithm):
             anchor_state=None if self.anchor_policy is None else self.anchor_policy.state_dict(),
             aux_coef=self.aux_coef,
             hold=self.hold,
+            policy_warmup=getattr(self, "policy_warmup", 0),
+            frames_at_start=int(self.num_timesteps),
+            n_workers=self.n_workers,
         )
 
     def _make_backend(self) -> Backend:

@@ -68,6 +68,16 @@ class LearnerSpec:
     aux_coef: float = 0.0
     aux_key: str = "auxiliary_targets"
     hold: tuple[int, int] = (1, 1)  # decisions a sampled action is kept for: drawn uniformly in [min, max]
+    # Frames (all learners together) during which only the critic (and the auxiliary head) learn: the policy
+    # keeps its initial, near-uniform output. ``frames_at_start`` is where this learn() starts counting.
+    policy_warmup: int = 0
+    frames_at_start: int = 0
+    n_workers: int = 1
+
+    def policy_learns(self, steps: int) -> bool:
+        """Whether the policy-gradient and entropy terms apply after this learner took ``steps`` steps (the
+        other learners are assumed to step as fast)."""
+        return self.frames_at_start + self.n_workers * steps >= self.policy_warmup
 
     def make_policy(self) -> BasePolicy:
         return self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **self.policy_kwargs)
@@ -236,7 +246,9 @@ class Slot:
         self.sampled.append(sampled)
         self.targets.append(target)
 
-    def gradient(self, bootstrap_obs: Any | None, spec: LearnerSpec) -> tuple[list[torch.Tensor | None], dict]:
+    def gradient(
+        self, bootstrap_obs: Any | None, spec: LearnerSpec, policy_learns: bool = True
+    ) -> tuple[list[torch.Tensor | None], dict]:
         """The actor-critic gradient of the segment (see :mod:`sb3_dA3C.common.losses`), then clear it.
 
         R_T is V(``bootstrap_obs``) when the segment was cut (time limit, or A3C's n_steps), 0 when it
@@ -284,6 +296,7 @@ class Slot:
             sampled=sampled,
             aux=aux,
             aux_coef=spec.aux_coef,
+            policy_coef=1.0 if policy_learns else 0.0,
         )
         policy.zero_grad()
         loss.backward()
@@ -355,11 +368,13 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
         rewards: list[float] = []
         dones: list[bool] = []
         infos: list[dict] = []
+        steps = 0
         while not exchange.stopped():
             slot_obs = [_slot_obs(obs, k) for k in range(len(slots))]
             actions = np.stack([slot.act(o) for slot, o in zip(slots, slot_obs)])
             next_obs, step_rewards, step_dones, step_infos = env.step(_env_action(actions, spec.action_space))
             updates, losses = 0, {}
+            steps += len(slots)
             for k, slot in enumerate(slots):
                 target = step_infos[k].get(spec.aux_key) if spec.aux_coef else None
                 slot.record(slot_obs[k], actions[k], step_rewards[k], slot.last_sampled, target)
@@ -376,7 +391,7 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
                     bootstrap_obs = _slot_obs(next_obs, k)  # A3C: the segment ends mid-episode
                 else:
                     continue
-                grads, losses = slot.gradient(bootstrap_obs, spec)
+                grads, losses = slot.gradient(bootstrap_obs, spec, spec.policy_learns(steps))
                 exchange.push(worker, grads, int(step_dones[k]))
                 exchange.pull(slot.policy)  # the next episode's (or segment's) frozen copy
                 updates += 1

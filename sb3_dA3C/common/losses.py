@@ -33,6 +33,9 @@ shared features phi predicts; UNREAL, Jaderberg et al. 2017) the loss gains
            + aux_coef * mean_t || W_aux phi(s_t) - y_t ||^2
 
 over the steps that have targets: a training signal for the features only, never for the action.
+
+A critic warm-up multiplies the policy-gradient and entropy terms by 0 for the first frames of a run: the
+critic and the auxiliary head shape the shared features while the policy keeps its initial output.
 """
 
 from __future__ import annotations
@@ -89,12 +92,15 @@ def actor_critic_loss(
     sampled: torch.Tensor | None = None,
     aux: tuple[torch.Tensor, torch.Tensor] | None = None,
     aux_coef: float = 0.0,
+    policy_coef: float = 1.0,
 ) -> tuple[torch.Tensor, dict[str, float]]:
     """The loss above and its parts (policy, value, entropy, and the anchor's KL and the auxiliary error when
     given), for logging.
 
     ``anchor_kl`` holds KL(pi_0(. | s_t) || pi(. | s_t)) per step (:func:`categorical_kl`); ``sampled`` the
     mask m_t (None: every action was sampled); ``aux`` the auxiliary head's predictions and their targets.
+    ``policy_coef`` scales the policy-gradient and entropy terms: 0 while the critic warms up (the policy
+    does not move), 1 otherwise.
     """
     advantages = returns - values
     value_loss = advantages.pow(2).mean()
@@ -105,7 +111,7 @@ def actor_critic_loss(
         count = sampled.sum().clamp(min=1.0)  # an A3C segment may hold one action throughout
         policy_loss = -(sampled * log_probs * advantages.detach()).sum() / count
         entropy_mean = (sampled * entropy).sum() / count
-    loss = policy_loss + vf_coef * value_loss - ent_coef * entropy_mean
+    loss = policy_coef * (policy_loss - ent_coef * entropy_mean) + vf_coef * value_loss
     parts = {
         "policy_loss": float(policy_loss.detach()),
         "value_loss": float(value_loss.detach()),
