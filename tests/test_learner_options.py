@@ -234,6 +234,8 @@ def test_the_warm_up_counts_every_learners_frames_from_the_runs_start():
         ({"algorithm": {"name": "ppo", "aux_coef": 1.0}, "task": {"auxiliary_targets": {"enabled": True}}}, "aux_coef"),
         ({"algorithm": {"hold": [4, 2]}}, "hold"),
         ({"algorithm": {"name": "a2c", "policy_warmup": 1000}}, "policy_warmup"),
+        ({"pretraining": {"decisions": 1000}}, "pretraining.decisions"),
+        ({"pretraining": {"hold": [5, 2]}}, "hold"),
     ],
 )
 def test_training_configs_refuse_options_their_algorithm_lacks(tmp_path, changes, named):
@@ -254,3 +256,44 @@ def test_the_shipped_from_scratch_config_loads():
     cfg = load_train_config("scratch_da3c")
     assert cfg.algorithm.aux_coef > 0 and cfg.task.auxiliary_targets.enabled
     assert cfg.init_from is None and cfg.imitation.teacher is None and cfg.algorithm.anchor_coef == 0
+
+
+# ---------------------------------------------------------------------------------------------- pre-training
+
+
+def _pretraining_model_and_env(**task):
+    from hwround.config.schema import PretrainingConfig
+    from hwround.training.algorithms import build_model
+    from hwround.training.run import load_train_config
+
+    cfg = load_train_config("scratch_da3c")
+    env = make_env(level="low", **task)
+    return build_model(cfg), env, PretrainingConfig(decisions=240, steps=40, batch_size=16, seed=0)
+
+
+def test_pretraining_fits_features_and_critic_and_leaves_the_policy_head_alone():
+    from hwround.training.pretraining import collect_experience, pretrain
+
+    model, env, cfg = _pretraining_model_and_env(auxiliary_targets={"enabled": True})
+    experience = collect_experience(env, cfg, gamma=0.99, progress=False)
+    assert len(experience) == 240 and experience.targets.shape == (240, len(TARGETS))
+    # Uniform random output states, held: each of the three is in the vector's one-hot of the last action.
+    assert set(np.argmax(experience.vector[:, 3:6], axis=1)) == {0, 1, 2}
+    policy = model.policy
+    head = {k: v.clone() for k, v in policy.state_dict().items() if k.startswith("action_net.")}
+    critic = policy.value_net.weight.clone()
+    metrics = pretrain(policy, experience, cfg, vf_coef=0.5, progress=False)
+    for key, value in head.items():
+        torch.testing.assert_close(policy.state_dict()[key], value, rtol=0, atol=0)
+    assert not torch.equal(policy.value_net.weight, critic)
+    assert set(metrics["r2_after"]) == {*TARGETS, "value"}
+    # The distance to the yield line is plain in the path layer: a few steps already predict it better.
+    assert metrics["r2_after"]["stop_line_distance"] > metrics["r2_before"]["stop_line_distance"]
+
+
+def test_pretraining_needs_the_env_to_give_targets():
+    from hwround.training.pretraining import collect_experience
+
+    _, env, cfg = _pretraining_model_and_env()
+    with pytest.raises(ValueError, match="task.auxiliary_targets.enabled"):
+        collect_experience(env, cfg, gamma=0.99, progress=False)

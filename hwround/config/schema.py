@@ -888,6 +888,30 @@ class ImitationConfig:
 
 
 @dataclass(frozen=True)
+class PretrainingConfig:
+    """Feature pre-training before reinforcement learning, without a teacher (:mod:`hwround.training.pretraining`):
+    the untrained agent drives (uniformly random output states, each held for ``hold`` decisions) and the shared
+    features, the auxiliary head and the critic learn the simulator's targets and the drive's returns by
+    supervised regression. No action is ever a label: the policy head is left as it was initialised."""
+
+    decisions: int = param(
+        0, doc="decisions recorded (each ~113 kB of images in memory); 0: no pre-training", ge=0, le=200_000
+    )
+    hold: tuple[int, ...] = param(
+        (1, 8), doc="[min, max] decisions each random output state is kept for while recording", ge=1, le=1000
+    )
+    steps: int = param(5000, doc="gradient steps", ge=1, le=1_000_000)
+    batch_size: int = param(64, doc="decisions per gradient step", ge=1, le=100_000)
+    learning_rate: float = param(1e-3, doc="Adam's step size", gt=0.0, le=1.0)
+    seed: int = param(0, doc="seed of the recorded traffic, the random output states and the batches", ge=0)
+
+    def check(self) -> tuple[str, object, str] | None:
+        if len(self.hold) != 2 or self.hold[0] > self.hold[1]:
+            return "hold", list(self.hold), "a list [min, max] of decisions with 1 <= min <= max"
+        return None
+
+
+@dataclass(frozen=True)
 class CurriculumConfig:
     """A noise curriculum (hwround.training.curriculum): stages of ``stage_frames`` frames, each a run that starts
     from the previous stage's network, at the noise of preset ``noise`` times each of ``scales`` in turn; a stage
@@ -943,6 +967,9 @@ class TrainConfig:
         None, doc="a model .zip whose network starts this run (a curriculum stage); None: a fresh network"
     )
     imitation: ImitationConfig = param(ImitationConfig(), doc="warm start by imitation (off by default)")
+    pretraining: PretrainingConfig = param(
+        PretrainingConfig(), doc="feature pre-training on simulator targets, no teacher (off by default)"
+    )
     frames: int = param(400_000, doc="frame (decision) budget over all learners", ge=1, le=10**10)
     extrapolated_aggressiveness: bool = param(
         False,

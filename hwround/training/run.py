@@ -113,6 +113,13 @@ def load_train_config(path: str | Path) -> TrainConfig:
             False,
             "true when algorithm.aux_coef > 0 (the env computes the targets the auxiliary loss needs)",
         )
+    if cfg.pretraining.decisions > 0 and (cfg.algorithm.aux_coef == 0 or cfg.agent != "active"):
+        raise ConfigError(
+            str(path),
+            "pretraining.decisions",
+            cfg.pretraining.decisions,
+            "0 unless the active trains with algorithm.aux_coef > 0 (pre-training fits the auxiliary head)",
+        )
     if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
         raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
     return cfg
@@ -305,6 +312,8 @@ def train(
             model.set_parameters(cfg.init_from, exact_match=False)
         if cfg.imitation.teacher is not None:
             _warm_start(cfg, model, run, progress)
+        if cfg.pretraining.decisions > 0:
+            _pretrain(cfg, model, run, progress)
         if cfg.algorithm.anchor_coef > 0:
             model.set_anchor()  # pi_0 of the anchor: the warm start (a resumed run loads its own)
     sessions = len(run.meta["sessions"])
@@ -331,7 +340,8 @@ def train(
         clock=run.wall,
         best_reach=max((e["reach"] for e in evals), default=-np.inf),
         next_at=(int(evals[-1]["frames"]) + evaluation.every) if evals else None,
-        evaluate_first=not evals and (cfg.imitation.teacher is not None or cfg.init_from is not None),
+        evaluate_first=not evals
+        and (cfg.imitation.teacher is not None or cfg.init_from is not None or cfg.pretraining.decisions > 0),
         measure=passive_measure(cfg) if passives else None,
     )
     callbacks = CallbackList(
@@ -383,6 +393,34 @@ def _evaluated_task(cfg: TrainConfig) -> dict[str, Any]:
     task = {k: v for k, v in to_mapping(cfg.task).items() if k not in ("scenario", "level")}
     task["auxiliary_targets"] = {**task["auxiliary_targets"], "enabled": False}
     return task
+
+
+def _pretrain(cfg: TrainConfig, model, run: Run, progress: bool) -> None:
+    """Pre-train the features, auxiliary head and critic on the untrained agent's drive (see
+    :mod:`hwround.training.pretraining`); the held-out R^2 and the wall time go to ``pretraining.json``."""
+    from hwround.training.pretraining import collect_experience, pretrain
+
+    p = cfg.pretraining
+    t0 = time.time()
+    env = env_factory(cfg)()
+    experience = collect_experience(env, p, cfg.algorithm.gamma, progress)
+    env.close()
+    collected = time.time() - t0
+    metrics = pretrain(model.policy, experience, p, cfg.algorithm.vf_coef, progress)
+    summary = {
+        "decisions": len(experience),
+        "episodes": experience.episodes,
+        "collect_s": round(collected, 1),
+        "wall_s": round(time.time() - t0, 1),
+        **metrics,
+    }
+    del experience
+    (run.folder / "pretraining.json").write_text(strict_json(summary))
+    after = metrics["r2_after"]
+    print(
+        f"feature pre-training: {summary['decisions']} decisions of the untrained agent, {p.steps} steps, held-out "
+        "R^2 " + ", ".join(f"{k} {v:.2f}" for k, v in after.items()) + f" ({summary['wall_s']:.0f} s)"
+    )
 
 
 def _warm_start(cfg: TrainConfig, model, run: Run, progress: bool) -> None:
@@ -458,6 +496,15 @@ def with_seed(cfg: TrainConfig, seed: int | None) -> TrainConfig:
 SHIPPABLE = ("best", "model")
 
 
+def _from_scratch(config: dict) -> bool:
+    """Whether a run's policy learned from the reward alone: no imitation, no init_from, no anchor."""
+    return (
+        (config.get("imitation") or {}).get("teacher") is None
+        and config.get("init_from") is None
+        and (config.get("algorithm") or {}).get("anchor_coef", 0.0) == 0.0
+    )
+
+
 def ship(
     run_folder: str | Path, target: str | Path, which: str = "best", note: str = "", force: bool = False
 ) -> tuple[Path, Path]:
@@ -490,6 +537,8 @@ def ship(
     else:
         frames = int(meta["frames"])
     imitation = folder / "imitation.json"
+    pretraining = folder / "pretraining.json"
+    config = yaml.safe_load((folder / "config.yaml").read_text())
     card = {
         "model": str(target),
         "what": note,
@@ -505,8 +554,11 @@ def ship(
         "run_frames_budget": meta.get("frames_budget"),
         "git_commits": [{"commit": s["git_commit"], "dirty": s["git_dirty"]} for s in meta["sessions"]],
         "imitation": json.loads(imitation.read_text()) if imitation.exists() else None,
+        # Feature pre-training on simulator targets (no teacher, no action labels), when the run had one.
+        "pretraining": json.loads(pretraining.read_text()) if pretraining.exists() else None,
+        "from_scratch": _from_scratch(config),
         "evaluations_of_the_run": evals,
-        "config": yaml.safe_load((folder / "config.yaml").read_text()),
+        "config": config,
     }
     target.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(source, target)
