@@ -1,0 +1,113 @@
+"""D-A3C from scratch (issue 26): train each recipe's seeds, evaluate each run's end by the protocol, report.
+
+A recipe is a training config (``hwround/configs/train/scratch_*.yaml``, or a path): no imitation, no
+``init_from``, no anchor. Each run is made by ``hwround train --config <recipe> --seed <seed>``; a run killed
+midway goes on from its checkpoint at the next call (``--resume``) and a finished one is not made again. Each
+finished run is evaluated by the protocol (``hwround evaluate``: deterministic policy, the 3 levels of train,
+``--episodes`` per level), its small files are copied to ``results/training_from_scratch/runs/<run>/`` and the
+report is regenerated from what is there: ``results/training_from_scratch.md`` and ``.png``
+(:mod:`hwround.training.from_scratch`).
+
+    .venv/bin/python benchmarks/training_from_scratch.py --recipes scratch_da3c --seeds 0 1 2
+    .venv/bin/python benchmarks/training_from_scratch.py --recipes scratch_da3c --seeds 0 --frames 300000
+    .venv/bin/python benchmarks/training_from_scratch.py --report        # only the report, from committed data
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hwround.training.from_scratch import load_runs, write_report  # noqa: E402
+
+#: Episodes per traffic level of the protocol evaluation of each run's end.
+EVALUATION_EPISODES = 200
+#: A run's files the report keeps (``progress*.csv`` too).
+KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "curve.png", "pretraining.json")
+
+
+def _hwround(args: list[str]) -> list[str]:
+    return [sys.executable, "-m", "hwround", *args]
+
+
+def _relative(path: Path) -> str:
+    path = path.resolve()
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+
+
+def finished(run: Path, frames: int | None) -> bool:
+    meta = run / "meta.json"
+    if not (meta.exists() and (run / "model.zip").exists()):
+        return False
+    data = json.loads(meta.read_text())
+    return "finished" in data and (frames is None or data["frames"] >= frames)
+
+
+def run_one(recipe: str, seed: int, runs: Path, data: Path, frames: int | None, episodes: int) -> None:
+    """Train (or resume, or skip) one run, evaluate its end (unless done), and keep its small files."""
+    name = f"{Path(recipe).stem}_seed{seed}"
+    run = runs / name
+    args = ["train", "--config", recipe, "--seed", str(seed), "--out", _relative(runs), "--no-progress"]
+    args += ["--frames", str(frames)] if frames is not None else []
+    evals = data / "evals"
+    if not finished(run, frames):
+        resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
+        if not resume and run.exists():
+            shutil.rmtree(run)  # killed before its first checkpoint: nothing to keep
+        print(f"training {name}: hwround {shlex.join(args + resume)}", flush=True)
+        subprocess.run(_hwround(args + resume), check=True, cwd=ROOT)
+        for old in evals.glob(f"{name}.*"):
+            old.unlink()  # the evaluation of a shorter run (a larger --frames goes on from it)
+    if not (evals / f"{name}.json").exists():
+        command = ["evaluate", "--policy", f"{_relative(runs)}/{name}/model.zip", "--scenario", "train"]
+        command += ["--episodes", str(episodes), "--out", _relative(evals), "--name", name, "--force"]
+        print(f"evaluating {name}: hwround {shlex.join(command)}", flush=True)
+        subprocess.run(_hwround(command), check=True, cwd=ROOT)
+    kept = data / "runs" / name
+    kept.mkdir(parents=True, exist_ok=True)
+    for path in sorted(run.iterdir()):
+        if path.name in KEPT_FILES or (path.name.startswith("progress") and path.suffix == ".csv"):
+            shutil.copyfile(path, kept / path.name)
+    (kept / "train_command.txt").write_text("hwround " + shlex.join(args) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--recipes", nargs="+", default=["scratch_da3c"], help="training configs (names or paths)")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--frames", type=int, default=None, help="frame budget per run (default: the configs')")
+    parser.add_argument("--episodes", type=int, default=EVALUATION_EPISODES, help="protocol episodes per level")
+    parser.add_argument("--runs", type=Path, default=ROOT / "runs" / "from_scratch", help="run folders")
+    parser.add_argument("--results", type=Path, default=ROOT / "results", help="where the report goes")
+    parser.add_argument("--report", action="store_true", help="only regenerate the report from the kept run data")
+    args = parser.parse_args(argv)
+    data = args.results / "training_from_scratch"
+    if not args.report:
+        for seed in args.seeds:
+            for recipe in args.recipes:
+                run_one(recipe, seed, args.runs, data, args.frames, args.episodes)
+                _report(data, args.results)
+    _report(data, args.results)
+    return 0
+
+
+def _report(data: Path, results: Path) -> None:
+    runs = load_runs(data)
+    if not runs:
+        print(f"no finished run in {data}/runs yet")
+        return
+    command = ".venv/bin/python benchmarks/training_from_scratch.py --report"
+    for path in write_report(runs, results / "training_from_scratch", command=command):
+        print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,280 @@
+"""The report of learning from scratch (issue 26): every recipe tried, its runs, curves and end policies.
+
+A recipe is a training config (``hwround/configs/train/scratch_*.yaml``): D-A3C with no imitation, no
+``init_from`` and no anchor, and the learner-side options it names (each a documented deviation from the paper:
+held exploration, auxiliary targets, feature pre-training, critic warm-up, GAE). Its runs are those of
+``benchmarks/training_from_scratch.py``, kept as small files under ``<data>/runs/<run>/`` (``evals.csv``: the
+periodic evaluations; ``episodes.csv``: every training episode; ``meta.json``, ``config.yaml``,
+``pretraining.json``, ``train_command.txt``), with the protocol evaluation of each run's end in
+``<data>/evals/<run>.json``. Everything here reads those files only: the report is regenerated from committed
+data.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from hwround.reporting import table
+from hwround.training.comparison import LEVELS, moving_average
+
+#: The issue's skill threshold: a deterministic evaluation at or above this reach (medium traffic).
+SKILL = 0.95
+#: A policy "reads traffic" when no output state makes more than this share of its greedy decisions (it agrees
+#: with each constant policy on at most 90 % of them).
+MAX_CONSTANT_SHARE = 0.9
+#: Episodes of the training curve's moving average.
+WINDOW = 100
+
+
+@dataclass
+class ScratchRun:
+    """One from-scratch run's data."""
+
+    name: str
+    recipe: str
+    seed: int
+    meta: dict
+    config: dict
+    command: str
+    evals: list[dict[str, float]]  # the periodic evaluations (evals.csv)
+    episodes: dict[str, np.ndarray]  # frames, wall_s, reach (one entry per training episode)
+    pretraining: dict | None
+    evaluation: dict | None  # the protocol's JSON of the run's end (``hwround evaluate``)
+
+    def first_skilled(self) -> dict[str, float] | None:
+        """The first periodic evaluation at or above :data:`SKILL`."""
+        return next((e for e in self.evals if e["reach"] >= SKILL), None)
+
+    def best(self) -> dict[str, float]:
+        return max(self.evals, key=lambda e: e["reach"])
+
+    def fall_after_best(self) -> float:
+        """How far the periodic evaluations fell below the best one after it (0: never)."""
+        k = max(range(len(self.evals)), key=lambda i: self.evals[i]["reach"])
+        later = [e["reach"] for e in self.evals[k:]]
+        return float(self.evals[k]["reach"] - min(later))
+
+    def level(self, name: str) -> dict:
+        assert self.evaluation is not None
+        return next(s for s in self.evaluation["summary"] if s["level"] == name)
+
+    def reads_traffic(self) -> bool | None:
+        """The issue's test of a policy that reads traffic, on the protocol evaluation: its Not Permitted share
+        grows from low to high traffic, and no output state makes more than 90 % of its decisions."""
+        if self.evaluation is None:
+            return None
+        shares = [self.level(level)["share_not_permitted"] for level in LEVELS]
+        mean = self.level("mean")
+        constant = max(mean["share_permitted"], mean["share_not_permitted"], mean["share_caution"])
+        return bool(shares[0] < shares[1] < shares[2] and constant <= MAX_CONSTANT_SHARE)
+
+
+def deviations(config: dict) -> list[str]:
+    """The learner-side options a run's config uses (each a documented deviation from the paper)."""
+    a, p = config.get("algorithm", {}), config.get("pretraining", {})
+    out = []
+    if p.get("decisions", 0) > 0:
+        out.append(f"feature pre-training ({p['decisions']:,} decisions, {p['steps']:,} steps)")
+    if a.get("aux_coef", 0) > 0:
+        out.append(f"auxiliary targets (aux_coef {a['aux_coef']:g})")
+    if list(a.get("hold", [1, 1])) != [1, 1]:
+        out.append(f"held exploration {list(a['hold'])}")
+    if a.get("policy_warmup", 0) > 0:
+        out.append(f"critic warm-up ({a['policy_warmup']:,} frames)")
+    if a.get("gae_lambda", 1.0) < 1.0:
+        out.append(f"GAE lambda {a['gae_lambda']:g}")
+    return out or ["none (the paper's D-A3C)"]
+
+
+def _read_csv(path: Path) -> list[dict[str, str]]:
+    if not path.exists():
+        return []
+    with path.open() as fh:
+        return list(csv.DictReader(fh))
+
+
+def load_run(folder: Path, evals: Path) -> ScratchRun:
+    meta = json.loads((folder / "meta.json").read_text())
+    config = yaml.safe_load((folder / "config.yaml").read_text())
+    rows = _read_csv(folder / "episodes.csv")
+    command_file = folder / "train_command.txt"
+    evaluation = evals / f"{folder.name}.json"
+    pretraining = folder / "pretraining.json"
+    return ScratchRun(
+        name=folder.name,
+        recipe=config["name"].removesuffix(f"_seed{meta['seed']}"),
+        seed=int(meta["seed"]),
+        meta=meta,
+        config=config,
+        command=command_file.read_text().strip() if command_file.exists() else meta["command"],
+        evals=[{k: float(v) for k, v in r.items()} for r in _read_csv(folder / "evals.csv")],
+        episodes={
+            "frames": np.array([int(r["frames"]) for r in rows]),
+            "wall_s": np.array([float(r["wall_s"]) for r in rows]),
+            "reach": np.array([r["outcome"] == "reach" for r in rows], dtype=float),
+        },
+        pretraining=json.loads(pretraining.read_text()) if pretraining.exists() else None,
+        evaluation=json.loads(evaluation.read_text()) if evaluation.exists() else None,
+    )
+
+
+def load_runs(data: Path) -> list[ScratchRun]:
+    """The finished runs under ``data/runs``, by recipe then seed."""
+    metas = sorted((data / "runs").glob("*/meta.json")) if (data / "runs").is_dir() else []
+    runs = [load_run(m.parent, data / "evals") for m in metas if "finished" in json.loads(m.read_text())]
+    return sorted(runs, key=lambda r: (r.recipe, r.seed))
+
+
+def _f(value: float | None, digits: int = 3) -> str:
+    return "never" if value is None else f"{value:.{digits}f}"
+
+
+def run_rows(runs: list[ScratchRun]) -> list[list[str]]:
+    rows = []
+    for r in runs:
+        skilled = r.first_skilled()
+        best, last = r.best(), r.evals[-1]
+        pre = r.pretraining or {}
+        rows.append(
+            [
+                r.recipe,
+                r.seed,
+                f"{int(r.meta['frames']):,}",
+                f"{r.meta['wall_s'] / 60:.1f}",
+                f"{pre.get('wall_s', 0.0) / 60:.1f}",
+                _f(None if skilled is None else skilled["wall_s"] / 60, 1),
+                f"{best['reach']:.3f} at {int(best['frames']):,}",
+                f"{last['reach']:.3f} / {last['crash']:.3f} / {last['time_over']:.3f}",
+                f"{r.fall_after_best():.3f}",
+            ]
+        )
+    return rows
+
+
+def policy_rows(runs: list[ScratchRun]) -> list[list[str]]:
+    """Per evaluated run: reach / crash / time-over and the greedy output-state shares at each level."""
+    rows = []
+    for r in runs:
+        if r.evaluation is None:
+            continue
+        cells: list[object] = [r.recipe, r.seed]
+        for level in (*LEVELS, "mean"):
+            s = r.level(level)
+            cells.append(f"{s['reaches']:.3f} / {s['crashes']:.3f} / {s['time_overs']:.3f}")
+        for level in LEVELS:
+            s = r.level(level)
+            cells.append(f"{s['share_permitted']:.2f} / {s['share_not_permitted']:.2f} / {s['share_caution']:.2f}")
+        cells.append("yes" if r.reads_traffic() else "no")
+        rows.append(cells)
+    return rows
+
+
+def plot(runs: list[ScratchRun], path: Path, window: int = WINDOW) -> Path:
+    """Left: the periodic evaluations' reach against frames, one line per run (colour per recipe). Right: the
+    training episodes' reach ratio (moving average of ``window``) against the run's wall clock."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    recipes = sorted({r.recipe for r in runs})
+    colours = {name: plt.get_cmap("tab10")(k % 10) for k, name in enumerate(recipes)}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    seen: set[str] = set()
+    for r in runs:
+        label = None if r.recipe in seen else r.recipe
+        seen.add(r.recipe)
+        frames = [e["frames"] for e in r.evals]
+        axes[0].plot(frames, [e["reach"] for e in r.evals], "-o", ms=3, color=colours[r.recipe], label=label)
+        curve = moving_average(r.episodes["reach"], window)
+        if curve.size:
+            axes[1].plot(r.episodes["wall_s"][window - 1 :] / 60, curve, color=colours[r.recipe], lw=1)
+    for ax in axes:
+        ax.axhline(SKILL, color="grey", ls="--", lw=1)
+        ax.grid(alpha=0.3)
+    axes[0].set(xlabel="frames", ylabel="reach", title="periodic evaluation (deterministic, medium traffic)")
+    axes[1].set(xlabel="wall clock (min, 2 cores)", title=f"training episodes (moving average of {window})")
+    axes[0].legend(fontsize=8, loc="lower right")
+    fig.suptitle("D-A3C from scratch on train: one line per run")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def write_report(runs: list[ScratchRun], out: Path, command: str) -> list[Path]:
+    """Write ``<out>.md`` and ``<out>.png`` from ``runs``; returns their paths."""
+    png = plot(runs, out.with_suffix(".png"))
+    recipes: dict[str, list[ScratchRun]] = {}
+    for r in runs:
+        recipes.setdefault(r.recipe, []).append(r)
+    lines = [
+        "# D-A3C from scratch",
+        "",
+        f"Made by `{command}` from the run data in `{out.name}/` (every run's config, meta, periodic evaluations "
+        f"and training episodes; the protocol evaluation of each run's end in `{out.name}/evals/`). Plot: "
+        f"`{png.name}`. From scratch: no imitation, no `init_from`, no anchor; the paper's reward, observation "
+        "and network. Periodic evaluations: deterministic policy, medium traffic, the evaluation seed of the "
+        "config (not the tables' seed).",
+        "",
+        "## Recipes (each option is a documented deviation on the learner's side)",
+        "",
+        table(
+            ["recipe", "deviations", "seeds", "command"],
+            [
+                [name, "; ".join(deviations(rs[0].config)), len(rs), f"`{rs[0].command}`"]
+                for name, rs in recipes.items()
+            ],
+        ),
+        "",
+        "## Runs",
+        "",
+        f"Wall clock on 2 cores, pre-training included. 'to skill': the first periodic evaluation at reach >= "
+        f"{SKILL}. 'fall': how far a later evaluation fell below the run's best.",
+        "",
+        table(
+            [
+                "recipe",
+                "seed",
+                "frames",
+                "wall (min)",
+                "of it pre-training (min)",
+                "wall (min) to skill",
+                "best evaluation",
+                "last evaluation (reach / crash / time-over)",
+                "fall",
+            ],
+            run_rows(runs),
+        ),
+        "",
+        "## The end policies (protocol on train, deterministic; reach / crash / time-over; greedy P / NP / C)",
+        "",
+        f"'reads traffic': its Not Permitted share grows from low to high traffic and no output state makes more "
+        f"than {MAX_CONSTANT_SHARE:.0%} of its decisions (it disagrees with every constant policy on >= 10 %).",
+        "",
+        table(
+            [
+                "recipe",
+                "seed",
+                "low",
+                "medium",
+                "high",
+                "mean",
+                "shares low",
+                "shares medium",
+                "shares high",
+                "reads traffic",
+            ],
+            policy_rows(runs),
+        ),
+        "",
+    ]
+    md = out.with_suffix(".md")
+    md.write_text("\n".join(lines))
+    return [md, png]
