@@ -274,7 +274,7 @@ def test_bad_anchor():
 
 
 _KILLED_MAIN = """
-import json, sys
+import json, sys, time
 from stable_baselines3.common.callbacks import BaseCallback
 from sb3_dA3C import DA3C
 
@@ -283,6 +283,7 @@ class WritePids(BaseCallback):
         if self.n_calls == 1:
             pids = [p.pid for p in self.model._backend.processes]
             open(sys.argv[1], "w").write(json.dumps(pids))
+            time.sleep(60)  # stop reading the learners' reports: their pipe fills before the kill
         return True
 
 if __name__ == "__main__":
@@ -316,6 +317,7 @@ def test_learners_stop_when_the_main_process_is_killed(tmp_path):
             time.sleep(0.2)
         learners = json.loads(pids_file.read_text())
         assert all(_running(pid) for pid in learners)
+        time.sleep(3)  # the learners' reports fill the pipe nobody reads (a learner then had to be killed)
         main.send_signal(signal.SIGKILL)
         main.wait()
         deadline = time.time() + 20

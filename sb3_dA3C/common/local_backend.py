@@ -126,6 +126,10 @@ def _learner_process(worker: int, spec: LearnerSpec, exchange: SharedMemoryExcha
     # ignore it rather than print one KeyboardInterrupt traceback each.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     run_learner(worker, spec, exchange)
+    if not _alive(exchange.main_pid):
+        # Nobody reads the reports any more: a learner's exit would wait forever for its queue's feeder thread
+        # to flush them into a full pipe (each blocked learner keeps its ~0.7 GB).
+        exchange.reports.cancel_join_thread()
 
 
 class LocalBackend(Backend):
