@@ -16,7 +16,7 @@ else
 TORCH_SPEC ?= torch>=2.3
 endif
 
-.PHONY: demo test lint bench venv clean
+.PHONY: demo test test-fast lint bench venv clean
 
 venv: $(STAMP)
 
@@ -35,6 +35,10 @@ lint: $(STAMP)
 
 test: lint
 	$(BIN)/python -m pytest
+
+# The edit loop: every test but the tiers that take minutes or start processes (tests/conftest.py, TIERS).
+test-fast: lint
+	$(BIN)/python -m pytest -m "not slow and not processes and not ray and not wheel"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/sim_speed.py

@@ -39,7 +39,7 @@ PAPER = {
     ("campus", "random"): (0.684, 0.270, 0.046),
     ("campus", "permitted"): (0.676, 0.324, 0.0),
 }
-#: The calibration's targets (issue 9): reaches within this of the paper's.
+#: The calibration's targets: reaches within this of the paper's.
 REACH_TOLERANCE = 0.07
 #: Crash bounds of the two most conservative rules.
 CRASH_BOUNDS = {("train", "rule:25"): 0.01, ("train", "rule:20"): 0.01}

@@ -5,7 +5,7 @@ One process, one run, simulation 15 Hz, policy 5 Hz, random actions:
     episodes end and the next active joins the running traffic (``reset(options={"keep_traffic": True})``);
   - highway-env 1.12.1 ``roundabout-generic-v0``, ``vehicles_count=8``, with ``GrayscaleObservation``
     (84x84, 4 stacked) and with ``OccupancyGrid`` 84x84 (presence, on_road) over 50 x 50 m.
-Targets (issue 3): >= 1,000 decisions/s in one process, and >= 10x highway-env's GrayscaleObservation.
+Targets: >= 1,000 decisions/s in one process, and >= 10x highway-env's GrayscaleObservation.
 
     .venv/bin/python benchmarks/env_speed.py [--seconds 20]
 """

@@ -9,7 +9,7 @@ through ``"MultiInputPolicy"``):
     2-thread process for SB3's, as each runs). For D-A3C the update batch is the mean episode length of its run.
 
 Frames per second are counted from each run's first env step to its end, so process and env start-up is
-left out for every algorithm alike. Targets (issue 4): DA3C >= 1.5x SB3 A2C's frames per second, and
+left out for every algorithm alike. Targets: DA3C >= 1.5x SB3 A2C's frames per second, and
 >= 70% of its compute ceiling.
 
     .venv/bin/python benchmarks/learner_speed.py [--steps 6000] [--out benchmarks/results/learner_speed.md]

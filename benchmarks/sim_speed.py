@@ -4,7 +4,7 @@ One process, one run, both at simulation 15 Hz with a 5 Hz policy (3 simulation 
   - hwround: the train roundabout at the high level (8 passives), rule-based drivers;
   - highway-env 1.12.1: ``roundabout-generic-v0`` with ``vehicles_count=8`` and its default Kinematics
     observation, the ego car given the IDLE action.
-Target (issue 2): hwround >= 20x highway-env. With ``--learned MODEL``, also the same roundabout with 8 learned
+Target: hwround >= 20x highway-env. With ``--learned MODEL``, also the same roundabout with 8 learned
 passives (one batched forward pass of the shared policy per decision; target of the learned-passives issue:
 >= 10x highway-env).
 

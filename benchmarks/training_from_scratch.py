@@ -1,4 +1,4 @@
-"""D-A3C from scratch (issue 26): train each recipe's seeds, evaluate each run's end by the protocol, report.
+"""D-A3C from scratch: train each recipe's seeds, evaluate each run's end by the protocol, report.
 
 A recipe is a training config (``hwround/configs/train/scratch_*.yaml``, or a path): no imitation, no
 ``init_from``, no anchor. Each run is made by ``hwround train --config <recipe> --seed <seed>``; a run killed

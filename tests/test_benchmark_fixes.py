@@ -1,4 +1,4 @@
-"""The benchmark's fairness fixes (issue 9): starts that fit, leaders physically ahead, terminal time-overs,
+"""The benchmark's fairness fixes: starts that fit, leaders physically ahead, terminal time-overs,
 path noise on the road, the passives' late reaction to an intruder. Hand-placed traffic and hand values."""
 
 import numpy as np

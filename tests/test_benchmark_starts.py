@@ -3,7 +3,7 @@ crashes, and critical-gap acceptance never crashes in the first 2 s of an episod
 
 The episodes are cut short (a 4 s or 2 s available time) so that 3,000 per level (the protocol's own) fit in
 ``make test``: what an unsurvivable start does (an overlap, a follower too close or too fast, a start too
-fast to stop at the line) happens in the first seconds; before the fixes of issue 9 it happened in about 2 % of
+fast to stop at the line) happens in the first seconds; before the fairness fixes it happened in about 2 % of
 the episodes at high traffic. ``results/table1_train.md`` holds ``wait`` over the full available time (0 crashes
 in 9,000 episodes).
 """

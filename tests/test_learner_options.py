@@ -1,4 +1,4 @@
-"""The learner-side options of issue 26, each against hand-computed values: exploration held in time
+"""The learner-side options of learning from scratch, each against hand-computed values: exploration held in time
 (``hold``), the auxiliary targets the env computes, and the auxiliary head and loss that read them."""
 
 from __future__ import annotations

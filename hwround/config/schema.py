@@ -171,7 +171,7 @@ class ScenarioConfig:
 @dataclass(frozen=True)
 class PassiveRewardConfig:
     """The learned passives' reward (hwround.traffic.drivers.learned): reach the goal in time, no crash, no time-out,
-    risk weighed by the driver's aggressiveness (Bacchiani et al. 2019, as summarised in REFERENCE.md)."""
+    risk weighed by the driver's aggressiveness (Bacchiani et al. 2019)."""
 
     progress: float = param(
         1.0,

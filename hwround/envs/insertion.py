@@ -565,7 +565,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         return None
 
     def _danger(self, active: Active, row: int) -> tuple[bool, bool]:
-        """d_s and c_f of the paper's r_danger, from the simulator's leaders (see README, Reward)."""
+        """d_s and c_f of the paper's r_danger, from the simulator's leaders (see docs/task.md, Reward)."""
         sim, cfg = self.sim, self.task.reward
         n = sim.n
         leader, gap = self.active_leader(active)

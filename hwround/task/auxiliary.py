@@ -1,6 +1,6 @@
 """Auxiliary prediction targets: what the simulator knows about the active's merge, for its features to predict.
 
-A documented deviation from the paper, on the learner's side only (issue 26): from the reward alone, the CNN
+A documented deviation from the paper, on the learner's side only: from the reward alone, the CNN
 learns too slowly which pixels tell a free gap from a closing one, and every from-scratch learner settled on a
 constant output state. A learner with ``algorithm.aux_coef > 0`` adds to its loss
 

@@ -30,7 +30,7 @@ COLOURS = {"da3c": "tab:green", "a3c": "tab:red", "a2c": "tab:blue", "ppo": "tab
 KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "curve.png")
 #: Episodes of the moving average (SB3's success-rate window).
 WINDOW = 100
-#: The positive-episode ratio that counts as having learned the task (the issue's 0.9).
+#: The positive-episode ratio that counts as having learned the task (0.9).
 TARGET = 0.9
 #: Greedy share of Permitted decisions at and above which a policy is "always Permitted".
 ALWAYS_SHARE = 0.95

@@ -1,4 +1,4 @@
-"""The report of learning from scratch (issue 26): every recipe tried, its runs, curves and end policies.
+"""The report of learning from scratch: every recipe tried, its runs, curves and end policies.
 
 A recipe is a training config (``hwround/configs/train/scratch_*.yaml``): D-A3C with no imitation, no
 ``init_from`` and no anchor, and the learner-side options it names (each a documented deviation from the paper:
@@ -23,7 +23,7 @@ import yaml
 from hwround.reporting import table
 from hwround.training.comparison import LEVELS, moving_average
 
-#: The issue's skill threshold: a deterministic evaluation at or above this reach (medium traffic).
+#: The skill threshold of a from-scratch run: a deterministic evaluation at or above this reach (medium traffic).
 SKILL = 0.95
 #: A policy "reads traffic" when no output state makes more than this share of its greedy decisions (it agrees
 #: with each constant policy on at most 90 % of them).
@@ -65,7 +65,7 @@ class ScratchRun:
         return next(s for s in self.evaluation["summary"] if s["level"] == name)
 
     def reads_traffic(self) -> bool | None:
-        """The issue's test of a policy that reads traffic, on the protocol evaluation: its Not Permitted share
+        """The test of a policy that reads traffic, on the protocol evaluation: its Not Permitted share
         grows from low to high traffic, and no output state makes more than 90 % of its decisions."""
         if self.evaluation is None:
             return None

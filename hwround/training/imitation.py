@@ -1,7 +1,7 @@
 """A warm start for the learners: the network imitates a privileged baseline before reinforcement learning.
 
 A documented deviation from the paper, which trains from scratch. Why: from scratch, every run on the fixed
-benchmark (issue 12) converged to a *constant* policy (always Caution under the paper's reward, always
+benchmark converged to a *constant* policy (always Caution under the paper's reward, always
 Permitted without r_indecision): one decision lasts 0.2 s, so one sampled Not Permitted before a gap changes
 almost nothing, and exploration that is independent per decision rarely holds back long enough to learn that
 holding back pays. Yet the observation does hold what is needed: the same network, trained by supervision on

@@ -1,6 +1,6 @@
 """Feature pre-training without a teacher: what the shared features learn before the policy moves.
 
-A documented deviation from the paper, on the learner's side (issue 26). From the reward alone the paper's CNN
+A documented deviation from the paper, on the learner's side. From the reward alone the paper's CNN
 learns too slowly which pixels tell a free gap from a closing one: every from-scratch learner settled on a
 constant output state long before its features could predict the merge lag (R^2 0.01 after 200,000 frames of
 D-A3C with the auxiliary loss). The same features learn it by supervised regression in minutes. So before

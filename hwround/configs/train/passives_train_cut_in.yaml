@@ -1,4 +1,4 @@
-# The learned passives (issue 15): one shared driving policy for every passive of the training roundabout, trained
+# The learned passives: one shared driving policy for every passive of the training roundabout, trained
 # in a multi-agent fashion as the paper's passives (Bacchiani et al. 2019): every passive of a roundabout is a
 # learner slot with its own frozen copy of the network per trip (D-A3C), the roundabout at the high level's 8
 # passives, aggressiveness U[0, 1] and target speeds drawn per passive as the rule-based ones'. Observation,

@@ -1,4 +1,4 @@
-# The learned passives with crashes priced above waiting (issue 15): as passives_train, but a crash costs 5 + 5 (1 - a)
+# The learned passives with crashes priced above waiting: as passives_train, but a crash costs 5 + 5 (1 - a)
 # (1 + (1 - a) there), a time-out 1 + a, and the discount per 0.2 s decision is 0.995 (0.99 there). Why: at 0.99 a
 # 5 s wait discounts a trip's return by 22 %, so entering with a crash risk up to ~15 % paid; here a wait costs 10 %
 # and the risk that pays falls below ~2 %. Train it with

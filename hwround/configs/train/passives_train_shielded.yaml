@@ -1,4 +1,4 @@
-# The learned passives trained under their shield (issue 15): as passives_train_cut_in, but the shield drives
+# The learned passives trained under their shield: as passives_train_cut_in, but the shield drives
 # during training as it does in traffic (the policy chooses, the shield replaces an unsafe choice by the safe one
 # of highest acceleration below it: a post-posed shield, Alshiekh et al. 2018). Why: the bare policy learns to
 # avoid crashes the shield rules out anyway, and not when to go among the safe actions; with the cut-in cost,

@@ -1,6 +1,6 @@
 """The learned passive driver: one shared policy drives every passive (``drivers.policy: learned``).
 
-As the passives of the paper's authors (Bacchiani et al., AAMAS 2019; summarised in ``REFERENCE.md``): every
+As the passives of the paper's authors (Bacchiani et al., AAMAS 2019): every
 passive is an agent of one shared policy, trained in a multi-agent fashion (:mod:`hwround.envs.passives`); its
 style comes from its inputs (target speed, aggressiveness, distance to goal, elapsed-time ratio); its actions
 are accelerate +1 m/s^2, keep speed, brake -2 m/s^2 (``drivers.learned.accelerations``), chosen at the
@@ -404,7 +404,7 @@ class NumpyPolicy:
 
         path = Path(path)
         if not path.is_file():
-            raise FileNotFoundError(f"no learned-driver model at {path}: train one (README, Learned passives)")
+            raise FileNotFoundError(f"no learned-driver model at {path}: train one (docs/learned_passives.md)")
         data, params, _ = load_from_zip_file(path, device="cpu", print_system_info=False)
         activation = (data or {}).get("policy_kwargs", {}).get("activation_fn")
         state = {k: v.numpy() for k, v in params["policy"].items()}
