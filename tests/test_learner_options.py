@@ -297,3 +297,40 @@ def test_pretraining_needs_the_env_to_give_targets():
     _, env, cfg = _pretraining_model_and_env()
     with pytest.raises(ValueError, match="task.auxiliary_targets.enabled"):
         collect_experience(env, cfg, gamma=0.99, progress=False)
+
+
+# ---------------------------------------------------------------------------------------------- slim models
+
+
+def test_a_slim_model_predicts_as_the_full_one_and_learns_on(tmp_path):
+    from sb3_dA3C.common.model_file import ModelFileError, is_slim, write_slim_model
+
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=1, seed=0, anchor_coef=0.5)
+    model.set_anchor()
+    model.save(tmp_path / "full.zip")
+    write_slim_model(tmp_path / "full.zip", tmp_path / "slim.zip")
+    assert is_slim(tmp_path / "slim.zip") and not is_slim(tmp_path / "full.zip")
+    assert (tmp_path / "slim.zip").stat().st_size < (tmp_path / "full.zip").stat().st_size / 2
+    full, slim = DA3C.load(tmp_path / "full.zip"), DA3C.load(tmp_path / "slim.zip", env="CartPole-v1")
+    obs = np.random.default_rng(0).normal(size=(16, 4)).astype(np.float32)
+    np.testing.assert_array_equal(full.predict(obs, deterministic=True)[0], slim.predict(obs, deterministic=True)[0])
+    assert full.anchor_set and not slim.anchor_set  # the slim file has no anchor copy: learn() takes the policy
+    slim.learn(300)
+    assert slim.anchor_set and slim.num_timesteps >= 300
+    from stable_baselines3 import PPO
+
+    PPO("MlpPolicy", "CartPole-v1", n_steps=64).save(tmp_path / "ppo.zip")
+    with pytest.raises(ModelFileError, match="PPO"):
+        write_slim_model(tmp_path / "ppo.zip", tmp_path / "ppo_slim.zip")
+
+
+def test_shipped_models_are_slim():
+    from pathlib import Path
+
+    from sb3_dA3C.common.model_file import inspect_model_file, is_slim
+
+    models = sorted((Path(__file__).resolve().parents[1] / "models").glob("*.zip"))
+    assert models
+    for path in models:
+        if inspect_model_file(path).algorithm in ("DA3C", "A3C"):
+            assert is_slim(path) and path.stat().st_size <= 4_000_000, path

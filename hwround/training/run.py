@@ -512,10 +512,12 @@ def ship(
     command that trains it again, its exact config, seed, frames, wall time, git commits, whether the run had
     finished, and every evaluation of the run. Returns the model's and the card's paths.
 
-    An existing ``target`` or card is refused (a shipped model is what users keep) unless ``force``."""
+    An existing ``target`` or card is refused (a shipped model is what users keep) unless ``force``. An sb3_dA3C
+    model ships slim (the policy only, no optimizer or anchor copy); the run's ``checkpoint.zip`` keeps the rest."""
     import shutil
 
     from hwround.outputs import refuse_overwrite
+    from sb3_dA3C.common.model_file import inspect_model_file, write_slim_model
 
     if which not in SHIPPABLE:
         raise ValueError(f"which = {which!r} is not allowed; allowed: {SHIPPABLE}")
@@ -561,6 +563,10 @@ def ship(
         "config": config,
     }
     target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(source, target)
+    if inspect_model_file(source).algorithm in ("DA3C", "A3C"):
+        write_slim_model(source, target)  # inference only: the run's checkpoint.zip keeps the training state
+        card["slim"] = True
+    else:
+        shutil.copyfile(source, target)
     card_path.write_text(strict_json(card) + "\n")
     return target, card_path

@@ -534,7 +534,16 @@ class AsyncActorCritic(BaseAlgorithm):
         self.logger.dump(self.num_timesteps)
 
     def set_parameters(self, load_path_or_dict, exact_match: bool = True, device="auto") -> None:
-        """SB3's ``set_parameters``, then the optimizer's state is shared again (loading unshares it)."""
+        """SB3's ``set_parameters``, then the optimizer's state is shared again (loading unshares it).
+
+        Parameters without the training state (a slim model file, :func:`~sb3_dA3C.common.model_file.
+        write_slim_model`) load the policy only: the optimizer starts afresh, and an anchored model takes the
+        loaded policy as its anchor when it next learns."""
+        if isinstance(load_path_or_dict, dict) and "policy" in load_path_or_dict:
+            if "policy.optimizer" not in load_path_or_dict:
+                exact_match = False
+                if getattr(self, "anchor_policy", None) is not None and "anchor_policy" not in load_path_or_dict:
+                    self.anchor_set = False
         super().set_parameters(load_path_or_dict, exact_match=exact_match, device="cpu")
         self.policy.share_memory()
         if isinstance(self.policy.optimizer, SharedAdam):

@@ -122,3 +122,41 @@ def check_observation_space(model_file: ModelFile, space, what: str = "this env"
             f"{model_file.path} was trained on observations {saved}, but {what} gives {space}: "
             "use a model trained on this task"
         )
+
+
+#: The members of a model file that inference reads. What :func:`write_slim_model` leaves out is training state:
+#: the optimizer's moments (``policy.optimizer.pth``) and an anchored run's reference copy (``anchor_policy.pth``).
+INFERENCE_MEMBERS = ("data", "pytorch_variables.pth", "policy.pth", "_stable_baselines3_version", "system_info.txt")
+#: Attributes of ``data`` that only a running learn() needs (the last observation is ~150 kB on the insertion env).
+_TRAINING_ONLY_DATA = ("_last_obs", "_last_original_obs", "_last_episode_starts")
+
+
+def write_slim_model(source: str | os.PathLike, target: str | os.PathLike) -> Path:
+    """Write a copy of the sb3_dA3C model file ``source`` that holds what inference needs only (about a quarter
+    of a training checkpoint): its attributes and the policy's parameters. ``DA3C.load`` / ``A3C.load`` read it
+    as any model file; ``learn()`` on it starts a fresh optimizer, and an anchored model takes the loaded policy
+    as its anchor. Returns ``target``.
+
+    :raises ModelFileError: ``source`` is not a model of sb3_dA3C (SB3's own algorithms need every member).
+    """
+    model = inspect_model_file(source)
+    if model.algorithm not in ("DA3C", "A3C"):
+        raise ModelFileError(f"{source} holds a {model.algorithm} model: only sb3_dA3C's (DA3C, A3C) are slimmed")
+    target = Path(target)
+    data = dict(model.data)
+    for key in _TRAINING_ONLY_DATA:
+        if key in data:
+            data[key] = None
+    with zipfile.ZipFile(source) as archive, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as out:
+        for name in archive.namelist():
+            if name == "data":
+                out.writestr("data", json.dumps(data, indent=4))
+            elif name in INFERENCE_MEMBERS:
+                out.writestr(name, archive.read(name))
+    return target
+
+
+def is_slim(path: str | os.PathLike) -> bool:
+    """Whether a model file lacks the training state (written by :func:`write_slim_model`)."""
+    with zipfile.ZipFile(path) as archive:
+        return "policy.optimizer.pth" not in archive.namelist()
