@@ -14,7 +14,7 @@ from hwround.baselines.policies import SPECS
 from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
 from hwround.config.loader import MAP_DEFAULTS
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig, TrainConfig
-from hwround.config.validation import from_mapping
+from hwround.config.validation import from_mapping, parse_override
 from hwround.evaluation.protocol import MAX_EPISODES
 from hwround.outputs import FORCE_FLAG, refuse_overwrite
 from sb3_dA3C.common.model_file import inspect_model_file
@@ -123,6 +123,15 @@ def _passives_spec(text: str) -> str:
 
 
 PASSIVES_HELP = "the passives' driver: rule, or a learned-driver model (.zip) (default: the scenario's, rule)"
+
+
+def _override(text: str) -> str:
+    """An argparse type: ``KEY=VALUE`` with a dotted key (its value read as YAML); the schema checks it later."""
+    try:
+        parse_override(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text
 
 
 def _shield_option(text: str) -> tuple[str, object]:
@@ -442,7 +451,7 @@ def _train(args: argparse.Namespace) -> int:
     from hwround.training import load_train_config, train
     from hwround.training.run import with_frames, with_seed
 
-    cfg = with_seed(with_frames(load_train_config(args.config), args.frames), args.seed)
+    cfg = with_seed(with_frames(load_train_config(args.config, args.set or ()), args.frames), args.seed)
     writable_dir(args.out)
     from hwround.training.curriculum import train_curriculum
 
@@ -459,8 +468,10 @@ def _train(args: argparse.Namespace) -> int:
         )
     except KeyboardInterrupt:
         seed = "" if args.seed is None else f" --seed {args.seed}"
+        overrides = "" if not args.set else " --set " + " ".join(shlex.quote(o) for o in args.set)
         print(
-            f"interrupted: the run goes on with `hwround train --config {args.config}{seed} --out {args.out} --resume`"
+            f"interrupted: the run goes on with `hwround train --config {args.config}{seed}{overrides} --out "
+            f"{args.out} --resume`"
         )
         return 130
     print(f"wrote {folder}: model.zip, best.zip, evals.csv, curve.png, meta.json")
@@ -661,6 +672,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--seed",
         type=_bounded(int, 0),
         help="override the config's seed; the run is then OUT/<name>_seed<SEED> (one folder per seed)",
+    )
+    tr.add_argument(
+        "--set",
+        nargs="+",
+        type=_override,
+        metavar="KEY=VALUE",
+        help="override config keys, dotted as in the YAML (e.g. algorithm.ent_coef=0.03 'algorithm.hold=[1, 8]' "
+        "name=my_run); checked by the schema as the file is; a resume needs the same overrides",
     )
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=_train)

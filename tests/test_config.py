@@ -134,3 +134,23 @@ def test_scenario_file_errors_name_the_file(tmp_path):
 def test_defaults_live_in_the_schema():
     assert load_experiment().simulation == SimulationConfig()
     assert SimulationConfig().frequency == 15.0
+
+
+def test_dotted_overrides_merge_over_a_config_and_are_checked_by_the_schema():
+    from hwround.config.validation import parse_override, with_overrides
+    from hwround.training.run import load_train_config
+
+    assert parse_override("algorithm.hold=[1, 8]") == {"algorithm": {"hold": [1, 8]}}
+    assert parse_override("init_from=null") == {"init_from": None}
+    merged = with_overrides({"algorithm": {"name": "da3c", "gamma": 0.9}}, ["algorithm.gamma=0.5", "seed=3"])
+    assert merged == {"algorithm": {"name": "da3c", "gamma": 0.5}, "seed": 3}
+    cfg = load_train_config("scratch_da3c", ["algorithm.ent_coef=0.03", "name=probe", "algorithm.hold=[2, 4]"])
+    assert cfg.algorithm.ent_coef == 0.03 and cfg.name == "probe" and tuple(cfg.algorithm.hold) == (2, 4)
+    assert cfg.algorithm.gae_lambda == load_train_config("scratch_da3c").algorithm.gae_lambda  # the rest as the file
+    with pytest.raises(ConfigError, match=r"with --set algorithm.ent_coef=-1.*'algorithm.ent_coef' = -1.0"):
+        load_train_config("scratch_da3c", ["algorithm.ent_coef=-1"])
+    with pytest.raises(ConfigError, match="'algorithm.bogus'"):
+        load_train_config("scratch_da3c", ["algorithm.bogus=1"])
+    for bad in ("nokey", "a..b=1", "=3"):
+        with pytest.raises(ValueError, match="KEY=VALUE"):
+            parse_override(bad)

@@ -209,6 +209,36 @@ def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str
     return out
 
 
+def parse_override(text: str) -> dict[str, Any]:
+    """``KEY=VALUE`` with a dotted key (``algorithm.ent_coef=0.03``, ``task.drivers.learned.shield.gap=3``) as
+    the nested mapping it stands for; the value is read as YAML (``[1, 8]``, ``true``, ``null``, numbers).
+
+    :raises ValueError: no ``=``, or an empty key part.
+    """
+    import yaml
+
+    key, sep, raw = text.partition("=")
+    parts = key.strip().split(".")
+    if not sep or not all(parts):
+        raise ValueError(f"{text!r} is not allowed; allowed: KEY=VALUE with a dotted KEY, e.g. algorithm.ent_coef=0.03")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError as err:
+        raise ValueError(f"{text!r}: its value is not YAML ({err.problem})") from None
+    for part in reversed(parts):
+        value = {part: value}
+    return value
+
+
+def with_overrides(base: Mapping[str, Any], overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``base`` (a config mapping, as read from YAML) with each ``KEY=VALUE`` of ``overrides`` merged in, in
+    order; the schema checks the result where the mapping is read (``from_mapping``), as it checks YAML."""
+    out = dict(base)
+    for text in overrides:
+        out = deep_merge(out, parse_override(text))
+    return out
+
+
 def config_differences(saved: Any, current: Any, prefix: str = "") -> list[str]:
     """The dotted keys whose values differ between two config mappings (a key one of them lacks counts)."""
     if isinstance(saved, dict) and isinstance(current, dict):

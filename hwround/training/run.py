@@ -31,7 +31,7 @@ from stable_baselines3.common.logger import configure
 
 from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_yaml
 from hwround.config.schema import TrainConfig
-from hwround.config.validation import check_scalar, config_differences, from_mapping, to_mapping
+from hwround.config.validation import check_scalar, config_differences, from_mapping, to_mapping, with_overrides
 from hwround.outputs import strict_json
 from hwround.training.algorithms import build_model, env_factory, load_for_resume
 from hwround.training.callbacks import EpisodeLog, OutputStateShares, ProtocolEvaluation
@@ -55,10 +55,12 @@ def resolve_config_path(name_or_path: str | Path) -> Path:
     raise ConfigError("<arguments>", "config", str(name_or_path), f"a YAML path or one of {names}")
 
 
-def load_train_config(path: str | Path) -> TrainConfig:
-    """Load and check a training config (the levels it trains and evaluates must exist in its scenario)."""
+def load_train_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> TrainConfig:
+    """Load and check a training config (the levels it trains and evaluates must exist in its scenario), with
+    ``overrides`` (``KEY=VALUE``, dotted keys: ``hwround train --set``) merged over the file."""
     path = resolve_config_path(path)
-    cfg = from_mapping(TrainConfig, load_yaml(path), source=str(path))
+    source = str(path) + (f" with --set {' '.join(overrides)}" if overrides else "")
+    cfg = from_mapping(TrainConfig, with_overrides(load_yaml(path), overrides), source=source)
     levels = load_scenario_config(cfg.task.scenario).levels
     for key, names in (("level_mix", cfg.level_mix), ("evaluation.levels", cfg.evaluation.levels)):
         for name in names:
