@@ -154,3 +154,12 @@ def test_dotted_overrides_merge_over_a_config_and_are_checked_by_the_schema():
     for bad in ("nokey", "a..b=1", "=3"):
         with pytest.raises(ValueError, match="KEY=VALUE"):
             parse_override(bad)
+
+
+def test_the_config_reference_in_docs_is_current():
+    from pathlib import Path
+
+    from hwround.config.reference import reference
+
+    page = Path(__file__).resolve().parents[1] / "docs" / "config_reference.md"
+    assert page.read_text() == reference(), "regenerate: python -m hwround.config.reference > docs/config_reference.md"

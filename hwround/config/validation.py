@@ -46,7 +46,7 @@ def param(
     return dataclasses.field(default=default, metadata=metadata)
 
 
-def _bounds_text(meta: Mapping[str, Any]) -> str:
+def bounds_text(meta: Mapping[str, Any]) -> str:
     parts = []
     for key, symbol in (("ge", ">="), ("gt", ">"), ("le", "<="), ("lt", "<")):
         if meta.get(key) is not None:
@@ -54,16 +54,16 @@ def _bounds_text(meta: Mapping[str, Any]) -> str:
     return " and ".join(parts)
 
 
-def _type_name(tp: Any) -> str:
+def type_name(tp: Any) -> str:
     origin = get_origin(tp)
     if origin is Literal:
         return "one of " + ", ".join(repr(a) for a in get_args(tp))
     if origin in (Union, types.UnionType):
-        return " or ".join(_type_name(a) for a in get_args(tp))
+        return " or ".join(type_name(a) for a in get_args(tp))
     if origin is tuple:
-        return f"a list of {_type_name(get_args(tp)[0])}"
+        return f"a list of {type_name(get_args(tp)[0])}"
     if origin is dict:
-        return f"a mapping of {_type_name(get_args(tp)[1])}"
+        return f"a mapping of {type_name(get_args(tp)[1])}"
     if dataclasses.is_dataclass(tp):
         return f"a mapping with keys {', '.join(f.name for f in dataclasses.fields(tp))}"
     if tp is type(None):
@@ -88,26 +88,26 @@ def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]
                 return _convert(arg, value, source, key, meta)
             except ConfigError as err:
                 errors.append(err)
-        raise ConfigError(source, key, value, _type_name(tp)) from errors[-1] if errors else None
+        raise ConfigError(source, key, value, type_name(tp)) from errors[-1] if errors else None
     if origin is Literal:
         if value not in get_args(tp):
-            raise ConfigError(source, key, value, _type_name(tp))
+            raise ConfigError(source, key, value, type_name(tp))
         return value
     if origin is tuple:
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(source, key, value, _type_name(tp))
+            raise ConfigError(source, key, value, type_name(tp))
         inner = get_args(tp)[0]
         return tuple(_convert(inner, v, source, f"{key}[{i}]", meta) for i, v in enumerate(value))
     if origin is dict:
         if not isinstance(value, Mapping):
-            raise ConfigError(source, key, value, _type_name(tp))
+            raise ConfigError(source, key, value, type_name(tp))
         inner = get_args(tp)[1]
         return {str(k): _convert(inner, v, source, f"{key}.{k}", meta) for k, v in value.items()}
     if dataclasses.is_dataclass(tp):
         if isinstance(value, tp):
             return value
         if not isinstance(value, Mapping):
-            raise ConfigError(source, key, value, _type_name(tp))
+            raise ConfigError(source, key, value, type_name(tp))
         return from_mapping(tp, value, source=source, prefix=key)
     if tp is bool:
         if not isinstance(value, bool):
@@ -145,7 +145,7 @@ def _text_number_hint(value: Any) -> str:
 
 
 def _with_bounds(kind: str, meta: Mapping[str, Any]) -> str:
-    bounds = _bounds_text(meta)
+    bounds = bounds_text(meta)
     unit = f" {meta['unit']}" if meta.get("unit") else ""
     return f"{kind} {bounds}{unit}" if bounds else kind
 
@@ -164,7 +164,7 @@ def _check_bounds(value: float, source: str, key: str, meta: Mapping[str, Any], 
 def from_mapping(cls: type[T], data: Mapping[str, Any], *, source: str = "<config>", prefix: str = "") -> T:
     """Build the config dataclass ``cls`` from ``data``, validating every key and value."""
     if not isinstance(data, Mapping):
-        raise ConfigError(source, prefix or "<root>", data, _type_name(cls))
+        raise ConfigError(source, prefix or "<root>", data, type_name(cls))
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}
     dotted = (prefix + ".") if prefix else ""
@@ -176,7 +176,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], *, source: str = "<confi
         if name in data:
             kwargs[name] = _convert(hints[name], data[name], source, dotted + name, f.metadata)
         elif f.default is _MISSING and f.default_factory is _MISSING:
-            raise ConfigError(source, dotted + name, "<missing>", f"a required {_type_name(hints[name])}")
+            raise ConfigError(source, dotted + name, "<missing>", f"a required {type_name(hints[name])}")
     obj = cls(**kwargs)
     check = getattr(obj, "check", None)
     if check is not None:
