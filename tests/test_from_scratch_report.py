@@ -1,0 +1,73 @@
+"""The from-scratch report: computed from run folders (synthetic here), every figure traceable to the files."""
+
+from __future__ import annotations
+
+import json
+
+import yaml
+
+from hwround.training.from_scratch import deviations, load_runs, write_report
+
+
+def _level(level, reach, shares):
+    p, n, c = shares
+    return {
+        "level": level,
+        "reaches": reach,
+        "crashes": 1 - reach,
+        "time_overs": 0.0,
+        "share_permitted": p,
+        "share_not_permitted": n,
+        "share_caution": c,
+    }
+
+
+def _write_run(root, name, seed, evals, shares_by_level, config):
+    folder = root / "training_from_scratch" / "runs" / name
+    folder.mkdir(parents=True)
+    (folder / "meta.json").write_text(
+        json.dumps({"seed": seed, "frames": 2000, "wall_s": 120.0, "finished": "x", "command": "hwround train"})
+    )
+    (folder / "config.yaml").write_text(yaml.safe_dump({"name": name, **config}))
+    (folder / "evals.csv").write_text(
+        "frames,wall_s,reach,crash,time_over\n" + "".join(f"{f},{w},{r},{1 - r},0\n" for f, w, r in evals)
+    )
+    (folder / "episodes.csv").write_text(
+        "episode,frames,wall_s,outcome,aggressiveness,permitted,not_permitted,caution\n"
+        + "".join(f"{k},{10 * k},{k},{'reach' if k % 2 else 'crash'},0.5,5,3,2\n" for k in range(1, 201))
+    )
+    summary = [_level(level, 0.9, s) for level, s in shares_by_level.items()]
+    evals_dir = root / "training_from_scratch" / "evals"
+    evals_dir.mkdir(exist_ok=True)
+    (evals_dir / f"{name}.json").write_text(json.dumps({"summary": summary}))
+
+
+def test_the_report_reads_runs_and_judges_their_policies(tmp_path):
+    recipe = {
+        "algorithm": {"aux_coef": 1.0, "hold": [1, 8], "gae_lambda": 0.95},
+        "pretraining": {"decisions": 100, "steps": 5},
+    }
+    reads = {"low": (0.8, 0.1, 0.1), "medium": (0.7, 0.2, 0.1), "high": (0.6, 0.3, 0.1), "mean": (0.7, 0.2, 0.1)}
+    constant = {level: (1.0, 0.0, 0.0) for level in ("low", "medium", "high", "mean")}
+    _write_run(tmp_path, "scratch_x_seed0", 0, [(0, 10, 0.5), (1000, 60, 0.96), (2000, 120, 0.9)], reads, recipe)
+    _write_run(tmp_path, "scratch_x_seed1", 1, [(0, 10, 0.5), (2000, 120, 0.8)], constant, recipe)
+    runs = load_runs(tmp_path / "training_from_scratch")
+    assert [(r.recipe, r.seed) for r in runs] == [("scratch_x", 0), ("scratch_x", 1)]
+    first, second = runs
+    assert first.first_skilled()["frames"] == 1000 and second.first_skilled() is None
+    assert abs(first.fall_after_best() - 0.06) < 1e-9 and second.fall_after_best() == 0.0
+    assert first.reads_traffic() and not second.reads_traffic()
+    md, png = write_report(runs, tmp_path / "training_from_scratch", command="the command")
+    text = md.read_text()
+    assert "feature pre-training (100 decisions, 5 steps)" in text and "GAE lambda 0.95" in text
+    policy_rows = [
+        line for line in text.splitlines() if line.startswith("|") and line.rstrip().endswith(("yes |", "no |"))
+    ]
+    assert [row.rstrip(" |").split()[-1] for row in policy_rows] == ["yes", "no"]
+    assert "0.960 at 1,000" in text  # the best periodic evaluation and its frames
+    assert png.stat().st_size > 0 and "Made by `the command`" in text
+
+
+def test_deviations_of_the_papers_d_a3c_are_none():
+    assert deviations({"algorithm": {"hold": [1, 1]}}) == ["none (the paper's D-A3C)"]
+    assert deviations({"algorithm": {"policy_warmup": 5000}}) == ["critic warm-up (5,000 frames)"]
