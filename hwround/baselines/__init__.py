@@ -2,9 +2,11 @@
 constant policies (always Permitted, always Caution, always wait), and the oracle (perfect foresight on env
 snapshots: the benchmark's ceiling)."""
 
+from hwround.baselines.base import BaselinePolicy
 from hwround.baselines.oracle import OraclePolicy
 from hwround.baselines.policies import (
     BASELINE_SPECS,
+    BASELINES,
     CONSTANT_POLICIES,
     SPECS,
     CautionPolicy,
@@ -15,12 +17,16 @@ from hwround.baselines.policies import (
     RandomPolicy,
     RuleBasedPolicy,
     WaitPolicy,
+    baseline_specs,
     load_model,
     make_policy,
+    register_baseline,
 )
 
 __all__ = [
     "BASELINE_SPECS",
+    "BASELINES",
+    "BaselinePolicy",
     "CONSTANT_POLICIES",
     "SPECS",
     "CautionPolicy",
@@ -32,6 +38,8 @@ __all__ = [
     "RuleBasedPolicy",
     "WaitPolicy",
     "OraclePolicy",
+    "baseline_specs",
     "load_model",
     "make_policy",
+    "register_baseline",
 ]

@@ -23,6 +23,10 @@ uniformly (seeded).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 from hwround.baselines.base import NP, BaselinePolicy, P
@@ -224,42 +228,96 @@ class WaitPolicy(ConstantPolicy):
 CONSTANT_POLICIES = {cls.name: cls for cls in (PermittedPolicy, CautionPolicy, WaitPolicy)}
 
 
-#: The baselines (they read the simulator or nothing), then every policy spec (a saved model too).
-BASELINE_SPECS = (
-    "rule:<metres>, conflict:<metres>, gap:<seconds>[,<seconds at aggressiveness 1>], random, permitted, caution, "
-    "wait, oracle[:<decisions between looks>] (perfect foresight: privileged and non-causal)"
+@dataclass(frozen=True)
+class BaselineEntry:
+    """A registered baseline: how to build it from the argument of its spec (``name`` or ``name:<arg>``)."""
+
+    name: str
+    factory: Callable[[str | None, Any, int], Any]  # (argument or None, env, seed) -> policy
+    spec: str  # how its spec is written, for help and error messages
+
+
+#: The baselines by name (:func:`register_baseline`); a spec is ``name`` or ``name:<argument>``.
+BASELINES: dict[str, BaselineEntry] = {}
+
+
+def register_baseline(name: str, factory: Callable[[str | None, Any, int], Any], spec: str | None = None) -> None:
+    """Make ``make_policy("name[:arg]")`` (and every command's ``--policy``) build ``factory(arg, env, seed)``.
+
+    ``factory`` raises ValueError for an argument it does not take; ``spec`` says how the spec is written
+    (default: the bare name)."""
+    if not name or ":" in name or name.endswith(".zip"):
+        raise ValueError(f"baseline name {name!r} is not allowed; allowed: a non-empty name without ':' or '.zip'")
+    BASELINES[name] = BaselineEntry(name, factory, spec or name)
+
+
+def baseline_specs() -> str:
+    """How every registered baseline's spec is written."""
+    return ", ".join(entry.spec for entry in BASELINES.values())
+
+
+def _number_policy(cls: type) -> Callable[[str | None, Any, int], Any]:
+    def build(arg: str | None, env, seed: int):
+        if not arg:
+            raise ValueError("it needs a number after ':'")
+        return cls(float(arg), env, seed)
+
+    return build
+
+
+def _gap_policy(arg: str | None, env, seed: int):
+    if not arg:
+        raise ValueError("it needs a critical gap after ':'")
+    if "," in arg:
+        values = [float(x) for x in arg.split(",")]
+        if len(values) != 2:
+            raise ValueError(f"{arg!r} is not a pair; allowed: <seconds at aggressiveness 0>,<at 1>")
+        return CriticalGapPolicy((values[0], values[1]), env, seed)
+    return CriticalGapPolicy(float(arg), env, seed)
+
+
+def _no_argument(cls: type) -> Callable[[str | None, Any, int], Any]:
+    def build(arg: str | None, env, seed: int):
+        if arg is not None:
+            raise ValueError("it takes no argument")
+        return cls(env, seed)
+
+    return build
+
+
+def _oracle(arg: str | None, env, seed: int):
+    from hwround.baselines.oracle import OraclePolicy
+
+    return OraclePolicy(int(arg) if arg else 1, env, seed)
+
+
+register_baseline("rule", _number_policy(RuleBasedPolicy), "rule:<metres>")
+register_baseline("conflict", _number_policy(ConflictRulePolicy), "conflict:<metres>")
+register_baseline("gap", _gap_policy, "gap:<seconds>[,<seconds at aggressiveness 1>]")
+register_baseline("random", _no_argument(RandomPolicy))
+for _name, _cls in CONSTANT_POLICIES.items():
+    register_baseline(_name, _no_argument(_cls))
+register_baseline(
+    "oracle", _oracle, "oracle[:<decisions between looks>] (perfect foresight: privileged and non-causal)"
 )
+
+#: The baselines (they read the simulator or nothing), then every policy spec (a saved model too).
+BASELINE_SPECS = baseline_specs()
 SPECS = f"{BASELINE_SPECS}, <model>.zip"
 
 
 def make_policy(spec: str, env=None, seed: int = 0):
-    """A policy from its spec (see :data:`SPECS`)."""
-    kind, _, arg = spec.partition(":")
-    classes = {"rule": RuleBasedPolicy, "conflict": ConflictRulePolicy, "gap": CriticalGapPolicy}
-    if kind in classes and arg:
-        try:
-            if kind == "gap" and "," in arg:
-                values = [float(x) for x in arg.split(",")]
-                if len(values) != 2:
-                    raise ValueError(f"{arg!r} is not a pair; allowed: <seconds at aggressiveness 0>,<at 1>")
-                return CriticalGapPolicy((values[0], values[1]), env, seed)
-            return classes[kind](float(arg), env, seed)
-        except ValueError as err:
-            raise ValueError(f"bad policy {spec!r}: {err}") from err
-    if kind == "oracle":
-        from hwround.baselines.oracle import OraclePolicy
-
-        try:
-            return OraclePolicy(int(arg) if arg else 1, env, seed)
-        except ValueError as err:
-            raise ValueError(f"bad policy {spec!r}: {err}") from err
-    if spec == "random":
-        return RandomPolicy(env, seed)
-    if spec in CONSTANT_POLICIES:
-        return CONSTANT_POLICIES[spec](env, seed)
+    """A policy from its spec: a registered baseline (:data:`BASELINES`) or a saved model's ``.zip``."""
     if spec.endswith(".zip"):
         return load_model(spec, env)
-    raise ValueError(f"unknown policy {spec!r}; allowed: {SPECS}")
+    kind, sep, arg = spec.partition(":")
+    entry = BASELINES.get(kind)
+    if entry is None:
+        raise ValueError(f"unknown policy {spec!r}; allowed: {baseline_specs()}, <model>.zip")
+    try:
+        return entry.factory(arg if sep else None, env, seed)
+    except ValueError as err:
+        raise ValueError(f"bad policy {spec!r}: {err}; allowed: {entry.spec}") from err
 
 
 def load_model(path: str, env=None):
