@@ -26,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hwround.training.from_scratch import load_runs, write_report  # noqa: E402
+from hwround.training.from_scratch import load_probes, load_runs, write_report  # noqa: E402
 
 #: Episodes per traffic level of the protocol evaluation of each run's end.
 EVALUATION_EPISODES = 200
@@ -105,7 +105,7 @@ def _report(data: Path, results: Path) -> None:
         print(f"no finished run in {data}/runs yet")
         return
     command = ".venv/bin/python benchmarks/training_from_scratch.py --report"
-    for path in write_report(runs, results / "training_from_scratch", command=command):
+    for path in write_report(runs, results / "training_from_scratch", command=command, probes=load_probes(data)):
         print(f"wrote {path}")
 
 

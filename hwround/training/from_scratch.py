@@ -131,6 +131,63 @@ def load_runs(data: Path) -> list[ScratchRun]:
     return sorted(runs, key=lambda r: (r.recipe, r.seed))
 
 
+@dataclass
+class Probe:
+    """A short run stopped early to test a hypothesis (``<data>/probes/<name>/``: its exact config and logs)."""
+
+    name: str
+    config: dict
+    meta: dict
+    evals: list[dict[str, float]]
+    decisions: np.ndarray  # (episodes, 3) sampled decisions per output state
+
+    def training_shares(self, last: float = 0.1) -> np.ndarray:
+        tail = self.decisions[-max(1, int(round(last * len(self.decisions)))) :]
+        return tail.sum(axis=0) / max(tail.sum(), 1)
+
+
+def load_probes(data: Path) -> list[Probe]:
+    probes = []
+    for meta in sorted((data / "probes").glob("*/meta.json")) if (data / "probes").is_dir() else []:
+        folder = meta.parent
+        rows = _read_csv(folder / "episodes.csv")
+        probes.append(
+            Probe(
+                name=folder.name,
+                config=yaml.safe_load((folder / "config.yaml").read_text()),
+                meta=json.loads(meta.read_text()),
+                evals=[{k: float(v) for k, v in r.items()} for r in _read_csv(folder / "evals.csv")],
+                decisions=np.array([[int(r["permitted"]), int(r["not_permitted"]), int(r["caution"])] for r in rows]),
+            )
+        )
+    return probes
+
+
+def probe_rows(probes: list[Probe], data_name: str) -> list[list[str]]:
+    rows = []
+    for p in probes:
+        last = p.evals[-1] if p.evals else None
+        greedy = (
+            "-"
+            if last is None
+            else f"{last['probe_greedy_permitted']:.2f} / {last['probe_greedy_not_permitted']:.2f} / "
+            f"{last['probe_greedy_caution']:.2f}"
+        )
+        shares = p.training_shares()
+        rows.append(
+            [
+                p.name,
+                "; ".join(deviations(p.config)) + f"; learning rate {p.config['algorithm']['learning_rate']:g}",
+                f"{int(p.meta['frames']):,}",
+                "-" if last is None else f"{last['reach']:.3f} / {last['crash']:.3f} / {last['time_over']:.3f}",
+                greedy,
+                f"{shares[0]:.2f} / {shares[1]:.2f} / {shares[2]:.2f}",
+                f"`hwround train --config results/{data_name}/probes/{p.name}/config.yaml --out runs/probes`",
+            ]
+        )
+    return rows
+
+
 def _f(value: float | None, digits: int = 3) -> str:
     return "never" if value is None else f"{value:.{digits}f}"
 
@@ -208,8 +265,8 @@ def plot(runs: list[ScratchRun], path: Path, window: int = WINDOW) -> Path:
     return path
 
 
-def write_report(runs: list[ScratchRun], out: Path, command: str) -> list[Path]:
-    """Write ``<out>.md`` and ``<out>.png`` from ``runs``; returns their paths."""
+def write_report(runs: list[ScratchRun], out: Path, command: str, probes: list[Probe] | None = None) -> list[Path]:
+    """Write ``<out>.md`` and ``<out>.png`` from ``runs`` (and the early-stopped ``probes``); returns their paths."""
     png = plot(runs, out.with_suffix(".png"))
     recipes: dict[str, list[ScratchRun]] = {}
     for r in runs:
@@ -275,6 +332,28 @@ def write_report(runs: list[ScratchRun], out: Path, command: str) -> list[Path]:
         ),
         "",
     ]
+    if probes:
+        lines += [
+            "## Probes stopped early (hypotheses tested; not results)",
+            "",
+            "Short runs killed once their trend was clear, kept with their exact config: the last periodic "
+            "evaluation (medium), the greedy output-state shares on the run's probe observations at that "
+            "evaluation, and the sampled shares of the last 10 % of training episodes.",
+            "",
+            table(
+                [
+                    "probe",
+                    "options",
+                    "frames",
+                    "last evaluation (reach / crash / time-over)",
+                    "greedy P / NP / C (probes)",
+                    "sampled P / NP / C (training)",
+                    "command",
+                ],
+                probe_rows(probes, out.name),
+            ),
+            "",
+        ]
     md = out.with_suffix(".md")
     md.write_text("\n".join(lines))
     return [md, png]
