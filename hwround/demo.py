@@ -12,8 +12,9 @@ from hwround.scenarios import describe_roundabout, make_scenario
 from hwround.traffic.metrics import capacity_curve, simulate_experiment
 
 #: The shipped agent (in a clone of the repository; a wheel does not carry models/), and the baseline that
-#: drives the demo's video when it is absent.
-SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "train_da3c_anchored.zip"
+#: drives the demo's video when it is absent: D-A3C trained from scratch, which beats the anchored imitation
+#: agent on Table 1's protocol (results/table1_train_scratch.md against results/table1_train_anchored.md).
+SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "train_da3c_scratch.zip"
 FALLBACK_POLICY = "gap:5"
 
 

@@ -156,7 +156,12 @@ def test_an_anchored_run_from_a_model_then_shipped_with_its_card(run, tmp_path, 
     assert card["command"].startswith("hwround train --config") and "--seed 3" in card["command"]
     assert card["seed"] == 3 and card["config"]["algorithm"]["anchor_coef"] == 0.5 and card["what"] == "a test agent"
     assert card["run_frames"] >= 600 and card["evaluations_of_the_run"]
-    assert DA3C.load(target).anchor_set
+    # Shipped slim: the best policy exactly, without the optimizer's moments or the anchor's copy (the run's
+    # checkpoint keeps those); a shipped model that learns on takes its own policy as its anchor.
+    shipped, best = DA3C.load(target), DA3C.load(folder / "best.zip")
+    assert card["slim"] and not shipped.anchor_set and shipped.anchor_coef == 0.5
+    for name, value in shipped.policy.state_dict().items():
+        assert value.equal(best.policy.state_dict()[name]), name
     assert main(["ship", "--run", str(tmp_path), "--to", str(target)]) == 2
     assert "not a finished run" in capsys.readouterr().err
 
