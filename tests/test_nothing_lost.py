@@ -394,3 +394,20 @@ def test_runaway_budgets_of_train_and_render_are_refused(tmp_path, capsys, argv,
         code = exit_.code
     assert code == 2 and message in capsys.readouterr().err
     assert not any(tmp_path.iterdir())  # refused before anything is written
+
+
+def test_an_evaluation_worker_exits_once_its_main_process_is_gone():
+    """A SIGTERM'd ``hwround evaluate`` leaves no pool worker evaluating for nobody: each exits with its main."""
+    import subprocess
+    import sys
+
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # a process number that no longer runs
+    script = (
+        "import time\n"
+        "from hwround.evaluation.protocol import exit_with_main\n"
+        f"exit_with_main({gone.pid})\n"
+        "time.sleep(30)\n"
+    )
+    worker = subprocess.run([sys.executable, "-c", script], timeout=20)
+    assert worker.returncode == 1

@@ -357,7 +357,7 @@ def evaluate(
     if workers == 1:
         results = map(_run_identified, todo)
     else:
-        pool = mp.get_context("forkserver").Pool(workers)
+        pool = mp.get_context("forkserver").Pool(workers, initializer=exit_with_main, initargs=(os.getpid(),))
         results = pool.imap_unordered(_run_identified, todo)
     try:
         for job, chunk_records in results:
@@ -372,6 +372,27 @@ def evaluate(
     bar.close()
     records.sort(key=lambda r: (policies.index(r.policy), levels.index(r.level), r.episode))
     return summarize(records, levels), records
+
+
+#: Seconds between a worker's checks that the process that started it is still there.
+MAIN_CHECK_SECONDS = 1.0
+
+
+def exit_with_main(main_pid: int) -> None:
+    """A worker pool's initializer: the worker exits once process ``main_pid`` is gone. Forkserver children
+    outlive a main process killed by SIGTERM or SIGKILL, and would go on evaluating their chunks for nobody."""
+    import threading
+    import time
+
+    def watch() -> None:
+        while True:
+            time.sleep(MAIN_CHECK_SECONDS)
+            try:
+                os.kill(main_pid, 0)
+            except (ProcessLookupError, PermissionError):  # gone (or its number taken by someone else's)
+                os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-main", daemon=True).start()
 
 
 def is_oracle(policy: str) -> bool:
