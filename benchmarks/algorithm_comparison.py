@@ -26,7 +26,6 @@ and the report is regenerated from what is there:
 from __future__ import annotations
 
 import argparse
-import json
 import shlex
 import shutil
 import subprocess
@@ -35,6 +34,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from run_folders import finished, hwround_command, keep_small_files, relative  # noqa: E402
 
 from hwround.training.comparison import (  # noqa: E402
     ALGORITHMS,
@@ -49,48 +50,24 @@ from hwround.training.comparison import (  # noqa: E402
 EVALUATION_EPISODES = 150
 
 
-def _hwround(args: list[str]) -> list[str]:
-    return [sys.executable, "-m", "hwround", *args]
-
-
-def finished(run: Path, frames: int | None) -> bool:
-    """Whether the run is done: finished, and (with ``frames``) trained on at least that budget."""
-    meta = run / "meta.json"
-    if not (meta.exists() and (run / "model.zip").exists()):
-        return False
-    data = json.loads(meta.read_text())
-    return "finished" in data and (frames is None or data["frames"] >= frames)
-
-
-def _relative(path: Path) -> str:
-    """``path`` as the commands name it: relative to the project root (where they run) when inside it."""
-    path = path.resolve()
-    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
-
-
 def run_one(algorithm: str, seed: int, runs: Path, results: Path, frames: int | None, episodes: int) -> None:
     """Train (or resume, or skip) one run, evaluate it (unless done), and copy its small files to ``results``."""
     run = runs / f"compare_{algorithm}_seed{seed}"
-    args = train_command(algorithm, seed, _relative(runs), frames)
+    args = train_command(algorithm, seed, relative(runs), frames)
     evals = results / "evals"
     if not finished(run, frames):
         resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
         if not resume and run.exists():
             shutil.rmtree(run)  # killed before its first checkpoint: nothing to keep
         print(f"training {run.name}: hwround {shlex.join(args + resume)}", flush=True)
-        subprocess.run(_hwround(args + resume), check=True, cwd=ROOT)
+        subprocess.run(hwround_command(args + resume), check=True, cwd=ROOT)
         for old in evals.glob(f"{run.name}*"):
             old.unlink()  # the evaluation of a shorter run (a larger --frames goes on from it)
     if not (evals / f"{run.name}.json").exists():
-        command = evaluate_command(run.name, episodes, _relative(runs), _relative(evals))
+        command = evaluate_command(run.name, episodes, relative(runs), relative(evals))
         print(f"evaluating {run.name}: hwround {shlex.join(command)}", flush=True)
-        subprocess.run(_hwround(command), check=True, cwd=ROOT)
-    kept = results / "runs" / run.name
-    kept.mkdir(parents=True, exist_ok=True)
-    for path in sorted(run.iterdir()):
-        if path.name in KEPT_FILES or (path.name.startswith("progress") and path.suffix == ".csv"):
-            shutil.copyfile(path, kept / path.name)
-    (kept / "train_command.txt").write_text("hwround " + shlex.join(args) + "\n")
+        subprocess.run(hwround_command(command), check=True, cwd=ROOT)
+    keep_small_files(run, results / "runs" / run.name, KEPT_FILES, args)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -16,7 +16,6 @@ report is regenerated from what is there: ``results/training_from_scratch.md`` a
 from __future__ import annotations
 
 import argparse
-import json
 import shlex
 import shutil
 import subprocess
@@ -26,6 +25,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from run_folders import finished, hwround_command, keep_small_files, relative  # noqa: E402
+
 from hwround.training.from_scratch import load_probes, load_runs, write_report  # noqa: E402
 
 #: Episodes per traffic level of the protocol evaluation of each run's end.
@@ -34,28 +35,11 @@ EVALUATION_EPISODES = 200
 KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "curve.png", "pretraining.json")
 
 
-def _hwround(args: list[str]) -> list[str]:
-    return [sys.executable, "-m", "hwround", *args]
-
-
-def _relative(path: Path) -> str:
-    path = path.resolve()
-    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
-
-
-def finished(run: Path, frames: int | None) -> bool:
-    meta = run / "meta.json"
-    if not (meta.exists() and (run / "model.zip").exists()):
-        return False
-    data = json.loads(meta.read_text())
-    return "finished" in data and (frames is None or data["frames"] >= frames)
-
-
 def run_one(recipe: str, seed: int, runs: Path, data: Path, frames: int | None, episodes: int) -> None:
     """Train (or resume, or skip) one run, evaluate its end (unless done), and keep its small files."""
     name = f"{Path(recipe).stem}_seed{seed}"
     run = runs / name
-    args = ["train", "--config", recipe, "--seed", str(seed), "--out", _relative(runs), "--no-progress"]
+    args = ["train", "--config", recipe, "--seed", str(seed), "--out", relative(runs), "--no-progress"]
     args += ["--frames", str(frames)] if frames is not None else []
     evals = data / "evals"
     if not finished(run, frames):
@@ -63,20 +47,15 @@ def run_one(recipe: str, seed: int, runs: Path, data: Path, frames: int | None, 
         if not resume and run.exists():
             shutil.rmtree(run)  # killed before its first checkpoint: nothing to keep
         print(f"training {name}: hwround {shlex.join(args + resume)}", flush=True)
-        subprocess.run(_hwround(args + resume), check=True, cwd=ROOT)
+        subprocess.run(hwround_command(args + resume), check=True, cwd=ROOT)
         for old in evals.glob(f"{name}.*"):
             old.unlink()  # the evaluation of a shorter run (a larger --frames goes on from it)
     if not (evals / f"{name}.json").exists():
-        command = ["evaluate", "--policy", f"{_relative(runs)}/{name}/model.zip", "--scenario", "train"]
-        command += ["--episodes", str(episodes), "--out", _relative(evals), "--name", name, "--force"]
+        command = ["evaluate", "--policy", f"{relative(runs)}/{name}/model.zip", "--scenario", "train"]
+        command += ["--episodes", str(episodes), "--out", relative(evals), "--name", name, "--force"]
         print(f"evaluating {name}: hwround {shlex.join(command)}", flush=True)
-        subprocess.run(_hwround(command), check=True, cwd=ROOT)
-    kept = data / "runs" / name
-    kept.mkdir(parents=True, exist_ok=True)
-    for path in sorted(run.iterdir()):
-        if path.name in KEPT_FILES or (path.name.startswith("progress") and path.suffix == ".csv"):
-            shutil.copyfile(path, kept / path.name)
-    (kept / "train_command.txt").write_text("hwround " + shlex.join(args) + "\n")
+        subprocess.run(hwround_command(command), check=True, cwd=ROOT)
+    keep_small_files(run, data / "runs" / name, KEPT_FILES, args)
 
 
 def main(argv: list[str] | None = None) -> int:

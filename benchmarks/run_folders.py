@@ -1,0 +1,44 @@
+"""What the benchmarks that train runs share: the ``hwround`` command line, paths as commands name them, whether
+a run folder is finished, and keeping a run's small files beside its report."""
+
+from __future__ import annotations
+
+import json
+import shlex
+import shutil
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def hwround_command(args: list[str]) -> list[str]:
+    """``hwround <args>`` as this interpreter runs it."""
+    return [sys.executable, "-m", "hwround", *args]
+
+
+def relative(path: Path) -> str:
+    """``path`` as the commands name it: relative to the project root (where they run) when inside it."""
+    path = path.resolve()
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+
+
+def finished(run: Path, frames: int | None) -> bool:
+    """Whether the run is done: finished, and (with ``frames``) trained on at least that budget."""
+    meta = run / "meta.json"
+    if not (meta.exists() and (run / "model.zip").exists()):
+        return False
+    data = json.loads(meta.read_text())
+    return "finished" in data and (frames is None or data["frames"] >= frames)
+
+
+def keep_small_files(run: Path, kept: Path, names: Iterable[str], train_args: list[str]) -> None:
+    """Copy the run's files named ``names`` (and its ``progress*.csv``) to ``kept``, with the command that trains
+    it in ``train_command.txt``."""
+    names = set(names)
+    kept.mkdir(parents=True, exist_ok=True)
+    for path in sorted(run.iterdir()):
+        if path.name in names or (path.name.startswith("progress") and path.suffix == ".csv"):
+            shutil.copyfile(path, kept / path.name)
+    (kept / "train_command.txt").write_text("hwround " + shlex.join(train_args) + "\n")
