@@ -80,7 +80,7 @@ class Recorder(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def _spec(n_steps=None) -> LearnerSpec:
+def cartpole_spec(n_steps=None) -> LearnerSpec:
     env = gym.make("CartPole-v1")
     return LearnerSpec(
         env_factory=None,
@@ -114,7 +114,7 @@ def _assert_same(pushed: list, expected: list) -> None:
 
 
 def test_da3c_copy_stays_frozen_for_the_whole_episode():
-    spec = _spec()
+    spec = cartpole_spec()
     exchange = RecordingExchange(spec, max_pushes=6)
     recorder = Recorder(gym.make("CartPole-v1"), exchange)
     spec = dataclasses.replace(spec, env_factory=lambda: recorder)
@@ -134,7 +134,7 @@ def test_da3c_copy_stays_frozen_for_the_whole_episode():
 
 
 def test_a3c_pushes_every_n_steps():
-    spec = _spec(n_steps=5)
+    spec = cartpole_spec(n_steps=5)
     exchange = RecordingExchange(spec, max_pushes=40)
     spec = dataclasses.replace(spec, env_factory=lambda: gym.make("CartPole-v1"))
     run_learner(0, spec, exchange)
@@ -147,7 +147,7 @@ def test_a3c_pushes_every_n_steps():
 
 def test_each_slot_of_a_vec_env_is_its_own_learner():
     """Two actives (slots) in one env: each keeps its own frozen copy, updated at its own episodes' ends."""
-    spec = _spec()
+    spec = cartpole_spec()
     exchange = RecordingExchange(spec, max_pushes=8)
     recorders: list[Recorder] = []
 
@@ -174,7 +174,7 @@ def test_each_slot_of_a_vec_env_is_its_own_learner():
 
 
 def test_learner_errors_are_reported_not_raised():
-    spec = dataclasses.replace(_spec(), env_factory=_raise)
+    spec = dataclasses.replace(cartpole_spec(), env_factory=_raise)
     exchange = RecordingExchange(spec, max_pushes=1)
     exchange.report = lambda report: exchange.reports.append(report)
     run_learner(3, spec, exchange)
@@ -198,7 +198,7 @@ def test_box_actions_are_clipped_for_the_env_only():
 def test_anchor_pulls_the_gradient_towards_the_reference_policy():
     """With only the anchor term (no reward signal, no critic, no entropy), a step down the pushed gradient
     brings the policy's action probabilities closer to the reference's, on the states of the episode."""
-    spec = dataclasses.replace(_spec(), ent_coef=0.0, vf_coef=0.0)
+    spec = dataclasses.replace(cartpole_spec(), ent_coef=0.0, vf_coef=0.0)
     torch.manual_seed(1)
     reference = spec.make_policy()
     with torch.no_grad():  # SB3 starts the action head near 0: make the reference clearly prefer some actions
@@ -235,7 +235,7 @@ def test_anchor_pulls_the_gradient_towards_the_reference_policy():
 
 
 def test_an_anchor_needs_a_reference_and_a_weight():
-    spec = _spec()
+    spec = cartpole_spec()
     assert spec.make_anchor() is None
     reference = spec.make_policy()
     assert dataclasses.replace(spec, anchor_state=reference.state_dict()).make_anchor() is None  # weight 0

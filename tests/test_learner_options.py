@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3.common.policies import ActorCriticPolicy
-from stable_baselines3.common.utils import ConstantSchedule
 
 from hwround.config.schema import AuxiliaryTargetsConfig
 from hwround.task.auxiliary import TARGETS, auxiliary_targets
@@ -19,25 +18,14 @@ from sb3_dA3C.common.learner import LearnerSpec, Slot
 from sb3_dA3C.common.losses import actor_critic_loss, auxiliary_loss
 from sb3_dA3C.common.policies import AuxiliaryMlpPolicy
 from tests.test_env import circulating, make_env, place_active, quiet
+from tests.test_learner import cartpole_spec as learner_spec
 
 
 def _spec(policy_class=ActorCriticPolicy, policy_kwargs=None, **changes) -> LearnerSpec:
-    env = gym.make("CartPole-v1")
-    spec = LearnerSpec(
-        env_factory=None,
-        policy_class=policy_class,
-        policy_kwargs=policy_kwargs or {},
-        observation_space=env.observation_space,
-        action_space=env.action_space,
-        lr_schedule=ConstantSchedule(1e-2),
-        n_steps=None,
-        gamma=0.99,
-        ent_coef=0.01,
-        vf_coef=0.5,
-        max_grad_norm=1e9,  # no clipping: the gradients below are compared to hand-derived ones
-        seed=0,
+    # test_learner's CartPole spec, without clipping: the gradients below are compared to hand-derived ones.
+    return dataclasses.replace(
+        learner_spec(), policy_class=policy_class, policy_kwargs=policy_kwargs or {}, max_grad_norm=1e9, **changes
     )
-    return dataclasses.replace(spec, **changes)
 
 
 # ---------------------------------------------------------------------------------------------- the loss
