@@ -24,6 +24,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+# The helpers beside this script, also when it is imported by path (as the tests do) rather than run.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from run_folders import finished, hwround_command, keep_small_files, relative  # noqa: E402
 
