@@ -1,18 +1,19 @@
-"""No start that no policy survives: over the protocol's own episodes, an active that always waits never
-crashes, and critical-gap acceptance never crashes in the first 2 s of an episode.
+"""No start that no policy survives: over the first 300 of the protocol's episodes per level, an active that
+always waits never crashes, and critical-gap acceptance never crashes in the first 2 s of an episode.
 
-The episodes are cut short (a 4 s or 2 s available time) so that 3,000 per level (the protocol's own) fit in
-``make test``: what an unsurvivable start does (an overlap, a follower too close or too fast, a start too
-fast to stop at the line) happens in the first seconds; before the fairness fixes it happened in about 2 % of
-the episodes at high traffic. ``results/table1_train.md`` holds ``wait`` over the full available time (0 crashes
-in 9,000 episodes).
+The episodes are cut short (a 4 s or 2 s available time): what an unsurvivable start does (an overlap, a
+follower too close or too fast, a start too fast to stop at the line) happens in the first seconds. Before the
+fairness fixes it happened in about 2 % of the episodes at high traffic, about 6 of the 300 checked here.
+``benchmarks/unsurvivable_starts.py`` checks the protocol's full 3,000 per level; ``results/table1_train.md``
+holds ``wait`` over the full available time (0 crashes in 9,000 episodes).
 """
 
 import pytest
 
 from hwround.evaluation import evaluate
 
-EPISODES = 3000
+#: The first episodes of each level's protocol seeds.
+EPISODES = 300
 
 
 @pytest.mark.parametrize("scenario", ["train", "campus"])

@@ -218,7 +218,6 @@ def test_the_warm_up_counts_every_learners_frames_from_the_runs_start():
     "changes, named",
     [
         ({"algorithm": {"aux_coef": 1.0}}, "task.auxiliary_targets.enabled"),
-        ({"algorithm": {"name": "a2c", "hold": [1, 4]}}, "hold"),
         ({"algorithm": {"name": "ppo", "aux_coef": 1.0}, "task": {"auxiliary_targets": {"enabled": True}}}, "aux_coef"),
         ({"algorithm": {"hold": [4, 2]}}, "hold"),
         ({"algorithm": {"name": "a2c", "policy_warmup": 1000}}, "policy_warmup"),

@@ -802,8 +802,9 @@ class AlgorithmConfig:
     )
     hold: tuple[int, ...] = param(
         (1, 1),
-        doc="da3c, a3c: [min, max] decisions a sampled output state is kept for while training (exploration "
-        "consistent in time; evaluations decide every step); [1, 1]: every decision samples",
+        doc="[min, max] decisions a sampled output state is kept for while training (exploration consistent in "
+        "time; evaluations decide every step). da3c, a3c hold it in the learner; a2c, ppo through the env "
+        "(sb3_dA3C.common.held: one transition per held output state); [1, 1]: every decision samples",
         ge=1,
         le=1000,
     )
@@ -826,8 +827,6 @@ class AlgorithmConfig:
             return "aux_coef", self.aux_coef, f"0 for {self.name} (the auxiliary head is sb3_dA3C's: da3c, a3c)"
         if len(self.hold) != 2 or self.hold[0] > self.hold[1]:
             return "hold", list(self.hold), "a list [min, max] of decisions with 1 <= min <= max"
-        if tuple(self.hold) != (1, 1) and self.name not in ours:
-            return "hold", list(self.hold), f"[1, 1] for {self.name} (holding is sb3_dA3C's learners': da3c, a3c)"
         return None
 
 

@@ -20,6 +20,7 @@ from hwround.config.validation import to_mapping
 from hwround.task.auxiliary import TARGETS as AUXILIARY_TARGETS
 from hwround.training.envs import make_training_env
 from sb3_dA3C import A3C, DA3C, InsertionExtractor
+from sb3_dA3C.common.held import CountFrames, HeldActions
 
 #: Algorithm name -> its class.
 ALGORITHMS: dict[str, type] = {"da3c": DA3C, "a3c": A3C, "a2c": A2C, "ppo": PPO}
@@ -112,7 +113,25 @@ def load_for_resume(cfg: TrainConfig, path: str):
 
 
 def _sb3_env(cfg: TrainConfig):
-    """SB3's env: ``learners`` insertion envs stepped together, or the passives' VecEnv of one roundabout."""
+    """SB3's env: ``learners`` insertion envs stepped together (each with held output states if
+    ``algorithm.hold`` asks), or the passives' VecEnv of one roundabout."""
     if cfg.agent == "passives":
         return env_factory(cfg)()
-    return DummyVecEnv([env_factory(cfg)] * cfg.algorithm.learners)
+    factory = env_factory(cfg)
+    if _sb3_holds(cfg):
+        factory = functools.partial(_held, factory, tuple(cfg.algorithm.hold))
+    return DummyVecEnv([factory] * cfg.algorithm.learners)
+
+
+def _sb3_holds(cfg: TrainConfig) -> bool:
+    return cfg.algorithm.name not in ("da3c", "a3c") and tuple(cfg.algorithm.hold) != (1, 1)
+
+
+def _held(factory: Callable, hold: tuple[int, int]):
+    return HeldActions(factory(), hold)
+
+
+def frame_callbacks(cfg: TrainConfig) -> list:
+    """The callbacks that go first in ``learn()``: for SB3's algorithms with held output states, the one that
+    makes ``num_timesteps`` count frames (one transition spans several; sb3_dA3C.common.held)."""
+    return [CountFrames()] if _sb3_holds(cfg) else []

@@ -33,7 +33,7 @@ from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_y
 from hwround.config.schema import TrainConfig
 from hwround.config.validation import check_scalar, config_differences, from_mapping, to_mapping, with_overrides
 from hwround.outputs import strict_json
-from hwround.training.algorithms import build_model, env_factory, load_for_resume
+from hwround.training.algorithms import build_model, env_factory, frame_callbacks, load_for_resume
 from hwround.training.callbacks import EpisodeLog, OutputStateShares, ProtocolEvaluation
 from hwround.training.curves import plot_run
 
@@ -348,6 +348,7 @@ def train(
     )
     callbacks = CallbackList(
         [
+            *frame_callbacks(cfg),
             evaluator,
             OutputStateShares(LOG_EVERY),
             EpisodeLog(folder / "episodes.csv", clock=run.wall),
