@@ -33,12 +33,17 @@ demo: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
+# The suite runs in PYTEST_WORKERS processes (pytest-xdist), one file per worker at a time: module fixtures
+# are made once, and the tests of a file share its worker's CPU as they would in one process.
+PYTEST_WORKERS ?= 2
+PYTEST := $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist loadfile
+
 test: lint
-	$(BIN)/python -m pytest
+	$(PYTEST)
 
 # The edit loop: every test but the tiers that take minutes or start processes (tests/conftest.py, TIERS).
 test-fast: lint
-	$(BIN)/python -m pytest -m "not slow and not processes and not ray and not wheel"
+	$(PYTEST) -m "not slow and not processes and not ray and not wheel"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/sim_speed.py

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import os
 
+import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 from test_da3c import CountSteps, _dying_cartpole  # the learner actors import it from tests/ too
 
@@ -70,13 +72,25 @@ def test_too_few_cpus_is_refused():
         model.learn(100)
 
 
+class StopAtReturn(BaseCallback):
+    """Every ``every`` steps, evaluates the policy (10 deterministic episodes); stops learn() at ``target``."""
+
+    def __init__(self, every: int, target: float) -> None:
+        super().__init__()
+        self.every, self.target, self.best, self.next_at = every, target, 0.0, every
+        self.env = gym.make("CartPole-v1")
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self.next_at:
+            self.next_at += self.every
+            mean, _ = evaluate_policy(self.model, self.env, n_eval_episodes=10, deterministic=True)
+            self.best = max(self.best, mean)
+        return self.best < self.target
+
+
 def test_learns_cartpole_on_ray():
     model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, learning_rate=1e-3, backend="ray")
-    best = 0.0
-    for _ in range(20):  # budget: 20 x 5k = 100k steps, as the local backend's test
-        model.learn(5_000, reset_num_timesteps=False, log_interval=0)
-        mean, _ = evaluate_policy(model, model.get_env(), n_eval_episodes=10, deterministic=True)
-        best = max(best, mean)
-        if best >= 475:
-            break
-    assert best >= 475, f"DA3C on Ray reached only {best:.0f} in {model.num_timesteps} steps"
+    stop = StopAtReturn(every=5_000, target=475)
+    # budget: 100k steps, an evaluation every 5k, as the local backend's test; one learn(): one start of the actors
+    model.learn(100_000, callback=stop, log_interval=0)
+    assert stop.best >= 475, f"DA3C on Ray reached only {stop.best:.0f} in {model.num_timesteps} steps"
