@@ -6,9 +6,12 @@ Caution; a learner samples its actions, so a policy that is unsure between Permi
 every flip, which the greedy policy that is evaluated does not. This script measures that cost.
 
     .venv/bin/python benchmarks/reward_terms.py --policy models/train_warm_start.zip --episodes 100
+    .venv/bin/python benchmarks/reward_terms.py --policy random --hold 1 8 --name reward_terms_hold_random
 
-Writes ``results/reward_terms.md`` (``--out``, ``--name``): per mode (greedy, sampled), the mean of each reward
-term per episode and the outcome shares, on the protocol's medium traffic of ``train`` (seeds 500...).
+Writes ``results/reward_terms.md`` (``--out``, ``--name``): per mode (greedy, sampled, and with ``--hold MIN MAX``
+sampled with each sample kept for a number of decisions drawn uniformly in [MIN, MAX], as the learners' held
+exploration does), the mean of each reward term per episode and the outcome shares, on the protocol's medium
+traffic of ``train`` (seeds 500...).
 """
 
 from __future__ import annotations
@@ -23,7 +26,9 @@ from tqdm import tqdm
 TERMS = ("r_danger", "r_terminal", "r_indecision", "r_speed")
 
 
-def measure(spec: str, episodes: int, deterministic: bool, level: str, seed: int) -> dict:
+def measure(
+    spec: str, episodes: int, deterministic: bool, level: str, seed: int, hold: tuple[int, int] = (1, 1)
+) -> dict:
     import torch
 
     torch.set_num_threads(1)
@@ -32,21 +37,26 @@ def measure(spec: str, episodes: int, deterministic: bool, level: str, seed: int
 
     env = RoundaboutInsertionEnv(config={"task": {"level": level}})
     policy = make_policy(spec, env, seed=seed)
+    mode = "greedy" if deterministic else "sampled" if hold == (1, 1) else f"sampled, held {list(hold)}"
+    rng = np.random.default_rng(seed)
     totals = dict.fromkeys(TERMS, 0.0)
     outcomes: list[str] = []
-    for k in tqdm(range(episodes), desc=f"{'greedy' if deterministic else 'sampled'} {spec}", unit="ep"):
+    for k in tqdm(range(episodes), desc=f"{mode} {spec}", unit="ep"):
         obs, info = env.reset(seed=seed + k, options={"keep_traffic": k > 0})
-        done = False
+        done, left, action = False, 0, 0
         while not done:
-            action, _ = policy.predict(obs, deterministic=deterministic)
-            obs, _, terminated, truncated, info = env.step(int(np.asarray(action).reshape(-1)[0]))
+            if left == 0:  # a new sample, kept for the next `left` decisions
+                action = int(np.asarray(policy.predict(obs, deterministic=deterministic)[0]).reshape(-1)[0])
+                left = int(rng.integers(hold[0], hold[1] + 1))
+            left -= 1
+            obs, _, terminated, truncated, info = env.step(action)
             for term in TERMS:
                 totals[term] += info[term]
             done = terminated or truncated
         outcomes.append(info["outcome"])
     env.close()
     return {
-        "mode": "greedy" if deterministic else "sampled",
+        "mode": mode,
         **{term: totals[term] / episodes for term in TERMS},
         **{o: outcomes.count(o) / episodes for o in ("reach", "crash", "time_over")},
     }
@@ -60,10 +70,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=500)
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--name", default="reward_terms")
+    parser.add_argument(
+        "--hold", type=int, nargs=2, metavar=("MIN", "MAX"), help="also sample with held exploration in [MIN, MAX]"
+    )
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes {args.episodes} is not allowed; allowed: an integer >= 1")
+    if args.hold is not None and not 1 <= args.hold[0] <= args.hold[1]:
+        parser.error(f"--hold {args.hold[0]} {args.hold[1]} is not allowed; allowed: 1 <= MIN <= MAX")
     rows = [measure(args.policy, args.episodes, det, args.level, args.seed) for det in (True, False)]
+    if args.hold is not None:
+        rows.append(measure(args.policy, args.episodes, False, args.level, args.seed, tuple(args.hold)))
     command = "python benchmarks/reward_terms.py " + " ".join(sys.argv[1:] if argv is None else argv)
     lines = [
         "# The paper's reward, term by term, per episode",

@@ -7,6 +7,7 @@ from hwround.scenarios import make_scenario
 TIERS = {
     "test_benchmark_starts.py": ("slow",),
     "test_traffic_soak.py": ("slow",),
+    "test_convergence.py": ("slow",),
     "test_ray_backend.py": ("ray", "processes"),
     "test_installed_wheel.py": ("wheel",),
     "test_da3c.py": ("processes",),
