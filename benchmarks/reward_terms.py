@@ -8,15 +8,16 @@ every flip, which the greedy policy that is evaluated does not. This script meas
     .venv/bin/python benchmarks/reward_terms.py --policy models/train_warm_start.zip --episodes 100
     .venv/bin/python benchmarks/reward_terms.py --policy random --hold 1 8 --name reward_terms_hold_random
 
-Writes ``results/reward_terms.md`` (``--out``, ``--name``): per mode (greedy, sampled, and with ``--hold MIN MAX``
-sampled with each sample kept for a number of decisions drawn uniformly in [MIN, MAX], as the learners' held
-exploration does), the mean of each reward term per episode and the outcome shares, on the protocol's medium
-traffic of ``train`` (seeds 500...).
+Writes ``results/reward_terms.md`` and ``.json`` (``--out``, ``--name``): per mode (greedy, sampled, and with
+``--hold MIN MAX`` sampled with each sample kept for a number of decisions drawn uniformly in [MIN, MAX], as the
+learners' held exploration does), the mean of each reward term per episode and the outcome shares, on the
+protocol's medium traffic of ``train`` (seeds 500...).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -32,6 +33,7 @@ def measure(
     import torch
 
     torch.set_num_threads(1)
+    torch.manual_seed(seed)  # a sampling policy's draws: the same figures again
     from hwround.baselines import make_policy
     from hwround.envs.insertion import RoundaboutInsertionEnv
 
@@ -98,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
         )
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / f"{args.name}.md").write_text("\n".join(lines) + "\n")
+    record = {"command": command, "policy": args.policy, "episodes": args.episodes, "level": args.level, "rows": rows}
+    (args.out / f"{args.name}.json").write_text(json.dumps(record, indent=1) + "\n")
     print("\n".join(lines))
     return 0
 

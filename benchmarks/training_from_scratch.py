@@ -16,6 +16,7 @@ report is regenerated from what is there: ``results/training_from_scratch.md`` a
 from __future__ import annotations
 
 import argparse
+import json
 import shlex
 import shutil
 import subprocess
@@ -86,7 +87,12 @@ def _report(data: Path, results: Path) -> None:
         print(f"no finished run in {data}/runs yet")
         return
     command = ".venv/bin/python benchmarks/training_from_scratch.py --report"
-    for path in write_report(runs, results / "training_from_scratch", command=command, probes=load_probes(data)):
+    # What held exploration does to the indecision penalty: benchmarks/reward_terms.py --hold (their commands inside).
+    indecision = [json.loads(p.read_text()) for p in sorted(results.glob("reward_terms_hold_*.json"))]
+    paths = write_report(
+        runs, results / "training_from_scratch", command=command, probes=load_probes(data), indecision=indecision
+    )
+    for path in paths:
         print(f"wrote {path}")
 
 

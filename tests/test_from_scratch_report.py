@@ -71,3 +71,25 @@ def test_the_report_reads_runs_and_judges_their_policies(tmp_path):
 def test_deviations_of_the_papers_d_a3c_are_none():
     assert deviations({"algorithm": {"hold": [1, 1]}}) == ["none (the paper's D-A3C)"]
     assert deviations({"algorithm": {"policy_warmup": 5000}}) == ["critic warm-up (5,000 frames)"]
+
+
+def test_the_report_shows_the_indecision_penalty_of_each_measured_mode(tmp_path):
+    recipe = {"algorithm": {"hold": [1, 8]}}
+    shares = {level: (0.8, 0.1, 0.1) for level in ("low", "medium", "high", "mean")}
+    _write_run(tmp_path, "scratch_x_seed0", 0, [(0, 10, 0.5), (1000, 60, 0.96)], shares, recipe)
+    row = {"r_danger": 0.0, "r_terminal": -0.5, "r_speed": 0.1, "reach": 0.1, "crash": 0.2, "time_over": 0.7}
+    measured = {
+        "command": "python benchmarks/reward_terms.py --policy random --hold 1 8",
+        "policy": "random",
+        "episodes": 100,
+        "level": "medium",
+        "rows": [{**row, "mode": "sampled", "r_indecision": -2.5}, {**row, "mode": "held", "r_indecision": -0.6}],
+    }
+    runs = load_runs(tmp_path / "training_from_scratch")
+    md, _ = write_report(runs, tmp_path / "training_from_scratch", command="c", indecision=[measured])
+    lines = [line for line in md.read_text().splitlines() if line.startswith("|") and "`random`" in line]
+    assert [[c.strip() for c in line.strip("|").split("|")][1:3] for line in lines] == [
+        ["sampled", "-2.500"],
+        ["held", "-0.600"],
+    ]
+    assert all("`python benchmarks/reward_terms.py --policy random --hold 1 8`" in line for line in lines)

@@ -265,8 +265,32 @@ def plot(runs: list[ScratchRun], path: Path, window: int = WINDOW) -> Path:
     return path
 
 
-def write_report(runs: list[ScratchRun], out: Path, command: str, probes: list[Probe] | None = None) -> list[Path]:
-    """Write ``<out>.md`` and ``<out>.png`` from ``runs`` (and the early-stopped ``probes``); returns their paths."""
+def indecision_rows(measurements: list[dict]) -> list[list[str]]:
+    """One row per mode of each ``benchmarks/reward_terms.py`` record (its JSON)."""
+    return [
+        [
+            f"`{m['policy']}`",
+            row["mode"],
+            f"{row['r_indecision']:.3f}",
+            f"{row['r_terminal']:.3f}",
+            f"{row['reach']:.2f} / {row['crash']:.2f} / {row['time_over']:.2f}",
+            f"{m['episodes']} at {m['level']}",
+            f"`{m['command']}`",
+        ]
+        for m in measurements
+        for row in m["rows"]
+    ]
+
+
+def write_report(
+    runs: list[ScratchRun],
+    out: Path,
+    command: str,
+    probes: list[Probe] | None = None,
+    indecision: list[dict] | None = None,
+) -> list[Path]:
+    """Write ``<out>.md`` and ``<out>.png`` from ``runs`` (the early-stopped ``probes``, and the
+    ``benchmarks/reward_terms.py`` records of ``indecision``); returns their paths."""
     png = plot(runs, out.with_suffix(".png"))
     recipes: dict[str, list[ScratchRun]] = {}
     for r in runs:
@@ -351,6 +375,22 @@ def write_report(runs: list[ScratchRun], out: Path, command: str, probes: list[P
                     "command",
                 ],
                 probe_rows(probes, out.name),
+            ),
+            "",
+        ]
+    if indecision:
+        lines += [
+            "## Held exploration: the indecision penalty a sampling policy pays per episode",
+            "",
+            "r_indecision charges every change from Permitted to another output state, and a learner samples its "
+            "output states. Per mode, the mean sum of r_indecision and r_terminal per episode and the outcome "
+            "shares (reach / crash / time-over), the same episodes for every mode; 'held [1, 8]': each sample "
+            "kept for 1 to 8 decisions, as `algorithm.hold` does while training. `random` is the untrained "
+            "agent's near-uniform policy (its greedy mode samples too).",
+            "",
+            table(
+                ["policy", "mode", "r_indecision", "r_terminal", "outcomes", "episodes", "command"],
+                indecision_rows(indecision),
             ),
             "",
         ]
