@@ -34,12 +34,14 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 
 # The suite runs in PYTEST_WORKERS processes (pytest-xdist), one file per worker at a time: module fixtures
-# are made once, and the tests of a file share its worker's CPU as they would in one process.
+# are made once, and the tests of a file share its worker's CPU as they would in one process. The Ray tier runs
+# after it, alone: Ray nices its workers, which then starve beside a busy test.
 PYTEST_WORKERS ?= 2
 PYTEST := $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist loadfile
 
 test: lint
-	$(PYTEST)
+	$(PYTEST) -m "not ray"
+	$(BIN)/python -m pytest -m ray
 
 # The edit loop: every test but the tiers that take minutes or start processes (tests/conftest.py, TIERS).
 test-fast: lint

@@ -28,7 +28,15 @@ def test_every_docs_page_is_linked_from_the_readme():
     assert [p.name for p in PAGES[1:] if f"(docs/{p.name})" not in text] == []
 
 
-@pytest.mark.parametrize("page, index, block", BLOCKS, ids=[f"{p}-{k}" for p, k, _ in BLOCKS])
+def _marks(block: str) -> list:
+    # An example that starts Ray runs in the suite's Ray tier (its workers are niced: they starve beside busy tests).
+    return [pytest.mark.ray] if 'backend="ray"' in block else []
+
+
+@pytest.mark.parametrize(
+    "page, index, block",
+    [pytest.param(p, k, b, marks=_marks(b), id=f"{p}-{k}") for p, k, b in BLOCKS],
+)
 def test_readme_example_runs(tmp_path, page, index, block):
     script = tmp_path / f"example_{index}.py"
     script.write_text(block)
