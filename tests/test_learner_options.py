@@ -278,6 +278,41 @@ def test_pretraining_fits_features_and_critic_and_leaves_the_policy_head_alone()
     assert metrics["r2_after"]["stop_line_distance"] > metrics["r2_before"]["stop_line_distance"]
 
 
+def test_sb3s_policies_pretrain_through_a_temporary_auxiliary_head(tmp_path):
+    import yaml
+
+    from hwround.config.schema import PretrainingConfig
+    from hwround.training.algorithms import build_model
+    from hwround.training.pretraining import collect_experience, pretrain
+    from hwround.training.run import load_train_config
+
+    path = tmp_path / "a2c.yaml"
+    config = {
+        "name": "a2c",
+        "algorithm": {"name": "a2c", "learners": 1, "hold": [1, 8]},
+        "task": {"auxiliary_targets": {"enabled": True}},
+        "pretraining": {"decisions": 240, "steps": 40, "batch_size": 16},
+    }
+    path.write_text(yaml.safe_dump(config))
+    policy = build_model(load_train_config(path)).policy
+    assert not hasattr(policy, "predict_auxiliary")
+    experience = collect_experience(
+        make_env(level="low", auxiliary_targets={"enabled": True}),
+        PretrainingConfig(decisions=240, steps=40, batch_size=16, seed=0),
+        gamma=0.99,
+        progress=False,
+    )
+    names = [name for name, _ in policy.named_parameters()]
+    head = {k: v.clone() for k, v in policy.state_dict().items() if k.startswith("action_net.")}
+    metrics = pretrain(
+        policy, experience, PretrainingConfig(decisions=240, steps=40, batch_size=16, seed=0), 0.5, progress=False
+    )
+    assert [name for name, _ in policy.named_parameters()] == names  # the temporary head is not kept
+    for key, value in head.items():
+        torch.testing.assert_close(policy.state_dict()[key], value, rtol=0, atol=0)
+    assert metrics["r2_after"]["stop_line_distance"] > metrics["r2_before"]["stop_line_distance"]
+
+
 def test_pretraining_needs_the_env_to_give_targets():
     from hwround.training.pretraining import collect_experience
 

@@ -890,8 +890,9 @@ class ImitationConfig:
 class PretrainingConfig:
     """Feature pre-training before reinforcement learning, without a teacher (:mod:`hwround.training.pretraining`):
     the untrained agent drives (uniformly random output states, each held for ``hold`` decisions) and the shared
-    features, the auxiliary head and the critic learn the simulator's targets and the drive's returns by
-    supervised regression. No action is ever a label: the policy head is left as it was initialised."""
+    features, the auxiliary head (a temporary one for a policy without) and the critic learn the simulator's
+    targets and the drive's returns by supervised regression; every algorithm can use it, with
+    ``task.auxiliary_targets.enabled``. No action is ever a label: the policy head is left as it was initialised."""
 
     decisions: int = param(
         0, doc="decisions recorded (each ~113 kB of images in memory); 0: no pre-training", ge=0, le=200_000

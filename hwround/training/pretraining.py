@@ -17,6 +17,9 @@ reinforcement learning:
 3. the policy head is never touched: the policy still outputs its initial, near-uniform distribution, and every
    skill it gets comes from the reward, by the algorithm the config names.
 
+A policy without an auxiliary head (SB3's A2C and PPO; sb3_dA3C's without ``aux_coef``) gets a temporary linear
+W_aux for the regression, dropped afterwards: so every algorithm can start from the same kind of features.
+
 The held-out tenth's R^2 per target and of the value goes to the run's ``pretraining.json``.
 """
 
@@ -94,19 +97,23 @@ def collect_experience(env, cfg: PretrainingConfig, gamma: float, progress: bool
 
 
 def pretrain(policy, experience: Experience, cfg: PretrainingConfig, vf_coef: float, progress: bool = True) -> dict:
-    """Fit the features, auxiliary head and critic of ``policy`` (an sb3_dA3C policy with an auxiliary head) to
-    ``experience``; the policy head is not trained. Returns the held-out tenth's R^2 before and after."""
+    """Fit the features, auxiliary head and critic of ``policy`` (an SB3 actor-critic policy on the active's
+    observation; its own auxiliary head if it has one, else a temporary one) to ``experience``; the policy head
+    is not trained. Returns the held-out tenth's R^2 before and after."""
     rng = np.random.default_rng(cfg.seed)
     order = rng.permutation(len(experience))
     held = max(1, len(experience) // 10)
     test, train = order[:held], order[held:]
+    head = auxiliary_head(policy, seed=cfg.seed)
     trained = [p for name, p in policy.named_parameters() if not name.startswith("action_net.")]
+    if not hasattr(policy, "predict_auxiliary"):
+        trained += list(head.parameters())
     optimizer = torch.optim.Adam(trained, lr=cfg.learning_rate)
-    before = held_out_r2(policy, experience, test)
+    before = held_out_r2(policy, experience, test, head)
     policy.set_training_mode(True)
     for _ in tqdm(range(cfg.steps), desc="feature pre-training", disable=not progress, unit="step"):
         idx = train[rng.integers(0, len(train), cfg.batch_size)]
-        predicted, values = _forward(policy, _obs(experience, idx))
+        predicted, values = _forward(policy, _obs(experience, idx), head)
         targets = torch.as_tensor(experience.targets[idx])
         returns = torch.as_tensor(experience.returns[idx])
         loss = auxiliary_loss(predicted, targets) + vf_coef * (values - returns).pow(2).mean()
@@ -114,27 +121,40 @@ def pretrain(policy, experience: Experience, cfg: PretrainingConfig, vf_coef: fl
         loss.backward()
         optimizer.step()
     policy.set_training_mode(False)
-    return {"held_out": len(test), "r2_before": before, "r2_after": held_out_r2(policy, experience, test)}
+    return {"held_out": len(test), "r2_before": before, "r2_after": held_out_r2(policy, experience, test, head)}
+
+
+def auxiliary_head(policy, seed: int = 0):
+    """The policy's auxiliary head (sb3_dA3C's policies with one), else a new linear map of its features to the
+    targets, seeded: the temporary W_aux of a policy that has none."""
+    if hasattr(policy, "predict_auxiliary"):
+        return policy.predict_auxiliary
+    generator_state = torch.random.get_rng_state()
+    torch.manual_seed(seed)
+    head = torch.nn.Linear(policy.features_dim, len(TARGETS))
+    torch.random.set_rng_state(generator_state)  # the run's own draws stay as they were
+    return head
 
 
 def _obs(experience: Experience, idx: np.ndarray) -> dict[str, torch.Tensor]:
     return {"image": torch.as_tensor(experience.image[idx]), "vector": torch.as_tensor(experience.vector[idx])}
 
 
-def _forward(policy, obs: dict) -> tuple[torch.Tensor, torch.Tensor]:
+def _forward(policy, obs: dict, head) -> tuple[torch.Tensor, torch.Tensor]:
     """The auxiliary head's predictions and the values of an observation batch."""
     features = policy.extract_features(obs)
     _, latent_vf = policy.mlp_extractor(features)
-    return policy.predict_auxiliary(features), policy.value_net(latent_vf).flatten()
+    return head(features), policy.value_net(latent_vf).flatten()
 
 
 @torch.no_grad()
-def held_out_r2(policy, experience: Experience, idx: np.ndarray) -> dict[str, float]:
+def held_out_r2(policy, experience: Experience, idx: np.ndarray, head=None) -> dict[str, float]:
     """R^2 = 1 - MSE / variance of each auxiliary target and of the return, on the decisions ``idx``."""
     policy.set_training_mode(False)
+    head = head if head is not None else auxiliary_head(policy)
     predicted, values = [], []
     for start in range(0, len(idx), 256):
-        p, v = _forward(policy, _obs(experience, idx[start : start + 256]))
+        p, v = _forward(policy, _obs(experience, idx[start : start + 256]), head)
         predicted.append(p.numpy())
         values.append(v.numpy())
     pred, value = np.concatenate(predicted), np.concatenate(values)

@@ -115,12 +115,12 @@ def load_train_config(path: str | Path, overrides: list[str] | tuple[str, ...] =
             False,
             "true when algorithm.aux_coef > 0 (the env computes the targets the auxiliary loss needs)",
         )
-    if cfg.pretraining.decisions > 0 and (cfg.algorithm.aux_coef == 0 or cfg.agent != "active"):
+    if cfg.pretraining.decisions > 0 and (not cfg.task.auxiliary_targets.enabled or cfg.agent != "active"):
         raise ConfigError(
             str(path),
             "pretraining.decisions",
             cfg.pretraining.decisions,
-            "0 unless the active trains with algorithm.aux_coef > 0 (pre-training fits the auxiliary head)",
+            "0 unless the active trains with task.auxiliary_targets.enabled (pre-training regresses the targets)",
         )
     if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
         raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
