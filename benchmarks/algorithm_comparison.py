@@ -21,6 +21,12 @@ and the report is regenerated from what is there:
     .venv/bin/python benchmarks/algorithm_comparison.py --seeds 3          # one more seed of every algorithm
     .venv/bin/python benchmarks/algorithm_comparison.py --frames 160000    # every run on to a larger budget
     .venv/bin/python benchmarks/algorithm_comparison.py --report           # only the report, from committed data
+    .venv/bin/python benchmarks/algorithm_comparison.py --configs recipe   # the from-scratch recipe for all four
+
+``--configs recipe`` compares the ``recipe_<algorithm>`` configs: every option of the from-scratch recipe that an
+algorithm can take (feature pre-training, held exploration, GAE, its learning rate), the auxiliary loss for
+sb3_dA3C's two (SB3's policies have no auxiliary head during RL); its runs go to
+``runs/algorithm_comparison_recipe`` and its report to ``results/algorithm_comparison_recipe.md``.
 """
 
 from __future__ import annotations
@@ -42,8 +48,10 @@ from run_folders import finished, hwround_command, keep_small_files, relative  #
 from hwround.training.comparison import (  # noqa: E402
     ALGORITHMS,
     KEPT_FILES,
+    PREFIXES,
     evaluate_command,
     load_runs,
+    study_paths,
     train_command,
     write_report,
 )
@@ -52,10 +60,12 @@ from hwround.training.comparison import (  # noqa: E402
 EVALUATION_EPISODES = 150
 
 
-def run_one(algorithm: str, seed: int, runs: Path, results: Path, frames: int | None, episodes: int) -> None:
+def run_one(
+    algorithm: str, seed: int, runs: Path, results: Path, frames: int | None, episodes: int, prefix: str = "compare"
+) -> None:
     """Train (or resume, or skip) one run, evaluate it (unless done), and copy its small files to ``results``."""
-    run = runs / f"compare_{algorithm}_seed{seed}"
-    args = train_command(algorithm, seed, relative(runs), frames)
+    run = runs / f"{prefix}_{algorithm}_seed{seed}"
+    args = train_command(algorithm, seed, relative(runs), frames, prefix)
     evals = results / "evals"
     if not finished(run, frames):
         resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
@@ -78,31 +88,41 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="seeds, each for every algorithm")
     parser.add_argument("--frames", type=int, default=None, help="frame budget per run (default: the configs')")
     parser.add_argument("--episodes", type=int, default=EVALUATION_EPISODES, help="protocol episodes per level")
-    parser.add_argument("--runs", type=Path, default=ROOT / "runs" / "algorithm_comparison", help="run folders")
+    parser.add_argument(
+        "--configs",
+        default="compare",
+        choices=list(PREFIXES),
+        help="the configs <configs>_<algorithm>: compare (the paper's setting, default) or recipe (the from-scratch "
+        "recipe for all four); recipe keeps its runs and report apart (algorithm_comparison_recipe)",
+    )
+    parser.add_argument("--runs", type=Path, default=None, help="run folders (default: runs/<the study>)")
     parser.add_argument("--results", type=Path, default=ROOT / "results", help="where the report goes")
     parser.add_argument("--report", action="store_true", help="only regenerate the report from the kept run data")
     args = parser.parse_args(argv)
-    data = args.results / "algorithm_comparison"
+    runs_folder, data_folder = study_paths(args.configs)
+    runs = args.runs if args.runs is not None else ROOT / runs_folder
+    data = args.results / Path(data_folder).name
     if not args.report:
         for seed in args.seeds:
             for algorithm in args.algorithms:
-                run_one(algorithm, seed, args.runs, data, args.frames, args.episodes)
-                _report(data, args.results)
-    _report(data, args.results)
+                run_one(algorithm, seed, runs, data, args.frames, args.episodes, args.configs)
+                _report(data, args.results, args.configs)
+    _report(data, args.results, args.configs)
     return 0
 
 
-def _report(data: Path, results: Path) -> None:
+def _report(data: Path, results: Path, prefix: str = "compare") -> None:
     runs = load_runs(data)
     if not runs:
         print(f"no finished run in {data}/runs yet")
         return
-    for path in write_report(runs, results / "algorithm_comparison", command=_command_line()):
+    for path in write_report(runs, results / data.name, command=_command_line(prefix)):
         print(f"wrote {path}")
 
 
-def _command_line() -> str:
-    return ".venv/bin/python benchmarks/algorithm_comparison.py --report"
+def _command_line(prefix: str = "compare") -> str:
+    configs = "" if prefix == "compare" else f" --configs {prefix}"
+    return f".venv/bin/python benchmarks/algorithm_comparison.py{configs} --report"
 
 
 if __name__ == "__main__":

@@ -170,3 +170,18 @@ def test_the_committed_comparison_regenerates_from_its_run_data(tmp_path):
     for run in runs:
         assert f"--name {run.name}`" in text  # every run's row, with the commands that made it
     assert (tmp_path / "algorithm_comparison.png").stat().st_size > 10_000
+
+
+def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
+    from hwround.training.comparison import study_paths, train_command
+    from hwround.training.run import load_train_config
+
+    assert study_paths("compare") == ("runs/algorithm_comparison", "results/algorithm_comparison")
+    assert study_paths("recipe") == ("runs/algorithm_comparison_recipe", "results/algorithm_comparison_recipe")
+    with pytest.raises(ValueError, match="configs 'mine' is not allowed; allowed: \\['compare', 'recipe'\\]"):
+        study_paths("mine")
+    assert train_command("a2c", 1, "runs/x", prefix="recipe")[:3] == ["train", "--config", "recipe_a2c"]
+    configs = [load_train_config(f"recipe_{a}") for a in ("da3c", "a3c", "a2c", "ppo")]
+    shared = {(c.frames, tuple(c.algorithm.hold), c.algorithm.gae_lambda, c.pretraining.decisions) for c in configs}
+    assert shared == {(500_000, (1, 8), 0.95, 24_000)}  # one budget, one exploration, one pre-training
+    assert [c.algorithm.aux_coef > 0 for c in configs] == [True, True, False, False]

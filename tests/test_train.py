@@ -181,3 +181,22 @@ def test_the_curve_shows_output_states_or_for_a_passives_run_the_mean_return():
     passives = [{"rollout/share_permitted": "0.0", "rollout/share_caution": "0.0", "rollout/ep_rew_mean": "1.5"}]
     label, series = bottom_series(passives)
     assert label == "mean return" and series["mean return (last 100)"].tolist() == [1.5]
+
+
+def test_sb3s_a2c_trains_with_the_recipe_held_and_pretrained_counting_frames(tmp_path):
+    """recipe_a2c through ``hwround train``: pre-training through a temporary head, output states held in the env
+    (one transition each) and the budget, the episodes and the evaluations counted in frames."""
+    args = ["train", "--config", "recipe_a2c", "--out", str(tmp_path), "--frames", "300", "--no-progress"]
+    sets = ["pretraining.decisions=40", "pretraining.steps=2", "evaluation.every=300", "evaluation.episodes=1"]
+    assert main([*args, "--set", *sets, "checkpoint_every=150"]) == 0
+    folder = tmp_path / "recipe_a2c"
+    meta = json.loads((folder / "meta.json").read_text())
+    assert 300 <= meta["frames"] < 300 + 2 * 5 * 8  # one rollout of 2 envs x 5 transitions of <= 8 frames past it
+    assert json.loads((folder / "pretraining.json").read_text())["decisions"] == 40
+    with (folder / "episodes.csv").open() as fh:
+        episodes = list(csv.DictReader(fh))
+    frames = [int(e["frames"]) for e in episodes]
+    decisions = [sum(int(e[k]) for k in ("permitted", "not_permitted", "caution")) for e in episodes]
+    assert frames == sorted(frames) and all(0 < f <= meta["frames"] for f in frames)
+    # An episode's decisions are frames of one env: SB3 counted transitions would stay below them.
+    assert episodes and frames[0] >= decisions[0]

@@ -40,11 +40,23 @@ LEVELS = ("low", "medium", "high")
 #: Where the benchmark keeps the run folders and the comparison's data, relative to the project root.
 RUNS = "runs/algorithm_comparison"
 DATA = "results/algorithm_comparison"
+#: The configs of a comparison are ``<prefix>_<algorithm>``: ``compare`` (the paper's setting) or ``recipe``
+#: (the from-scratch recipe: pre-training, held exploration, GAE for all four).
+PREFIXES = ("compare", "recipe")
 
 
-def train_command(algorithm: str, seed: int, runs: str = RUNS, frames: int | None = None) -> list[str]:
-    """``hwround train`` arguments of one run of the comparison."""
-    args = ["train", "--config", f"compare_{algorithm}", "--seed", str(seed), "--out", runs, "--no-progress"]
+def study_paths(prefix: str) -> tuple[str, str]:
+    """(run folders, data folder) of the comparison of the ``prefix`` configs, relative to the project root."""
+    if prefix not in PREFIXES:
+        raise ValueError(f"configs {prefix!r} is not allowed; allowed: {list(PREFIXES)}")
+    return (RUNS, DATA) if prefix == "compare" else (f"{RUNS}_{prefix}", f"{DATA}_{prefix}")
+
+
+def train_command(
+    algorithm: str, seed: int, runs: str = RUNS, frames: int | None = None, prefix: str = "compare"
+) -> list[str]:
+    """``hwround train`` arguments of one run of the comparison (config ``<prefix>_<algorithm>``)."""
+    args = ["train", "--config", f"{prefix}_{algorithm}", "--seed", str(seed), "--out", runs, "--no-progress"]
     return args + (["--frames", str(frames)] if frames is not None else [])
 
 
@@ -140,9 +152,16 @@ def load_run(folder: Path, evals: Path) -> ComparisonRun:
         meta=meta,
         config=yaml.safe_load((folder / "config.yaml").read_text()) if (folder / "config.yaml").exists() else {},
         # The command as the benchmark runs it from the project root (``train_command.txt`` keeps the exact one).
-        command="hwround " + " ".join(train_command(meta["algorithm"], int(meta["seed"]))),
+        command="hwround " + " ".join(_run_command(meta, folder)),
         evaluation=json.loads(evaluation.read_text()) if evaluation.exists() else None,
     )
+
+
+def _run_command(meta: dict, folder: Path) -> list[str]:
+    config = yaml.safe_load((folder / "config.yaml").read_text()) if (folder / "config.yaml").exists() else {}
+    prefix = str(config.get("name", "compare_")).rsplit("_", 1)[0] or "compare"
+    prefix = prefix if prefix in PREFIXES else "compare"
+    return train_command(meta["algorithm"], int(meta["seed"]), study_paths(prefix)[0], prefix=prefix)
 
 
 def load_runs(data: Path) -> list[ComparisonRun]:
