@@ -14,7 +14,7 @@ from hwround.baselines.policies import SPECS
 from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
 from hwround.config.loader import MAP_DEFAULTS
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig, TrainConfig
-from hwround.config.validation import from_mapping, parse_override
+from hwround.config.validation import deep_merge, from_mapping, parse_override
 from hwround.evaluation.protocol import MAX_EPISODES
 from hwround.outputs import FORCE_FLAG, refuse_overwrite
 from sb3_dA3C.common.model_file import inspect_model_file
@@ -159,6 +159,31 @@ SHIELD_HELP = (
 )
 
 
+def _task_override(text: str) -> str:
+    """An argparse type: ``task.KEY=VALUE`` (dotted as in a training YAML's ``task:``), checked by the schema here
+    so that a typo or a value out of range fails before any episode."""
+    from hwround.config.schema import TaskConfig
+    from hwround.config.validation import to_mapping, with_overrides
+
+    text = _override(text)
+    if not text.startswith("task."):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed; allowed: task.KEY=VALUE (a key of the task, e.g. task.time_limit=60)"
+        )
+    try:
+        from_mapping(TaskConfig, with_overrides({"task": to_mapping(TaskConfig())}, [text])["task"], source="--set")
+    except ConfigError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text
+
+
+def task_overrides(texts: list[str] | None) -> dict:
+    """The task mapping that ``--set task.KEY=VALUE ...`` stands for (merged in order)."""
+    from hwround.config.validation import with_overrides
+
+    return with_overrides({}, list(texts or [])).get("task", {})
+
+
 def _passives_overrides(args: argparse.Namespace) -> dict:
     """The task override of ``--passives`` and ``--passives-shield`` (a ValueError for shield options without a
     learned-driver model)."""
@@ -263,7 +288,8 @@ def _evaluate(args: argparse.Namespace) -> int:
     from hwround.task.noise import noise_task
 
     writable_dir(args.out)
-    task = {**noise_task(args.noise), **_passives_overrides(args)}  # bad options are named before any refusal
+    # Bad options are named before any refusal; --set goes last, over --noise and --passives.
+    task = deep_merge({**noise_task(args.noise), **_passives_overrides(args)}, task_overrides(args.set))
     name = args.name or f"evaluate_{args.scenario}"
     out = Path(args.out)
     refuse_overwrite(
@@ -296,6 +322,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         "noise_task": noise_task(args.noise),
         "passives": args.passives or "rule",
         "passives_shield": dict(args.passives_shield or []),
+        "set": list(args.set or []),
     }
     for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
         print(f"wrote {path}")
@@ -561,6 +588,14 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--noise", type=_noise_spec, help=NOISE_HELP)
     ev.add_argument("--passives", type=_passives_spec, help=PASSIVES_HELP)
     ev.add_argument("--passives-shield", nargs="+", type=_shield_option, metavar="KEY=VALUE", help=SHIELD_HELP)
+    ev.add_argument(
+        "--set",
+        nargs="+",
+        type=_task_override,
+        metavar="task.KEY=VALUE",
+        help="override task keys, dotted as in a training YAML (e.g. task.time_limit=60 task.policy_frequency=1.0); "
+        "checked by the schema; merged over --noise and --passives",
+    )
     ev.set_defaults(func=_evaluate)
 
     ag = sub.add_parser(

@@ -53,3 +53,26 @@ def test_bad_config_fails_with_a_message(tmp_path, capsys):
     assert main(["simulate", "--config", str(bad)]) == 2
     err = capsys.readouterr().err
     assert str(bad) in err and "'duration' = -5.0" in err and "> 0.0" in err
+
+
+def test_evaluate_sets_task_keys_checked_by_the_schema(tmp_path, capsys):
+    import csv
+    import json
+
+    import pytest
+
+    args = ["evaluate", "--policy", "wait", "--episodes", "2", "--levels", "low", "--workers", "1"]
+    assert main([*args, "--set", "task.time_limit=4", "--out", str(tmp_path), "--name", "short"]) == 0
+    with (tmp_path / "short_episodes.csv").open() as fh:
+        assert [int(r["decisions"]) for r in csv.DictReader(fh)] == [20, 20]  # 4 s at 5 decisions/s
+    assert json.loads((tmp_path / "short.json").read_text())["set"] == ["task.time_limit=4"]
+    capsys.readouterr()
+    for bad, named in (
+        ("task.nope=1", "one of the keys scenario, "),
+        ("time_limit=4", "allowed: task.KEY=VALUE"),
+        ("task.time_limit=-3", "a number > 1.0"),
+    ):
+        with pytest.raises(SystemExit) as exit_:
+            main([*args, "--set", bad, "--out", str(tmp_path), "--name", "bad"])
+        assert exit_.value.code == 2 and named in capsys.readouterr().err
+    assert not (tmp_path / "bad.md").exists()
