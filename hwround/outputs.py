@@ -1,9 +1,10 @@
 """What users keep is never replaced without a word: the checks every writing command makes first.
 
 A results file names the command that made it (a JSON's ``"command"``, a Markdown's ``Made by `...```
-line). Running that same command again rewrites the same results, so it may replace them; any other command
-(other arguments, another policy) is refused unless it passes ``--force``. A file that records no command
-(a video, a model, a labels file) is refused whenever it exists.
+line) and the code that made it (:func:`provenance`: the package version and the git commit). Running that
+same command again rewrites the same results, so it may replace them; any other command (other arguments,
+another policy) is refused unless it passes ``--force``. A file that records no command (a video, a model, a
+labels file) is refused whenever it exists.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import json
 import math
 import re
 import shlex
+import subprocess
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -95,3 +97,40 @@ def json_safe(value: Any) -> Any:
     if hasattr(value, "item") and callable(value.item) and getattr(value, "shape", None) == ():
         return json_safe(value.item())  # a numpy scalar
     return value
+
+
+def git_commit() -> dict[str, Any]:
+    """The commit of the code that runs, and whether the checkout had uncommitted changes ("unknown" / None
+    outside a git checkout, e.g. from an installed wheel)."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return {"git_commit": "unknown", "git_dirty": None}
+    return {"git_commit": commit.stdout.strip(), "git_dirty": bool(dirty.stdout.strip())}
+
+
+def provenance() -> dict[str, Any]:
+    """The version and commit stamp of a results file: ``{"hwround": version, "git_commit": ..., "git_dirty": ...}``."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        installed = version("hwround")
+    except PackageNotFoundError:
+        installed = "unknown"
+    return {"hwround": installed, **git_commit()}
+
+
+def provenance_line(stamp: dict[str, Any] | None = None) -> str:
+    """The stamp as a Markdown line: ``hwround 0.1.0, commit 1a2b3c4 (uncommitted changes)``."""
+    stamp = stamp if stamp is not None else provenance()
+    commit = str(stamp["git_commit"])[:12]
+    dirty = " (uncommitted changes)" if stamp["git_dirty"] else ""
+    return f"hwround {stamp['hwround']}, commit {commit}{dirty}"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hwround.outputs import provenance_line
 from hwround.traffic.metrics import CapacityPoint, TrafficFigures
 
 
@@ -80,7 +81,7 @@ def write_rows(rows: Sequence[object], out: Path, name: str, command: str, text:
     """``<name>.md`` (a title, the command that made it, ``text``) and ``<name>.csv`` (the dataclass ``rows``)."""
     out.mkdir(parents=True, exist_ok=True)
     md = out / f"{name}.md"
-    md.write_text(f"# {name}\n\nMade by `{command}`.\n\n{text}\n\nPlot: `{name}.png`.\n")
+    md.write_text(f"# {name}\n\nMade by `{command}` ({provenance_line()}).\n\n{text}\n\nPlot: `{name}.png`.\n")
     path = out / f"{name}.csv"
     with path.open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))

@@ -65,7 +65,11 @@ def test_evaluate_sets_task_keys_checked_by_the_schema(tmp_path, capsys):
     assert main([*args, "--set", "task.time_limit=4", "--out", str(tmp_path), "--name", "short"]) == 0
     with (tmp_path / "short_episodes.csv").open() as fh:
         assert [int(r["decisions"]) for r in csv.DictReader(fh)] == [20, 20]  # 4 s at 5 decisions/s
-    assert json.loads((tmp_path / "short.json").read_text())["set"] == ["task.time_limit=4"]
+    record = json.loads((tmp_path / "short.json").read_text())
+    assert record["set"] == ["task.time_limit=4"]
+    # Stamped with the code that made it.
+    assert record["made_by"]["hwround"] == "0.1.0" and len(record["made_by"]["git_commit"]) in (40, 7)
+    assert f"commit {record['made_by']['git_commit'][:12]}" in (tmp_path / "short.md").read_text()
     capsys.readouterr()
     for bad, named in (
         ("task.nope=1", "one of the keys scenario, "),

@@ -411,3 +411,14 @@ def test_an_evaluation_worker_exits_once_its_main_process_is_gone():
     )
     worker = subprocess.run([sys.executable, "-c", script], timeout=20)
     assert worker.returncode == 1
+
+
+def test_the_provenance_line_names_version_commit_and_uncommitted_changes():
+    from hwround.outputs import provenance_line
+
+    stamp = {"hwround": "0.1.0", "git_commit": "0123456789abcdef0123", "git_dirty": False}
+    assert provenance_line(stamp) == "hwround 0.1.0, commit 0123456789ab"
+    assert provenance_line({**stamp, "git_dirty": True}).endswith("commit 0123456789ab (uncommitted changes)")
+    assert provenance_line({"hwround": "unknown", "git_commit": "unknown", "git_dirty": None}) == (
+        "hwround unknown, commit unknown"
+    )

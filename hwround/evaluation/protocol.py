@@ -20,7 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from hwround.config.validation import config_differences
-from hwround.outputs import json_safe, strict_json
+from hwround.outputs import json_safe, provenance, provenance_line, strict_json
 from hwround.reporting import table
 
 #: Episodes per chunk of continuous traffic (a protocol constant: changing it changes the table).
@@ -446,9 +446,12 @@ def write_results(summaries, records, out: Path, name: str, command: str, meta: 
     """Write ``<name>.md``, ``<name>.json``, ``<name>.csv`` (summary) and ``<name>_episodes.csv``."""
     out.mkdir(parents=True, exist_ok=True)
     md = out / f"{name}.md"
-    md.write_text(f"# {name}\n\nMade by `{command}`.\n\n{markdown(summaries)}\n")
+    stamp = provenance()
+    md.write_text(f"# {name}\n\nMade by `{command}` ({provenance_line(stamp)}).\n\n{markdown(summaries)}\n")
     js = out / f"{name}.json"
-    js.write_text(strict_json({"command": command, **meta, "summary": [asdict(s) for s in summaries]}))
+    js.write_text(
+        strict_json({"command": command, "made_by": stamp, **meta, "summary": [asdict(s) for s in summaries]})
+    )
     paths = [md, js]
     for path, rows in ((out / f"{name}.csv", summaries), (out / f"{name}_episodes.csv", records)):
         with path.open("w", newline="") as fh:

@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import os
 import shlex
-import subprocess
 import sys
 import tempfile
 import time
@@ -32,7 +31,7 @@ from stable_baselines3.common.logger import configure
 from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_yaml
 from hwround.config.schema import TrainConfig
 from hwround.config.validation import check_scalar, config_differences, from_mapping, to_mapping, with_overrides
-from hwround.outputs import strict_json
+from hwround.outputs import git_commit, strict_json
 from hwround.training.algorithms import build_model, env_factory, frame_callbacks, load_for_resume
 from hwround.training.callbacks import EpisodeLog, OutputStateShares, ProtocolEvaluation
 from hwround.training.curves import plot_run
@@ -125,23 +124,6 @@ def load_train_config(path: str | Path, overrides: list[str] | tuple[str, ...] =
     if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
         raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
     return cfg
-
-
-def git_commit() -> dict[str, Any]:
-    """The commit of the code that trains, and whether the checkout had uncommitted changes."""
-    root = Path(__file__).resolve().parents[2]
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=root,
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return {"git_commit": "unknown", "git_dirty": None}
-    return {"git_commit": commit.stdout.strip(), "git_dirty": bool(dirty.stdout.strip())}
 
 
 def collect_probes(cfg: TrainConfig, n: int = PROBES, seed: int = 7) -> dict[str, np.ndarray]:
