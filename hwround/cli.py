@@ -177,7 +177,7 @@ def _task_override(text: str) -> str:
     return text
 
 
-def task_overrides(texts: list[str] | None) -> dict:
+def _task_overrides(texts: list[str] | None) -> dict:
     """The task mapping that ``--set task.KEY=VALUE ...`` stands for (merged in order)."""
     from hwround.config.validation import with_overrides
 
@@ -289,7 +289,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     writable_dir(args.out)
     # Bad options are named before any refusal; --set goes last, over --noise and --passives.
-    task = deep_merge({**noise_task(args.noise), **_passives_overrides(args)}, task_overrides(args.set))
+    task = deep_merge({**noise_task(args.noise), **_passives_overrides(args)}, _task_overrides(args.set))
     name = args.name or f"evaluate_{args.scenario}"
     out = Path(args.out)
     refuse_overwrite(

@@ -106,7 +106,7 @@ def pretrain(policy, experience: Experience, cfg: PretrainingConfig, vf_coef: fl
     test, train = order[:held], order[held:]
     head = auxiliary_head(policy, seed=cfg.seed)
     trained = [p for name, p in policy.named_parameters() if not name.startswith("action_net.")]
-    if not hasattr(policy, "predict_auxiliary"):
+    if isinstance(head, torch.nn.Module):  # a temporary head: none of the policy's parameters
         trained += list(head.parameters())
     optimizer = torch.optim.Adam(trained, lr=cfg.learning_rate)
     before = held_out_r2(policy, experience, test, head)
@@ -129,11 +129,9 @@ def auxiliary_head(policy, seed: int = 0):
     targets, seeded: the temporary W_aux of a policy that has none."""
     if hasattr(policy, "predict_auxiliary"):
         return policy.predict_auxiliary
-    generator_state = torch.random.get_rng_state()
-    torch.manual_seed(seed)
-    head = torch.nn.Linear(policy.features_dim, len(TARGETS))
-    torch.random.set_rng_state(generator_state)  # the run's own draws stay as they were
-    return head
+    with torch.random.fork_rng():  # the run's own draws stay as they were
+        torch.manual_seed(seed)
+        return torch.nn.Linear(policy.features_dim, len(TARGETS))
 
 
 def _obs(experience: Experience, idx: np.ndarray) -> dict[str, torch.Tensor]:

@@ -33,6 +33,7 @@ from stable_baselines3.common.utils import safe_mean
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_dA3C.common.backend import Backend
+from sb3_dA3C.common.held import check_hold
 from sb3_dA3C.common.learner import LearnerSpec, WorkerReport
 from sb3_dA3C.common.local_backend import LocalBackend
 from sb3_dA3C.common.model_file import inspect_model_file
@@ -132,9 +133,7 @@ def _check_auxiliary(aux_coef: Any, aux_targets: Any, hold: Any) -> None:
         raise ValueError(f"aux_targets = {aux_targets!r} is not allowed; allowed: an integer >= 0")
     if aux_coef > 0 and aux_targets == 0:
         raise ValueError("aux_coef > 0 needs aux_targets: how many targets the env puts in its info")
-    ok = isinstance(hold, (tuple, list)) and len(hold) == 2 and all(_is_int(h) for h in hold)
-    if not ok or not 1 <= hold[0] <= hold[1]:
-        raise ValueError(f"hold = {hold!r} is not allowed; allowed: (min, max) integers with 1 <= min <= max")
+    check_hold(hold)
 
 
 def _auxiliary_policy(policy: str | type) -> type:

@@ -20,6 +20,7 @@ callback count env steps (frames), as sb3_dA3C's learners do and as equal budget
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import gymnasium as gym
@@ -30,12 +31,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 FRAMES_KEY = "frames"
 
 
-def check_hold(hold: tuple[int, int]) -> tuple[int, int]:
-    """``hold`` as two ints, or a ValueError naming the value and what is allowed."""
-    low, high = (int(h) for h in hold)
-    if not 1 <= low <= high:
-        raise ValueError(f"hold = {tuple(hold)} is not allowed; allowed: (min, max) with 1 <= min <= max")
-    return low, high
+def check_hold(hold: Any) -> tuple[int, int]:
+    """``hold`` as two ints, or a ValueError naming the value and what is allowed (every learner's check)."""
+    ok = isinstance(hold, (tuple, list)) and len(hold) == 2
+    ok = ok and all(isinstance(h, numbers.Integral) and not isinstance(h, bool) for h in hold)
+    if not ok or not 1 <= hold[0] <= hold[1]:
+        raise ValueError(f"hold = {hold!r} is not allowed; allowed: (min, max) integers with 1 <= min <= max")
+    return int(hold[0]), int(hold[1])
 
 
 class HeldActions(gym.Wrapper):
