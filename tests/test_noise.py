@@ -5,6 +5,7 @@ import csv
 import json
 from dataclasses import replace
 
+import numpy as np
 import pytest
 import yaml
 
@@ -78,6 +79,68 @@ def test_the_noised_task_perturbs_what_the_active_sees():
         a, *_ = clean.step(2)
         b, *_ = noised.step(2)
     assert (a["image"] != b["image"]).any()
+
+
+def _episode(env, seed, steps=12):
+    env.reset(seed=seed)
+    images = []
+    for _ in range(steps):
+        obs, *_ = env.step(2)
+        images.append(obs["image"])
+    return env.unwrapped.actives[0], np.stack(images)
+
+
+def test_a_noise_scale_of_one_value_is_the_sigmas_as_given_and_zero_is_clean():
+    noised = {"level": "high", **noise_task("camera")}
+    fixed = RoundaboutInsertionEnv(config={"task": noised})
+    one = RoundaboutInsertionEnv(config={"task": {**noised, "noise_scale": [1.0, 1.0]}})
+    doubled = RoundaboutInsertionEnv(config={"task": {"level": "high", **noise_task("camera@2")}})
+    twice = RoundaboutInsertionEnv(config={"task": {**noised, "noise_scale": [2.0, 2.0]}})
+    off = RoundaboutInsertionEnv(config={"task": {**noised, "noise_scale": [0.0, 0.0]}})
+    clean = RoundaboutInsertionEnv(config={"task": {"level": "high"}})
+    a, img_a = _episode(fixed, 5)
+    b, img_b = _episode(one, 5)
+    assert b.noise_scale == 1.0 and (img_a == img_b).all()  # the default draws nothing: the same episode
+    c, img_c = _episode(doubled, 5)
+    d, img_d = _episode(twice, 5)
+    assert (img_c == img_d).all()  # a factor of 2 on every sigma is the preset at scale 2
+    assert (c.path == d.path).all()
+    e, img_e = _episode(off, 5)
+    f, img_f = _episode(clean, 5)
+    assert e.noise_scale == 0.0 and (img_e == img_f).all() and (e.path == f.path).all()
+
+
+def test_each_episode_draws_its_noise_scale_from_the_range():
+    task = {"level": "low", **noise_task("camera"), "noise_scale": [0.25, 0.75]}
+    env = RoundaboutInsertionEnv(config={"task": task})
+    scales = []
+    for seed in range(40):
+        env.reset(seed=seed)
+        scales.append(env.unwrapped.actives[0].noise_scale)
+    assert all(0.25 <= s <= 0.75 for s in scales)
+    assert len(set(scales)) == 40 and min(scales) < 0.35 and max(scales) > 0.65  # uniform over the range
+    env.reset(seed=7)
+    first = env.unwrapped.actives[0].noise_scale
+    env.reset(seed=7)
+    assert env.unwrapped.actives[0].noise_scale == first  # seeded
+    with pytest.raises(ConfigError, match="noise_scale"):
+        RoundaboutInsertionEnv(config={"task": {"noise_scale": [0.75, 0.25]}})
+
+
+def test_a_stage_with_an_episode_floor_draws_from_floor_to_its_scale_and_is_evaluated_at_its_top():
+    from hwround.training.run import evaluated_task
+
+    cfg = load_train_config("noised_da3c_train")
+    cfg = replace(cfg, curriculum=replace(cfg.curriculum, episode_floor=0.0))
+    stage = stage_config(cfg, 1, 0.5, None)
+    camera = noise_preset("camera")
+    assert stage.task.noise_scale == (0.0, 0.5)
+    assert stage.task.perception_noise.position_sigma == pytest.approx(camera.position_sigma)  # times the draw
+    assert stage.task.path_noise.control_sigma == pytest.approx(camera.path_sigma)
+    assert evaluated_task(stage)["noise_scale"] == [0.5, 0.5]
+    assert not stage_config(cfg, 0, 0.0, None).task.perception_noise.enabled  # a clean stage stays clean
+    with pytest.raises(ConfigError, match="episode_floor"):
+        from_mapping(CurriculumConfig, {"noise": "camera", "scales": [0.5, 1.0], "episode_floor": 0.75})
 
 
 def test_a_curriculum_needs_rising_scales_and_a_known_preset(tmp_path):

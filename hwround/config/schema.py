@@ -743,6 +743,13 @@ class TaskConfig:
     reward: RewardConfig = param(RewardConfig(), doc="reward terms")
     perception_noise: PerceptionNoiseConfig = param(PerceptionNoiseConfig(), doc="noise on perceived passives")
     path_noise: PathNoiseConfig = param(PathNoiseConfig(), doc="Bezier noise on the active's path")
+    noise_scale: Pair = param(
+        (1.0, 1.0),
+        doc="each episode multiplies every sigma of perception_noise and path_noise by a factor drawn uniformly "
+        "from this range (noise drawn per episode, as a curriculum stage trains); (1, 1): the sigmas as given",
+        ge=0.0,
+        le=10.0,
+    )
     drivers: DriverConfig = param(DriverConfig(), doc="the passives")
     simulation: SimulationConfig = param(SimulationConfig(), doc="numerics")
     auxiliary_targets: AuxiliaryTargetsConfig = param(
@@ -750,7 +757,7 @@ class TaskConfig:
     )
 
     def check(self) -> tuple[str, object, str] | None:
-        return _range_problem(self, ("target_speed", "aggressiveness"))
+        return _range_problem(self, ("target_speed", "aggressiveness", "noise_scale"))
 
 
 # ---------------------------------------------------------------------------------------------- training
@@ -929,12 +936,21 @@ class CurriculumConfig:
         le=1.0,
     )
     max_repeats: int = param(1, doc="times a stage may be repeated before the curriculum moves on anyway", ge=0, le=100)
+    episode_floor: float | None = param(
+        None,
+        doc="None: every episode of a stage at the stage's scale; a number: each episode's scale drawn uniformly "
+        "from [episode_floor, the stage's scale] (task.noise_scale; 0 keeps clean episodes in every stage)",
+        ge=0.0,
+        le=10.0,
+    )
 
     def check(self) -> tuple[str, object, str] | None:
         if self.noise is not None and not self.scales:
             return "scales", self.scales, "at least one noise scale when a noise preset is named"
         if list(self.scales) != sorted(self.scales):
             return "scales", self.scales, "non-decreasing scales (a curriculum raises the noise)"
+        if self.episode_floor is not None and self.scales and self.episode_floor > self.scales[0]:
+            return "episode_floor", self.episode_floor, f"at most the first scale ({self.scales[0]:g})"
         return None
 
 

@@ -80,6 +80,15 @@ class Active:
     # this active's packed static layers (navigable space, path, stop line by default)
     static: np.ndarray | None = field(default=None, repr=False)
     rng: np.random.Generator = field(default_factory=np.random.default_rng, repr=False)
+    # the factor on every noise sigma this episode (task.noise_scale); 0: a clean episode
+    noise_scale: float = 1.0
+
+
+def episode_noise_scale(bounds: tuple[float, float], rng: np.random.Generator) -> float:
+    """This episode's factor on the noise sigmas: uniform in ``bounds`` (task.noise_scale); a range of one
+    value draws nothing, so the generator's stream (and every episode) stays as without the option."""
+    low, high = bounds
+    return float(low) if low == high else float(rng.uniform(low, high))
 
 
 def check_action(action: Any) -> int:
@@ -361,14 +370,17 @@ class RoundaboutInsertionEnv(AbstractEnv):
         active = Active(
             vid, route.index, entry, target, aggressiveness, sim.time, deque(maxlen=task.observation.frames), rng=rng
         )
+        active.noise_scale = episode_noise_scale(task.noise_scale, rng)
         path = route.polyline(task.simulation.sample_spacing)
-        if task.path_noise.enabled:
+        path_noised = task.path_noise.enabled and active.noise_scale > 0.0
+        if path_noised:
             stop_index = int(route.stop_s / route.length * (len(path) - 1))
             noise = task.path_noise
-            path, _ = perturb_polyline(path, stop_index, rng, noise.control_sigma, noise.max_offset)
+            sigma = noise.control_sigma * active.noise_scale
+            path, _ = perturb_polyline(path, stop_index, rng, sigma, noise.max_offset)
             sim.set_path(vid, path)
         active.path = path
-        if task.path_noise.enabled:
+        if path_noised:
             active.static = self.raster.draw_episode(path, self.roundabout.stop_lines[entry], task.observation)
         else:  # the same layers for every episode on this route: rasterize them once
             key = (route.index, task.observation)
@@ -632,8 +644,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
         sim = self.sim
         row = self.row(active)
         boxes = self.vehicle_boxes()
-        if self.task.perception_noise.enabled:
-            boxes = perceive(boxes, row, self.task.perception_noise, active.rng)
+        if self.task.perception_noise.enabled and active.noise_scale > 0.0:
+            boxes = perceive(boxes, row, self.task.perception_noise, active.rng, active.noise_scale)
         return self.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes, active.static)
 
     def observation(self, active: Active) -> dict:

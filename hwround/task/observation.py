@@ -208,15 +208,16 @@ class EgoView:
         return layer
 
 
-def perceive(boxes: np.ndarray, own: int, noise, rng: np.random.Generator) -> np.ndarray:
+def perceive(boxes: np.ndarray, own: int, noise, rng: np.random.Generator, scale: float = 1.0) -> np.ndarray:
     """What the active perceives of ``boxes`` (m, 5: x, y, heading, length, width): Gaussian errors on every
-    vehicle's position, heading and size except its own row ``own`` (paper, Perception-noise Injection)."""
+    vehicle's position, heading and size except its own row ``own`` (paper, Perception-noise Injection), each
+    sigma of ``noise`` times ``scale`` (this episode's factor)."""
     out = boxes.copy()
     others = np.arange(len(boxes)) != own
     k = int(others.sum())
-    out[others, :2] += rng.normal(0.0, noise.position_sigma, (k, 2))
-    out[others, 2] += rng.normal(0.0, noise.heading_sigma, k)
-    out[others, 3:] = np.maximum(out[others, 3:] + rng.normal(0.0, noise.size_sigma, (k, 2)), 0.1)
+    out[others, :2] += rng.normal(0.0, noise.position_sigma * scale, (k, 2))
+    out[others, 2] += rng.normal(0.0, noise.heading_sigma * scale, k)
+    out[others, 3:] = np.maximum(out[others, 3:] + rng.normal(0.0, noise.size_sigma * scale, (k, 2)), 0.1)
     return out
 
 

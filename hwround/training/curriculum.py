@@ -4,11 +4,13 @@ D-A3C").
 
 The schedule (``TrainConfig.curriculum``): stages at the noise of one preset (``configs/noise.yaml``) times each
 scale of ``scales`` in turn. A stage is one ordinary run of :func:`hwround.training.run.train` in its own folder
-``<out>/<name>/stage<k>_x<scale>``: it starts from the previous stage's last network (the first stage from
-``init_from``, the shipped D-A3C model), imitates the config's teacher under the stage's noise if the config has
-one (the teacher reads the true state, the network the noised observation: DAgger under noise), then trains
-``stage_frames`` frames of RL, and is evaluated at its own noise. The curriculum moves to the next scale when that
-evaluation's reach is at least ``advance_reach``; otherwise the stage is repeated, at most ``max_repeats`` times.
+``<out>/<name>/stage<k>_x<scale>``, its episodes at that scale or, with ``episode_floor``, each at a scale
+drawn from [episode_floor, scale] (noise drawn per episode; the stage is evaluated at its top, ``scale``). It
+starts from the previous stage's last network (the first stage from ``init_from``, the shipped D-A3C model),
+imitates the config's teacher under the stage's noise if the config has one (the teacher reads the true state,
+the network the noised observation: DAgger under noise), then trains ``stage_frames`` frames of RL, and is
+evaluated. The curriculum moves to the next scale when that evaluation's reach is at least ``advance_reach``;
+otherwise the stage is repeated, at most ``max_repeats`` times.
 
 The curriculum folder reads like a run folder, so ``hwround ship`` takes it: ``config.yaml``, ``meta.json`` (frames
 and wall time summed over the stages), ``evals.csv`` (every stage's evaluations on one frame axis, with its
@@ -37,12 +39,16 @@ from hwround.training.run import Run, prepare_run_folder, train
 STAGE_FIELDS = ("stage", "repeat", "scale", "folder", "frames", "wall_s", "reach", "crash", "time_over", "advanced")
 
 
-def noised_task(task: TaskConfig, preset: str, scale: float) -> TaskConfig:
-    """``task`` with the noise of ``preset`` times ``scale`` (scale 0: both noises off)."""
+def noised_task(task: TaskConfig, preset: str, scale: float, floor: float | None = None) -> TaskConfig:
+    """``task`` with the noise of ``preset`` times ``scale`` (scale 0: both noises off); with a ``floor``, the
+    preset's sigmas times a factor each episode draws from [floor, scale] instead (``task.noise_scale``)."""
     data = to_mapping(task)
-    for key, value in noise_task(preset, scale).items():
+    fixed = floor is None or scale == 0.0
+    for key, value in noise_task(preset, scale if fixed else 1.0).items():
         data[key] = {**data[key], **value}
-    return from_mapping(TaskConfig, data, source=f"noise {preset} x {scale:g}")
+    data["noise_scale"] = [1.0, 1.0] if fixed else [floor, scale]
+    what = f"x {scale:g}" if fixed else f"x U[{floor:g}, {scale:g}] per episode"
+    return from_mapping(TaskConfig, data, source=f"noise {preset} {what}")
 
 
 def stage_config(cfg: TrainConfig, index: int, scale: float, init_from: str | None) -> TrainConfig:
@@ -52,7 +58,7 @@ def stage_config(cfg: TrainConfig, index: int, scale: float, init_from: str | No
     return replace(
         cfg,
         name=f"stage{index}_x{scale:g}",
-        task=noised_task(cfg.task, cur.noise, scale),
+        task=noised_task(cfg.task, cur.noise, scale, cur.episode_floor),
         frames=cur.stage_frames,
         init_from=init_from,
         seed=cfg.seed + index,

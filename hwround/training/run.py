@@ -315,7 +315,7 @@ def train(
     evaluator = ProtocolEvaluation(
         folder,
         cfg.task.scenario,
-        _evaluated_task(cfg),
+        evaluated_task(cfg),
         evaluation.every,
         evaluation.episodes,
         list(evaluation.levels),
@@ -373,10 +373,13 @@ def train(
     return folder
 
 
-def _evaluated_task(cfg: TrainConfig) -> dict[str, Any]:
-    """The task the periodic evaluations drive (their own scenario and levels; no training-only targets)."""
+def evaluated_task(cfg: TrainConfig) -> dict[str, Any]:
+    """The task the periodic evaluations drive (their own scenario and levels; no training-only targets; the
+    top of the training's noise range, so a curriculum stage is judged at the noise it is meant to master)."""
     task = {k: v for k, v in to_mapping(cfg.task).items() if k not in ("scenario", "level")}
     task["auxiliary_targets"] = {**task["auxiliary_targets"], "enabled": False}
+    top = cfg.task.noise_scale[1]
+    task["noise_scale"] = [top, top]
     return task
 
 
