@@ -28,6 +28,7 @@ from report import write_report
 
 from hwround.config import CONFIG_DIR
 from hwround.evaluation import evaluate
+from hwround.outputs import made_by
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 #: The paper's rows (reaches, crashes, time-overs): Table 1 (train, mean of the levels) and Table 2 (campus).
@@ -69,7 +70,7 @@ def calibration_report(results: Path) -> list[str]:
     lines = [
         "# Calibration: the paper's baseline rows beside ours",
         "",
-        "Made by `.venv/bin/python benchmarks/calibration.py` from the tables made by:",
+        made_by(".venv/bin/python benchmarks/calibration.py") + " from the tables made by:",
         "",
         *[f"- `{command}`" for _, _, command in loaded.values()],
         "",
@@ -131,7 +132,7 @@ def sweep_report(episodes: int) -> list[str]:
     lines = [
         "# Calibration sweeps",
         "",
-        f"Made by `.venv/bin/python benchmarks/calibration.py --sweep {episodes}` ({episodes} episodes per level; "
+        f"{made_by(f'.venv/bin/python benchmarks/calibration.py --sweep {episodes}')} ({episodes} episodes per level; "
         "each cell reach / crash / time-over, mean of the levels).",
         "",
         "## Available time on `train` (the shipped value: 28 s)",

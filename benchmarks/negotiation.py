@@ -23,6 +23,7 @@ sys.path.insert(0, str(ROOT))
 from learned_args import add_learned_arguments, learned_from_args  # noqa: E402
 from report import command_line  # noqa: E402
 
+from hwround.outputs import made_by  # noqa: E402
 from hwround.reporting import table  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
 from hwround.traffic.metrics import Conflict, negotiations  # noqa: E402
@@ -79,8 +80,8 @@ def main() -> None:
     lines = [
         "# Negotiation at the conflict zones",
         "",
-        f"Made by `{command}` ({args.scenario}, levels {', '.join(args.levels)}, {args.duration:.0f} simulated s "
-        f"per level and seed, seeds {args.seeds}). A conflict: the first entrant of a queue within its decision "
+        f"{made_by(command)}; {args.scenario}, levels {', '.join(args.levels)}, {args.duration:.0f} simulated s "
+        f"per level and seed, seeds {args.seeds}. A conflict: the first entrant of a queue within its decision "
         "distance of the yield line while a circulating vehicle is due at the conflict zone within 4 s; resolved "
         "by whichever front reaches the zone first.",
         "",

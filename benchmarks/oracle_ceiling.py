@@ -24,6 +24,7 @@ from report import command_line, write_report
 from hwround.baselines import make_policy
 from hwround.config import load_scenario_config
 from hwround.evaluation.protocol import CHUNK, EpisodeWatcher, run_chunk
+from hwround.outputs import made_by
 from hwround.reporting import table
 
 
@@ -129,7 +130,7 @@ def main() -> None:
     lines = [
         f"# The oracle's ceiling on {args.scenario}, episode by episode",
         "",
-        f"Made by `{command_line('oracle_ceiling.py', args)}`.",
+        made_by(command_line("oracle_ceiling.py", args)) + ".",
         "",
         "The oracle is privileged and non-causal (it plans on exact snapshots of the env): it enters at the first "
         "moment from which going (or creeping, then going) reaches, so no wait-then-go policy does better on these "

@@ -23,6 +23,7 @@ import torch
 
 from hwround.config.schema import LearnedDriverConfig
 from hwround.envs import RoundaboutInsertionEnv
+from hwround.outputs import made_by
 from hwround.reporting import table
 from hwround.scenarios import make_scenario
 from hwround.traffic import TrafficSimulator
@@ -123,7 +124,7 @@ def main() -> None:
     shares = np.bincount(y, minlength=3) / len(y)
     text = "\n".join(
         [
-            f"Made by `python benchmarks/passive_observation.py --seconds {args.seconds:.0f} --seed {args.seed}`.",
+            made_by(f"python benchmarks/passive_observation.py --seconds {args.seconds:.0f} --seed {args.seed}") + ".",
             "",
             table(
                 ["observation", "us per vehicle and decision", "values"],

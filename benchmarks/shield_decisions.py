@@ -23,6 +23,7 @@ sys.path.insert(0, str(ROOT))
 from learned_args import add_learned_arguments, learned_from_args  # noqa: E402
 from report import command_line  # noqa: E402
 
+from hwround.outputs import made_by  # noqa: E402
 from hwround.reporting import table  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
 from hwround.traffic.drivers.learned import FEATURE_INDEX  # noqa: E402
@@ -101,7 +102,7 @@ def main() -> None:
             )
     text = (
         f"# At the yield line of a busy entry: the policy's choice and the shield's (`{args.learned}`)\n\n"
-        f"Made by `{command_line('shield_decisions.py', args)}`: decisions of "
+        f"{made_by(command_line('shield_decisions.py', args))}: decisions of "
         f"entrants waiting at train's leg 0 (front within {AT_LINE:g} m of the line, slower than "
         f"{WAITING_SPEED:g} m/s), {args.duration:.0f} s after {args.warmup:.0f} s of warm-up per demand.\n\n"
         + table(

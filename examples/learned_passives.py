@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from hwround.cli import main as hwround
+from hwround.outputs import made_by
 from hwround.reporting import table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,7 +47,7 @@ def script(args: list[str], out: Path, capture: bool = False) -> None:
     result = subprocess.run(command, cwd=ROOT, capture_output=capture, text=True, check=True)
     if capture:
         print(result.stdout)
-        out.write_text(f"Made by `{shlex.join(['python', *args])}`.\n\n" + result.stdout)
+        out.write_text(f"{made_by(shlex.join(['python', *args]))}.\n\n" + result.stdout)
 
 
 def finished(run_dir: Path) -> bool:
@@ -173,9 +174,9 @@ def cross_table(episodes: int) -> Path:
         commands.append(f"- {model} against {traffic} passives: `{data['command']}`")
     text = (
         "# The cross table: the active trained against each kind of passives, evaluated against both\n\n"
-        f"Made by `python examples/learned_passives.py --cross --episodes {episodes}` (train, 3 levels x {episodes} "
-        "episodes or more; "
-        "learned passives with their shield, the default, and in the last cell with its crossing protocol):\n\n"
+        f"{made_by(f'python examples/learned_passives.py --cross --episodes {episodes}')}; train, 3 levels x "
+        f"{episodes} episodes or more; "
+        "learned passives with their shield, the default, and in the last cell with its crossing protocol:\n\n"
         + "\n".join(commands)
         + "\n\n"
         + table(["agent", "passives", "level", "episodes", "reach", "crash", "time-over"], rows)

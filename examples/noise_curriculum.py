@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hwround.cli import main as hwround
+from hwround.outputs import made_by
 from hwround.reporting import table
 from hwround.task.noise import noise_preset, noise_presets
 
@@ -107,7 +108,7 @@ def write_table3(recipe: Recipe, noise: str, episodes: int, results: Path = Path
         f"size sigma {level.size_sigma} m, heading sigma {level.heading_sigma} rad, Bezier anchor sigma "
         f"{level.path_sigma} m. Protocol: `train`, {episodes} episodes per level, seed 0.\n\n"
         f"D-A3C: `{recipe.da3c}`; Noised D-A3C: `{recipe.noised}` (curriculum `{recipe.config}`).\n\n"
-        f"Made by `python examples/noise_curriculum.py --recipe {name_of(recipe)} --evaluate`, from these "
+        f"{made_by(f'python examples/noise_curriculum.py --recipe {name_of(recipe)} --evaluate')}, from these "
         "commands:\n\n" + "\n".join(commands) + f"\n\n{table(head, rows)}\n\nPer level:\n\n{table(head, per_level)}\n"
     )
     path = results / f"{recipe.table}.md"

@@ -128,6 +128,12 @@ def provenance() -> dict[str, Any]:
     return {"hwround": installed, **git_commit()}
 
 
+def made_by(command: str, stamp: dict[str, Any] | None = None) -> str:
+    """A Markdown report's first words: ``Made by `command` (hwround 0.1.0, commit 1a2b3c4)`` (what
+    :func:`recorded_command` reads back, and the code that ran it)."""
+    return f"Made by `{command}` ({provenance_line(stamp)})"
+
+
 def provenance_line(stamp: dict[str, Any] | None = None) -> str:
     """The stamp as a Markdown line: ``hwround 0.1.0, commit 1a2b3c4 (uncommitted changes)``."""
     stamp = stamp if stamp is not None else provenance()

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from hwround.outputs import made_by
 from hwround.reporting import table
 
 #: The compared algorithms, in the order of the report.
@@ -388,7 +389,7 @@ def write_report(
     lines = [
         "# Algorithm comparison: D-A3C, A3C, A2C and PPO",
         "",
-        f"Made by `{command}` from the run data in `{out.name}/` (training episodes, meta, config of every run; "
+        f"{made_by(command)} from the run data in `{out.name}/` (training episodes, meta, config of every run; "
         f"protocol evaluations in `{out.name}/evals/`). Plot: `{png.name}`. Every run: train, high traffic (at "
         "most 8 passives), aggressiveness U[0, 1], from scratch, the paper's reward and network, 2 learner "
         "processes or 2 envs, the frame budget of its config.",

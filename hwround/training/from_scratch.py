@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from hwround.outputs import made_by
 from hwround.reporting import table
 from hwround.training.comparison import LEVELS, moving_average
 
@@ -298,7 +299,7 @@ def write_report(
     lines = [
         "# D-A3C from scratch",
         "",
-        f"Made by `{command}` from the run data in `{out.name}/` (every run's config, meta, periodic evaluations "
+        f"{made_by(command)} from the run data in `{out.name}/` (every run's config, meta, periodic evaluations "
         f"and training episodes; the protocol evaluation of each run's end in `{out.name}/evals/`). Plot: "
         f"`{png.name}`. From scratch: no imitation, no `init_from`, no anchor; the paper's reward, observation "
         "and network. Periodic evaluations: deterministic policy, medium traffic, the evaluation seed of the "
