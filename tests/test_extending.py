@@ -1,4 +1,5 @@
-"""The extension points of docs/extending.md: a registered baseline is a policy spec everywhere."""
+"""The extension points of docs/extending.md: a registered baseline is a policy spec everywhere, a registered
+algorithm an ``algorithm.name``."""
 
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ class _AlwaysCaution(BaselinePolicy):
 def registered():
     register_baseline("test_caution", lambda arg, env, seed: _AlwaysCaution(env, seed), "test_caution")
     yield
-    BASELINES.pop("test_caution")
+    BASELINES.unregister("test_caution")
 
 
 def test_a_registered_baseline_is_a_policy_spec(registered):
@@ -53,3 +54,24 @@ def test_registry_names_are_checked():
     for bad in ("", "a:b", "model.zip"):
         with pytest.raises(ValueError, match="baseline name"):
             register_baseline(bad, lambda arg, env, seed: None)
+
+
+def test_a_registered_algorithm_is_an_algorithm_name():
+    from stable_baselines3 import A2C
+
+    from hwround.config import ConfigError
+    from hwround.training import ALGORITHMS, Algorithm, build_model, load_train_config, register_algorithm
+
+    options = lambda a, n_steps: {"n_steps": n_steps, "gae_lambda": a.gae_lambda}  # noqa: E731
+    register_algorithm("a2c_long", Algorithm(A2C, "A2C, 20 steps", "tab:orange", False, 20, options))
+    try:
+        cfg = load_train_config("smoke", ["algorithm.name=a2c_long", "algorithm.learners=1"])
+        model = build_model(cfg)
+        assert type(model) is A2C and model.n_steps == 20
+        with pytest.raises(ConfigError, match="0 for a2c_long"):
+            load_train_config("smoke", ["algorithm.name=a2c_long", "algorithm.anchor_coef=1"])
+        model.env.close()
+    finally:
+        ALGORITHMS.unregister("a2c_long")
+    with pytest.raises(ConfigError, match="'algorithm.name' = 'a2c_long'"):
+        load_train_config("smoke", ["algorithm.name=a2c_long"])

@@ -25,7 +25,7 @@ def ring_layer():
 
     register_layer(StaticLayer("ring", (60, 60, 230), per_episode=False, draw=draw_ring))
     yield
-    LAYERS.pop("ring")
+    LAYERS.unregister("ring")
 
 
 def test_a_new_static_layer_in_a_few_lines(ring_layer):
@@ -61,7 +61,10 @@ def test_layers_in_any_order_and_a_dynamic_layer_alone():
 @pytest.mark.parametrize(
     "layers, message",
     [
-        (["navigable", "speed"], "observation layer 'speed' is not registered; allowed: \\['navigable', 'obstacles'"),
+        (
+            ["navigable", "speed"],
+            r"observation layer 'speed' is not registered \(task.observation.layers\); allowed: navigable, path",
+        ),
         (["path", "path"], "observation layer 'path' is listed twice"),
         ([], "task.observation.layers is empty"),
     ],

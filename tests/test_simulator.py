@@ -226,7 +226,7 @@ def test_a_new_driver_plugs_in_by_name(train):
         sim = TrafficSimulator(train, "low", DriverConfig(policy="constant-speed"), seed=0)
         sim.run(20.0)
     finally:
-        DRIVERS.pop("constant-speed")
+        DRIVERS.unregister("constant-speed")
     driver = sim.policy
     assert isinstance(driver, ConstantSpeedDriver) and driver.calls > 250 and sim.n > 0
     # Held speeds, everyone committed at once, and the memory moved with its vehicle on every removal:
@@ -238,7 +238,8 @@ def test_a_new_driver_plugs_in_by_name(train):
 
 
 def test_an_unknown_driver_is_refused_by_name(train):
-    with pytest.raises(ValueError, match=r"driver policy 'learnt' is not registered; allowed: \['learned', 'rule'\]"):
+    message = r"driver 'learnt' is not registered \(drivers.policy\); allowed: rule, learned"
+    with pytest.raises(ValueError, match=message):
         TrafficSimulator(train, "low", DriverConfig(policy="learnt"))
 
 

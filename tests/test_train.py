@@ -101,6 +101,12 @@ def test_bad_training_configs(tmp_path):
         load_train_config(path)
     with pytest.raises(ConfigError, match="one of"):
         load_train_config("no_such_config")
+    path.write_text("name: x\nalgorithm: {name: sgd}\n")
+    with pytest.raises(ConfigError, match=r"'algorithm.name' = 'sgd'.*da3c, a3c, a2c, ppo"):
+        load_train_config(path)
+    path.write_text("name: x\nalgorithm: {name: ppo, anchor_coef: 1.0}\n")
+    with pytest.raises(ConfigError, match=r"0 for ppo \(sb3_dA3C's learners have it: da3c, a3c\)"):
+        load_train_config(path)
 
 
 def test_an_anchored_run_from_a_model_then_shipped_with_its_card(run, tmp_path, capsys, monkeypatch):

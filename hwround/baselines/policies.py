@@ -24,12 +24,12 @@ uniformly (seeded).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from hwround.baselines.base import NP, BaselinePolicy, P
+from hwround.config.registry import Registry
 from hwround.task.actions import OutputState
 from hwround.traffic.style import interpolate
 
@@ -228,32 +228,30 @@ class WaitPolicy(ConstantPolicy):
 CONSTANT_POLICIES = {cls.name: cls for cls in (PermittedPolicy, CautionPolicy, WaitPolicy)}
 
 
-@dataclass(frozen=True)
-class BaselineEntry:
-    """A registered baseline: how to build it from the argument of its spec (``name`` or ``name:<arg>``)."""
+#: (argument after ``name:`` or None, env, seed) -> policy: how a registered baseline is built from its spec.
+BaselineFactory = Callable[[str | None, Any, int], Any]
 
-    name: str
-    factory: Callable[[str | None, Any, int], Any]  # (argument or None, env, seed) -> policy
-    spec: str  # how its spec is written, for help and error messages
+
+def _check_baseline_name(name: str) -> None:
+    if ":" in name or name.endswith(".zip"):
+        raise ValueError(f"baseline name {name!r} is not allowed; allowed: a non-empty name without ':' or '.zip'")
 
 
 #: The baselines by name (:func:`register_baseline`); a spec is ``name`` or ``name:<argument>``.
-BASELINES: dict[str, BaselineEntry] = {}
+BASELINES: Registry[BaselineFactory] = Registry("baseline", "--policy", _check_baseline_name)
 
 
-def register_baseline(name: str, factory: Callable[[str | None, Any, int], Any], spec: str | None = None) -> None:
+def register_baseline(name: str, factory: BaselineFactory, spec: str | None = None) -> None:
     """Make ``make_policy("name[:arg]")`` (and every command's ``--policy``) build ``factory(arg, env, seed)``.
 
     ``factory`` raises ValueError for an argument it does not take; ``spec`` says how the spec is written
     (default: the bare name)."""
-    if not name or ":" in name or name.endswith(".zip"):
-        raise ValueError(f"baseline name {name!r} is not allowed; allowed: a non-empty name without ':' or '.zip'")
-    BASELINES[name] = BaselineEntry(name, factory, spec or name)
+    BASELINES.register(name, factory, spec)
 
 
 def baseline_specs() -> str:
     """How every registered baseline's spec is written."""
-    return ", ".join(entry.spec for entry in BASELINES.values())
+    return BASELINES.allowed()
 
 
 def _number_policy(cls: type) -> Callable[[str | None, Any, int], Any]:
@@ -311,13 +309,12 @@ def make_policy(spec: str, env=None, seed: int = 0):
     if spec.endswith(".zip"):
         return load_model(spec, env)
     kind, sep, arg = spec.partition(":")
-    entry = BASELINES.get(kind)
-    if entry is None:
+    if kind not in BASELINES:
         raise ValueError(f"unknown policy {spec!r}; allowed: {baseline_specs()}, <model>.zip")
     try:
-        return entry.factory(arg if sep else None, env, seed)
+        return BASELINES[kind](arg if sep else None, env, seed)
     except ValueError as err:
-        raise ValueError(f"bad policy {spec!r}: {err}; allowed: {entry.spec}") from err
+        raise ValueError(f"bad policy {spec!r}: {err}; allowed: {BASELINES.spec(kind)}") from err
 
 
 def load_model(path: str, env=None):

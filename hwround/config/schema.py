@@ -767,8 +767,10 @@ class TaskConfig:
 class AlgorithmConfig:
     """The learning algorithm and its hyperparameters (one set for every algorithm; each uses what it has)."""
 
-    name: Literal["da3c", "a3c", "a2c", "ppo"] = param(
-        "da3c", doc="da3c and a3c from sb3_dA3C; a2c and ppo from Stable-Baselines3"
+    name: str = param(
+        "da3c",
+        doc="a name in hwround.training.ALGORITHMS (register_algorithm): da3c and a3c from sb3_dA3C; a2c and ppo "
+        "from Stable-Baselines3",
     )
     learners: int = param(
         2, doc="asynchronous learners (da3c, a3c) or envs stepped together (a2c, ppo): one per core here", ge=1, le=256
@@ -825,13 +827,8 @@ class AlgorithmConfig:
     )
 
     def check(self) -> tuple[str, object, str] | None:
-        ours = ("da3c", "a3c")
-        if self.policy_warmup > 0 and self.name not in ours:
-            return "policy_warmup", self.policy_warmup, f"0 for {self.name} (sb3_dA3C's learners: da3c, a3c)"
-        if self.anchor_coef > 0 and self.name not in ours:
-            return "anchor_coef", self.anchor_coef, f"0 for {self.name} (the anchor is sb3_dA3C's: da3c, a3c)"
-        if self.aux_coef > 0 and self.name not in ours:
-            return "aux_coef", self.aux_coef, f"0 for {self.name} (the auxiliary head is sb3_dA3C's: da3c, a3c)"
+        # What each algorithm can use is checked where the algorithms are registered
+        # (hwround.training.algorithms.algorithm_problem, when a training config is loaded).
         if len(self.hold) != 2 or self.hold[0] > self.hold[1]:
             return "hold", list(self.hold), "a list [min, max] of decisions with 1 <= min <= max"
         return None

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from hwround.config.registry import Registry
 from hwround.config.schema import ObservationConfig
 from hwround.scenarios.roundabout import Roundabout, StopLine
 
@@ -65,27 +66,26 @@ class DynamicLayer:
 
 Layer = StaticLayer | DynamicLayer
 #: The layers by name; ``task.observation.layers`` picks from these.
-LAYERS: dict[str, Layer] = {}
+LAYERS: Registry[Layer] = Registry("observation layer", "task.observation.layers")
 
 
 def register_layer(layer: Layer) -> None:
     """Make ``layer`` available by its name in ``task.observation.layers``."""
     if not isinstance(layer, (StaticLayer, DynamicLayer)):
         raise TypeError(f"a layer is a StaticLayer or a DynamicLayer, not {type(layer).__name__}")
-    LAYERS[layer.name] = layer
+    LAYERS.register(layer.name, layer)
 
 
 def resolve_layers(names: Sequence[str]) -> tuple[Layer, ...]:
     """The layers ``names`` lists, in order; an error names an unknown or repeated one and what is allowed."""
     if not names:
-        raise ValueError(f"task.observation.layers is empty; allowed: a list of {sorted(LAYERS)}")
+        raise ValueError(f"task.observation.layers is empty; allowed: a list of {LAYERS.allowed()}")
     out = []
     for name in names:
-        if name not in LAYERS:
-            raise ValueError(f"observation layer {name!r} is not registered; allowed: {sorted(LAYERS)}")
+        layer = LAYERS[name]  # NotRegistered (a ValueError) names every layer
         if names.count(name) > 1:
             raise ValueError(f"observation layer {name!r} is listed twice in {list(names)}")
-        out.append(LAYERS[name])
+        out.append(layer)
     static = [layer.name for layer in out if isinstance(layer, StaticLayer)]
     if len(static) > MAX_STATIC_LAYERS:
         raise ValueError(f"{len(static)} static layers {static}; allowed: at most {MAX_STATIC_LAYERS}")

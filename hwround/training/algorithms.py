@@ -10,24 +10,112 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from hwround.config.schema import TrainConfig
+from hwround.config.registry import Registry
+from hwround.config.schema import AlgorithmConfig, TrainConfig
 from hwround.config.validation import to_mapping
 from hwround.task.auxiliary import TARGETS as AUXILIARY_TARGETS
 from hwround.training.envs import make_training_env
 from sb3_dA3C import A3C, DA3C, InsertionExtractor
 from sb3_dA3C.common.held import CountFrames, HeldActions
 
-#: Algorithm name -> its class.
-ALGORITHMS: dict[str, type] = {"da3c": DA3C, "a3c": A3C, "a2c": A2C, "ppo": PPO}
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One algorithm ``hwround train`` can run (``algorithm.name``), registered in :data:`ALGORITHMS`.
+
+    :param cls: its class (an SB3 ``OnPolicyAlgorithm`` or an sb3_dA3C learner).
+    :param label: its name in reports and plots.
+    :param colour: its colour in the comparison's plots (the paper's: D-A3C green, A3C red, A2C blue).
+    :param learner_processes: True: sb3_dA3C's asynchronous learners, one process each, built from an env
+        factory (hold, anchor, auxiliary head and policy warm-up in the learner); False: an SB3 algorithm on
+        ``learners`` envs stepped together in the main process (hold through the env wrapper).
+    :param n_steps: steps between updates when the config leaves ``algorithm.n_steps`` unset (None: whole
+        episodes).
+    :param options: ``(algorithm config, n_steps) -> keyword arguments`` its constructor takes beyond the
+        common ones (learning rate, gamma, coefficients, network, seed).
+    """
+
+    cls: type
+    label: str
+    colour: str
+    learner_processes: bool
+    n_steps: int | None
+    options: Callable[[AlgorithmConfig, int | None], dict[str, Any]]
+
+
+#: The algorithms by name, in the order reports list them (:func:`register_algorithm`).
+ALGORITHMS: Registry[Algorithm] = Registry("algorithm", "algorithm.name")
+
+
+def register_algorithm(name: str, algorithm: Algorithm) -> None:
+    """Make ``algorithm.name: name`` in a training config train with ``algorithm``."""
+    ALGORITHMS.register(name, algorithm)
+
+
+def _learner_options(a: AlgorithmConfig, n_steps: int | None) -> dict[str, Any]:
+    """What sb3_dA3C's learners take: GAE, the anchor, the auxiliary head, held output states, the warm-up."""
+    return {
+        "gae_lambda": a.gae_lambda,
+        "anchor_coef": a.anchor_coef,
+        "aux_coef": a.aux_coef,
+        "aux_targets": len(AUXILIARY_TARGETS) if a.aux_coef > 0 else 0,
+        "hold": tuple(a.hold),
+        "policy_warmup": a.policy_warmup,
+    }
+
+
+def _a3c_options(a: AlgorithmConfig, n_steps: int | None) -> dict[str, Any]:
+    return {**_learner_options(a, n_steps), "n_steps": n_steps}
+
+
+def _a2c_options(a: AlgorithmConfig, n_steps: int | None) -> dict[str, Any]:
+    return {"n_steps": n_steps, "gae_lambda": a.gae_lambda}
+
+
+def _ppo_options(a: AlgorithmConfig, n_steps: int | None) -> dict[str, Any]:
+    return {
+        "n_steps": n_steps,
+        "batch_size": a.batch_size,
+        "n_epochs": a.n_epochs,
+        "gae_lambda": a.gae_lambda,
+        "clip_range": a.clip_range,
+    }
+
+
+# n_steps: whole episodes (D-A3C), A3C's paper, SB3's A2C default, PPO's.
+register_algorithm("da3c", Algorithm(DA3C, "D-A3C", "tab:green", True, None, _learner_options))
+register_algorithm("a3c", Algorithm(A3C, "A3C", "tab:red", True, 5, _a3c_options))
+register_algorithm("a2c", Algorithm(A2C, "A2C (SB3)", "tab:blue", False, 5, _a2c_options))
+register_algorithm("ppo", Algorithm(PPO, "PPO (SB3)", "tab:purple", False, 128, _ppo_options))
+
 #: The SB3 policy of each kind of agent: the active's dict observation (image + vector), the passives' vector.
 POLICIES = {"active": "MultiInputPolicy", "passives": "MlpPolicy"}
-#: n_steps when the config leaves it unset: whole episodes (D-A3C), A3C's paper, SB3's A2C default, PPO.
-DEFAULT_N_STEPS = {"da3c": None, "a3c": 5, "a2c": 5, "ppo": 128}
+
+
+def algorithm_problem(a: AlgorithmConfig) -> tuple[str, object, str] | None:
+    """The first setting of ``a`` its algorithm cannot use, as (key, value, what is allowed), or None."""
+    if a.name not in ALGORITHMS:
+        return "name", a.name, ALGORITHMS.allowed()
+    if ALGORITHMS[a.name].learner_processes:
+        if a.name == "da3c" and a.n_steps is not None:
+            return "n_steps", a.n_steps, "null for da3c (whole episodes)"
+        return None
+    ours = ", ".join(n for n, alg in ALGORITHMS.items() if alg.learner_processes)
+    for key in ("policy_warmup", "anchor_coef", "aux_coef"):
+        if getattr(a, key) > 0:
+            return key, getattr(a, key), f"0 for {a.name} (sb3_dA3C's learners have it: {ours})"
+    return None
+
+
+def n_steps_of(a: AlgorithmConfig) -> int | None:
+    """Steps between updates: the config's, or the algorithm's default."""
+    return a.n_steps if a.n_steps is not None else ALGORITHMS[a.name].n_steps
 
 
 def policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
@@ -62,7 +150,11 @@ def _linear(start: float, progress_remaining: float) -> float:
 def build_model(cfg: TrainConfig, tensorboard_log: str | None = None):
     """A new model for ``cfg``."""
     a = cfg.algorithm
-    n_steps = a.n_steps if a.n_steps is not None else DEFAULT_N_STEPS[a.name]
+    problem = algorithm_problem(a)
+    if problem is not None:
+        key, value, allowed = problem
+        raise ValueError(f"algorithm.{key} = {value!r} is not allowed; allowed: {allowed}")
+    algorithm = ALGORITHMS[a.name]
     common = dict(
         learning_rate=learning_rate(cfg),
         gamma=a.gamma,
@@ -74,42 +166,22 @@ def build_model(cfg: TrainConfig, tensorboard_log: str | None = None):
         tensorboard_log=tensorboard_log,
         verbose=0,
         device="cpu",
+        **algorithm.options(a, n_steps_of(a)),
     )
     policy = POLICIES[cfg.agent]
-    if a.name in ("da3c", "a3c"):
-        extra = {
-            "gae_lambda": a.gae_lambda,
-            "anchor_coef": a.anchor_coef,
-            "aux_coef": a.aux_coef,
-            "aux_targets": len(AUXILIARY_TARGETS) if a.aux_coef > 0 else 0,
-            "hold": tuple(a.hold),
-            "policy_warmup": a.policy_warmup,
-        }
-        if a.name == "a3c":
-            extra["n_steps"] = n_steps
-        return ALGORITHMS[a.name](policy, env_factory(cfg), n_workers=a.learners, **common, **extra)
+    if algorithm.learner_processes:
+        return algorithm.cls(policy, env_factory(cfg), n_workers=a.learners, **common)
     venv = _sb3_env(cfg)
     venv.seed(cfg.seed)
-    if a.name == "a2c":
-        return A2C(policy, venv, n_steps=n_steps, gae_lambda=a.gae_lambda, **common)
-    return PPO(
-        policy,
-        venv,
-        n_steps=n_steps,
-        batch_size=a.batch_size,
-        n_epochs=a.n_epochs,
-        gae_lambda=a.gae_lambda,
-        clip_range=a.clip_range,
-        **common,
-    )
+    return algorithm.cls(policy, venv, **common)
 
 
 def load_for_resume(cfg: TrainConfig, path: str):
     """The model of a checkpoint, ready to learn on (its env rebuilt from ``cfg``)."""
-    cls = ALGORITHMS[cfg.algorithm.name]
-    if cfg.algorithm.name in ("da3c", "a3c"):
-        return cls.load(path, env=env_factory(cfg))
-    return cls.load(path, env=_sb3_env(cfg), device="cpu")
+    algorithm = ALGORITHMS[cfg.algorithm.name]
+    if algorithm.learner_processes:
+        return algorithm.cls.load(path, env=env_factory(cfg))
+    return algorithm.cls.load(path, env=_sb3_env(cfg), device="cpu")
 
 
 def _sb3_env(cfg: TrainConfig):
@@ -124,7 +196,7 @@ def _sb3_env(cfg: TrainConfig):
 
 
 def _sb3_holds(cfg: TrainConfig) -> bool:
-    return cfg.algorithm.name not in ("da3c", "a3c") and tuple(cfg.algorithm.hold) != (1, 1)
+    return not ALGORITHMS[cfg.algorithm.name].learner_processes and tuple(cfg.algorithm.hold) != (1, 1)
 
 
 def _held(factory: Callable, hold: tuple[int, int]):

@@ -21,12 +21,12 @@ import yaml
 
 from hwround.outputs import made_by
 from hwround.reporting import table
+from hwround.training.algorithms import ALGORITHMS as REGISTERED
 
-#: The compared algorithms, in the order of the report.
-ALGORITHMS = ("da3c", "a3c", "a2c", "ppo")
-LABELS = {"da3c": "D-A3C", "a3c": "A3C", "a2c": "A2C (SB3)", "ppo": "PPO (SB3)"}
-#: The paper's colours (D-A3C green, A3C red, A2C blue) and one more for PPO.
-COLOURS = {"da3c": "tab:green", "a3c": "tab:red", "a2c": "tab:blue", "ppo": "tab:purple"}
+#: The compared algorithms, in the order of the report (every registered one), with their labels and colours.
+ALGORITHMS = tuple(REGISTERED)
+LABELS = {name: algorithm.label for name, algorithm in REGISTERED.items()}
+COLOURS = {name: algorithm.colour for name, algorithm in REGISTERED.items()}
 #: A run's files the comparison keeps (``progress*.csv`` too).
 KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "curve.png")
 #: Episodes of the moving average (SB3's success-rate window).

@@ -32,7 +32,15 @@ from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_y
 from hwround.config.schema import TrainConfig
 from hwround.config.validation import check_scalar, config_differences, from_mapping, to_mapping, with_overrides
 from hwround.outputs import git_commit, strict_json
-from hwround.training.algorithms import build_model, env_factory, frame_callbacks, load_for_resume
+from hwround.training.algorithms import (
+    ALGORITHMS,
+    algorithm_problem,
+    build_model,
+    env_factory,
+    frame_callbacks,
+    load_for_resume,
+    n_steps_of,
+)
 from hwround.training.callbacks import EpisodeLog, OutputStateShares, ProtocolEvaluation
 from hwround.training.curves import plot_run
 
@@ -121,8 +129,10 @@ def load_train_config(path: str | Path, overrides: list[str] | tuple[str, ...] =
             cfg.pretraining.decisions,
             "0 unless the active trains with task.auxiliary_targets.enabled (pre-training regresses the targets)",
         )
-    if cfg.algorithm.name == "da3c" and cfg.algorithm.n_steps is not None:
-        raise ConfigError(str(path), "algorithm.n_steps", cfg.algorithm.n_steps, "null for da3c (whole episodes)")
+    problem = algorithm_problem(cfg.algorithm)
+    if problem is not None:
+        key, value, allowed = problem
+        raise ConfigError(str(path), f"algorithm.{key}", value, allowed)
     return cfg
 
 
@@ -458,10 +468,11 @@ def _previous_evals(folder: Path) -> list[dict[str, float]]:
 def _log_interval(cfg: TrainConfig) -> int:
     """The learner's log interval in its own unit (updates for D-A3C, iterations for the others)."""
     a = cfg.algorithm
-    if a.name == "da3c":
-        return max(1, LOG_EVERY // 100)  # about 100 decisions an episode
-    n_steps = {"a3c": 5, "a2c": 5, "ppo": 128}[a.name] if a.n_steps is None else a.n_steps
-    per_iteration = n_steps if a.name == "a3c" else n_steps * a.learners
+    n_steps = n_steps_of(a)
+    if n_steps is None:
+        return max(1, LOG_EVERY // 100)  # whole episodes (D-A3C): about 100 decisions an episode
+    # An asynchronous learner's iteration is its own n_steps; SB3's steps every env at once.
+    per_iteration = n_steps if ALGORITHMS[a.name].learner_processes else n_steps * a.learners
     return max(1, LOG_EVERY // per_iteration)
 
 

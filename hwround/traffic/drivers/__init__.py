@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from hwround.config.registry import Registry
 from hwround.config.schema import DriverConfig
 from hwround.traffic.drivers.base import Driver, DriverDecision
 from hwround.traffic.drivers.learned import LearnedDriver
@@ -20,23 +21,18 @@ from hwround.traffic.drivers.rule import RuleBasedDriver
 from hwround.traffic.view import DriverView
 
 #: Driver factories by name: ``factory(config) -> Driver``.
-DRIVERS: dict[str, Callable[[DriverConfig], Driver]] = {}
+DRIVERS: Registry[Callable[[DriverConfig], Driver]] = Registry("driver", "drivers.policy")
 
 
 def register_driver(name: str, factory: Callable[[DriverConfig], Driver]) -> None:
     """Make ``drivers.policy: name`` select ``factory`` (a class taking a :class:`DriverConfig`)."""
-    if not name or not isinstance(name, str):
-        raise ValueError(f"driver name {name!r} is not allowed; allowed: a non-empty string")
-    DRIVERS[name] = factory
+    DRIVERS.register(name, factory)
 
 
 def make_driver(config: DriverConfig) -> Driver:
-    """The driver ``config.policy`` names, built from ``config``."""
-    try:
-        factory = DRIVERS[config.policy]
-    except KeyError:
-        raise ValueError(f"driver policy {config.policy!r} is not registered; allowed: {sorted(DRIVERS)}") from None
-    return factory(config)
+    """The driver ``config.policy`` names, built from ``config`` (:class:`NotRegistered`, a ValueError, for a
+    name no driver has)."""
+    return DRIVERS[config.policy](config)
 
 
 register_driver("rule", RuleBasedDriver)
