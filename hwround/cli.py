@@ -15,7 +15,7 @@ from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenar
 from hwround.config.loader import MAP_DEFAULTS
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig, TrainConfig
 from hwround.config.validation import deep_merge, from_mapping, parse_override
-from hwround.evaluation.protocol import MAX_EPISODES
+from hwround.evaluation.protocol import MAX_BATCH, MAX_EPISODES
 from hwround.outputs import FORCE_FLAG, refuse_overwrite
 from sb3_dA3C.common.model_file import inspect_model_file
 
@@ -311,6 +311,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         args.aggressiveness,
         task=task,
         checkpoint=checkpoint,
+        batch=args.batch,
     )
     print(markdown(summaries))
     meta = {
@@ -323,6 +324,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         "passives": args.passives or "rule",
         "passives_shield": dict(args.passives_shield or []),
         "set": list(args.set or []),
+        "batch": args.batch,
     }
     for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
         print(f"wrote {path}")
@@ -337,7 +339,9 @@ def _aggressiveness(args: argparse.Namespace) -> int:
     name = args.name or f"aggressiveness_{args.scenario}"
     _refuse_sweep_overwrite(args, name)
     values = tuple(args.values) if args.values else PAPER_VALUES
-    rows = sweep(args.policy, args.scenario, values, args.episodes, args.levels, args.workers, args.seed)
+    rows = sweep(
+        args.policy, args.scenario, values, args.episodes, args.levels, args.workers, args.seed, batch=args.batch
+    )
     print(markdown(rows))
     for path in write_sweep(rows, Path(args.out), name, args.command_line):
         print(f"wrote {path}")
@@ -363,7 +367,17 @@ def _robustness(args: argparse.Namespace) -> int:
     name = args.name or f"robustness_{args.scenario}"
     _refuse_sweep_overwrite(args, name)
     scales = tuple(args.scales) if args.scales else DEFAULT_SCALES
-    rows = sweep(args.policy, args.preset, scales, args.scenario, args.episodes, args.levels, args.workers, args.seed)
+    rows = sweep(
+        args.policy,
+        args.preset,
+        scales,
+        args.scenario,
+        args.episodes,
+        args.levels,
+        args.workers,
+        args.seed,
+        batch=args.batch,
+    )
     print(markdown(rows))
     for path in write_sweep(rows, Path(args.out), name, args.command_line, args.preset):
         print(f"wrote {path}")
@@ -532,6 +546,13 @@ def _protocol_arguments(parser: argparse.ArgumentParser, episodes: int, per: str
     )
     parser.add_argument("--levels", nargs="+", help="traffic levels (default: all of the scenario's)")
     parser.add_argument("--workers", type=_bounded(int, 1), default=2)
+    parser.add_argument(
+        "--batch",
+        type=_bounded(int, 1, high=MAX_BATCH),
+        default=1,
+        help="chunks each worker runs side by side, a saved model deciding for all in one forward pass (faster; "
+        "equal to 1 but for near-ties of two logits, so a table records its batch)",
+    )
     parser.add_argument("--seed", type=_bounded(int, 0), default=0)
     parser.add_argument("--out", default="results")
     parser.add_argument("--name", help=f"file name stem of the results (default: {name})")

@@ -359,6 +359,23 @@ def test_evaluation_is_worker_independent(tmp_path):
     assert all(p.stat().st_size > 0 for p in paths)
 
 
+@pytest.mark.parametrize("spec", ["models/train_da3c_scratch.zip", "gap:3"])
+def test_chunks_side_by_side_give_the_records_of_chunks_one_by_one(spec, monkeypatch):
+    """evaluate(batch=3): a model decides for 3 chunks in one forward pass, a baseline for each in turn; the
+    records are those of the chunks run one at a time (here exactly: no near-tie on these episodes)."""
+    from hwround.evaluation import evaluate, protocol
+
+    monkeypatch.setattr(protocol, "CHUNK", 2)  # 4 chunks of 2 episodes (one of them ends early: 7 episodes)
+    args = ([spec], "train", 7, ["high"])
+    one = evaluate(*args, workers=1, progress=False)
+    side_by_side = evaluate(*args, workers=1, progress=False, batch=3)
+    assert side_by_side == one and [r.episode for r in one[1]] == list(range(7))
+    with pytest.raises(ValueError, match="batch = 0 is not allowed"):
+        evaluate(*args, workers=1, progress=False, batch=0)
+    groups = list(protocol._groups([("a", 0), ("a", 1), ("a", 2), ("b", 0)], 2))
+    assert groups == [(("a", 0), ("a", 1)), (("a", 2),), (("b", 0),)]  # one policy per group
+
+
 def test_a_killed_evaluation_resumes_from_its_checkpoint_with_the_same_table(tmp_path, monkeypatch):
     from hwround.evaluation import evaluate, protocol
 

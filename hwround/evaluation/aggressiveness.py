@@ -43,11 +43,13 @@ def sweep(
     workers: int = 2,
     seed: int = 0,
     progress: bool = True,
+    batch: int = 1,
 ) -> list[AggressivenessRow]:
-    """Evaluate ``policy`` at each aggressiveness of ``values``; one row each (the mean over ``levels``)."""
+    """Evaluate ``policy`` at each aggressiveness of ``values``; one row each (the mean over ``levels``;
+    ``batch``: chunks side by side, see :func:`~hwround.evaluation.protocol.evaluate`)."""
     rows = []
     for value in tqdm(values, desc=f"aggressiveness of {Path(policy).name}", disable=not progress, unit="value"):
-        summaries, _ = evaluate([policy], scenario, episodes, levels, workers, seed, value, progress=False)
+        summaries, _ = evaluate([policy], scenario, episodes, levels, workers, seed, value, progress=False, batch=batch)
         m = next(s for s in summaries if s.level == "mean")
         rows.append(
             AggressivenessRow(

@@ -25,6 +25,8 @@ from hwround.reporting import table
 
 #: Episodes per chunk of continuous traffic (a protocol constant: changing it changes the table).
 CHUNK = 50
+#: Most chunks a worker runs side by side (``evaluate(batch=...)``): past ~16 a batch saves no more per observation.
+MAX_BATCH = 64
 #: Most episodes per traffic level one evaluation runs (the paper's 3,000 x 33; ~2 days on 2 cores): a typo of
 #: a few zeros fails at once instead of filling memory with chunks.
 MAX_EPISODES = 100_000
@@ -69,35 +71,49 @@ def run_chunk(job: tuple, watcher: EpisodeWatcher | None = None) -> list[Episode
     ``aggressiveness`` None draws the active's aggressiveness per episode (U[0, 1]); a number fixes it.
     ``watcher`` sees every episode (the records are the same with or without it).
     """
-    import torch
+    return run_chunks([job], watcher)[0]
 
-    torch.set_num_threads(1)
-    from hwround.baselines import make_policy
-    from hwround.envs.insertion import RoundaboutInsertionEnv
 
-    spec, task, level, level_index, chunk, n_episodes, seed, aggressiveness = job
-    env = RoundaboutInsertionEnv(config={"task": {**task, "level": level}})
-    base = chunk_seed(seed, level_index, chunk)
-    policy = make_policy(spec, env, seed=base)
-    env.set_observation_enabled(getattr(policy, "uses_observation", True))
-    options = {} if aggressiveness is None else {"aggressiveness": aggressiveness}
-    records = []
-    for k in range(n_episodes):
-        obs, info = env.reset(seed=base + k, options={"keep_traffic": k > 0, **options})
+class _ChunkRun:
+    """One chunk's env, policy and episode in progress (a :func:`run_chunks` lane)."""
+
+    def __init__(self, job: tuple, model=None) -> None:
+        from hwround.baselines import make_policy
+        from hwround.envs.insertion import RoundaboutInsertionEnv
+
+        self.job = job
+        spec, task, level, _, chunk, self.n_episodes, seed, aggressiveness = job
+        self.env = RoundaboutInsertionEnv(config={"task": {**task, "level": level}})
+        self.base = chunk_seed(seed, job[3], chunk)
+        self.policy = model if model is not None else make_policy(spec, self.env, seed=self.base)
+        self.env.set_observation_enabled(getattr(self.policy, "uses_observation", True))
+        self.options = {} if aggressiveness is None else {"aggressiveness": aggressiveness}
+        self.records: list[EpisodeRecord] = []
+        self.k = 0
+        self.obs = None
+
+    @property
+    def finished(self) -> bool:
+        return self.k == self.n_episodes
+
+    def start_episode(self, watcher: EpisodeWatcher | None) -> None:
+        self.obs, _ = self.env.reset(seed=self.base + self.k, options={"keep_traffic": self.k > 0, **self.options})
         if watcher is not None:
-            watcher.episode_start(env, policy)
-        done = False
-        while not done:
-            action, _ = policy.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(int(np.asarray(action).reshape(-1)[0]))
-            done = terminated or truncated
-        active = env.actives[0]
+            watcher.episode_start(self.env, self.policy)
+
+    def step(self, action, watcher: EpisodeWatcher | None) -> None:
+        """Take ``action``; at the episode's end, record it and start the next one (or close the env)."""
+        self.obs, _, terminated, truncated, info = self.env.step(int(np.asarray(action).reshape(-1)[0]))
+        if not (terminated or truncated):
+            return
+        active = self.env.actives[0]
         stop = info["stop_line_time"]
+        spec, _, level, _, chunk = self.job[:5]
         record = EpisodeRecord(
             spec,
             level,
             chunk,
-            chunk * CHUNK + k,
+            chunk * CHUNK + self.k,
             info["outcome"],
             info["mean_speed"],
             info["mean_passives"],
@@ -107,11 +123,45 @@ def run_chunk(job: tuple, watcher: EpisodeWatcher | None = None) -> list[Episode
             active.aggressiveness,
             *active.state_counts,
         )
-        records.append(record)
+        self.records.append(record)
         if watcher is not None:
-            watcher.episode_end(env, policy, record)
-    env.close()
-    return records
+            watcher.episode_end(self.env, self.policy, record)
+        self.k += 1
+        if self.finished:
+            self.env.close()
+        else:
+            self.start_episode(watcher)
+
+
+def run_chunks(jobs: list[tuple], watcher: EpisodeWatcher | None = None) -> list[list[EpisodeRecord]]:
+    """Run the chunks ``jobs`` (of one policy, see :func:`run_chunk`) side by side, one env each; their records.
+
+    For a saved model, every decision step asks it once for all the chunks still running (one batched forward
+    pass: the CNN costs less per observation in a batch). A batch's forward pass equals the one-observation pass
+    to ~1e-6, so an output state can differ only at a near-tie of two logits: the same jobs in the same groups
+    give the same records. A baseline (it reads its own env) decides for each chunk in turn.
+    """
+    import torch
+
+    torch.set_num_threads(1)
+    if len({job[0] for job in jobs}) != 1:
+        raise ValueError(f"run_chunks takes chunks of one policy; got {sorted({job[0] for job in jobs})}")
+    spec = jobs[0][0]
+    lanes = [_ChunkRun(jobs[0])]
+    model = lanes[0].policy if spec.endswith(".zip") else None
+    lanes += [_ChunkRun(job, model) for job in jobs[1:]]
+    for lane in lanes:
+        if not lane.finished:
+            lane.start_episode(watcher)
+    while running := [lane for lane in lanes if not lane.finished]:
+        if model is not None and len(running) > 1:
+            obs = {key: np.stack([lane.obs[key] for lane in running]) for key in running[0].obs}
+            actions, _ = model.predict(obs, deterministic=True)
+        else:
+            actions = [lane.policy.predict(lane.obs, deterministic=True)[0] for lane in running]
+        for lane, action in zip(running, actions):
+            lane.step(action, watcher)
+    return [lane.records for lane in lanes]
 
 
 def _referenced_files(value) -> list[str]:
@@ -200,8 +250,22 @@ def _record(fields: dict) -> EpisodeRecord:
     return EpisodeRecord(**{**fields, "stop_line_time": float("nan") if stop is None else stop})
 
 
-def _run_identified(job: tuple) -> tuple[tuple, list[EpisodeRecord]]:
-    return job, run_chunk(job)
+def _run_identified(group: tuple[tuple, ...]) -> list[tuple[tuple, list[EpisodeRecord]]]:
+    if len(group) == 1:
+        return [(group[0], run_chunk(group[0]))]
+    return list(zip(group, run_chunks(list(group))))
+
+
+def _groups(jobs, batch: int):
+    """Consecutive jobs of one policy in groups of at most ``batch`` (the chunks a worker runs side by side)."""
+    group: list[tuple] = []
+    for job in jobs:
+        if group and (len(group) == batch or group[0][0] != job[0]):
+            yield tuple(group)
+            group = []
+        group.append(job)
+    if group:
+        yield tuple(group)
 
 
 @dataclass(frozen=True)
@@ -305,13 +369,16 @@ def evaluate(
     progress: bool = True,
     task: dict | None = None,
     checkpoint: str | Path | None = None,
+    batch: int = 1,
 ) -> tuple[list[LevelSummary], list[EpisodeRecord]]:
     """Evaluate each policy for ``episodes`` episodes per traffic level of ``scenario``.
 
     ``task`` overrides :class:`~hwround.config.schema.TaskConfig` keys (a mapping, merged over the defaults):
     a variant of the task, e.g. noise on, or another time limit. ``checkpoint``: a JSON-lines file that keeps
     the finished chunks (:class:`ChunkLog`); a run that finds it resumes from it. The caller deletes it once
-    the results are written.
+    the results are written. ``batch``: chunks a worker runs side by side, a saved model deciding for all of
+    them in one forward pass (:func:`run_chunks`: faster; equal to ``batch`` 1 except at a near-tie of two
+    logits, so a table names its batch).
     """
     from hwround.config import load_scenario_config
 
@@ -325,6 +392,8 @@ def evaluate(
             f"episodes = {episodes}, workers = {workers} is not allowed; allowed: 1 <= episodes <= {MAX_EPISODES:,} "
             "per level, workers >= 1"
         )
+    if not 1 <= batch <= MAX_BATCH:
+        raise ValueError(f"batch = {batch} is not allowed; allowed: 1 <= batch <= {MAX_BATCH} chunks side by side")
     task = {**(task or {}), "scenario": scenario}
     check_policies(policies, task, levels[0])  # a bad spec or model fails here, before any worker starts
     n_chunks = -(-episodes // CHUNK)
@@ -346,6 +415,7 @@ def evaluate(
             "aggressiveness": aggressiveness,
             "task": task,
             "files": {f: _sha256(f) for f in _referenced_files([policies, task])},
+            **({"batch": batch} if batch > 1 else {}),  # batch 1 keeps the key of the evaluations before it
         }
         log = ChunkLog(Path(checkpoint), key)
     done = {} if log is None else log.done
@@ -354,17 +424,19 @@ def evaluate(
     total = len(policies) * len(levels) * n_chunks
     finished = sum(1 for job in jobs() if ChunkLog.job_id(job) in done)
     bar = tqdm(total=total, initial=finished, desc=f"evaluate {scenario}", unit="chunk", disable=not progress)
+    groups = _groups(todo, batch)
     if workers == 1:
-        results = map(_run_identified, todo)
+        results = map(_run_identified, groups)
     else:
         pool = mp.get_context("forkserver").Pool(workers, initializer=exit_with_main, initargs=(os.getpid(),))
-        results = pool.imap_unordered(_run_identified, todo)
+        results = pool.imap_unordered(_run_identified, groups)
     try:
-        for job, chunk_records in results:
-            records += chunk_records
-            if log is not None:
-                log.append(job, chunk_records)
-            bar.update()
+        for finished_group in results:
+            for job, chunk_records in finished_group:
+                records += chunk_records
+                if log is not None:
+                    log.append(job, chunk_records)
+                bar.update()
     finally:
         if workers > 1:
             pool.terminate()

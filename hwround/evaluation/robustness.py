@@ -43,13 +43,17 @@ def sweep(
     workers: int = 2,
     seed: int = 0,
     progress: bool = True,
+    batch: int = 1,
 ) -> list[RobustnessRow]:
-    """Evaluate each policy at each noise scale of ``preset``; one row each (the mean over ``levels``)."""
+    """Evaluate each policy at each noise scale of ``preset``; one row each (the mean over ``levels``;
+    ``batch``: chunks side by side, see :func:`~hwround.evaluation.protocol.evaluate`)."""
     level = noise_preset(preset)
     rows = []
     for scale in tqdm(scales, desc=f"noise {preset}", disable=not progress, unit="scale"):
         task = noise_task(preset, scale)
-        summaries, _ = evaluate(policies, scenario, episodes, levels, workers, seed, progress=False, task=task)
+        summaries, _ = evaluate(
+            policies, scenario, episodes, levels, workers, seed, progress=False, task=task, batch=batch
+        )
         for s in summaries:
             if s.level == "mean":
                 rows.append(
