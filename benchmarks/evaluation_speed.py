@@ -12,9 +12,11 @@ level, 2 workers); report the ratio, as absolute episodes/s vary between days on
 from __future__ import annotations
 
 import argparse
+import math
 import platform
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import torch
@@ -27,6 +29,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report import command_line, write_report  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def same_record(a, b) -> bool:
+    """Equal records (a NaN, the stop-line time of an episode that never crossed it, equals a NaN)."""
+    return asdict(a) == asdict(b) or all(
+        x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
+        for x, y in zip(asdict(a).values(), asdict(b).values())
+    )
 
 
 def main() -> None:
@@ -48,7 +58,7 @@ def main() -> None:
         rate = len(records) / wall
         if reference is None:
             reference, base_rate = records, rate
-        same = sum(a == b for a, b in zip(records, reference))
+        same = sum(same_record(a, b) for a, b in zip(records, reference))
         rows.append(
             [batch, len(records), f"{wall:.1f}", f"{rate:.2f}", f"{rate / base_rate:.2f}x", f"{same} / {len(records)}"]
             + [f"{summaries[0].reaches:.3f}", f"{summaries[0].crashes:.3f}"]
