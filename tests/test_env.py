@@ -363,13 +363,19 @@ def test_evaluation_is_worker_independent(tmp_path):
 def test_chunks_side_by_side_give_the_records_of_chunks_one_by_one(spec, monkeypatch):
     """evaluate(batch=3): a model decides for 3 chunks in one forward pass, a baseline for each in turn; the
     records are those of the chunks run one at a time (here exactly: no near-tie on these episodes)."""
+    from dataclasses import asdict
+
     from hwround.evaluation import evaluate, protocol
+    from hwround.outputs import json_safe
 
     monkeypatch.setattr(protocol, "CHUNK", 2)  # 4 chunks of 2 episodes (one of them ends early: 7 episodes)
     args = ([spec], "train", 7, ["high"])
     one = evaluate(*args, workers=1, progress=False)
     side_by_side = evaluate(*args, workers=1, progress=False, batch=3)
-    assert side_by_side == one and [r.episode for r in one[1]] == list(range(7))
+    assert [json_safe(asdict(s)) for s in side_by_side[0]] == [json_safe(asdict(s)) for s in one[0]]
+    assert [r.episode for r in one[1]] == list(range(7))
+    as_data = [json_safe(asdict(r)) for r in one[1]]  # NaN (a line never crossed) as None: equal to itself
+    assert [json_safe(asdict(r)) for r in side_by_side[1]] == as_data
     with pytest.raises(ValueError, match="batch = 0 is not allowed"):
         evaluate(*args, workers=1, progress=False, batch=0)
     groups = list(protocol._groups([("a", 0), ("a", 1), ("a", 2), ("b", 0)], 2))
