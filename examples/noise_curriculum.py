@@ -72,7 +72,7 @@ def run(argv: list[str]) -> None:
         raise SystemExit(f"failed: hwround {shlex.join(argv)}")
 
 
-def cells(recipe: Recipe, noise: str, episodes: int) -> dict[tuple[str, str], tuple[str, list[str]]]:
+def cells(recipe: Recipe, noise: str, episodes: int, batch: int = 1) -> dict[tuple[str, str], tuple[str, list[str]]]:
     """(model, env) -> (results name, the evaluate command's arguments) of the four cells of Table 3."""
     out = {}
     for model, path in (("D-A3C", recipe.da3c), ("Noised D-A3C", recipe.noised)):
@@ -82,6 +82,7 @@ def cells(recipe: Recipe, noise: str, episodes: int) -> dict[tuple[str, str], tu
             clean_da3c = (model, env) == ("D-A3C", "clean")
             name = recipe.clean_da3c if clean_da3c else f"{recipe.prefix}_{env}_{stem}"
             args = ["evaluate", "--policy", path, "--scenario", "train", "--episodes", str(episodes), *extra]
+            args += ["--batch", str(batch)] if batch > 1 else []
             out[(model, env)] = (name, [*args, "--out", "results", "--name", name])
     return out
 
@@ -127,6 +128,7 @@ def main() -> None:
     parser.add_argument("--evaluate", action="store_true", help="also Table 3 and the robustness curve")
     parser.add_argument("--episodes", type=int, default=3000, help="Table 3's episodes per level")
     parser.add_argument("--sweep-episodes", type=int, default=300, help="the robustness curve's per level and scale")
+    parser.add_argument("--batch", type=int, default=8, help="hwround evaluate --batch: chunks side by side")
     args = parser.parse_args()
     recipe = RECIPES[args.recipe]
     noise = noise_presets().evaluation
@@ -139,14 +141,15 @@ def main() -> None:
         run(["ship", "--run", str(folder), "--to", recipe.noised, "--which", "best", "--note", note])
     if not args.evaluate:
         return
-    for name, argv in cells(recipe, noise, args.episodes).values():
+    for name, argv in cells(recipe, noise, args.episodes, args.batch).values():
         if not Path(f"results/{name}.json").exists():
             run(argv)
     print(f"wrote {write_table3(recipe, noise, args.episodes)}")
     if not Path(f"results/{recipe.sweep}.md").exists():
         run(
             ["robustness", "--policy", recipe.da3c, recipe.noised, "--preset", noise]
-            + ["--episodes", str(args.sweep_episodes), "--levels", "medium", "--out", "results", "--name", recipe.sweep]
+            + ["--episodes", str(args.sweep_episodes), "--levels", "medium", "--batch", str(args.batch)]
+            + ["--out", "results", "--name", recipe.sweep]
         )
 
 
