@@ -1,0 +1,90 @@
+"""A stronger teacher? The oracle's student against gap:3's on Table 1's protocol, on the same imitation budget.
+
+Both students are the imitation warm start of ``hwround train`` (``imitation:``), before any RL: 20,000 decisions
+of the teacher cloned, then 3 DAgger rounds of 10,000 decisions the network drives and the teacher labels,
+2 epochs each, the same seeds. Only the teacher differs:
+
+- gap:3's student: ``models/train_dagger_gap3.zip`` (config ``da3c_train_imitation``, its frame-0 network);
+- the oracle's student: ``runs/dagger_oracle/best.zip`` (config ``dagger_oracle``; not shipped unless it wins).
+
+Each is evaluated by its own ``hwround evaluate`` command on the protocol's episodes (train, seed 0, the same
+episodes per level); this script reads those results and the imitation summaries and writes
+``results/teacher_comparison.md``:
+
+    .venv/bin/python benchmarks/teacher_comparison.py
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from hwround.outputs import made_by
+from hwround.reporting import table
+
+ROOT = Path(__file__).resolve().parents[1]
+#: (teacher, Table 1 results, imitation summary: a model card or a run's imitation.json)
+STUDENTS = (
+    ("gap:3", "table1_train_learned", "models/train_dagger_gap3.json"),
+    ("oracle", "table1_train_dagger_oracle", "results/runs/dagger_oracle/imitation.json"),
+)
+
+
+def _imitation(path: Path) -> dict:
+    data = json.loads(path.read_text())
+    return data.get("imitation", data)  # a model card holds it under "imitation"
+
+
+def main() -> None:
+    rows, fits, commands = [], [], []
+    for teacher, name, summary in STUDENTS:
+        result = json.loads((ROOT / "results" / f"{name}.json").read_text())
+        commands.append(f"- {teacher}'s student: `{result['command']}`")
+        for s in result["summary"]:
+            rows.append(
+                [teacher, s["level"], s["episodes"], f"{s['reaches']:.3f}", f"{s['crashes']:.3f}"]
+                + [f"{s['time_overs']:.3f}", f"{s['share_not_permitted']:.2f}"]
+            )
+        im = _imitation(ROOT / summary)
+        last = im["rounds"][-1]["epochs"][-1]
+        shares = " / ".join(f"{x:.2f}" for x in im["share_per_state"])
+        fits.append(
+            [teacher, im["decisions"], shares, f"{last['accuracy']:.3f}", f"{last['np_recall']:.3f}"]
+            + [f"{last['np_precision']:.3f}", f"{im['wall_s'] / 60:.0f}"]
+        )
+    lines = [
+        "# A stronger teacher? The oracle's student against gap:3's",
+        "",
+        f"{made_by('python benchmarks/teacher_comparison.py')}, from the results of these commands:",
+        "",
+        *commands,
+        "",
+        "The students of the imitation warm start (20,000 decisions cloned, 3 DAgger rounds of 10,000, 2 epochs "
+        "each, the same seeds), before any RL; only the teacher differs. Table 1's protocol (train, seed 0, the "
+        "same episodes per level).",
+        "",
+        table(["teacher", "level", "episodes", "reach", "crash", "time-over", "Not Permitted share"], rows),
+        "",
+        "How well each student fits its teacher (held-out tenth of the last DAgger round's data, last epoch):",
+        "",
+        table(
+            [
+                "teacher",
+                "decisions",
+                "teacher's P / NP / C",
+                "accuracy",
+                "Not Permitted recall",
+                "Not Permitted precision",
+                "imitation wall (min)",
+            ],
+            fits,
+        ),
+        "",
+    ]
+    out = ROOT / "results" / "teacher_comparison.md"
+    out.write_text("\n".join(lines))
+    print(out.read_text())
+
+
+if __name__ == "__main__":
+    main()
