@@ -3,7 +3,7 @@ model deciding for all of them in one forward pass (``hwround evaluate --batch B
 the records agree (they may differ only at a near-tie of two logits).
 
     .venv/bin/python benchmarks/evaluation_speed.py                     # the from-scratch agent, train/high
-    .venv/bin/python benchmarks/evaluation_speed.py --episodes 400 --batches 1 4 8 16
+    .venv/bin/python benchmarks/evaluation_speed.py --episodes 1600 --batches 1 4 8 16
 
 Writes ``benchmarks/results/evaluation_speed.md``. Each batch runs the same episodes (``--episodes`` per worker and
 level, 2 workers); report the ratio, as absolute episodes/s vary between days on these machines.
@@ -44,7 +44,8 @@ def main() -> None:
     parser.add_argument("--policy", default="models/train_da3c_scratch.zip", help="a saved model")
     parser.add_argument("--level", default="high", help="traffic level of train")
     parser.add_argument("--episodes", type=int, default=400, help="episodes (a multiple of 100 keeps chunks whole)")
-    parser.add_argument("--batches", type=int, nargs="+", default=[1, 8], help="the first is the reference")
+    # 400 episodes are 8 chunks: batch 4 gives each of 2 workers a group (batch 8 would leave one idle).
+    parser.add_argument("--batches", type=int, nargs="+", default=[1, 4], help="the first is the reference")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "evaluation_speed.md")
     args = parser.parse_args()

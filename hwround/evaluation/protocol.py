@@ -25,7 +25,8 @@ from hwround.reporting import table
 
 #: Episodes per chunk of continuous traffic (a protocol constant: changing it changes the table).
 CHUNK = 50
-#: Most chunks a worker runs side by side (``evaluate(batch=...)``): past ~16 a batch saves no more per observation.
+#: Most chunks a worker runs side by side (``evaluate(batch=...)``; on these CPUs a batch of 8 observations already
+#: costs ~0.4 of 8 single forward passes, and larger ones save little more).
 MAX_BATCH = 64
 #: Most episodes per traffic level one evaluation runs (the paper's 3,000 x 33; ~2 days on 2 cores): a typo of
 #: a few zeros fails at once instead of filling memory with chunks.
@@ -257,7 +258,8 @@ def _run_identified(group: tuple[tuple, ...]) -> list[tuple[tuple, list[EpisodeR
 
 
 def _groups(jobs, batch: int):
-    """Consecutive jobs of one policy in groups of at most ``batch`` (the chunks a worker runs side by side)."""
+    """Consecutive jobs of one policy in groups of at most ``batch`` (the chunks a worker runs side by side).
+    A group is one worker's job: an evaluation of fewer than ``batch x workers`` chunks leaves workers idle."""
     group: list[tuple] = []
     for job in jobs:
         if group and (len(group) == batch or group[0][0] != job[0]):
