@@ -12,7 +12,6 @@ level, 2 workers); report the ratio, as absolute episodes/s vary between days on
 from __future__ import annotations
 
 import argparse
-import math
 import platform
 import sys
 import time
@@ -22,7 +21,7 @@ from pathlib import Path
 import torch
 
 from hwround.evaluation import evaluate
-from hwround.outputs import made_by
+from hwround.outputs import json_safe, made_by
 from hwround.reporting import table
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -32,11 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def same_record(a, b) -> bool:
-    """Equal records (a NaN, the stop-line time of an episode that never crossed it, equals a NaN)."""
-    return asdict(a) == asdict(b) or all(
-        x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
-        for x, y in zip(asdict(a).values(), asdict(b).values())
-    )
+    """Equal records (``json_safe`` makes the NaN of a never-crossed stop line None, equal to itself)."""
+    return json_safe(asdict(a)) == json_safe(asdict(b))
 
 
 def main() -> None:

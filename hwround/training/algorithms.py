@@ -102,9 +102,10 @@ def algorithm_problem(a: AlgorithmConfig) -> tuple[str, object, str] | None:
     """The first setting of ``a`` its algorithm cannot use, as (key, value, what is allowed), or None."""
     if a.name not in ALGORITHMS:
         return "name", a.name, ALGORITHMS.allowed()
-    if ALGORITHMS[a.name].learner_processes:
-        if a.name == "da3c" and a.n_steps is not None:
-            return "n_steps", a.n_steps, "null for da3c (whole episodes)"
+    algorithm = ALGORITHMS[a.name]
+    if algorithm.n_steps is None and a.n_steps is not None:  # it updates on whole episodes (D-A3C)
+        return "n_steps", a.n_steps, f"null for {a.name} (whole episodes)"
+    if algorithm.learner_processes:
         return None
     ours = ", ".join(n for n, alg in ALGORITHMS.items() if alg.learner_processes)
     for key in ("policy_warmup", "anchor_coef", "aux_coef"):
