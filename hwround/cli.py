@@ -10,7 +10,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from hwround.baselines.policies import SPECS
+from hwround.baselines.policies import SPECS, STOP_DISTANCE, STOP_SPEED
 from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
 from hwround.config.loader import MAP_DEFAULTS
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig, TrainConfig
@@ -384,9 +384,25 @@ def _robustness(args: argparse.Namespace) -> int:
     return 0
 
 
+def _stop_arguments(parser: argparse.ArgumentParser) -> None:
+    """What counts as a recorded driver's stop at the line (the decision sequences start there)."""
+    parser.add_argument(
+        "--stop-speed",
+        type=_bounded(float, 0.0, strict=True),
+        default=STOP_SPEED,
+        help=f"highest speed (m/s) that counts as stopping or nearly stopping at the line (default {STOP_SPEED:g})",
+    )
+    parser.add_argument(
+        "--stop-distance",
+        type=_bounded(float, 0.0, strict=True),
+        default=STOP_DISTANCE,
+        help=f"a stop counts when the front is within this (m) before the line (default {STOP_DISTANCE:g})",
+    )
+
+
 def _replay(args: argparse.Namespace) -> int:
     from hwround.replay import ReplayInsertionEnv, replay_decisions
-    from hwround.replay.decisions import markdown, write_replay
+    from hwround.replay.decisions import census_markdown, markdown, reference_baselines, write_replay
 
     writable_dir(args.out)
     out = Path(args.out)
@@ -394,7 +410,8 @@ def _replay(args: argparse.Namespace) -> int:
     for spec in args.policy:
         if spec.endswith(".zip"):
             inspect_model_file(spec)  # no file, or no model: named before any sequence is replayed
-    config, recorded, sequences = _replay_inputs(args)
+    config, recorded, sequences, counts = _replay_inputs(args)
+    print(census_markdown(counts))
     env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
     references = {"recorded drivers": sequences}
     if args.labels:
@@ -408,40 +425,63 @@ def _replay(args: argparse.Namespace) -> int:
         for spec in args.policy
         for a in args.aggressiveness
     ]
+    meta = {"map": args.map, "tracks": args.tracks, "labels": args.labels, "stop_speed": args.stop_speed}
+    meta |= {"stop_distance": args.stop_distance, "sequences": len(sequences)}
+    if args.baselines:
+        rows, fitted = reference_baselines(env, sequences, args.aggressiveness[0], progress=not args.no_progress)
+        results += rows
+        meta["baselines"] = fitted
     print(markdown(results))
     if args.video:
         from hwround.replay.videos import disagreement_videos
 
         for r in results:
-            if r.reference == "recorded drivers" and r.aggressiveness == args.aggressiveness[0]:
+            if (
+                r.policy in args.policy
+                and r.reference == "recorded drivers"
+                and r.aggressiveness == args.aggressiveness[0]
+            ):
                 folder = Path(args.out) / "videos" / f"{Path(r.policy).stem.replace(':', '')}_a{r.aggressiveness:g}"
                 for path in disagreement_videos(env, r, sequences, folder, args.video):
                     print(f"wrote {path}")
-    meta = {"map": args.map, "tracks": args.tracks, "labels": args.labels, "stop_speed": args.stop_speed}
-    meta["sequences"] = len(sequences)
-    for path in write_replay(results, Path(args.out), args.command_line, meta):
+    for path in write_replay(results, Path(args.out), args.command_line, meta, counts):
         print(f"wrote {path}")
     return 0
 
 
 def _replay_inputs(args: argparse.Namespace):
-    """The roundabout, recorded vehicles and decision sequences of ``--map`` and ``--tracks``."""
+    """The roundabout, recorded vehicles, decision sequences and census of ``--map`` and ``--tracks``; each track
+    file is one recording, with its own clock and track ids, named by its file name."""
     from hwround.config import load_scenario_config
-    from hwround.replay import decision_sequences, load_tracks, match_tracks
+    from hwround.replay import load_tracks, match_tracks
+    from hwround.replay.decisions import census, find_sequences
     from hwround.scenarios import make_scenario
 
+    names: dict[str, str] = {}
+    for path in args.tracks:
+        if (name := Path(path).name) in names and names[name] != path:
+            raise ValueError(f"--tracks {names[name]} and {path} have one file name: a recording is named by it")
+        names[name] = path
     config = load_scenario_config(args.map)
     roundabout = make_scenario(config)
-    tracks = [t for path in args.tracks for t in load_tracks(path)]
-    recorded = match_tracks(roundabout, tracks)
-    sequences = decision_sequences(roundabout, recorded, stop_speed=args.stop_speed)
+    read = {Path(path).name: load_tracks(path) for path in args.tracks}
+    recorded = match_tracks(roundabout, [t for tracks in read.values() for t in tracks])
+    sequences, left_out = find_sequences(
+        roundabout, recorded, stop_speed=args.stop_speed, stop_distance=args.stop_distance
+    )
+    counts = census(roundabout, {name: len(tracks) for name, tracks in read.items()}, recorded, sequences, left_out)
+    total = counts[-1]
     print(
-        f"{len(tracks)} recorded vehicles, {len(recorded)} on the roundabout's routes, {len(sequences)} stop at a "
-        f"yield line ({sum(len(s.times) for s in sequences)} decision frames)"
+        f"{total.vehicles} recorded vehicles in {len(read)} recording(s), {total.on_routes} on the roundabout's "
+        f"routes, {total.sequences} stop at the head of a queue at a yield line ({total.stay_frames} stay and "
+        f"{total.enter_frames} enter frames)"
     )
     if not sequences:
-        raise ValueError(f"no recorded vehicle stops (speed <= {args.stop_speed} m/s) at a yield line of {args.map}")
-    return config, recorded, sequences
+        raise ValueError(
+            f"no recorded vehicle stops (speed <= {args.stop_speed} m/s within {args.stop_distance} m) at a yield "
+            f"line of {args.map}"
+        )
+    return config, recorded, sequences, counts
 
 
 def _label(args: argparse.Namespace) -> int:
@@ -450,10 +490,10 @@ def _label(args: argparse.Namespace) -> int:
 
     writable_file(args.out)
     refuse_overwrite([args.out], None, args.force, "choose another --out (a labels file holds a person's work)")
-    config, recorded, sequences = _replay_inputs(args)
+    config, recorded, sequences, _ = _replay_inputs(args)
     env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
     labels = label_sequences(env, sequences[: args.max_sequences], args.labeller, speed=args.speed)
-    meta = {"map": args.map, "tracks": args.tracks, "stop_speed": args.stop_speed}
+    meta = {"map": args.map, "tracks": args.tracks, "stop_speed": args.stop_speed, "stop_distance": args.stop_distance}
     print(f"wrote {write_labels(labels, args.out, meta)}: {sum(len(s['enter']) for s in labels['sequences'])} frames")
     return 0
 
@@ -659,13 +699,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=[-1.0, 0.5, 1.0],
         help=f"the active's aggressiveness, {AGGRESSIVENESS_RANGE} (default: the paper's -1, 0.5, 1)",
     )
-    rp.add_argument(
-        "--stop-speed",
-        type=_bounded(float, 0.0, strict=True),
-        default=1.5,
-        help="lowest speed at the line (m/s) that counts as stopping or nearly stopping",
-    )
+    _stop_arguments(rp)
     rp.add_argument("--labels", nargs="+", help="labels files of hwround label: also compare with their 3 profiles")
+    rp.add_argument(
+        "--baselines",
+        action="store_true",
+        help="also permitted, caution, wait, random at the base rate, and the clock and gap acceptance fitted "
+        "on the other recordings",
+    )
     rp.add_argument(
         "--video",
         type=_bounded(int, 0),
@@ -683,7 +724,7 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--labeller", required=True, help="your name or a code (goes into the labels file)")
     lb.add_argument("--out", required=True, help="the labels file to write (JSON)")
     _force_argument(lb)
-    lb.add_argument("--stop-speed", type=_bounded(float, 0.0, strict=True), default=1.5, help="as for replay")
+    _stop_arguments(lb)
     lb.add_argument("--max-sequences", type=_bounded(int, 1), help="label only the first N sequences")
     lb.add_argument("--speed", type=_bounded(float, 0.0), default=1.0, help="playback speed (1: real time)")
     lb.set_defaults(func=_label)

@@ -40,7 +40,8 @@ def test_a_registered_baseline_is_a_policy_spec(registered):
     "spec, message",
     [
         ("rule", "bad policy 'rule': it needs a number.*allowed: rule:<metres>"),
-        ("random:3", "bad policy 'random:3': it takes no argument"),
+        ("random:3", r"bad policy 'random:3': probability 3.0 is not allowed; allowed: a number in \[0, 1\]"),
+        ("wait:3", "bad policy 'wait:3': it takes no argument"),
         ("gap:4,2,1", "is not a pair"),
         ("oracle:x", "bad policy 'oracle:x'"),
     ],

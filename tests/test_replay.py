@@ -22,9 +22,18 @@ from hwround.replay import (  # noqa: E402
     replay_decisions,
     write_tracks,
 )
+from hwround.replay.agreement import Confusion  # noqa: E402
+from hwround.replay.decisions import (  # noqa: E402
+    FIRST_SEEN_AT_LINE,
+    NOT_SEEN_CROSSING,
+    ROLLS_THROUGH,
+    census,
+    find_sequences,
+)
 from hwround.replay.replay import project  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
 from hwround.scenarios.lanelet import export_lanelet_map  # noqa: E402
+from hwround.task.actions import OutputState  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -108,21 +117,51 @@ def _on_route(roundabout, route, s, t, track_id=1):
     return Track(track_id, "car", t, xy, np.stack([v * np.cos(h), v * np.sin(h)], 1), h, 4.5, 1.8)
 
 
-def test_the_recorded_driver_stays_until_it_starts_its_entry(osm):
-    """A car that rolls up, stands 2 s at its line and drives off: stay until the last standing frame."""
+def test_the_wait_starts_at_the_stop_before_the_line_and_stays_until_the_go_instant(osm):
+    """A car that brakes from 5 m/s to a stand with its front 5 m before the line (as INTERACTION's drivers stop),
+    stands 2 s and drives off: its frames start when it is slow within 6 m of the line, stay until the last
+    standing frame, enter until its front is 0.5 m past the line."""
     roundabout = make_scenario(osm)
     route = roundabout.route(0, 1)
-    stop = route.stop_s - 4.5 / 2 - 0.2  # its centre when its front is 0.2 m before the line
-    t = np.round(np.arange(0.0, 10.0, 0.1), 1)
-    s = np.where(t < 3.0, stop - 5.0 * (3.0 - t) + 1.25 * (3.0 - t) ** 2, stop)  # 5 m/s, braking to a stand at 3 s
-    s = np.where(t > 5.0, stop + 1.0 * (t - 5.0) ** 2, s)  # standing until 5 s, then 2 m/s^2
-    (seq,) = decision_sequences(roundabout, match_tracks(roundabout, [_on_route(roundabout, route, s, t)]))
-    arrival = t[np.flatnonzero(s + 2.25 >= route.stop_s - 3.0)[0]]
-    crossing = t[np.flatnonzero(s + 2.25 >= route.stop_s + 0.5)[0]]
-    assert seq.times[0] == pytest.approx(arrival) and seq.times[-1] <= crossing + 1e-9
-    first_enter = seq.times[seq.human_enters.index(True)]
-    assert first_enter == pytest.approx(5.0, abs=0.21) and not any(seq.human_enters[: seq.human_enters.index(True)])
-    assert all(seq.human_enters[seq.human_enters.index(True) :])
+    t = np.round(np.arange(0.0, 16.0, 0.1), 1)
+    s = _stop_and_go(t, route.stop_s - 2.25 - 5.0, 6.0, 8.0)  # centre; the front is 2.25 m ahead of it
+    sequences, left_out = find_sequences(roundabout, match_tracks(roundabout, [_on_route(roundabout, route, s, t)]))
+    assert left_out == {} and len(sequences) == 1
+    (seq,) = sequences
+    front, speed = s + 2.25, np.gradient(s, t)
+    stop = t[np.flatnonzero((front >= route.stop_s - 6.0) & (speed <= 1.5))[0]]
+    crossing = t[np.flatnonzero(front >= route.stop_s + 0.5)[0]]
+    assert seq.times[0] == pytest.approx(stop) and crossing - 0.2 < seq.times[-1] <= crossing + 1e-9
+    first_enter = seq.human_enters.index(True)
+    assert seq.times[first_enter] == pytest.approx(8.0, abs=0.21)
+    assert not any(seq.human_enters[:first_enter]) and all(seq.human_enters[first_enter:])
+    assert first_enter >= 10  # 2 s standing and more braking: stay frames, which a 3 m arrival would not have had
+
+
+def test_vehicles_first_seen_at_their_line_are_left_out_and_counted(osm):
+    roundabout = make_scenario(osm)
+    route = roundabout.route(0, 1)
+    t = np.round(np.arange(0.0, 16.0, 0.1), 1)
+    s = _stop_and_go(t, route.stop_s - 2.25 - 5.0, 6.0, 8.0)
+    late = t >= 5.8  # first recorded while braking, 5 m before its line
+    tracks = [_on_route(roundabout, route, s, t, 1), _on_route(roundabout, route, s[late], t[late], 2)]
+    rolling = route.stop_s - 30.0 + 6.0 * t  # never slower than 6 m/s
+    tracks.append(_on_route(roundabout, route, rolling, t, 3))
+    short = t <= 6.5  # recorded until it stands: never seen crossing
+    tracks.append(_on_route(roundabout, route, s[short], t[short], 4))
+    recorded = match_tracks(roundabout, tracks)
+    sequences, left_out = find_sequences(roundabout, recorded)
+    assert [q.track_id for q in sequences] == [1]
+    assert {recorded[k].track.track_id: why for k, why in left_out.items()} == {
+        2: FIRST_SEEN_AT_LINE,
+        3: ROLLS_THROUGH,
+        4: NOT_SEEN_CROSSING,
+    }
+    (row, total) = census(roundabout, {"": 4}, recorded, sequences, left_out)
+    assert (row.vehicles, row.on_routes, row.sequences) == (4, 4, 1)
+    assert (row.first_seen_at_line, row.rolls_through, row.not_seen_crossing) == (1, 1, 1)
+    assert row.stay_frames + row.enter_frames == len(sequences[0].times) and total.sequences == 1
+    assert row.covered == 3  # tracks 1, 3 and 4 start 20 m or more before the line; track 2 does not
 
 
 def _stop_and_go(t, at, arrive, leave, speed=5.0, brake_time=2.0, accel=1.0):
@@ -138,16 +177,19 @@ def _stop_and_go(t, at, arrive, leave, speed=5.0, brake_time=2.0, accel=1.0):
 def test_a_queued_car_waits_for_the_one_ahead_not_for_a_gap(osm):
     roundabout = make_scenario(osm)
     route = roundabout.route(0, 1)
-    t = np.round(np.arange(0.0, 14.0, 0.1), 1)
+    t = np.round(np.arange(0.0, 20.0, 0.1), 1)
     line = route.stop_s - 2.25  # a centre whose front is at the line
     lead = _stop_and_go(t, line - 0.1, 4.0, 6.0)  # stands at the line from 4 s to 6 s
-    back = _stop_and_go(t, line - 6.5, 5.0, 8.0)  # queued behind it from 5 s, off at 8 s
+    back = _stop_and_go(t, line - 6.5, 5.0, 14.0)  # queued behind it from 5 s, off at 14 s
     tracks = [_on_route(roundabout, route, lead, t, 1), _on_route(roundabout, route, back, t, 2)]
     recorded = match_tracks(roundabout, tracks)
-    # Within 8 m of the line, the second car stands near it, but behind the first: not a wait for a gap. When
-    # the first has merged it is already rolling (over 1.5 m/s): no sequence.
-    sequences = decision_sequences(roundabout, recorded, arrival_distance=8.0)
-    assert [s.track_id for s in sequences] == [1]
+    # The second car stands 6.5 m before the line: beyond the default 6 m, no stop at the line.
+    assert [s.track_id for s in decision_sequences(roundabout, recorded)] == [1]
+    # Within 8 m it stands from 5 s, but behind the first: its wait starts only when the first has merged.
+    first, second = decision_sequences(roundabout, recorded, stop_distance=8.0)
+    rear = lead - 2.25
+    merged = t[np.flatnonzero(rear >= route.merge_s)[0]]
+    assert second.track_id == 2 and second.times[0] == pytest.approx(merged, abs=0.11) and second.times[0] > 6.0
 
 
 def test_replayed_vehicles_are_where_the_recording_has_them(osm, own_episodes):
@@ -243,9 +285,9 @@ def test_the_labelling_interface_records_the_held_key_per_frame(osm, own_episode
         }
         paths.append(write_labels(other, tmp_path / f"{name}.json"))
     p = profiles(load_labels(paths))
-    key = (sequences[0].track_id, round(sequences[0].times[2], 3))  # a, b enter; c stays: 2/3
+    key = (*sequences[0].key, round(sequences[0].times[2], 3))  # a, b enter; c stays: 2/3
     assert (p[">=75%"][key], p[">=50%"][key], p[">0%"][key]) == (False, True, True)
-    key = (sequences[0].track_id, round(sequences[0].times[0], 3))  # only b: 1/3
+    key = (*sequences[0].key, round(sequences[0].times[0], 3))  # only b: 1/3
     assert (p[">=75%"][key], p[">=50%"][key], p[">0%"][key]) == (False, False, True)
     seqs = with_profile(sequences, p[">=50%"])
     assert seqs[0].human_enters == tuple(first) and seqs[1].human_enters == tuple(second)
@@ -270,3 +312,100 @@ def test_the_oracle_runs_on_a_replay(osm, own_episodes):
     env = ReplayInsertionEnv(recorded, {"task": {"scenario": osm, "level": "high"}})
     result = replay_decisions(env, "oracle", sequences[:2], 0.5, progress=False)
     assert result.sequences == 2 and result.frames > 0
+
+
+def test_each_recording_is_replayed_on_its_own_clock(osm, own_episodes, tmp_path, capsys):
+    """Two files with the same track ids and timestamps (as every INTERACTION file starts at 0 and track 1): the
+    replay puts only the ego's recording on the road, and names vehicles by (file, track id)."""
+    roundabout = make_scenario(osm)
+    path = own_episodes[0]
+    copy = tmp_path / "other.csv"
+    copy.write_text(path.read_text())
+    tracks = load_tracks(path) + load_tracks(copy)
+    recorded = match_tracks(roundabout, tracks)
+    sequences, left_out = find_sequences(roundabout, recorded)
+    one = decision_sequences(roundabout, match_tracks(roundabout, load_tracks(path)))
+    assert len(sequences) == 2 * len(one) and len({s.key for s in sequences}) == len(sequences)
+    rows = census(roundabout, {path.name: len(tracks) // 2, copy.name: len(tracks) // 2}, recorded, sequences, left_out)
+    assert [r.recording for r in rows] == [path.name, copy.name, "all"]
+    assert rows[0].sequences == rows[1].sequences == len(one) and rows[2].sequences == 2 * len(one)
+    env = ReplayInsertionEnv(recorded, {"task": {"scenario": osm, "level": "high"}})
+    ego = next(s for s in sequences if s.recording == copy.name)
+    env.start(ego.vehicle, ego.times[0], 0.5)
+    for _ in range(5):
+        env.step(0)
+        others = [env.recorded_index(int(v)) for v in env.sim.vehicles.id[: env.sim.n]]
+        assert others and all(recorded[k].track.recording == copy.name for k in others)
+    # The CLI refuses two files of one name (a recording is named by its file name).
+    (tmp_path / "sub").mkdir()
+    twin = tmp_path / "sub" / path.name
+    twin.write_text(path.read_text())
+    args = ["replay", "--map", osm, "--tracks", str(path), str(twin), "--policy", "wait", "--out", str(tmp_path)]
+    assert main(args) == 2
+    assert "have one file name" in capsys.readouterr().err
+
+
+def test_the_clock_waits_at_the_line_then_enters(osm):
+    env = RoundaboutInsertionEnv(config={"task": {"scenario": osm, "level": "low"}})
+    env.reset(seed=0)
+    policy = make_policy("clock:2", env)
+    standing_since, entered = None, False
+    for _ in range(400):
+        action = policy.act()
+        active = env.actives[0]
+        v, to_line = float(env.sim.vehicles.v[env.row(active)]), env.distance_to_stop_line(active)
+        if standing_since is None and v <= 1.5 and 0 <= to_line <= 6.0:
+            standing_since = env.sim.time
+        if action == OutputState.PERMITTED:  # only from 2 s after it first stood at its line
+            assert standing_since is not None and env.sim.time - standing_since >= 2.0 - 1e-9
+            entered = True
+            break
+        assert action == OutputState.NOT_PERMITTED
+        # Caution brings the active near its line sooner than Not Permitted's crawl; the clock's choice from there.
+        _, _, done, _, _ = env.step(int(OutputState.CAUTION) if to_line > 8.0 else action)
+        assert not done
+    assert entered and env.sim.time - standing_since < 2.0 + 0.2 + 1e-9
+    with pytest.raises(ValueError, match=r"bad policy 'clock:-1'.*allowed: clock:<seconds"):
+        make_policy("clock:-1", env)
+
+
+def test_random_at_a_rate_enters_at_that_rate(osm):
+    env = RoundaboutInsertionEnv(config={"task": {"scenario": osm, "level": "low"}})
+    env.reset(seed=0)
+    policy = make_policy("random:0.25", env, seed=1)
+    actions = np.array([policy.act() for _ in range(4000)])
+    assert set(np.unique(actions)) == {0, 1} and abs((actions == OutputState.PERMITTED).mean() - 0.25) < 0.03
+    with pytest.raises(ValueError, match=r"probability 1.5 is not allowed"):
+        make_policy("random:1.5", env)
+
+
+def test_cli_replay_with_the_baselines(osm, own_episodes, tmp_path):
+    """The baselines' rows: constants score chance (balanced accuracy 0.5, kappa 0), the fitted clock and gap
+    name what they were fitted on; the census leads the report."""
+    path = own_episodes[0]
+    other = tmp_path / "second.csv"
+    other.write_text(path.read_text())
+    args = ["replay", "--map", osm, "--tracks", str(path), str(other), "--policy", "gap:3", "--baselines"]
+    assert main([*args, "--aggressiveness", "0.5", "--out", str(tmp_path / "out"), "--no-progress"]) == 0
+    data = json.loads((tmp_path / "out" / "replay.json").read_text())
+    rows = {r["policy"]: r for r in data["results"]}
+    base = data["baselines"]["base_rate"]
+    assert set(rows) == {
+        "gap:3",
+        "permitted",
+        "caution",
+        "wait",
+        f"random:{base:.3f}",
+        "clock (median wait of the other recordings)",
+        "gap (critical gap fitted on the other recordings)",
+    }
+    for name in ("permitted", "caution", "wait"):
+        assert rows[name]["scores"]["balanced_accuracy"] == 0.5 and rows[name]["scores"]["kappa"] == 0.0
+    # On the recorded gap:3 actives' own waits, gap:3 agrees with itself.
+    mine = [r for r in rows["gap:3"]["per_sequence"] if r["track_id"] in own_episodes[1]]
+    assert mine and Confusion.of(*(sum((r[k] for r in mine), []) for k in ("agent_enters", "human_enters"))).kappa > 0.8
+    fits = data["baselines"]["fits"]
+    assert set(fits) == {path.name, other.name} and fits[path.name]["fitted_on"] == [other.name]
+    assert [c["recording"] for c in data["census"]] == [path.name, other.name, "all"]
+    report = (tmp_path / "out" / "replay.md").read_text()
+    assert report.index("What the recordings hold") < report.index("balanced accuracy")

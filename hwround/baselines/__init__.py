@@ -1,6 +1,6 @@
 """Baseline policies: the paper's distance rule, a conflict-aware rule, critical-gap acceptance, random and
-constant policies (always Permitted, always Caution, always wait), and the oracle (perfect foresight on env
-snapshots: the benchmark's ceiling)."""
+constant policies (always Permitted, always Caution, always wait), a clock that enters after a fixed wait, and
+the oracle (perfect foresight on env snapshots: the benchmark's ceiling)."""
 
 from hwround.baselines.base import BaselinePolicy
 from hwround.baselines.oracle import OraclePolicy
@@ -10,6 +10,7 @@ from hwround.baselines.policies import (
     CONSTANT_POLICIES,
     SPECS,
     CautionPolicy,
+    ClockPolicy,
     ConflictRulePolicy,
     ConstantPolicy,
     CriticalGapPolicy,
@@ -30,6 +31,7 @@ __all__ = [
     "CONSTANT_POLICIES",
     "SPECS",
     "CautionPolicy",
+    "ClockPolicy",
     "ConflictRulePolicy",
     "ConstantPolicy",
     "CriticalGapPolicy",

@@ -18,7 +18,13 @@ the active's entry) and whose rear has not yet passed the zone's end (the merge 
 active on the same approach, or the active's leader (:meth:`RoundaboutInsertionEnv.active_leader`).
 
 Constant policies read nothing: ``permitted``, ``caution``, ``wait`` (always Not Permitted); ``random`` draws
-uniformly (seeded).
+uniformly (seeded), ``random:<p>`` Permitted with probability p and Not Permitted otherwise (a guess at a base
+rate).
+
+``clock:<s>`` reads only the active's own speed and place: Not Permitted until it has stood at its line (speed at
+most ``STOP_SPEED`` with its front within ``STOP_DISTANCE`` of the line) for s seconds, Permitted from then on. It
+never looks at traffic: the human decision test's clock-only baseline (enter after the recorded drivers' median
+wait), which a test that rewards reading traffic must rank below the policies that do.
 """
 
 from __future__ import annotations
@@ -35,6 +41,11 @@ from hwround.traffic.style import interpolate
 
 #: Time headway (s) gap acceptance keeps to the vehicle ahead (the usual 1 s rule of car following).
 HEADWAY = 1.0
+#: A stop at the line, for the clock baseline and the human decision test's sequences
+#: (:mod:`hwround.replay.decisions`): speed at most STOP_SPEED (m/s; a rolling stop is under ~2 m/s) with the front
+#: within STOP_DISTANCE (m) before the yield line (drivers in INTERACTION's roundabouts stop ~5 m before it).
+STOP_SPEED = 1.5
+STOP_DISTANCE = 6.0
 #: A front this close past the yield line is still at it (m): a car stopped at its line, replayed from a recording,
 #: stands there to the last millimetre either side.
 LINE_TOLERANCE = 0.01
@@ -184,13 +195,54 @@ class CriticalGapPolicy(BaselinePolicy):
 
 
 class RandomPolicy(BaselinePolicy):
-    """Uniformly random output states (seeded)."""
+    """Uniformly random output states (seeded); with ``permitted`` given, Permitted with that probability and Not
+    Permitted otherwise."""
 
     uses_observation = False
-    name = "random"
+
+    def __init__(self, env=None, seed: int = 0, permitted: float | None = None) -> None:
+        super().__init__(env, seed)
+        if permitted is not None and not 0.0 <= permitted <= 1.0:
+            raise ValueError(f"probability {permitted} is not allowed; allowed: a number in [0, 1]")
+        self.permitted = permitted
+        self.name = "random" if permitted is None else f"random:{permitted:g}"
 
     def act(self, active: int = 0) -> int:
-        return int(self.rng.integers(len(OutputState)))
+        if self.permitted is None:
+            return int(self.rng.integers(len(OutputState)))
+        return P if self.rng.random() < self.permitted else NP
+
+
+class ClockPolicy(BaselinePolicy):
+    """Not Permitted until the active has stood at its line for ``wait`` seconds, Permitted from then on; it
+    never looks at traffic (see the module's docstring). The clock starts at the first decision at which the
+    active stands there, and again for each new active or episode."""
+
+    uses_observation = False
+
+    def __init__(self, wait: float, env=None, seed: int = 0) -> None:
+        super().__init__(env, seed)
+        if not np.isfinite(wait) or wait < 0:
+            raise ValueError(f"wait {wait} is not allowed; allowed: a finite number >= 0 (seconds)")
+        self.wait = float(wait)
+        self.name = f"clock:{wait:g}"
+        self._stood_since: dict[int, float] = {}  # active's vehicle id -> simulation time it first stood
+        self._last_time = -np.inf
+
+    def act(self, active: int = 0) -> int:
+        env = self.env
+        now = float(env.sim.time)
+        if now < self._last_time:  # the env was reset: a new episode
+            self._stood_since.clear()
+        self._last_time = now
+        active = env.actives[active]
+        row = env.row(active)
+        standing = float(env.sim.vehicles.v[row]) <= STOP_SPEED and 0.0 <= env.distance_to_stop_line(active)
+        standing = standing and env.distance_to_stop_line(active) <= STOP_DISTANCE
+        if standing:
+            self._stood_since.setdefault(active.vehicle_id, now)
+        since = self._stood_since.get(active.vehicle_id)
+        return P if since is not None and now - since >= self.wait - 1e-9 else NP
 
 
 class ConstantPolicy(BaselinePolicy):
@@ -283,6 +335,10 @@ def _no_argument(cls: type) -> Callable[[str | None, Any, int], Any]:
     return build
 
 
+def _random_policy(arg: str | None, env, seed: int):
+    return RandomPolicy(env, seed, None if arg is None else float(arg))
+
+
 def _oracle(arg: str | None, env, seed: int):
     from hwround.baselines.oracle import OraclePolicy
 
@@ -292,7 +348,8 @@ def _oracle(arg: str | None, env, seed: int):
 register_baseline("rule", _number_policy(RuleBasedPolicy), "rule:<metres>")
 register_baseline("conflict", _number_policy(ConflictRulePolicy), "conflict:<metres>")
 register_baseline("gap", _gap_policy, "gap:<seconds>[,<seconds at aggressiveness 1>]")
-register_baseline("random", _no_argument(RandomPolicy))
+register_baseline("random", _random_policy, "random[:<probability of Permitted>]")
+register_baseline("clock", _number_policy(ClockPolicy), "clock:<seconds standing at the line>")
 for _name, _cls in CONSTANT_POLICIES.items():
     register_baseline(_name, _no_argument(_cls))
 register_baseline(

@@ -99,6 +99,7 @@ def label_sequences(
             env.step(1)
         out["sequences"].append(
             {
+                "recording": seq.recording,
                 "track_id": seq.track_id,
                 "entry": seq.entry,
                 "times": [round(t, 3) for t in seq.times[: len(choices)]],
@@ -114,7 +115,8 @@ def label_sequences(
 
 
 def write_labels(labels: dict, path: str | Path, meta: dict | None = None) -> Path:
-    """Write one person's labels: ``{"labeller", "sequences": [{"track_id", "entry", "times", "enter"}], ...}``."""
+    """Write one person's labels: ``{"labeller", "sequences": [{"recording", "track_id", "entry", "times",
+    "enter"}], ...}`` (a sequence is named by its recording's file name and its track id)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(strict_json({**(meta or {}), **labels}))
@@ -140,14 +142,16 @@ def load_labels(paths: Sequence[str | Path]) -> list[dict]:
     return out
 
 
-def profiles(labels: Sequence[dict]) -> dict[str, dict[tuple[int, float], bool]]:
-    """The paper's three profiles from several people's labels: (track id, frame time) -> enter, where at least
-    75 % / at least 50 % / more than 0 % of the people who labelled that frame would enter."""
-    votes: dict[tuple[int, float], list[bool]] = {}
+def profiles(labels: Sequence[dict]) -> dict[tuple[str, int, float], bool]:
+    """The paper's three profiles from several people's labels: (recording, track id, frame time) -> enter, where at
+    least 75 % / at least 50 % / more than 0 % of the people who labelled that frame would enter. A labels file of
+    an earlier version names no recording: its sequences count as recording ``""``."""
+    votes: dict[tuple[str, int, float], list[bool]] = {}
     for data in labels:
         for seq in data["sequences"]:
+            name = str(seq.get("recording", ""))
             for t, enter in zip(seq["times"], seq["enter"]):
-                votes.setdefault((int(seq["track_id"]), round(float(t), 3)), []).append(bool(enter))
+                votes.setdefault((name, int(seq["track_id"]), round(float(t), 3)), []).append(bool(enter))
     return {
         name: {key: float(np.mean(v)) >= share - 1e-12 for key, v in votes.items()}
         for name, (share, _) in PROFILES.items()
@@ -155,13 +159,16 @@ def profiles(labels: Sequence[dict]) -> dict[str, dict[tuple[int, float], bool]]
 
 
 def with_profile(
-    sequences: Sequence[DecisionSequence], profile: dict[tuple[int, float], bool]
+    sequences: Sequence[DecisionSequence], profile: dict[tuple[str, int, float], bool]
 ) -> list[DecisionSequence]:
     """The sequences with a profile's choices as the reference, cut to their frames that were labelled (a
-    sequence nobody labelled is left out)."""
+    sequence nobody labelled is left out). Labels that name no recording are read as the sequence's own."""
     out = []
     for seq in sequences:
-        keys = [(seq.track_id, round(t, 3)) for t in seq.times]
+        keys = []
+        for t in seq.times:
+            key = (seq.recording, seq.track_id, round(t, 3))
+            keys.append(key if key in profile else ("", seq.track_id, round(t, 3)))
         n = next((k for k, key in enumerate(keys) if key not in profile), len(keys))
         if n:
             out.append(replace(seq, times=seq.times[:n], human_enters=tuple(profile[key] for key in keys[:n])))

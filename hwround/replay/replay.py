@@ -3,11 +3,12 @@ traffic is projected into the synthetic environment").
 
 * :func:`match_tracks` puts each recorded vehicle on the route of the roundabout it drove (the route whose centre
   line lies nearest its positions) and measures its progress along it (arc length at each sample);
-* :class:`ReplayInsertionEnv` is the insertion env with no synthetic arrivals: every recorded vehicle but one is in
-  the simulation while it is recorded, at its recorded pose and speed (non-reactive, interpolated to the
-  simulation rate), so the renderer draws it, the observation sees it, and the baselines read it like a passive;
-  the active is the remaining vehicle, the *ego*, held at its own recorded poses whatever the policy outputs, so a
-  policy is asked what it would decide, frame by frame, where the recorded driver was.
+* :class:`ReplayInsertionEnv` is the insertion env with no synthetic arrivals: every vehicle of the ego's recording
+  (the track file it came from: each file has its own clock) but the ego is in the simulation while it is
+  recorded, at its recorded pose and speed (non-reactive, interpolated to the simulation rate), so the renderer
+  draws it, the observation sees it, and the baselines read it like a passive; the active is the remaining
+  vehicle, the *ego*, held at its own recorded poses whatever the policy outputs, so a policy is asked what it
+  would decide, frame by frame, where the recorded driver was.
 * :func:`record_tracks` goes the other way: it records a simulation's passives as tracks (the tests' and the
   demos' recordings, since the real data may not be shipped).
 """
@@ -164,6 +165,9 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
         self.ego: RecordedVehicle | None = None
         self.t0 = 0.0
         self._ids: dict[int, int] = {}  # recorded index -> vehicle id in the simulator
+        self._by_recording: dict[str, list[int]] = {}  # recording -> its vehicles' indices
+        for k, rv in enumerate(self.recorded):
+            self._by_recording.setdefault(rv.track.recording, []).append(k)
         super().__init__(config)
         self.step_hooks.append(ReplayInsertionEnv.sync)
 
@@ -223,10 +227,12 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
         return self.t0 + self.sim.time
 
     def sync(self) -> None:
-        """Put every recorded vehicle where the recording has it now: added while it is recorded, removed
-        after; the ego (the active) at its own recorded progress."""
+        """Put every vehicle of the ego's recording where the recording has it now: added while it is recorded,
+        removed after; the ego (the active) at its own recorded progress. Other recordings' vehicles never
+        enter: their clocks are not this one."""
         sim, now = self.sim, self.recording_time()
-        for k, rv in enumerate(self.recorded):
+        for k in self._by_recording.get(self.ego.track.recording, []) if self.ego is not None else []:
+            rv = self.recorded[k]
             if rv is self.ego:
                 continue
             vid = self._ids.get(k)

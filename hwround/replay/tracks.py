@@ -6,6 +6,10 @@ y-up frame). Reading mirrors it into the world frame the scenarios use (y -> -y,
 :mod:`hwround.scenarios.lanelet` mirrors the map), so a track lies on the roundabout read from its map.
 
 Only what drives is kept (``agent_type`` car or truck by default); pedestrians and bicycles are left out.
+
+Every recording has its own clock and its own track ids (INTERACTION's files each start at timestamp 0 and track
+1), so a track remembers the file it came from by name (:attr:`Track.recording`): the replay puts only vehicles of one
+recording on the road together, and a vehicle is named by (recording, track id).
 """
 
 from __future__ import annotations
@@ -36,6 +40,12 @@ class Track:
     heading: np.ndarray  # (n,) rad
     length: float
     width: float
+    recording: str = ""  # the file it was read from: its clock and its track ids are that file's
+
+    @property
+    def key(self) -> tuple[str, int]:
+        """The vehicle's name across recordings: (recording, track id)."""
+        return self.recording, self.track_id
 
     @property
     def start(self) -> float:
@@ -65,7 +75,8 @@ class Track:
 
 
 def load_tracks(path: str | Path, agent_types: Iterable[str] = VEHICLE_TYPES) -> list[Track]:
-    """The vehicles of an INTERACTION-format track CSV, by track id; errors name the file, line and column."""
+    """The vehicles of an INTERACTION-format track CSV, by track id, each with ``recording`` set to the file's name;
+    errors name the file, line and column."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"track file not found: {path}")
@@ -101,7 +112,8 @@ def load_tracks(path: str | Path, agent_types: Iterable[str] = VEHICLE_TYPES) ->
     for tid, samples in sorted(rows.items()):
         a = np.array(sorted(samples))
         kind, length, width = kinds[tid]
-        tracks.append(Track(tid, kind, a[:, 0], a[:, 1:3] * _MIRROR, a[:, 3:5] * _MIRROR, -a[:, 5], length, width))
+        xy, velocity = a[:, 1:3] * _MIRROR, a[:, 3:5] * _MIRROR
+        tracks.append(Track(tid, kind, a[:, 0], xy, velocity, -a[:, 5], length, width, path.name))
     return tracks
 
 

@@ -27,14 +27,14 @@ def disagreement_videos(
     size: tuple[int, int] = (480, 480),
 ) -> list[Path]:
     """One MP4 for each of the ``count`` sequences with the lowest match in ``result`` (frames at the decision
-    rate, every simulation step drawn), named by track id and match; returns the paths."""
+    rate, every simulation step drawn), named by recording, track id and match; returns the paths."""
     import pygame
 
     from hwround.rendering import TrafficRenderer
 
     pygame.font.init()
     font = pygame.font.Font(None, max(18, size[1] // 22))
-    by_track = {s.track_id: s for s in sequences}
+    by_vehicle = {s.vehicle: s for s in sequences}
     worst = sorted(result.per_sequence, key=lambda r: r["match"])[:count]
     fps = env.task.simulation.frequency
     substeps = max(1, int(round(fps / env.task.policy_frequency)))
@@ -42,7 +42,7 @@ def disagreement_videos(
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for row in worst:
-        seq = by_track[row["track_id"]]
+        seq = by_vehicle[row["vehicle"]]
         env.start(seq.vehicle, seq.times[0], result.aggressiveness)
         center = env.sim.view.xy[env.row(env.actives[0])]
         renderer = TrafficRenderer(env.roundabout, size, scale=min(size) / (2 * VIEW_RADIUS), center=center)
@@ -54,7 +54,8 @@ def disagreement_videos(
                 frames.append(_frame(env, renderer, font, lines, seq.times[k] - seq.times[0]))
                 env.sim.step()
                 env.sync()
-        path = out / f"disagreement_track{row['track_id']}_match{100 * row['match']:.0f}.mp4"
+        stem = Path(row["recording"]).stem
+        path = out / f"disagreement_{stem}_track{row['track_id']}_match{100 * row['match']:.0f}.mp4"
         with imageio.get_writer(path, fps=fps, codec="libx264", macro_block_size=16, ffmpeg_log_level="error") as w:
             for frame in frames:
                 w.append_data(frame)
