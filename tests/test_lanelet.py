@@ -54,7 +54,8 @@ def test_a_roundabout_read_back_from_its_map_has_the_same_routes_and_conflicts(m
     loaded.road_network()  # highway-env lanes for drawing, short map lanes included
     for s in loaded.stop_lines:
         o = original.stop_lines[leg[s.leg]]
-        assert np.allclose(s.center, o.center, atol=0.05) and s.width == pytest.approx(o.width, abs=0.01)
+        # Where the (smoothed) lane centre line crosses the stop line: a few centimetres off the drawn centre.
+        assert np.allclose(s.center, o.center, atol=0.1) and s.width == pytest.approx(o.width, abs=0.01)
 
 
 def test_map_lanes_bend_as_the_roads_they_draw(maps):
@@ -127,3 +128,35 @@ def load_scenario_config_from(data, folder):
     path = folder / "scenario.yaml"
     path.write_text(yaml.safe_dump(data))
     return load_scenario_config(path)
+
+
+def _curved_stop_line(stop, length=34.0, radius=12.0, points=9):
+    """A stop line as real maps draw some: across the lane, then curving along the ring's edge in the driving
+    direction, ``length`` metres and ``points`` vertices in all (its mean point lies metres off the lane)."""
+    across = np.array([-np.sin(stop.heading), np.cos(stop.heading)])
+    ahead = np.array([np.cos(stop.heading), np.sin(stop.heading)])
+    start, corner = stop.center - across * stop.width / 2, stop.center + across * stop.width / 2
+    angles = np.linspace(0.0, (length - stop.width) / radius, points - 2)  # a quarter-ish turn, towards the ring
+    arc = corner + radius * (np.sin(angles)[:, None] * across + (1 - np.cos(angles))[:, None] * ahead)
+    return np.concatenate([[start], arc])
+
+
+def test_a_curved_stop_line_gives_the_yield_line_where_the_lane_crosses_it(tmp_path):
+    train = make_scenario("train")
+    drawn = _curved_stop_line(train.stop_lines[0])
+    assert np.hypot(*(drawn.mean(axis=0) - train.stop_lines[0].center)) > 5.0  # its mean is far off the lane
+    path = export_lanelet_map(train, tmp_path / "curved.osm", stop_lines={0: drawn})
+    loaded = make_scenario(str(path))
+    leg = _legs_by_stop_line(train, loaded)
+    for s in loaded.stop_lines:
+        o = train.stop_lines[leg[s.leg]]
+        # As wide as the lane (its mean width, a little over the drawn 3.5 m where it flares into the ring).
+        assert np.hypot(*(s.center - o.center)) < 0.3 and s.width == pytest.approx(o.width, abs=0.3)
+    for route in loaded.routes:
+        original = train.route(leg[route.entry], leg[route.exit])
+        assert route.stop_s == pytest.approx(original.stop_s, abs=0.3)
+    sim = TrafficSimulator(loaded, "high", seed=0)
+    sim.run(300.0)
+    assert len(sim.log.finished) > 30 and not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks
+    summaries, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
+    assert len(records) == 2 and {r.outcome for r in records} <= {"reach", "crash", "time_over"}

@@ -78,6 +78,9 @@ def test_median_wait_and_the_accepted_and_rejected_lags():
     with pytest.raises(ValueError, match="no sequence has an enter frame"):
         median_wait([(times, [False] * 4)])
     assert accepted_and_rejected([1.0, 2.5, 2.0, 6.0], [False, False, False, True]) == (6.0, 2.5)
+    # While a circulating vehicle blocks the zone, waiting rejects nothing: 2.5 s was offered behind it.
+    blocked = [False, True, False, False]
+    assert accepted_and_rejected([1.0, 2.5, 2.0, 6.0], [False, False, False, True], blocked) == (6.0, 2.0)
     assert accepted_and_rejected([4.0, 1.0], [True, True]) == (4.0, -math.inf)
     assert accepted_and_rejected([4.0, 1.0], [False, False]) is None
 

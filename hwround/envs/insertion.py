@@ -514,9 +514,11 @@ class RoundaboutInsertionEnv(AbstractEnv):
         )
         return int(leader), float(gap)
 
-    def merge_lag(self, active: Active) -> tuple[float, bool]:
+    def merge_lag(self, active: Active, after_inside: bool = False) -> tuple[float, bool]:
         """How the active's merge looks now: the seconds until the next vehicle that crosses its entry's
         conflict zone reaches the merge point (inf: none coming), and whether one is inside that zone.
+        ``after_inside``: the next such vehicle not yet inside the zone (the gap offered behind the one passing,
+        which drivers who go as it clears accept).
 
         Gap acceptance (:class:`~hwround.baselines.CriticalGapPolicy`) and the auxiliary targets read it."""
         sim, t = self.sim, self.sim.table
@@ -533,6 +535,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
             & (sim.vehicles.s[:n] - sim.vehicles.length[:n] / 2 < merge)
         )
         coming = crosses & (distance > 0)
+        if after_inside:
+            coming &= ~inside
         lag = np.where(coming, arrival_times(distance, sim.vehicles.v[:n]), np.inf).min(initial=np.inf)
         return float(lag), bool(inside.any())
 

@@ -19,8 +19,10 @@ And two fits the replay's baselines use, each from recordings other than those i
 
 * :func:`median_wait`: the clock-only policy's wait (seconds from the stop to the go instant);
 * :func:`fit_critical_gap`: the critical gap by maximum likelihood (Troutbeck's estimator, as the HCM's): each
-  driver's critical gap is drawn from N(mu, sigma); a driver who rejected a largest lag ``r`` and accepted ``a``
-  has a critical gap between them, with probability ``Phi((a - mu) / sigma) - Phi((r - mu) / sigma)``.
+  driver's critical gap is drawn from N(mu, sigma); a driver who rejected a largest gap ``r`` and accepted ``a``
+  has a critical gap between them, with probability ``Phi((a - mu) / sigma) - Phi((r - mu) / sigma)``. The gap
+  offered at a frame is the time until the next circulating vehicle not yet in the conflict zone reaches the
+  merge point (drivers go as the one passing clears: the gap they take is the one behind it).
 """
 
 from __future__ import annotations
@@ -172,14 +174,18 @@ def median_wait(waits: Sequence[tuple[Sequence[float], Sequence[bool]]]) -> floa
     return float(np.median(values))
 
 
-def accepted_and_rejected(lags: Sequence[float], enters: Sequence[bool]) -> tuple[float, float] | None:
-    """A driver's accepted lag (the lag at their first enter frame) and largest rejected lag (the largest over
-    their stay frames; -inf with none); None when they never enter."""
+def accepted_and_rejected(
+    gaps: Sequence[float], enters: Sequence[bool], blocked: Sequence[bool] | None = None
+) -> tuple[float, float] | None:
+    """A driver's accepted gap (the gap offered at their first enter frame) and largest rejected gap (the largest
+    offered over their stay frames, leaving out those at which a circulating vehicle blocks the zone: waiting for
+    it to pass rejects nothing; -inf with none); None when they never enter."""
     first = next((k for k, e in enumerate(enters) if e), None)
     if first is None:
         return None
-    rejected = max((float(x) for x in lags[:first]), default=-math.inf)
-    return float(lags[first]), rejected
+    free = [not b for b in blocked] if blocked is not None else [True] * len(gaps)
+    rejected = max((float(x) for x, f in zip(gaps[:first], free[:first]) if f), default=-math.inf)
+    return float(gaps[first]), rejected
 
 
 #: Abramowitz & Stegun 7.1.26: erf(x) = 1 - (a1 t + ... + a5 t^5) exp(-x^2), t = 1 / (1 + p x), |error| < 1.5e-7.

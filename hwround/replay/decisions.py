@@ -213,7 +213,8 @@ class ReplayResult:
     matches: int = 0
     agent_enters_human_stays: int = 0
     agent_stays_human_enters: int = 0
-    #: One row per sequence: its vehicle's name, and per frame the time, both decisions and the merge lag (s).
+    #: One row per sequence: its vehicle's name, and per frame the time, both decisions, the merge lag and the gap
+    #: offered (s, :func:`merge_lag_now`).
     per_sequence: list[dict] = field(default_factory=list)
 
     @property
@@ -267,11 +268,13 @@ class ReplayResult:
         }
 
 
-def merge_lag_now(env: ReplayInsertionEnv) -> float:
+def merge_lag_now(env: ReplayInsertionEnv) -> tuple[float, float]:
     """The ego's merge lag now (s until the next circulating vehicle reaches its merge point; 0 while one is
-    inside its conflict zone; inf: none coming)."""
+    inside its conflict zone; inf: none coming), and the gap offered (the same for the next vehicle not yet inside
+    the zone)."""
     lag, inside = env.merge_lag(env.actives[0])
-    return 0.0 if inside else lag
+    offered, _ = env.merge_lag(env.actives[0], after_inside=True)
+    return (0.0 if inside else lag), offered
 
 
 def replay_decisions(
@@ -299,12 +302,15 @@ def replay_decisions(
         obs, _ = env.start(seq.vehicle, first, aggressiveness, target_speed)
         decisions: list[bool] = []
         lags: list[float] = []
+        gaps: list[float] = []
         time = first
         while len(decisions) < len(seq.times):
             action = int(np.asarray(policy.predict(obs, deterministic=True)[0]).ravel()[0])  # baselines too
             if time >= seq.times[0] - 1e-6:
                 decisions.append(action == int(OutputState.PERMITTED))
-                lags.append(merge_lag_now(env))
+                lag, gap = merge_lag_now(env)
+                lags.append(lag)
+                gaps.append(gap)
             obs, _, terminated, _, _ = env.step(action)
             time += period
             if terminated:
@@ -323,6 +329,7 @@ def replay_decisions(
                 "agent_enters": decisions,
                 "human_enters": human,
                 "lags": lags,
+                "gaps": gaps,
             }
         )
     return result
@@ -400,7 +407,7 @@ def reference_baselines(
     * ``permitted``, ``caution``, ``wait`` (constants) and ``random:<p>`` (enter at the frames' base rate p);
     * the clock (``clock:<s>``): enter after the median wait of the recorded drivers;
     * gap acceptance (``gap:<s>``) with its critical gap fitted by maximum likelihood
-      (:func:`~hwround.replay.agreement.fit_critical_gap`) from the drivers' accepted and rejected merge lags.
+      (:func:`~hwround.replay.agreement.fit_critical_gap`) from the drivers' accepted and rejected gaps.
 
     The clock and the gap are fitted per recording on the *other* recordings and scored on it (with one
     recording, on that one: the row's name says which); their rows pool every recording's sequences."""
@@ -410,16 +417,18 @@ def reference_baselines(
     frames = [e for s in sequences for e in s.human_enters]
     base_rate = float(np.mean(frames)) if frames else 0.0
     results.append(run(f"random:{base_rate:.3f}", sequences))
-    lags = {row["vehicle"]: row["lags"] for row in wait.per_sequence}  # the ego is held: lags are the policy's
+    frames_of = {row["vehicle"]: row for row in wait.per_sequence}  # the ego is held: any policy's lags and gaps
     recordings = sorted({s.recording for s in sequences})
     clock_parts, gap_parts, fits = [], [], {}
     for name in recordings:
         held_out = [s for s in sequences if s.recording == name]
         fitted_on = [s for s in sequences if s.recording != name] or held_out
         wait_s = agreement.median_wait([(s.times, s.human_enters) for s in fitted_on])
-        pairs = [
-            agreement.accepted_and_rejected(lags[s.vehicle], s.human_enters[: len(lags[s.vehicle])]) for s in fitted_on
-        ]
+        pairs = []
+        for seq in fitted_on:
+            row = frames_of[seq.vehicle]
+            blocked = [lag == 0.0 for lag in row["lags"]]
+            pairs.append(agreement.accepted_and_rejected(row["gaps"], row["human_enters"], blocked))
         gap = agreement.fit_critical_gap([p for p in pairs if p is not None])
         fits[name] = {"clock_wait": wait_s, "gap": asdict(gap), "fitted_on": sorted({s.recording for s in fitted_on})}
         clock_parts.append(run(f"clock:{wait_s:.2f}", held_out))

@@ -352,3 +352,25 @@ def line_circle_fillet(
     center = ring_center + along * u + math.copysign(lateral, lane_offset) * t
     ring_angle = math.atan2(*(center - ring_center)[::-1])
     return center, along, ring_angle
+
+
+def first_crossing(path: Path, line: np.ndarray, spacing: float = 0.05) -> float | None:
+    """The smallest arc length at which ``path`` crosses the polyline ``line`` (k, 2), or None if it never does.
+
+    The path is sampled every ``spacing`` metres; segment p + t (q - p) meets segment a + u (b - a) where
+    ``t = cross(a - p, b - a) / cross(q - p, b - a)`` and ``u = cross(a - p, q - p) / cross(q - p, b - a)`` both lie
+    in [0, 1] (2-D cross products)."""
+    s = np.linspace(0.0, path.length, max(2, int(math.ceil(path.length / spacing)) + 1))
+    pts = path.points(s)
+    p, r = pts[:-1, None, :], np.diff(pts, axis=0)[:, None, :]  # (n, 1, 2)
+    a, e = np.asarray(line, dtype=float)[None, :-1, :], np.diff(line, axis=0)[None, :, :]  # (1, k, 2)
+    cross = lambda x, y: x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]  # noqa: E731
+    denominator = cross(r, e)
+    parallel = np.abs(denominator) < 1e-12
+    safe = np.where(parallel, 1.0, denominator)
+    t, u = cross(a - p, e) / safe, cross(a - p, r) / safe
+    hit = ~parallel & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+    if not hit.any():
+        return None
+    i, j = np.argwhere(hit)[0]  # rows are in path order: the first row with a hit is the first crossing
+    return float(s[i] + t[i, j] * (s[i + 1] - s[i]))

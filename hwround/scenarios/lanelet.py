@@ -27,13 +27,14 @@ tests make maps without the dataset, and how a user takes a synthetic roundabout
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path as FilePath
 
 import numpy as np
 
 from hwround.config.schema import ScenarioConfig
-from hwround.scenarios.geometry import Path, Polyline
+from hwround.scenarios.geometry import Path, Polyline, first_crossing
 from hwround.scenarios.roundabout import (
     ConflictSpan,
     GeometryError,
@@ -43,7 +44,6 @@ from hwround.scenarios.roundabout import (
     Roundabout,
     Route,
     StopLine,
-    arc_length_at,
     conflict_span,
     shortest_path,
 )
@@ -294,7 +294,7 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
         for j in range(len(exits)):
             seq = graph.path(index_of[routes_lanelets[i, j][0]], index_of[routes_lanelets[i, j][-1]])
             routes.append(_route(len(routes), i, j, seq, lanes, entry[3], zones, path))
-        stop_lines.append(_stop_line(i, entry[3], routes[-1]))
+        stop_lines.append(_stop_line(i, routes[-1], lanes, entry[3]))
     if config.time_limit_speed is not None:
         longest = max(r.length for r in routes if r.entry != r.exit)
         config = replace(config, time_limit=float(math.ceil(longest / config.time_limit_speed)))
@@ -422,7 +422,7 @@ def _route(index, entry, exit_, seq, lanes, stop_points, zones, path) -> Route:
     last_ring = len(kinds) - 1 - kinds[::-1].index("ring")
     merge_s = float(starts[first_ring])
     diverge_s = float(starts[last_ring] + segs[last_ring].length)
-    stop_s = arc_length_at(Path(segs[:first_ring]), stop_points.mean(axis=0)) if first_ring else 0.0
+    stop_s = yield_line_s(Path(segs[:first_ring]), stop_points) if first_ring else 0.0
     spans = [ConflictSpan(entry, stop_s, merge_s, True)]
     for zone in zones:
         if zone.leg == entry:
@@ -444,23 +444,52 @@ def _route(index, entry, exit_, seq, lanes, stop_points, zones, path) -> Route:
     )
 
 
-def _stop_line(leg: int, points: np.ndarray, route: Route) -> StopLine:
-    """The yield line across the entry lane: its centre, the route's heading there, its length."""
-    center = points.mean(axis=0)
+def yield_line_s(approach: Path, stop_points: np.ndarray, spacing: float = 0.05) -> float:
+    """Where a lane's yield line is: the arc length at which ``approach`` (the route up to the ring) crosses the
+    stop line's polyline; if it never does, the arc length nearest the polyline. Not the polyline's mean point:
+    real maps draw stop lines as long curves along the ring's edge (34 m, 8-9 points), whose mean lies metres off
+    the lane."""
+    crossing = first_crossing(approach, stop_points, spacing)
+    if crossing is not None:
+        return crossing
+    s = np.linspace(0.0, approach.length, max(2, int(math.ceil(approach.length / spacing)) + 1))
+    line = _resample(stop_points, max(2, int(math.ceil(_polyline_length(stop_points) / spacing)) + 1))
+    d = np.hypot(*(approach.points(s)[:, None, :] - line[None]).transpose(2, 0, 1))
+    return float(s[np.unravel_index(int(np.argmin(d)), d.shape)[0]])
+
+
+def _polyline_length(points: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(points, axis=0).T).sum())
+
+
+def _stop_line(leg: int, route: Route, lanes: list[LanePiece], stop_points: np.ndarray) -> StopLine:
+    """The yield line across the entry lane where the route crosses the map's stop line: the route's point and
+    heading there; as wide as the stop line, at most the lane's (mean) width (a curve along the ring's edge, or a
+    line across several lanes, is drawn across this one)."""
+    center = route.path.points(np.array([route.stop_s]))[0]
     heading = float(route.path.headings(np.array([route.stop_s]))[0])
-    return StopLine(leg, center, heading, float(np.hypot(*(points[1] - points[0]))))
+    k = int(np.searchsorted(route.lane_starts, route.stop_s, side="right")) - 1
+    width = min(_polyline_length(stop_points), float(lanes[route.lanes[max(k, 0)]].width))
+    return StopLine(leg, center, heading, width)
 
 
 # ------------------------------------------------------------------------------------------------- export
 
 
-def export_lanelet_map(roundabout: Roundabout, path: str | FilePath, spacing: float = EXPORT_SPACING) -> FilePath:
+def export_lanelet_map(
+    roundabout: Roundabout,
+    path: str | FilePath,
+    spacing: float = EXPORT_SPACING,
+    stop_lines: Mapping[int, np.ndarray] | None = None,
+) -> FilePath:
     """Write ``roundabout`` as a lanelet2 map at ``path`` (OSM XML, projected as INTERACTION's maps).
 
     Every lane becomes a lanelet whose bounds lie half its width either side of its centre line; lanes that meet at
     a node share that node's bound points (the ring's width where the ring passes), so lanelet2's routing graph
     links them. Each leg gets a ``RightOfWay`` element: its yield line as the stop line, the lane holding the yield
-    line as the yielding lanelet, the ring lanes its conflict zone overlaps as the right-of-way lanelets."""
+    line as the yielding lanelet, the ring lanes its conflict zone overlaps as the right-of-way lanelets.
+    ``stop_lines`` (leg -> (k, 2) world-frame points) draws those legs' stop lines as other polylines, as real
+    maps do (long curves along the ring's edge)."""
     ll2 = _lanelet2()
     core = ll2.core
     ids = iter(range(1, 10**9))
@@ -511,9 +540,8 @@ def export_lanelet_map(roundabout: Roundabout, path: str | FilePath, spacing: fl
             # Two samples inside: the lane starting at the merge point touches the zone at one point only.
             if lane.kind == "ring" and zone.contains(lane.centerline(0.25)[0]).sum() >= 2
         ]
-        line = core.LineString3d(
-            next(ids), [point(q) for q in to_map(stop.endpoints)], core.AttributeMap({"type": "stop_line"})
-        )
+        drawn = (stop_lines or {}).get(stop.leg, stop.endpoints)
+        line = core.LineString3d(next(ids), [point(q) for q in to_map(drawn)], core.AttributeMap({"type": "stop_line"}))
         reg = core.RightOfWay(
             next(ids),
             core.AttributeMap({"type": "regulatory_element", "subtype": "right_of_way"}),
