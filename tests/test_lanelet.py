@@ -9,7 +9,7 @@ import yaml
 pytest.importorskip("lanelet2")
 
 from hwround.cli import main  # noqa: E402
-from hwround.config import ConfigError, load_scenario_config  # noqa: E402
+from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config  # noqa: E402
 from hwround.evaluation import evaluate  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
 from hwround.scenarios.geometry import Polyline  # noqa: E402
@@ -160,3 +160,32 @@ def test_a_curved_stop_line_gives_the_yield_line_where_the_lane_crosses_it(tmp_p
     assert len(sim.log.finished) > 30 and not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks
     summaries, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
     assert len(records) == 2 and {r.outcome for r in records} <= {"reach", "crash", "time_over"}
+
+
+def test_an_approach_too_short_for_an_active_is_refused_with_its_length(tmp_path):
+    """A leg whose road begins just before its yield line (real maps have 2-3 m stubs): the active cannot start
+    there, and the error says so (not that its approach stays jammed, after minutes of waiting)."""
+    from hwround.envs import RoundaboutInsertionEnv
+
+    data = yaml.safe_load((CONFIG_DIR / "scenarios" / "train.yaml").read_text())
+    data["entries"][0]["approach_length"] = 10.5
+    config = load_scenario_config_from(data, tmp_path)
+    path = export_lanelet_map(make_scenario(config), tmp_path / "short.osm")
+    short = make_scenario(str(path))
+    legs = _legs_by_stop_line(make_scenario(config), short)
+    entry = next(leg for leg, original in legs.items() if original == 0)
+    # Starts 2-8 m before the line fit on every leg; then the same env with other task settings.
+    env = RoundaboutInsertionEnv(
+        config={"task": {"scenario": str(path), "level": "low", "start": {"distance": [2, 8]}}}
+    )
+    env.reset(seed=0, options={"entry": entry})
+    assert 2.0 - 1e-6 <= env.distance_to_stop_line(env.actives[0]) <= 8.0 + 1e-6
+    stop_s = short.route(entry, (entry + 1) % short.n_legs).stop_s
+    assert stop_s < 12.0 + 20.0 < min(r.stop_s for r in short.routes if r.entry != entry)
+    big = {"task": {"length": 12.0, "start": {"margin": 20.0}}}
+    with pytest.raises(ValueError, match=rf"entry {entry}'s approach is {stop_s:.1f} m .* task.length"):
+        env.reset(seed=0, options={"entry": entry, "config": big})
+    # The usual active (4.5 m, 2 m behind it) fits there, but not at the usual start distances (10-40 m).
+    usual = {"task": {"length": 4.5, "start": {"margin": 2.0, "distance": [10.0, 40.0]}}}
+    with pytest.raises(ValueError, match=r"task.start.distance \[10.0, 40.0\] m needs 16.5 m .* at most 9.0 m"):
+        env.reset(seed=0, options={"entry": entry, "config": usual})

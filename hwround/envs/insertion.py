@@ -332,6 +332,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
         aggressiveness = float(options.get("aggressiveness", rng.uniform(*task.aggressiveness)))
         target = float(options.get("target_speed", rng.uniform(*task.target_speed)))
         start = self._fit_start(route, entry, target, rng, task.start)
+        if start is None:
+            self._check_room_to_start(route, entry)
         if start is None and not wait:
             # Any free place on the approach, nearest to the drawn range first, as slow as fits; a follower
             # may have to brake as hard as it can (drivers.max_braking) rather than comfortably.
@@ -456,6 +458,25 @@ class RoundaboutInsertionEnv(AbstractEnv):
             if active.outcome is not None and self.row(active) is not None:
                 sim.remove_vehicle(active.vehicle_id)
         return results
+
+    def _check_room_to_start(self, route, entry: int) -> None:
+        """Refuse an approach too short for any start (a map's stub of a road before its yield line), rather than
+        wait for room that never comes."""
+        task = self.task
+        room = route.stop_s - task.length - task.start.margin  # the farthest start distance that fits
+        where = f"entry {entry}'s approach is {route.stop_s:.1f} m from where its road begins to its yield line"
+        if room <= 0:
+            raise ValueError(
+                f"{where}; an active starts on it only if it is longer than the active ({task.length:g} m, "
+                f"task.length) and the clearance behind it ({task.start.margin:g} m, task.start.margin): extend "
+                "the approach (a map's road before the yield line) or lower those"
+            )
+        if room < task.start.distance[0]:
+            raise ValueError(
+                f"{where}; the nearest start of task.start.distance {list(task.start.distance)} m needs "
+                f"{task.start.distance[0] + task.length + task.start.margin:g} m (with the active's length and "
+                f"task.start.margin): lower task.start.distance to at most {room:.1f} m there, or extend the approach"
+            )
 
     def _fit_start(
         self,
