@@ -415,10 +415,12 @@ def _replay(args: argparse.Namespace) -> int:
     env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
     references = {"recorded drivers": sequences}
     if args.labels:
-        from hwround.replay.labels import load_labels, profiles, with_profile
+        from hwround.replay.labels import labeller_agreement, load_labels, profiles, with_profile
 
-        for name, profile in profiles(load_labels(args.labels)).items():
+        labels = load_labels(args.labels)
+        for name, profile in profiles(labels).items():
             references[f"profile {name}"] = with_profile(sequences, profile)
+        agreement_rows = labeller_agreement(labels)
     results = [
         replay_decisions(env, spec, seqs, a, progress=not args.no_progress, reference=reference)
         for reference, seqs in references.items()
@@ -427,6 +429,8 @@ def _replay(args: argparse.Namespace) -> int:
     ]
     meta = {"map": args.map, "tracks": args.tracks, "labels": args.labels, "stop_speed": args.stop_speed}
     meta |= {"stop_distance": args.stop_distance, "sequences": len(sequences)}
+    if args.labels:
+        meta["labeller_agreement"] = agreement_rows
     if args.baselines:
         rows, fitted = reference_baselines(env, sequences, args.aggressiveness[0], progress=not args.no_progress)
         results += rows

@@ -291,6 +291,16 @@ def test_the_labelling_interface_records_the_held_key_per_frame(osm, own_episode
     assert (p[">=75%"][key], p[">=50%"][key], p[">0%"][key]) == (False, False, True)
     seqs = with_profile(sequences, p[">=50%"])
     assert seqs[0].human_enters == tuple(first) and seqs[1].human_enters == tuple(second)
+    # Agreement between labellers, pair by pair: b always enters and c never, so they agree on no frame and
+    # kappa is 0; a agrees with b on its enter frames.
+    from hwround.replay.labels import labeller_agreement
+
+    ab, ac, bc = labeller_agreement(load_labels(paths))
+    n = len(first) + len(second)
+    assert ab["labellers"] == ["tester", "b"] and ab["frames"] == n
+    assert ab["agreement"] == pytest.approx((sum(first) + sum(second)) / n)
+    assert ac["agreement"] == pytest.approx(1 - ab["agreement"])
+    assert (bc["frames"], bc["agreement"], bc["kappa"]) == (n, 0.0, 0.0)
 
 
 def test_bad_labels_files_are_refused(tmp_path):

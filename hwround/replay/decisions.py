@@ -379,6 +379,10 @@ def write_replay(
     census_text = (
         f"What the recordings hold (before any policy runs):\n\n{census_markdown(counts)}\n\n" if counts else ""
     )
+    pairs = meta.get("labeller_agreement") or []
+    if pairs:
+        rows = [[" / ".join(r["labellers"]), r["frames"], f"{r['agreement']:.3f}", f"{r['kappa']:.3f}"] for r in pairs]
+        census_text += f"Agreement between labellers:\n\n{table(['labellers', 'frames', 'agree', 'kappa'], rows)}\n\n"
     md.write_text(
         f"# Recorded drivers' entry decisions against the policy's\n\n{made_by(command)}.\n\n{census_text}"
         f"{markdown(results)}\n\nFrames every 0.2 s from a head-of-queue vehicle's stop within "

@@ -173,3 +173,25 @@ def with_profile(
         if n:
             out.append(replace(seq, times=seq.times[:n], human_enters=tuple(profile[key] for key in keys[:n])))
     return out
+
+
+def labeller_agreement(labels: Sequence[dict]) -> list[dict]:
+    """Every pair of labellers on the frames both labelled: frames, the share they agree on, and Cohen's kappa
+    (agreement beyond what their enter rates give by chance; :class:`~hwround.replay.agreement.Confusion`)."""
+    from hwround.replay.agreement import Confusion
+
+    choices = []
+    for data in labels:
+        frames = {}
+        for seq in data["sequences"]:
+            name = str(seq.get("recording", ""))
+            for t, enter in zip(seq["times"], seq["enter"]):
+                frames[(name, int(seq["track_id"]), round(float(t), 3))] = bool(enter)
+        choices.append((str(data["labeller"]), frames))
+    rows = []
+    for i, (a, first) in enumerate(choices):
+        for b, second in choices[i + 1 :]:
+            common = sorted(first.keys() & second.keys())
+            c = Confusion.of([first[k] for k in common], [second[k] for k in common])
+            rows.append({"labellers": [a, b], "frames": len(common), "agreement": c.accuracy, "kappa": c.kappa})
+    return rows
