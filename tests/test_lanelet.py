@@ -8,7 +8,7 @@ import yaml
 
 pytest.importorskip("lanelet2")
 
-from hwround.cli import main  # noqa: E402
+from hwround.cli import main, validate_file  # noqa: E402
 from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config  # noqa: E402
 from hwround.evaluation import evaluate  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
@@ -189,3 +189,80 @@ def test_an_approach_too_short_for_an_active_is_refused_with_its_length(tmp_path
     usual = {"task": {"length": 4.5, "start": {"margin": 2.0, "distance": [10.0, 40.0]}}}
     with pytest.raises(ValueError, match=r"task.start.distance \[10.0, 40.0\] m needs 16.5 m .* at most 9.0 m"):
         env.reset(seed=0, options={"entry": entry, "config": usual})
+
+
+def _with_second_entry_road(source, target, length=30.0):
+    """``source``'s map with a second entry road into leg 0's stretch of ring, as real maps have (two entry roads
+    of one leg): a straight lanelet from outside that joins the ring one lanelet upstream of leg 0's entry, with a
+    RightOfWay element yielding to the ring lanelet before it. Returns the path and the new lanelet's id."""
+    import lanelet2
+    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d, RightOfWay
+
+    projector = map_projector()
+    m = lanelet2.io.load(str(source), projector)
+    by_id = {ll.id: ll for ll in m.laneletLayer}
+    graph = lanelet2.routing.RoutingGraph(
+        m,
+        lanelet2.traffic_rules.create(
+            lanelet2.traffic_rules.Locations.Germany, lanelet2.traffic_rules.Participants.Vehicle
+        ),
+    )
+    regs = sorted((r for r in m.regulatoryElementLayer if isinstance(r, RightOfWay)), key=lambda r: r.id)
+    entry = regs[0].yieldLanelets()[0]
+    merge = graph.following(entry)[0]  # the ring lanelet the entry joins
+    ring_before = [p for p in graph.previous(merge) if p.id != entry.id][0]
+    attach = ring_before  # the new road joins where this ring lanelet starts...
+    upstream = m.laneletLayer[graph.previous(attach)[0].id]  # ...and yields to the one before it
+    xy = lambda p: np.array([p.x, p.y])  # noqa: E731
+    left, right = xy(attach.leftBound[0]), xy(attach.rightBound[0])
+    all_points = np.array([xy(p) for ll in by_id.values() for p in ll.centerline])
+    middle = (left + right) / 2
+    outward = middle - all_points.mean(axis=0)
+    outward /= np.linalg.norm(outward)
+    far = middle + outward * length
+    side = np.array([-outward[1], outward[0]]) * np.linalg.norm(left - right) / 2
+    far_left, far_right = (
+        (far + side, far - side)
+        if np.linalg.norm(far + side - left) < np.linalg.norm(far - side - left)
+        else (far - side, far + side)
+    )
+    ids = iter(range(10**7, 10**8))
+    point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)  # noqa: E731
+    bound = AttributeMap({"type": "line_thin", "subtype": "solid"})
+    road = Lanelet(
+        next(ids),
+        LineString3d(next(ids), [point(far_left), m.pointLayer[attach.leftBound[0].id]], bound),
+        LineString3d(next(ids), [point(far_right), m.pointLayer[attach.rightBound[0].id]], bound),
+        AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
+    )
+    stop = [left + (far_left - left) / length * 1.0, right + (far_right - right) / length * 1.0]
+    reg = RightOfWay(
+        next(ids),
+        AttributeMap({"type": "regulatory_element", "subtype": "right_of_way"}),
+        [upstream],
+        [road],
+        LineString3d(next(ids), [point(q) for q in stop], AttributeMap({"type": "stop_line"})),
+    )
+    road.addRegulatoryElement(reg)
+    upstream.addRegulatoryElement(reg)
+    m.add(road)
+    lanelet2.io.write(str(target), m, projector)
+    return target, road.id
+
+
+def test_a_second_entry_road_of_a_leg_is_left_out_by_name(maps, tmp_path):
+    path, road = _with_second_entry_road(maps["train"], tmp_path / "two_entries.osm")
+    loaded = make_scenario(str(path))
+    train = make_scenario(maps["train"])
+    assert loaded.n_legs == 3 and len(loaded.routes) == len(train.routes)
+    assert [line for line in loaded.left_out if f"entry lanelet {road}" in line] == list(loaded.left_out)
+    assert "a second entry road of the leg" in loaded.left_out[0]
+    leg = _legs_by_stop_line(train, loaded)
+    for s in loaded.stop_lines:  # the kept entries are the roads, not the 30 m stub
+        assert np.hypot(*(s.center - train.stop_lines[leg[s.leg]].center)) < 0.3
+    sim = TrafficSimulator(loaded, "high", seed=0)
+    sim.run(300.0)
+    assert len(sim.log.finished) > 30 and not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks
+    summaries, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
+    assert len(records) == 2
+    assert f"entry lanelet {road}" in validate_file(str(path))  # hwround validate names what is left out

@@ -272,8 +272,7 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
             f"{path}: {len(entries)} RightOfWay element(s) with a yielding lanelet off the ring; a roundabout needs 2+"
         )
     entries.sort(key=lambda e: e[0])
-    sinks = g.downstream_sinks(ring)
-    exits = _pair_exits(g, center, [e[1] for e in entries], sinks, path)
+    entries, exits, left_out = _group_legs(g, center, entries, g.downstream_sinks(ring), path)
 
     routes_lanelets = {}
     lane_graph_ids: list[int] = []
@@ -311,23 +310,50 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
         outer_radius=float(radii.max()),
         inner_radius=float(radii.min()),
         levels=dict(config.levels),
+        left_out=tuple(left_out),
     )
 
 
-def _pair_exits(g: _MapGraph, center: np.ndarray, sources: list[int], sinks: list[int], path) -> list[int]:
-    """The exit of each leg: the dead-end branch whose far end lies at the angle nearest the leg's entry."""
-    if len(sinks) != len(sources):
-        raise GeometryError(
-            f"{path}: {len(sources)} entries but {len(sinks)} exits; each leg needs one entry and one exit"
-        )
-    far_entry = [_angle(center, g.centerline[s][0]) for s in sources]
-    far_exit = {k: _angle(center, g.centerline[k][-1]) for k in sinks}
+def _group_legs(g: _MapGraph, center: np.ndarray, entries: list, sinks: list[int], path) -> tuple[list, list, list]:
+    """Legs by position: each entry joins the exit whose far end lies at the angle nearest its own far end; each
+    exit so joined makes one leg with the entry of the longest approach (the road; a second entry road of a leg,
+    often a stub of a few metres, is left out), an exit no entry joins is left out (an exit-only leg, or a second
+    exit of a leg). One lane per leg is what the simulator drives; what is left out is named.
+
+    Returns the kept entries (in the order given), their exits, and the left-out lines."""
+    if not sinks:
+        raise GeometryError(f"{path}: no lanelets lead away from the ring: the map has no exits")
     gap = lambda a, b: abs((a - b + math.pi) % (2 * math.pi) - math.pi)  # noqa: E731
-    exits = []
-    for a in far_entry:
-        best = min((k for k in sinks if k not in exits), key=lambda k: gap(a, far_exit[k]))
-        exits.append(best)
-    return exits
+    far_exit = {k: _angle(center, g.centerline[k][-1]) for k in sinks}
+    joined: dict[int, list[int]] = {}
+    for n, entry in enumerate(entries):
+        far = _angle(center, g.centerline[entry[1]][0])
+        joined.setdefault(min(sinks, key=lambda k: gap(far, far_exit[k])), []).append(n)
+    kept, exits, left_out = [], [], []
+    for n, entry in enumerate(entries):
+        sink = next(k for k, members in joined.items() if n in members)
+        best = max(joined[sink], key=lambda m: _approach_length(g, entries[m]))
+        if n == best:
+            kept.append(entry)
+            exits.append(sink)
+        else:
+            left_out.append(
+                f"entry lanelet {entry[2]}: a second entry road of the leg of entry lanelet {entries[best][2]} "
+                f"(its approach {_approach_length(g, entry):.1f} m against {_approach_length(g, entries[best]):.1f} m)"
+            )
+    for sink in sinks:
+        if sink not in joined:
+            left_out.append(f"exit lanelet {sink}: no entry lies nearer to it than to another exit (an exit-only leg)")
+    if len(kept) < 2:
+        raise GeometryError(f"{path}: {len(kept)} leg(s) with an entry and an exit; a roundabout needs 2+")
+    return kept, exits, left_out
+
+
+def _approach_length(g: _MapGraph, entry) -> float:
+    """Metres of road from an entry's upstream source to the end of its yielding lanelet."""
+    source, lanelet = entry[1], entry[2]
+    seq = shortest_path(g.successors, source, lanelet) or (lanelet,)
+    return float(sum(_polyline_length(g.centerline[k]) for k in seq))
 
 
 def _lanes(g: _MapGraph, ids: list[int], ring: set[int], routes, exits: list[int]) -> list[LanePiece]:
