@@ -266,3 +266,66 @@ def test_a_second_entry_road_of_a_leg_is_left_out_by_name(maps, tmp_path):
     summaries, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
     assert len(records) == 2
     assert f"entry lanelet {road}" in validate_file(str(path))  # hwround validate names what is left out
+
+
+def _with_second_lane_and_far_junction(source, target):
+    """``source``'s map with (1) a second yielding lanelet in leg 0's RightOfWay element, beside its entry lanelet
+    (sharing its left bound), and (2) a junction elsewhere on the map: a RightOfWay element 500 m away whose
+    lanelets do not lead to the ring. Returns the path and the two new yielding lanelets' ids."""
+    import lanelet2
+    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d, RightOfWay
+
+    projector = map_projector()
+    m = lanelet2.io.load(str(source), projector)
+    regs = sorted((r for r in m.regulatoryElementLayer if isinstance(r, RightOfWay)), key=lambda r: r.id)
+    entry = m.laneletLayer[regs[0].yieldLanelets()[0].id]
+    ids = iter(range(10**7, 10**8))
+    point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)  # noqa: E731
+    attrs = lambda: AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})  # noqa: E731
+    bound = lambda pts: LineString3d(next(ids), pts, AttributeMap({"type": "line_thin", "subtype": "solid"}))  # noqa: E731
+    shared = m.lineStringLayer[entry.leftBound.id]
+    xy = np.array([[p.x, p.y] for p in shared])
+    other = np.array([[p.x, p.y] for p in entry.rightBound])
+    outward = xy - other  # from the right bound to the left: the side the new lane lies on
+    beside = Lanelet(next(ids), bound([point(q) for q in xy + outward]), shared, attrs())
+    regs[0].addYieldLanelet(beside)
+    beside.addRegulatoryElement(regs[0])
+    m.add(beside)
+    far = [
+        Lanelet(
+            next(ids),
+            bound([point((x, 503.0)), point((x + 40, 503.0))]),
+            bound([point((x, 500.0)), point((x + 40, 500.0))]),
+            attrs(),
+        )
+        for x in (500.0, 560.0)
+    ]
+    stop = bound([point((539.0, 500.0)), point((539.0, 503.0))])
+    reg = RightOfWay(
+        next(ids), AttributeMap({"type": "regulatory_element", "subtype": "right_of_way"}), [far[1]], [far[0]], stop
+    )
+    for ll in far:
+        ll.addRegulatoryElement(reg)
+        m.add(ll)
+    lanelet2.io.write(str(target), m, projector)
+    return target, beside.id, reg.id
+
+
+def test_a_second_lane_of_an_entry_and_another_junction_are_left_out_by_name(maps, tmp_path):
+    path, beside, junction = _with_second_lane_and_far_junction(maps["train"], tmp_path / "lanes.osm")
+    loaded = make_scenario(str(path))
+    train = make_scenario(maps["train"])
+    assert loaded.n_legs == 3 and len(loaded.routes) == len(train.routes)
+    assert len(loaded.left_out) == 2
+    assert any(
+        f"yielding lanelet {beside} " in line and "another lane of the entry" in line for line in loaded.left_out
+    )
+    assert any(f"RightOfWay {junction}:" in line and "another junction" in line for line in loaded.left_out)
+    leg = _legs_by_stop_line(train, loaded)
+    for route in loaded.routes:  # the kept lanes are the roads the roundabout was drawn with
+        original = train.route(leg[route.entry], leg[route.exit])
+        assert route.stop_s == pytest.approx(original.stop_s, abs=0.4) and route.length == pytest.approx(
+            original.length, abs=0.4
+        )
+    summaries, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
+    assert len(records) == 2

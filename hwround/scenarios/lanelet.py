@@ -56,6 +56,9 @@ CENTERLINE_SPACING = 1.0
 SMOOTHING_PASSES = 3
 #: Spacing of the exported bounds' points.
 EXPORT_SPACING = 1.0
+#: A yielding lanelet is an entry of the roundabout only if the ring lies within this (m) of its end; others
+#: belong to another junction of the map (an all-way stop down the road).
+ENTRY_REACH = 30.0
 #: A circulating route runs through a zone only if it stays on the ring this far past the zone's end.
 ZONE_CLEARANCE = 0.05
 
@@ -254,13 +257,28 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
     center = _circle_center(np.concatenate([g.centerline[i] for i in ring_order]))
 
     entries = []  # (angle, source lanelet, yield lanelet, stop line points, right-of-way lanelets)
+    left_out: list[str] = []  # what the roundabout leaves out of the map, by name
     for reg in lanelet_map.regulatoryElementLayer:
         if not isinstance(reg, ll2.core.RightOfWay):
             continue
         yielding = [ll.id for ll in reg.yieldLanelets() if ll.id in g.lanelets and ll.id not in ring]
         if not yielding:
             continue
-        y = yielding[0]
+        reach = {k: _road_to_ring(g, k, ring) for k in yielding}
+        if min(reach.values()) > ENTRY_REACH:
+            left_out.append(
+                f"RightOfWay {reg.id}: its yielding lanelets do not lead into the ring within {ENTRY_REACH:g} m "
+                "(another junction of the map)"
+            )
+            continue
+        # One lane per entry: the yielding lanelet with the longest road before it (the others named).
+        y = max((k for k in yielding if reach[k] <= ENTRY_REACH), key=lambda k: _road_before(g, k, ring))
+        for k in yielding:
+            if k != y:
+                left_out.append(
+                    f"yielding lanelet {k} of RightOfWay {reg.id}: another lane of the entry of lanelet {y} "
+                    "(one lane per entry is driven)"
+                )
         stop = _world(reg.stopLine) if reg.stopLine is not None else None
         if stop is None:
             end = g.outline[y]
@@ -272,7 +290,8 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
             f"{path}: {len(entries)} RightOfWay element(s) with a yielding lanelet off the ring; a roundabout needs 2+"
         )
     entries.sort(key=lambda e: e[0])
-    entries, exits, left_out = _group_legs(g, center, entries, g.downstream_sinks(ring), path)
+    entries, exits, grouped_out = _group_legs(g, center, entries, g.downstream_sinks(ring), path)
+    left_out += grouped_out
 
     routes_lanelets = {}
     lane_graph_ids: list[int] = []
@@ -354,6 +373,26 @@ def _approach_length(g: _MapGraph, entry) -> float:
     source, lanelet = entry[1], entry[2]
     seq = shortest_path(g.successors, source, lanelet) or (lanelet,)
     return float(sum(_polyline_length(g.centerline[k]) for k in seq))
+
+
+def _road_before(g: _MapGraph, lanelet: int, ring: set[int]) -> float:
+    """Metres of road from ``lanelet``'s upstream source to its end."""
+    return _approach_length(g, (None, g.upstream_source(lanelet, ring), lanelet))
+
+
+def _road_to_ring(g: _MapGraph, lanelet: int, ring: set[int]) -> float:
+    """Metres from the end of ``lanelet`` to the ring along the map's lanelets (inf: it does not get there)."""
+    best = {lanelet: 0.0}
+    queue = [lanelet]
+    found = math.inf
+    for node in queue:  # breadth first; the lanelets between a yield line and the ring are few
+        for nxt in g.successors[node]:
+            if nxt in ring:
+                found = min(found, best[node])
+            elif nxt not in best and best[node] <= ENTRY_REACH:
+                best[nxt] = best[node] + _polyline_length(g.centerline[nxt])
+                queue.append(nxt)
+    return found
 
 
 def _lanes(g: _MapGraph, ids: list[int], ring: set[int], routes, exits: list[int]) -> list[LanePiece]:
