@@ -13,7 +13,7 @@ from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config  # noqa
 from hwround.evaluation import evaluate  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
 from hwround.scenarios.geometry import Polyline  # noqa: E402
-from hwround.scenarios.lanelet import export_lanelet_map, map_projector  # noqa: E402
+from hwround.scenarios.lanelet import export_lanelet_map, map_projector, ring_lanelet_ids  # noqa: E402
 from hwround.scenarios.roundabout import GeometryError  # noqa: E402
 from hwround.traffic.simulator import TrafficSimulator  # noqa: E402
 
@@ -329,3 +329,50 @@ def test_a_second_lane_of_an_entry_and_another_junction_are_left_out_by_name(map
         )
     summaries, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
     assert len(records) == 2
+
+
+def _with_inner_ring_lane(source, target):
+    """``source``'s map with a second ring lane inside the ring: a lanelet beside every ring lanelet (sharing its
+    inner bound), the new lanelets following one another round a second cycle."""
+    import lanelet2
+    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d
+
+    projector = map_projector()
+    m = lanelet2.io.load(str(source), projector)
+    ring_ids = ring_lanelet_ids(m)
+    ids = iter(range(10**7, 10**8))
+    centre = np.mean([[p.x, p.y] for k in ring_ids for p in m.laneletLayer[k].centerline], axis=0)
+    inner_points: dict[int, Point3d] = {}  # one inner point per ring bound point, shared round the cycle
+
+    def inner(p, width):
+        if p.id not in inner_points:
+            q = np.array([p.x, p.y])
+            q = q + (centre - q) / np.linalg.norm(centre - q) * width
+            inner_points[p.id] = Point3d(next(ids), float(q[0]), float(q[1]), 0.0)
+        return inner_points[p.id]
+
+    for k in ring_ids:
+        ll = m.laneletLayer[k]
+        width = float(np.mean([np.hypot(a.x - b.x, a.y - b.y) for a, b in zip(ll.leftBound, ll.rightBound)]))
+        left = np.array([[p.x, p.y] for p in ll.leftBound])
+        right = np.array([[p.x, p.y] for p in ll.rightBound])
+        inner_bound = (
+            ll.leftBound
+            if np.linalg.norm(left - centre, axis=1).mean() < np.linalg.norm(right - centre, axis=1).mean()
+            else ll.rightBound
+        )
+        shared = m.lineStringLayer[inner_bound.id]
+        offset = LineString3d(
+            next(ids), [inner(p, width) for p in shared], AttributeMap({"type": "line_thin", "subtype": "dashed"})
+        )
+        attrs = AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})
+        pair = (offset, shared) if inner_bound.id == ll.leftBound.id else (shared, offset)
+        m.add(Lanelet(next(ids), *pair, attrs))
+    lanelet2.io.write(str(target), m, projector)
+    return target
+
+
+def test_a_two_lane_ring_is_refused_with_its_lanes(maps, tmp_path):
+    path = _with_inner_ring_lane(maps["train"], tmp_path / "two_lane_ring.osm")
+    with pytest.raises(GeometryError, match=r"the ring has 2 lanes .* one-lane rings only"):
+        make_scenario(str(path))

@@ -159,6 +159,11 @@ class _MapGraph:
         graph = ll2.routing.RoutingGraph(lanelet_map, rules)
         self.lanelets = {ll.id: ll for ll in lanelet_map.laneletLayer}
         self.successors = {i: [f.id for f in graph.following(ll, False)] for i, ll in self.lanelets.items()}
+        # Lanelets side by side (sharing a bound, a lane change allowed or not).
+        self.beside: dict[int, list[int]] = {}
+        for i, ll in self.lanelets.items():
+            sides = (graph.left(ll), graph.right(ll), graph.adjacentLeft(ll), graph.adjacentRight(ll))
+            self.beside[i] = sorted({x.id for x in sides if x is not None})
         self.predecessors: dict[int, list[int]] = {i: [] for i in self.lanelets}
         for i, nxt in self.successors.items():
             for j in nxt:
@@ -179,6 +184,13 @@ class _MapGraph:
         if not cycles:
             raise GeometryError("the map has no circulatory roadway: no lanelets follow one another in a cycle")
         members = set(max(cycles, key=len))
+        lanes = [c for c in cycles if any(j in members for k in c for j in self.beside[k])]
+        if lanes:
+            raise GeometryError(
+                f"the ring has {len(lanes) + 1} lanes (concentric lanelet cycles side by side, joined by lane "
+                f"changes: lanelets {min(members)} and {min(lanes[0])} are in two of them); the reader drives "
+                "one-lane rings only"
+            )
         order = [min(members)]
         while len(order) < len(members):
             nxt = [j for j in self.successors[order[-1]] if j in members and j not in order]
@@ -211,6 +223,11 @@ class _MapGraph:
                 if not self.successors[lanelet]:
                     sinks.append(lanelet)
         return sorted(set(sinks))
+
+
+def ring_lanelet_ids(lanelet_map) -> list[int]:
+    """The ids of the lanelets the reader takes as the ring of a loaded lanelet2 map, in driving order."""
+    return _MapGraph(lanelet_map).ring()
 
 
 def _circle_center(points: np.ndarray) -> np.ndarray:
