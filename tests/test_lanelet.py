@@ -376,3 +376,54 @@ def test_a_two_lane_ring_is_refused_with_its_lanes(maps, tmp_path):
     path = _with_inner_ring_lane(maps["train"], tmp_path / "two_lane_ring.osm")
     with pytest.raises(GeometryError, match=r"the ring has 2 lanes .* one-lane rings only"):
         make_scenario(str(path))
+
+
+def _with_slip_lane(source, target):
+    """``source``'s map with a slip lane: a lanelet from the end of leg 0's approach (where its entry lanelet
+    begins) straight to the start of another leg's exit lanelet, never entering the ring. Returns the path and
+    the slip lane's id."""
+    import lanelet2
+    from lanelet2.core import AttributeMap, Lanelet, LineString3d, RightOfWay
+
+    projector = map_projector()
+    m = lanelet2.io.load(str(source), projector)
+    rules = lanelet2.traffic_rules.create(
+        lanelet2.traffic_rules.Locations.Germany, lanelet2.traffic_rules.Participants.Vehicle
+    )
+    graph = lanelet2.routing.RoutingGraph(m, rules)
+    ring = set(ring_lanelet_ids(m))
+    regs = sorted((r for r in m.regulatoryElementLayer if isinstance(r, RightOfWay)), key=lambda r: r.id)
+    approach = m.laneletLayer[graph.previous(regs[0].yieldLanelets()[0])[0].id]
+    own_exit = [f for r in ring for f in graph.following(m.laneletLayer[r]) if f.id not in ring]
+    curves = sorted(own_exit, key=lambda ll: ll.id)
+    exit_lane = m.laneletLayer[graph.following(curves[-1])[0].id]  # the lanelet after some exit curve
+    ids = iter(range(10**7, 10**8))
+    bound = lambda a, b: LineString3d(  # noqa: E731
+        next(ids), [m.pointLayer[a.id], m.pointLayer[b.id]], AttributeMap({"type": "line_thin", "subtype": "solid"})
+    )
+    attrs = AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})
+    slip = Lanelet(
+        next(ids),
+        bound(approach.leftBound[-1], exit_lane.leftBound[0]),
+        bound(approach.rightBound[-1], exit_lane.rightBound[0]),
+        attrs,
+    )
+    m.add(slip)
+    lanelet2.io.write(str(target), m, projector)
+    return target, slip.id
+
+
+def test_a_slip_lane_is_no_route_and_is_named(maps, tmp_path):
+    path, slip = _with_slip_lane(maps["train"], tmp_path / "slip.osm")
+    loaded = make_scenario(str(path))
+    train = make_scenario(maps["train"])
+    assert loaded.n_legs == 3 and len(loaded.routes) == len(train.routes)
+    (line,) = loaded.left_out
+    assert line.startswith(f"lanelet {slip}: branches off the approach of entry ") and "a slip lane" in line
+    leg = _legs_by_stop_line(train, loaded)
+    for route in loaded.routes:  # every route goes round the ring, as the roundabout's do
+        original = train.route(leg[route.entry], leg[route.exit])
+        assert route.length == pytest.approx(original.length, abs=0.4)
+    sim = TrafficSimulator(loaded, "high", seed=0)
+    sim.run(300.0)
+    assert len(sim.log.finished) > 30 and not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks

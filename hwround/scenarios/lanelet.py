@@ -314,11 +314,15 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
     lane_graph_ids: list[int] = []
     for i, entry in enumerate(entries):
         for j, sink in enumerate(exits):
-            seq = shortest_path(g.successors, entry[1], sink)
-            if seq is None:
+            # Through the yield lanelet, so through the ring: a slip lane from the approach to an exit is shorter.
+            head = shortest_path(g.successors, entry[1], entry[2])
+            tail = shortest_path(g.successors, entry[2], sink)
+            if head is None or tail is None:
                 raise GeometryError(f"{path}: no lanelets lead from entry {i} (lanelet {entry[1]}) to exit {j}")
+            seq = tuple(head) + tuple(tail[1:])
             routes_lanelets[i, j] = seq
             lane_graph_ids += [k for k in seq if k not in lane_graph_ids]
+    left_out += _side_roads(g, routes_lanelets, ring)
 
     lanes = _lanes(g, lane_graph_ids, ring, routes_lanelets, exits)
     index_of = {lid: k for k, lid in enumerate(lane_graph_ids)}
@@ -410,6 +414,24 @@ def _road_to_ring(g: _MapGraph, lanelet: int, ring: set[int]) -> float:
                 best[nxt] = best[node] + _polyline_length(g.centerline[nxt])
                 queue.append(nxt)
     return found
+
+
+def _side_roads(g: _MapGraph, routes: dict, ring: set[int]) -> list[str]:
+    """Lanelets that branch off a route's approach but are on no route (slip lanes that bypass the ring, side
+    roads), named: the simulator does not drive them."""
+    driven = {k for seq in routes.values() for k in seq}
+    found: dict[int, int] = {}  # branch lanelet -> the entry whose approach it leaves
+    for (i, _), seq in sorted(routes.items()):
+        for k in seq:
+            if k in ring:
+                break  # past the approach
+            for branch in g.successors[k]:
+                if branch not in driven:
+                    found.setdefault(branch, i)
+    return [
+        f"lanelet {branch}: branches off the approach of entry {i} onto no route (a slip lane or a side road)"
+        for branch, i in sorted(found.items())
+    ]
 
 
 def _lanes(g: _MapGraph, ids: list[int], ring: set[int], routes, exits: list[int]) -> list[LanePiece]:
