@@ -191,6 +191,13 @@ def test_an_approach_too_short_for_an_active_is_refused_with_its_length(tmp_path
         env.reset(seed=0, options={"entry": entry, "config": usual})
 
 
+def _read_beside_train(path, maps):
+    """The roundabout of a map made from ``train``'s, and ``train``'s own: still 3 legs and 9 routes."""
+    loaded, train = make_scenario(str(path)), make_scenario(maps["train"])
+    assert loaded.n_legs == 3 and len(loaded.routes) == len(train.routes)
+    return loaded, train
+
+
 def _with_second_entry_road(source, target, length=30.0):
     """``source``'s map with a second entry road into leg 0's stretch of ring, as real maps have (two entry roads
     of one leg): a straight lanelet from outside that joins the ring one lanelet upstream of leg 0's entry, with a
@@ -252,9 +259,7 @@ def _with_second_entry_road(source, target, length=30.0):
 
 def test_a_second_entry_road_of_a_leg_is_left_out_by_name(maps, tmp_path):
     path, road = _with_second_entry_road(maps["train"], tmp_path / "two_entries.osm")
-    loaded = make_scenario(str(path))
-    train = make_scenario(maps["train"])
-    assert loaded.n_legs == 3 and len(loaded.routes) == len(train.routes)
+    loaded, train = _read_beside_train(path, maps)
     assert [line for line in loaded.left_out if f"entry lanelet {road}" in line] == list(loaded.left_out)
     assert "a second entry road of the leg" in loaded.left_out[0]
     leg = _legs_by_stop_line(train, loaded)
@@ -313,9 +318,7 @@ def _with_second_lane_and_far_junction(source, target):
 
 def test_a_second_lane_of_an_entry_and_another_junction_are_left_out_by_name(maps, tmp_path):
     path, beside, junction = _with_second_lane_and_far_junction(maps["train"], tmp_path / "lanes.osm")
-    loaded = make_scenario(str(path))
-    train = make_scenario(maps["train"])
-    assert loaded.n_legs == 3 and len(loaded.routes) == len(train.routes)
+    loaded, train = _read_beside_train(path, maps)
     assert len(loaded.left_out) == 2
     assert any(
         f"yielding lanelet {beside} " in line and "another lane of the entry" in line for line in loaded.left_out
@@ -415,9 +418,7 @@ def _with_slip_lane(source, target):
 
 def test_a_slip_lane_is_no_route_and_is_named(maps, tmp_path):
     path, slip = _with_slip_lane(maps["train"], tmp_path / "slip.osm")
-    loaded = make_scenario(str(path))
-    train = make_scenario(maps["train"])
-    assert loaded.n_legs == 3 and len(loaded.routes) == len(train.routes)
+    loaded, train = _read_beside_train(path, maps)
     (line,) = loaded.left_out
     assert line.startswith(f"lanelet {slip}: branches off the approach of entry ") and "a slip lane" in line
     leg = _legs_by_stop_line(train, loaded)
