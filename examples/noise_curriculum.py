@@ -134,9 +134,9 @@ def main() -> None:
     noise = noise_presets().evaluation
     folder = Path(args.out) / recipe.config
     meta = folder / "meta.json"
-    if not (meta.exists() and "finished" in json.loads(meta.read_text())):
-        run(["train", "--config", recipe.config, "--out", args.out, *(["--resume"] if folder.exists() else [])])
-    if not Path(recipe.noised).exists():
+    if not Path(recipe.noised).exists():  # a shipped model is not trained again (its run data is in results/runs)
+        if not (meta.exists() and "finished" in json.loads(meta.read_text())):
+            run(["train", "--config", recipe.config, "--out", args.out, *(["--resume"] if folder.exists() else [])])
         note = f"D-A3C ({recipe.da3c}) trained on by a noise curriculum ({recipe.config}) (Noised D-A3C)"
         run(["ship", "--run", str(folder), "--to", recipe.noised, "--which", "best", "--note", note])
     if not args.evaluate:
