@@ -155,11 +155,7 @@ def test_a_curved_stop_line_gives_the_yield_line_where_the_lane_crosses_it(tmp_p
     for route in loaded.routes:
         original = train.route(leg[route.entry], leg[route.exit])
         assert route.stop_s == pytest.approx(original.stop_s, abs=0.3)
-    sim = TrafficSimulator(loaded, "high", seed=0)
-    sim.run(300.0)
-    assert len(sim.log.finished) > 30 and not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks
-    summaries, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
-    assert len(records) == 2 and {r.outcome for r in records} <= {"reach", "crash", "time_over"}
+    _drives(path, loaded)
 
 
 def test_an_approach_too_short_for_an_active_is_refused_with_its_length(tmp_path):
@@ -189,6 +185,15 @@ def test_an_approach_too_short_for_an_active_is_refused_with_its_length(tmp_path
     usual = {"task": {"length": 4.5, "start": {"margin": 2.0, "distance": [10.0, 40.0]}}}
     with pytest.raises(ValueError, match=r"task.start.distance \[10.0, 40.0\] m needs 16.5 m .* at most 9.0 m"):
         env.reset(seed=0, options={"entry": entry, "config": usual})
+
+
+def _drives(path, roundabout):
+    """300 s of high traffic without a collision or a deadlock, and two protocol episodes, on a map."""
+    sim = TrafficSimulator(roundabout, "high", seed=0)
+    sim.run(300.0)
+    assert len(sim.log.finished) > 30 and not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks
+    _, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
+    assert len(records) == 2 and {r.outcome for r in records} <= {"reach", "crash", "time_over"}
 
 
 def _read_beside_train(path, maps):
@@ -265,11 +270,7 @@ def test_a_second_entry_road_of_a_leg_is_left_out_by_name(maps, tmp_path):
     leg = _legs_by_stop_line(train, loaded)
     for s in loaded.stop_lines:  # the kept entries are the roads, not the 30 m stub
         assert np.hypot(*(s.center - train.stop_lines[leg[s.leg]].center)) < 0.3
-    sim = TrafficSimulator(loaded, "high", seed=0)
-    sim.run(300.0)
-    assert len(sim.log.finished) > 30 and not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks
-    summaries, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
-    assert len(records) == 2
+    _drives(path, loaded)
     assert f"entry lanelet {road}" in validate_file(str(path))  # hwround validate names what is left out
 
 
@@ -330,8 +331,7 @@ def test_a_second_lane_of_an_entry_and_another_junction_are_left_out_by_name(map
         assert route.stop_s == pytest.approx(original.stop_s, abs=0.4) and route.length == pytest.approx(
             original.length, abs=0.4
         )
-    summaries, records = evaluate(["gap:3"], str(path), 2, ["medium"], workers=1, progress=False)
-    assert len(records) == 2
+    _drives(path, loaded)
 
 
 def _with_inner_ring_lane(source, target):
@@ -425,6 +425,53 @@ def test_a_slip_lane_is_no_route_and_is_named(maps, tmp_path):
     for route in loaded.routes:  # every route goes round the ring, as the roundabout's do
         original = train.route(leg[route.entry], leg[route.exit])
         assert route.length == pytest.approx(original.length, abs=0.4)
-    sim = TrafficSimulator(loaded, "high", seed=0)
-    sim.run(300.0)
-    assert len(sim.log.finished) > 30 and not [c for c in sim.log.collisions if c[3]] and not sim.log.deadlocks
+    _drives(path, loaded)
+
+
+def _with_exit_only_leg(source, target, length=25.0):
+    """``source``'s map with a road leaving the ring where no leg is (an exit-only leg): a straight lanelet from
+    the end of the ring lanelet farthest round the ring from every yield line, outwards. Returns the path and its
+    id."""
+    import lanelet2
+    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d, RightOfWay
+
+    projector = map_projector()
+    m = lanelet2.io.load(str(source), projector)
+    ring = [m.laneletLayer[k] for k in ring_lanelet_ids(m)]
+    xy = lambda p: np.array([p.x, p.y])  # noqa: E731
+    centre = np.mean([xy(p) for ll in ring for p in ll.centerline], axis=0)
+    angle = lambda q: np.arctan2(*(q - centre)[::-1])  # noqa: E731
+    stops = [
+        np.mean([xy(p) for p in r.stopLine], axis=0) for r in m.regulatoryElementLayer if isinstance(r, RightOfWay)
+    ]
+    gap = lambda a, b: abs((a - b + np.pi) % (2 * np.pi) - np.pi)  # noqa: E731
+    far = max(ring, key=lambda ll: min(gap(angle(xy(ll.centerline[-1])), angle(q)) for q in stops))
+    # It follows the ring lanelet: its bounds start where the ring lanelet's end, then turn outwards, its left
+    # bound ending on its left (the map is y-up: left is outward turned counter-clockwise).
+    left, right = m.pointLayer[far.leftBound[-1].id], m.pointLayer[far.rightBound[-1].id]
+    middle = (xy(left) + xy(right)) / 2
+    outward = (middle - centre) / np.linalg.norm(middle - centre)
+    half = np.array([-outward[1], outward[0]]) * np.linalg.norm(xy(left) - xy(right)) / 2
+    ids = iter(range(10**7, 10**8))
+    point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)  # noqa: E731
+    bound = lambda a, q: LineString3d(next(ids), [a, point(q)], AttributeMap({"type": "line_thin", "subtype": "solid"}))  # noqa: E731
+    road = Lanelet(
+        next(ids),
+        bound(left, middle + outward * length + half),
+        bound(right, middle + outward * length - half),
+        AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
+    )
+    m.add(road)
+    lanelet2.io.write(str(target), m, projector)
+    return target, road.id
+
+
+def test_an_exit_only_leg_is_left_out_by_name(maps, tmp_path):
+    path, road = _with_exit_only_leg(maps["train"], tmp_path / "exit_only.osm")
+    loaded, train = _read_beside_train(path, maps)
+    (line,) = loaded.left_out
+    assert line == f"exit lanelet {road}: no entry lies nearer to it than to another exit (an exit-only leg)"
+    leg = _legs_by_stop_line(train, loaded)
+    for route in loaded.routes:  # the legs' own exits, not the new road
+        assert route.length == pytest.approx(train.route(leg[route.entry], leg[route.exit]).length, abs=0.4)
+    _drives(path, loaded)
