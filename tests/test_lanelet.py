@@ -375,10 +375,19 @@ def _with_inner_ring_lane(source, target):
     return target
 
 
-def test_a_two_lane_ring_is_refused_with_its_lanes(maps, tmp_path):
+def test_a_two_lane_ring_is_driven_as_the_lane_its_roads_join(maps, tmp_path):
     path = _with_inner_ring_lane(maps["train"], tmp_path / "two_lane_ring.osm")
-    with pytest.raises(GeometryError, match=r"the ring has 2 lanes .* one-lane rings only"):
-        make_scenario(str(path))
+    loaded, train = _read_beside_train(path, maps)
+    (line,) = loaded.left_out
+    assert line.startswith("ring lanelets 1000") and "another lane of the ring" in line
+    leg = _legs_by_stop_line(train, loaded)
+    for route in loaded.routes:  # the outer lane, as the roundabout's routes
+        original = train.route(leg[route.entry], leg[route.exit])
+        assert route.length == pytest.approx(original.length, abs=0.4)
+    assert [len(r.conflicts) for r in loaded.routes] == [
+        len(train.route(leg[r.entry], leg[r.exit]).conflicts) for r in loaded.routes
+    ]
+    _drives(path, loaded)
 
 
 def _with_slip_lane(source, target):

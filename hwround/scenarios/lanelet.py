@@ -178,19 +178,37 @@ class _MapGraph:
             self.width[i] = float(np.mean(np.hypot(*(left - right).T)))
             self.outline[i] = np.concatenate([left, right[::-1]])
 
-    def ring(self) -> list[int]:
-        """The lanelets of the largest cycle, in driving order."""
+    def ring_lanes(self) -> list[list[int]]:
+        """The ring's lanes: the largest cycle of lanelets and every cycle side by side with it, directly or
+        through another (concentric lanes joined by lane changes); one list when the ring has one lane."""
         cycles = [c for c in _strongly_connected(self.successors) if len(c) > 1]
         if not cycles:
             raise GeometryError("the map has no circulatory roadway: no lanelets follow one another in a cycle")
-        members = set(max(cycles, key=len))
-        lanes = [c for c in cycles if any(j in members for k in c for j in self.beside[k])]
-        if lanes:
-            raise GeometryError(
-                f"the ring has {len(lanes) + 1} lanes (concentric lanelet cycles side by side, joined by lane "
-                f"changes: lanelets {min(members)} and {min(lanes[0])} are in two of them); the reader drives "
-                "one-lane rings only"
-            )
+        lanes = [max(cycles, key=len)]
+        members = set(lanes[0])
+        grown = True
+        while grown:
+            grown = False
+            for c in cycles:
+                if c not in lanes and any(j in members for k in c for j in self.beside[k]):
+                    lanes.append(c)
+                    members |= set(c)
+                    grown = True
+        return lanes
+
+    def ring(self) -> list[int]:
+        """The lanelets of the ring's driven lane, in driving order: of a one-lane ring, its cycle; of a
+        multi-lane ring, the lane the most roads join and leave (the outer lane of a roundabout whose entries and
+        exits join the outer lane; :meth:`ring_lanes` names the others)."""
+        lanes = self.ring_lanes()
+        every = {k for lane in lanes for k in lane}
+
+        def roads(lane: list[int]) -> tuple[int, int]:
+            joined = sum(any(p not in every for p in self.predecessors[k]) for k in lane)
+            left = sum(any(j not in every for j in self.successors[k]) for k in lane)
+            return joined + left, len(lane)
+
+        members = set(max(lanes, key=roads))
         order = [min(members)]
         while len(order) < len(members):
             nxt = [j for j in self.successors[order[-1]] if j in members and j not in order]
@@ -271,10 +289,15 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
     g = _MapGraph(lanelet_map)
     ring_order = g.ring()
     ring = set(ring_order)
+    other_lanes = [lane for lane in g.ring_lanes() if not ring & set(lane)]
     center = _circle_center(np.concatenate([g.centerline[i] for i in ring_order]))
 
     entries = []  # (angle, source lanelet, yield lanelet, stop line points, right-of-way lanelets)
-    left_out: list[str] = []  # what the roundabout leaves out of the map, by name
+    left_out: list[str] = [  # what the roundabout leaves out of the map, by name
+        f"ring lanelets {', '.join(map(str, sorted(lane)))}: another lane of the ring (a multi-lane ring is driven "
+        f"as the lane its roads join, lanelets {', '.join(map(str, sorted(ring)))})"
+        for lane in other_lanes
+    ]
     for reg in lanelet_map.regulatoryElementLayer:
         if not isinstance(reg, ll2.core.RightOfWay):
             continue
@@ -283,9 +306,15 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
             continue
         reach = {k: _road_to_ring(g, k, ring) for k in yielding}
         if min(reach.values()) > ENTRY_REACH:
+            other = {k for lane in other_lanes for k in lane}
+            where = (
+                "they join another lane of the ring"
+                if any(j in other for k in yielding for j in g.successors[k])
+                else "another junction of the map"
+            )
             left_out.append(
                 f"RightOfWay {reg.id}: its yielding lanelets do not lead into the ring within {ENTRY_REACH:g} m "
-                "(another junction of the map)"
+                f"({where})"
             )
             continue
         # One lane per entry: the yielding lanelet with the longest road before it (the others named).
@@ -300,7 +329,9 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
         if stop is None:
             end = g.outline[y]
             stop = np.stack([end[BOUND_SAMPLES - 1], end[BOUND_SAMPLES]])  # the ends of its left and right bounds
-        priority = [ll.id for ll in reg.rightOfWayLanelets() if ll.id in ring]
+        # Of a multi-lane ring, right-of-way lanelets on another lane stand for the driven lane's beside them.
+        named = [ll.id for ll in reg.rightOfWayLanelets() if ll.id in g.lanelets]
+        priority = list(dict.fromkeys(k for n in named for k in [n, *g.beside[n]] if k in ring))
         entries.append((_angle(center, stop.mean(axis=0)), g.upstream_source(y, ring), y, stop, priority))
     if len(entries) < 2:
         raise GeometryError(
