@@ -334,11 +334,13 @@ def test_a_second_lane_of_an_entry_and_another_junction_are_left_out_by_name(map
     _drives(path, loaded)
 
 
-def _with_inner_ring_lane(source, target):
+def _with_inner_ring_lane(source, target, entry_lane=False):
     """``source``'s map with a second ring lane inside the ring: a lanelet beside every ring lanelet (sharing its
-    inner bound), the new lanelets following one another round a second cycle."""
+    inner bound), the new lanelets following one another round a second cycle. ``entry_lane``: leg 0's entry gets
+    a second lane too, beside its entry lanelet, that joins the inner ring lane (a two-lane entry of a two-lane
+    ring), in its RightOfWay element; returns (path, its id) then."""
     import lanelet2
-    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d
+    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d, RightOfWay
 
     projector = map_projector()
     m = lanelet2.io.load(str(source), projector)
@@ -371,8 +373,24 @@ def _with_inner_ring_lane(source, target):
         attrs = AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})
         pair = (offset, shared) if inner_bound.id == ll.leftBound.id else (shared, offset)
         m.add(Lanelet(next(ids), *pair, attrs))
+    if not entry_lane:
+        lanelet2.io.write(str(target), m, projector)
+        return target
+    reg = min((r for r in m.regulatoryElementLayer if isinstance(r, RightOfWay)), key=lambda r: r.id)
+    entry = m.laneletLayer[reg.yieldLanelets()[0].id]
+    shared = m.lineStringLayer[entry.leftBound.id]  # ends where the inner ring lane's outer bound starts
+    assert shared[-1].id in inner_points, "the entry's left bound must end on the ring's inner bound"
+    side = np.array([[p.x, p.y] for p in entry.leftBound]) - np.array([[p.x, p.y] for p in entry.rightBound])
+    points = [Point3d(next(ids), float(p.x + d[0]), float(p.y + d[1]), 0.0) for p, d in zip(shared, side)]
+    points[-1] = inner_points[shared[-1].id]  # the inner ring lane's inner bound starts there
+    bound = LineString3d(next(ids), points, AttributeMap({"type": "line_thin", "subtype": "dashed"}))
+    attrs = AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})
+    second = Lanelet(next(ids), bound, shared, attrs)
+    reg.addYieldLanelet(second)
+    second.addRegulatoryElement(reg)
+    m.add(second)
     lanelet2.io.write(str(target), m, projector)
-    return target
+    return target, second.id
 
 
 def test_a_two_lane_ring_is_driven_as_the_lane_its_roads_join(maps, tmp_path):
@@ -482,5 +500,17 @@ def test_an_exit_only_leg_is_left_out_by_name(maps, tmp_path):
     assert line == f"exit lanelet {road}: no entry lies nearer to it than to another exit (an exit-only leg)"
     leg = _legs_by_stop_line(train, loaded)
     for route in loaded.routes:  # the legs' own exits, not the new road
+        assert route.length == pytest.approx(train.route(leg[route.entry], leg[route.exit]).length, abs=0.4)
+    _drives(path, loaded)
+
+
+def test_a_two_lane_entry_of_a_two_lane_ring_drives_its_outer_lane(maps, tmp_path):
+    path, second = _with_inner_ring_lane(maps["train"], tmp_path / "two_lane_entry.osm", entry_lane=True)
+    loaded, train = _read_beside_train(path, maps)
+    ring_line, lane_line = sorted(loaded.left_out)
+    assert ring_line.startswith("ring lanelets 1000") and "another lane of the ring" in ring_line
+    assert lane_line.startswith(f"yielding lanelet {second} of RightOfWay") and "another lane of the entry" in lane_line
+    leg = _legs_by_stop_line(train, loaded)
+    for route in loaded.routes:
         assert route.length == pytest.approx(train.route(leg[route.entry], leg[route.exit]).length, abs=0.4)
     _drives(path, loaded)
