@@ -514,3 +514,37 @@ def test_a_two_lane_entry_of_a_two_lane_ring_drives_its_outer_lane(maps, tmp_pat
     for route in loaded.routes:
         assert route.length == pytest.approx(train.route(leg[route.entry], leg[route.exit]).length, abs=0.4)
     _drives(path, loaded)
+
+
+def test_long_roads_are_cut_at_the_roundabout_edge(tmp_path):
+    """A leg whose approach and exit run on for 150 m: its routes keep ``map_road_length`` of road before the
+    yield line and after the ring, and say so; the other legs' shorter roads are kept whole."""
+    data = yaml.safe_load((CONFIG_DIR / "scenarios" / "train.yaml").read_text())
+    data["entries"][0].update(approach_length=150.0, exit_length=150.0)
+    long_roads = make_scenario(load_scenario_config_from(data, tmp_path))
+    osm = export_lanelet_map(long_roads, tmp_path / "long.osm")
+    levels = data["levels"]
+    (tmp_path / "cut.yaml").write_text(
+        yaml.safe_dump({"name": "cut", "map": "long.osm", "levels": levels, "map_road_length": 60.0})
+    )
+    cut = make_scenario(tmp_path / "cut.yaml")
+    leg = _legs_by_stop_line(long_roads, cut)
+    entry = next(k for k, original in leg.items() if original == 0)
+    route = long_roads.route(0, 1)
+    (entry_line, exit_line) = sorted(cut.left_out)
+    off = lambda line: float(line.rsplit("(", 1)[1].split()[0])  # noqa: E731
+    assert entry_line.startswith(f"entry {entry}: its road cut to the last 60 m before its yield line (")
+    assert off(entry_line) == pytest.approx(route.stop_s - 60.0, abs=1.0)
+    assert exit_line.startswith(f"exit {entry}: its road cut to the first 60 m after the ring (")
+    back = long_roads.route(1, 0)
+    assert off(exit_line) == pytest.approx(back.length - back.diverge_s - 60.0, abs=1.0)
+    for route in cut.routes:
+        original = long_roads.route(leg[route.entry], leg[route.exit])
+        before = 60.0 if route.entry == entry else original.stop_s
+        after = 60.0 if route.exit == entry else original.length - original.diverge_s
+        assert route.stop_s == pytest.approx(before, abs=0.3)
+        assert route.length - route.diverge_s == pytest.approx(after, abs=0.3)
+        assert route.diverge_s - route.stop_s == pytest.approx(original.diverge_s - original.stop_s, abs=0.4)
+    # A bare map gets configs/map_defaults.yaml's 80 m.
+    assert {round(r.stop_s) for r in make_scenario(str(osm)).routes if r.entry == entry} == {80}
+    _drives(tmp_path / "cut.yaml", cut)

@@ -155,6 +155,14 @@ class ScenarioConfig:
         le=40.0,
         unit="m/s",
     )
+    map_road_length: float | None = param(
+        None,
+        doc="map scenarios: the most road kept before each yield line and after the ring on each exit (routes cut "
+        "at the roundabout's edge: a map's roads may run on for hundreds of metres); None: the map's whole roads",
+        gt=10.0,
+        le=2000.0,
+        unit="m",
+    )
 
     def check(self) -> tuple[str, object, str] | None:
         if sum(x is not None for x in (self.ring, self.generator, self.map)) != 1:

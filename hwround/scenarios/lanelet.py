@@ -353,6 +353,10 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
             seq = tuple(head) + tuple(tail[1:])
             routes_lanelets[i, j] = seq
             lane_graph_ids += [k for k in seq if k not in lane_graph_ids]
+    if config.map_road_length is not None:
+        routes_lanelets, cuts = _cut_roads(g, routes_lanelets, entries, ring, config.map_road_length)
+        left_out += cuts
+        lane_graph_ids = list(dict.fromkeys(k for seq in routes_lanelets.values() for k in seq))
     left_out += _side_roads(g, routes_lanelets, ring)
 
     lanes = _lanes(g, lane_graph_ids, ring, routes_lanelets, exits)
@@ -445,6 +449,71 @@ def _road_to_ring(g: _MapGraph, lanelet: int, ring: set[int]) -> float:
                 best[nxt] = best[node] + _polyline_length(g.centerline[nxt])
                 queue.append(nxt)
     return found
+
+
+def _cut_roads(g: _MapGraph, routes: dict, entries: list, ring: set[int], keep: float) -> tuple[dict, list[str]]:
+    """Routes cut at the roundabout's edge: at most ``keep`` metres of road before each entry's yield line and
+    after the ring on each exit. Whole lanelets beyond are dropped, the one the cut falls in is shortened (its
+    centre line from the cut on, in ``g``). Returns the routes and a line per road cut."""
+    out = dict(routes)
+    notes = []
+    for i, entry in enumerate(entries):
+        head = [k for k in next(seq for (a, _), seq in routes.items() if a == i) if k not in ring]
+        head = head[: head.index(entry[2]) + 1]
+        approach = Path(tuple(Polyline(g.centerline[k]) for k in head))
+        extra = yield_line_s(approach, entry[3]) - keep
+        if extra > 0:
+            dropped = _cut_front(g, head, extra)
+            notes.append(f"entry {i}: its road cut to the last {keep:g} m before its yield line ({extra:.0f} m off)")
+            out = {key: tuple(k for k in seq if k not in dropped) if key[0] == i else seq for key, seq in out.items()}
+    exits = sorted({key[1] for key in routes})
+    for j in exits:
+        seq = next(seq for (_, b), seq in routes.items() if b == j)
+        last_ring = max(n for n, k in enumerate(seq) if k in ring)
+        tail = list(seq[last_ring + 1 :])
+        extra = sum(_polyline_length(g.centerline[k]) for k in tail) - keep
+        if extra > 0:
+            dropped = _cut_back(g, tail, extra)
+            notes.append(f"exit {j}: its road cut to the first {keep:g} m after the ring ({extra:.0f} m off)")
+            out = {key: tuple(k for k in seq if k not in dropped) if key[1] == j else seq for key, seq in out.items()}
+    return out, notes
+
+
+def _cut_front(g: _MapGraph, lanelets: list[int], length: float) -> set[int]:
+    """Take ``length`` metres off the start of the chain ``lanelets``: the lanelets wholly within it are returned
+    (to drop), the one it ends in keeps its centre line from there on."""
+    dropped = set()
+    for k in lanelets:
+        own = _polyline_length(g.centerline[k])
+        if length >= own - 1e-6 and k != lanelets[-1]:
+            dropped.add(k)
+            length -= own
+            continue
+        g.centerline[k] = _trim(g.centerline[k], length, own)
+        break
+    return dropped
+
+
+def _cut_back(g: _MapGraph, lanelets: list[int], length: float) -> set[int]:
+    """Take ``length`` metres off the end of the chain ``lanelets`` (as :func:`_cut_front`, from its end)."""
+    dropped = set()
+    for k in reversed(lanelets):
+        own = _polyline_length(g.centerline[k])
+        if length >= own - 1e-6 and k != lanelets[0]:
+            dropped.add(k)
+            length -= own
+            continue
+        g.centerline[k] = _trim(g.centerline[k], 0.0, own - length)
+        break
+    return dropped
+
+
+def _trim(points: np.ndarray, start: float, end: float) -> np.ndarray:
+    """The polyline ``points`` between arc lengths ``start`` and ``end`` (vertices kept, ends interpolated)."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    inside = (s > start + 1e-6) & (s < end - 1e-6)  # a vertex at a cut is the cut's end
+    ends = [np.array([np.interp(x, s, points[:, 0]), np.interp(x, s, points[:, 1])]) for x in (start, end)]
+    return np.concatenate([[ends[0]], points[inside], [ends[1]]])
 
 
 def _side_roads(g: _MapGraph, routes: dict, ring: set[int]) -> list[str]:
