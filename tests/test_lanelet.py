@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import yaml
 
-pytest.importorskip("lanelet2")
+lanelet2 = pytest.importorskip("lanelet2")
 
 from hwround.cli import main, validate_file  # noqa: E402
 from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config  # noqa: E402
@@ -338,7 +338,8 @@ def _with_inner_ring_lane(source, target, entry_lane=False):
     """``source``'s map with a second ring lane inside the ring: a lanelet beside every ring lanelet (sharing its
     inner bound), the new lanelets following one another round a second cycle. ``entry_lane``: leg 0's entry gets
     a second lane too, beside its entry lanelet, that joins the inner ring lane (a two-lane entry of a two-lane
-    ring), in its RightOfWay element; returns (path, its id) then."""
+    ring), in its RightOfWay element, and an exit a second lane that leaves the inner ring lane; returns (path,
+    the entry lane's id, the exit lane's id) then."""
     import lanelet2
     from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d, RightOfWay
 
@@ -389,8 +390,42 @@ def _with_inner_ring_lane(source, target, entry_lane=False):
     reg.addYieldLanelet(second)
     second.addRegulatoryElement(reg)
     m.add(second)
+    # A two-lane exit too: beside the first exit lanelet off the ring, a lanelet that follows the inner ring lane.
+    ring_set = set(ring_ids)
+    exit_lanelet = min(
+        (
+            m.laneletLayer[f.id]
+            for k in ring_ids
+            for f in _routing(m).following(m.laneletLayer[k])
+            if f.id not in ring_set
+        ),
+        key=lambda ll: ll.id,
+    )
+    shared = m.lineStringLayer[exit_lanelet.leftBound.id]  # starts where the inner ring lane's outer bound ends
+    assert shared[0].id in inner_points, "the exit's left bound must start on the ring's inner bound"
+    side = np.array([[p.x, p.y] for p in exit_lanelet.leftBound]) - np.array(
+        [[p.x, p.y] for p in exit_lanelet.rightBound]
+    )
+    points = [Point3d(next(ids), float(p.x + d[0]), float(p.y + d[1]), 0.0) for p, d in zip(shared, side)]
+    points[0] = inner_points[shared[0].id]
+    exit_lane = Lanelet(
+        next(ids),
+        LineString3d(next(ids), points, AttributeMap({"type": "line_thin", "subtype": "dashed"})),
+        shared,
+        AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
+    )
+    m.add(exit_lane)
     lanelet2.io.write(str(target), m, projector)
-    return target, second.id
+    return target, second.id, exit_lane.id
+
+
+def _routing(m):
+    import lanelet2
+
+    rules = lanelet2.traffic_rules.create(
+        lanelet2.traffic_rules.Locations.Germany, lanelet2.traffic_rules.Participants.Vehicle
+    )
+    return lanelet2.routing.RoutingGraph(m, rules)
 
 
 def test_a_two_lane_ring_is_driven_as_the_lane_its_roads_join(maps, tmp_path):
@@ -504,8 +539,13 @@ def test_an_exit_only_leg_is_left_out_by_name(maps, tmp_path):
     _drives(path, loaded)
 
 
-def test_a_two_lane_entry_of_a_two_lane_ring_drives_its_outer_lane(maps, tmp_path):
-    path, second = _with_inner_ring_lane(maps["train"], tmp_path / "two_lane_entry.osm", entry_lane=True)
+def test_a_two_lane_entry_and_exit_of_a_two_lane_ring_drive_its_outer_lane(maps, tmp_path):
+    path, second, exit_lane = _with_inner_ring_lane(maps["train"], tmp_path / "two_lanes.osm", entry_lane=True)
+    m = lanelet2.io.load(str(path), map_projector())
+    graph = _routing(m)
+    joins = {f.id for f in graph.following(m.laneletLayer[second])}  # the entry's second lane joins the inner lane,
+    leaves = {f.id for f in graph.previous(m.laneletLayer[exit_lane])}  # the exit's leaves it
+    assert joins and leaves and not (joins | leaves) & set(ring_lanelet_ids(m))
     loaded, train = _read_beside_train(path, maps)
     ring_line, lane_line = sorted(loaded.left_out)
     assert ring_line.startswith("ring lanelets 1000") and "another lane of the ring" in ring_line
