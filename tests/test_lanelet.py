@@ -197,9 +197,15 @@ def _drives(path, roundabout):
 
 
 def _read_beside_train(path, maps):
-    """The roundabout of a map made from ``train``'s, and ``train``'s own: still 3 legs and 9 routes."""
+    """The roundabout of a map made from ``train``'s, and ``train``'s own: still 3 legs and 9 routes, each yield
+    line within 0.3 m of train's."""
     loaded, train = make_scenario(str(path)), make_scenario(maps["train"])
     assert loaded.n_legs == 3 and len(loaded.routes) == len(train.routes)
+    leg = _legs_by_stop_line(train, loaded)
+    for s in loaded.stop_lines:
+        assert np.hypot(*(s.center - train.stop_lines[leg[s.leg]].center)) < 0.3
+    for route in loaded.routes:
+        assert route.stop_s == pytest.approx(train.route(leg[route.entry], leg[route.exit]).stop_s, abs=0.3)
     return loaded, train
 
 
