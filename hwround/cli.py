@@ -253,7 +253,7 @@ def validate_file(path: str | Path) -> str:
     if str(path).endswith(".osm"):  # a lanelet2 map: it must load as a roundabout
         roundabout = make_scenario(load_scenario_config(str(path)))
         text = f"lanelet2 map of a roundabout ({roundabout.n_legs} legs, {len(roundabout.routes)} routes)"
-        return text + "".join(f"; left out: {line}" for line in roundabout.left_out)
+        return text + "".join(f"; {line}" for line in roundabout.map_notes)
     data = load_yaml(path)
     if "presets" in data:
         from hwround.config.schema import NoisePresets

@@ -158,22 +158,32 @@ def test_a_curved_stop_line_gives_the_yield_line_where_the_lane_crosses_it(tmp_p
     _drives(path, loaded)
 
 
-def test_an_approach_too_short_for_an_active_is_refused_with_its_length(tmp_path):
-    """A leg whose road begins just before its yield line (real maps have 2-3 m stubs): the active cannot start
-    there, and the error says so (not that its approach stays jammed, after minutes of waiting)."""
+def test_a_stub_of_an_approach_is_extended_or_refused_with_its_length(tmp_path):
+    """A leg whose road begins just before its yield line (real maps have 2-3 m stubs where the map's edge cuts
+    the road). A bare map extends it straight back to map_min_road (50 m); read as drawn, an active that cannot
+    start there is refused with the reason (not that its approach stays jammed, after minutes of waiting)."""
     from hwround.envs import RoundaboutInsertionEnv
 
     data = yaml.safe_load((CONFIG_DIR / "scenarios" / "train.yaml").read_text())
     data["entries"][0]["approach_length"] = 10.5
     config = load_scenario_config_from(data, tmp_path)
     path = export_lanelet_map(make_scenario(config), tmp_path / "short.osm")
-    short = make_scenario(str(path))
-    legs = _legs_by_stop_line(make_scenario(config), short)
+    extended = make_scenario(str(path))
+    legs = _legs_by_stop_line(make_scenario(config), extended)
     entry = next(leg for leg, original in legs.items() if original == 0)
-    # Starts 2-8 m before the line fit on every leg; then the same env with other task settings.
-    env = RoundaboutInsertionEnv(
-        config={"task": {"scenario": str(path), "level": "low", "start": {"distance": [2, 8]}}}
+    (note,) = extended.map_notes
+    assert note.startswith(f"entry {entry}: its road extended 3") and note.endswith("to 50 m before its yield line")
+    assert {round(r.stop_s, 1) for r in extended.routes_from(entry)} == {50.0}
+    _drives(path, extended)
+    # As drawn (map_min_road: null): 15.5 m.
+    (tmp_path / "as_drawn.yaml").write_text(
+        yaml.safe_dump({"name": "as drawn", "map": "short.osm", "levels": data["levels"], "map_min_road": None})
     )
+    short = make_scenario(tmp_path / "as_drawn.yaml")
+    assert short.map_notes == ()
+    # Starts 2-8 m before the line fit on every leg; then the same env with other task settings.
+    scenario = str(tmp_path / "as_drawn.yaml")
+    env = RoundaboutInsertionEnv(config={"task": {"scenario": scenario, "level": "low", "start": {"distance": [2, 8]}}})
     env.reset(seed=0, options={"entry": entry})
     assert 2.0 - 1e-6 <= env.distance_to_stop_line(env.actives[0]) <= 8.0 + 1e-6
     stop_s = short.route(entry, (entry + 1) % short.n_legs).stop_s
@@ -271,8 +281,8 @@ def _with_second_entry_road(source, target, length=30.0):
 def test_a_second_entry_road_of_a_leg_is_left_out_by_name(maps, tmp_path):
     path, road = _with_second_entry_road(maps["train"], tmp_path / "two_entries.osm")
     loaded, train = _read_beside_train(path, maps)
-    assert [line for line in loaded.left_out if f"entry lanelet {road}" in line] == list(loaded.left_out)
-    assert "a second entry road of the leg" in loaded.left_out[0]
+    assert [line for line in loaded.map_notes if f"entry lanelet {road}" in line] == list(loaded.map_notes)
+    assert "a second entry road of the leg" in loaded.map_notes[0]
     leg = _legs_by_stop_line(train, loaded)
     for s in loaded.stop_lines:  # the kept entries are the roads, not the 30 m stub
         assert np.hypot(*(s.center - train.stop_lines[leg[s.leg]].center)) < 0.3
@@ -326,11 +336,11 @@ def _with_second_lane_and_far_junction(source, target):
 def test_a_second_lane_of_an_entry_and_another_junction_are_left_out_by_name(maps, tmp_path):
     path, beside, junction = _with_second_lane_and_far_junction(maps["train"], tmp_path / "lanes.osm")
     loaded, train = _read_beside_train(path, maps)
-    assert len(loaded.left_out) == 2
+    assert len(loaded.map_notes) == 2
     assert any(
-        f"yielding lanelet {beside} " in line and "another lane of the entry" in line for line in loaded.left_out
+        f"yielding lanelet {beside} " in line and "another lane of the entry" in line for line in loaded.map_notes
     )
-    assert any(f"RightOfWay {junction}:" in line and "another junction" in line for line in loaded.left_out)
+    assert any(f"RightOfWay {junction}:" in line and "another junction" in line for line in loaded.map_notes)
     leg = _legs_by_stop_line(train, loaded)
     for route in loaded.routes:  # the kept lanes are the roads the roundabout was drawn with
         original = train.route(leg[route.entry], leg[route.exit])
@@ -437,7 +447,7 @@ def _routing(m):
 def test_a_two_lane_ring_is_driven_as_the_lane_its_roads_join(maps, tmp_path):
     path = _with_inner_ring_lane(maps["train"], tmp_path / "two_lane_ring.osm")
     loaded, train = _read_beside_train(path, maps)
-    (line,) = loaded.left_out
+    (line,) = loaded.map_notes
     assert line.startswith("ring lanelets 1000") and "another lane of the ring" in line
     leg = _legs_by_stop_line(train, loaded)
     for route in loaded.routes:  # the outer lane, as the roundabout's routes
@@ -487,7 +497,7 @@ def _with_slip_lane(source, target):
 def test_a_slip_lane_is_no_route_and_is_named(maps, tmp_path):
     path, slip = _with_slip_lane(maps["train"], tmp_path / "slip.osm")
     loaded, train = _read_beside_train(path, maps)
-    (line,) = loaded.left_out
+    (line,) = loaded.map_notes
     assert line.startswith(f"lanelet {slip}: branches off the approach of entry ") and "a slip lane" in line
     leg = _legs_by_stop_line(train, loaded)
     for route in loaded.routes:  # every route goes round the ring, as the roundabout's do
@@ -537,7 +547,7 @@ def _with_exit_only_leg(source, target, length=25.0):
 def test_an_exit_only_leg_is_left_out_by_name(maps, tmp_path):
     path, road = _with_exit_only_leg(maps["train"], tmp_path / "exit_only.osm")
     loaded, train = _read_beside_train(path, maps)
-    (line,) = loaded.left_out
+    (line,) = loaded.map_notes
     assert line == f"exit lanelet {road}: no entry lies nearer to it than to another exit (an exit-only leg)"
     leg = _legs_by_stop_line(train, loaded)
     for route in loaded.routes:  # the legs' own exits, not the new road
@@ -553,7 +563,7 @@ def test_a_two_lane_entry_and_exit_of_a_two_lane_ring_drive_its_outer_lane(maps,
     leaves = {f.id for f in graph.previous(m.laneletLayer[exit_lane])}  # the exit's leaves it
     assert joins and leaves and not (joins | leaves) & set(ring_lanelet_ids(m))
     loaded, train = _read_beside_train(path, maps)
-    ring_line, lane_line = sorted(loaded.left_out)
+    ring_line, lane_line = sorted(loaded.map_notes)
     assert ring_line.startswith("ring lanelets 1000") and "another lane of the ring" in ring_line
     assert lane_line.startswith(f"yielding lanelet {second} of RightOfWay") and "another lane of the entry" in lane_line
     leg = _legs_by_stop_line(train, loaded)
@@ -577,7 +587,7 @@ def test_long_roads_are_cut_at_the_roundabout_edge(tmp_path):
     leg = _legs_by_stop_line(long_roads, cut)
     entry = next(k for k, original in leg.items() if original == 0)
     route = long_roads.route(0, 1)
-    (entry_line, exit_line) = sorted(cut.left_out)
+    (entry_line, exit_line) = sorted(cut.map_notes)
     off = lambda line: float(line.rsplit("(", 1)[1].split()[0])  # noqa: E731
     assert entry_line.startswith(f"entry {entry}: its road cut to the last 60 m before its yield line (")
     assert off(entry_line) == pytest.approx(route.stop_s - 60.0, abs=1.0)

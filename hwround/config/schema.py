@@ -163,6 +163,14 @@ class ScenarioConfig:
         le=2000.0,
         unit="m",
     )
+    map_min_road: float | None = param(
+        None,
+        doc="map scenarios: an approach shorter than this before its yield line (a stub, where the map's edge cuts "
+        "the road) is extended straight back to it, so actives and passives have room to start; None: as drawn",
+        gt=5.0,
+        le=500.0,
+        unit="m",
+    )
 
     def check(self) -> tuple[str, object, str] | None:
         if sum(x is not None for x in (self.ring, self.generator, self.map)) != 1:

@@ -7,9 +7,11 @@ description: a roundabout read from a lanelet2 map, with the paper's traffic lev
 # train that is its calibrated 28 s (156 m; free-flow crossings there take 15-22 s, results/calibration.md); one
 # fixed time would cut the crossings of INTERACTION's larger roundabouts (inscribed diameters of 30-60 m) short.
 time_limit_speed: 5.5
-# Routes are cut at the roundabout's edge: 80 m of road before each yield line (an active starts 10-40 m before
-# it; the passives arrive settled) and after the ring on each exit (train's are 50 m and 35-45 m).
+# Roads cut at the roundabout's edge: at most 80 m before each yield line and after the ring on each exit (train's
+# are 50 m and 52 m). Stubs shorter than train's 50 m approach (a map's edge cuts some roads a few metres before
+# the line) are extended straight back to 50 m: an active starts 10-40 m before its line.
 map_road_length: 80.0
+map_min_road: 50.0
 levels:
   low:    {max_vehicles: 4, arrival_rate: 900.0}
   medium: {max_vehicles: 6, arrival_rate: 900.0}

@@ -56,6 +56,8 @@ CENTERLINE_SPACING = 1.0
 SMOOTHING_PASSES = 3
 #: Spacing of the exported bounds' points.
 EXPORT_SPACING = 1.0
+#: A road within this (m) of a length limit is not cut or extended (a map read back gives train's 50 m as 49.99).
+LENGTH_TOLERANCE = 0.5
 #: A yielding lanelet is an entry of the roundabout only if the ring lies within this (m) of its end; others
 #: belong to another junction of the map (an all-way stop down the road).
 ENTRY_REACH = 30.0
@@ -353,8 +355,10 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
             seq = tuple(head) + tuple(tail[1:])
             routes_lanelets[i, j] = seq
             lane_graph_ids += [k for k in seq if k not in lane_graph_ids]
-    if config.map_road_length is not None:
-        routes_lanelets, cuts = _cut_roads(g, routes_lanelets, entries, ring, config.map_road_length)
+    if config.map_road_length is not None or config.map_min_road is not None:
+        routes_lanelets, cuts = _cut_roads(
+            g, routes_lanelets, entries, ring, config.map_road_length, config.map_min_road
+        )
         left_out += cuts
         lane_graph_ids = list(dict.fromkeys(k for seq in routes_lanelets.values() for k in seq))
     left_out += _side_roads(g, routes_lanelets, ring)
@@ -385,7 +389,7 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
         outer_radius=float(radii.max()),
         inner_radius=float(radii.min()),
         levels=dict(config.levels),
-        left_out=tuple(left_out),
+        map_notes=tuple(left_out),
     )
 
 
@@ -451,28 +455,45 @@ def _road_to_ring(g: _MapGraph, lanelet: int, ring: set[int]) -> float:
     return found
 
 
-def _cut_roads(g: _MapGraph, routes: dict, entries: list, ring: set[int], keep: float) -> tuple[dict, list[str]]:
+def _cut_roads(
+    g: _MapGraph, routes: dict, entries: list, ring: set[int], keep: float | None, least: float | None
+) -> tuple[dict, list[str]]:
     """Routes cut at the roundabout's edge: at most ``keep`` metres of road before each entry's yield line and
-    after the ring on each exit. Whole lanelets beyond are dropped, the one the cut falls in is shortened (its
-    centre line from the cut on, in ``g``). Returns the routes and a line per road cut."""
+    after the ring on each exit, at least ``least`` before the line (a shorter approach extended straight back
+    along its first heading); None: no limit. Whole lanelets beyond a cut are dropped, the one it falls in is
+    shortened (its centre line from the cut on, in ``g``). Returns the routes and a line per road cut or
+    extended."""
     out = dict(routes)
     notes = []
     for i, entry in enumerate(entries):
         head = [k for k in next(seq for (a, _), seq in routes.items() if a == i) if k not in ring]
         head = head[: head.index(entry[2]) + 1]
         approach = Path(tuple(Polyline(g.centerline[k]) for k in head))
-        extra = yield_line_s(approach, entry[3]) - keep
-        if extra > 0:
-            dropped = _cut_front(g, head, extra)
-            notes.append(f"entry {i}: its road cut to the last {keep:g} m before its yield line ({extra:.0f} m off)")
+        stop_s = yield_line_s(approach, entry[3])
+        if keep is not None and stop_s > keep + LENGTH_TOLERANCE:
+            dropped = _cut_front(g, head, stop_s - keep)
+            notes.append(
+                f"entry {i}: its road cut to the last {keep:g} m before its yield line ({stop_s - keep:.0f} m off)"
+            )
             out = {key: tuple(k for k in seq if k not in dropped) if key[0] == i else seq for key, seq in out.items()}
+        elif least is not None and stop_s < least - LENGTH_TOLERANCE:
+            # A stub (the map's edge cuts the road): extended straight back along its first heading.
+            points = g.centerline[head[0]]
+            back = (points[0] - points[1]) / np.hypot(*(points[0] - points[1]))
+            n = max(1, int(math.ceil((least - stop_s) / CENTERLINE_SPACING)))
+            offsets = np.linspace(least - stop_s, 0.0, n + 1)[:-1]  # from the farthest back to a step before
+            g.centerline[head[0]] = np.concatenate([points[0] + back * offsets[:, None], points])
+            notes.append(
+                f"entry {i}: its road extended {least - stop_s:.0f} m straight back from where the map's begins, "
+                f"to {least:g} m before its yield line"
+            )
     exits = sorted({key[1] for key in routes})
-    for j in exits:
+    for j in exits if keep is not None else []:
         seq = next(seq for (_, b), seq in routes.items() if b == j)
         last_ring = max(n for n, k in enumerate(seq) if k in ring)
         tail = list(seq[last_ring + 1 :])
         extra = sum(_polyline_length(g.centerline[k]) for k in tail) - keep
-        if extra > 0:
+        if extra > LENGTH_TOLERANCE:
             dropped = _cut_back(g, tail, extra)
             notes.append(f"exit {j}: its road cut to the first {keep:g} m after the ring ({extra:.0f} m off)")
             out = {key: tuple(k for k in seq if k not in dropped) if key[1] == j else seq for key, seq in out.items()}

@@ -288,8 +288,8 @@ class Roundabout:
     outer_radius: float
     inner_radius: float
     levels: dict[str, TrafficLevelConfig] = field(default_factory=dict)
-    #: What a map's reader left out of the roundabout, each naming the map element and why (empty: nothing).
-    left_out: tuple[str, ...] = ()
+    #: What a map's reader left out, cut or extended of the map, each naming the map element and why (empty: nothing).
+    map_notes: tuple[str, ...] = ()
 
     @property
     def n_legs(self) -> int:
