@@ -485,9 +485,12 @@ def _replay_inputs(args: argparse.Namespace):
         f"{total.enter_frames} enter frames)"
     )
     if not sequences:
+        from hwround.replay.decisions import census_markdown
+
+        print(census_markdown(counts))  # why: how many vehicles were left out, and for what
         raise ValueError(
-            f"no recorded vehicle stops (speed <= {args.stop_speed} m/s within {args.stop_distance} m) at a yield "
-            f"line of {args.map}"
+            f"no recorded vehicle stops (speed <= {args.stop_speed} m/s within {args.stop_distance} m) at the head of "
+            f"a queue at a yield line of {args.map}; the census above counts the vehicles left out"
         )
     return config, recorded, sequences, counts
 

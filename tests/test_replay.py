@@ -419,3 +419,14 @@ def test_cli_replay_with_the_baselines(osm, own_episodes, tmp_path):
     assert [c["recording"] for c in data["census"]] == [path.name, other.name, "all"]
     report = (tmp_path / "out" / "replay.md").read_text()
     assert report.index("What the recordings hold") < report.index("balanced accuracy")
+
+
+def test_a_recording_without_a_stop_is_refused_after_its_census(osm, tmp_path, capsys):
+    roundabout = make_scenario(osm)
+    route = roundabout.route(0, 1)
+    t = np.round(np.arange(0.0, 16.0, 0.1), 1)
+    rolling = _on_route(roundabout, route, route.stop_s - 30.0 + 6.0 * t, t)  # never under 6 m/s
+    path = write_tracks([rolling], tmp_path / "rolling.csv")
+    assert main(["replay", "--map", osm, "--tracks", str(path), "--policy", "wait", "--out", str(tmp_path)]) == 2
+    out, err = capsys.readouterr()
+    assert "| rolling.csv |" in out and "the census above counts the vehicles left out" in err
