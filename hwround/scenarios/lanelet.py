@@ -6,14 +6,24 @@ the circular scenarios build, so traffic, the task, the observation and the prot
 * **lanes**: one :class:`~hwround.scenarios.geometry.Polyline` lane per lanelet on a route, its centre line from
   the lanelet's bounds, its width their mean distance; lanelets meet at a node where the routing graph says one
   follows another, so the routes are paths of the :class:`~hwround.scenarios.roundabout.LaneGraph`;
-* **the ring**: the lanelets of the routing graph's largest cycle;
-* **legs**: one per ``RightOfWay`` regulatory element whose yielding lanelets lead into the ring, numbered by the
-  angle of its stop line around the ring's centre (counter-clockwise from east in the map); a leg's exit is the
-  dead-end branch that leaves the ring nearest to where its entry comes from;
-* **yield lines**: the element's ``ref_line`` (stop line); without one, the end of its yielding lanelet;
+* **the ring**: the routing graph's largest cycle of lanelets; of a multi-lane ring (cycles side by side), the one
+  the most roads join and leave, the others named;
+* **legs**: one per ``RightOfWay`` regulatory element whose yielding lanelets reach the ring within
+  ``ENTRY_REACH`` (others belong to another junction), numbered by the angle of its stop line around the ring's
+  centre (counter-clockwise from east in the map); of several yielding lanelets, the one with the longest road
+  before it. Each entry joins the exit whose far end lies at the angle nearest its own; a leg keeps the entry of
+  the longest approach (a second entry road is named), an exit no entry joins is named (an exit-only leg);
+* **routes** go from each entry through its yield lanelet (so round the ring, not along a slip lane, which is
+  named) to each exit; ``map_road_length`` cuts them at the roundabout's edge, ``map_min_road`` extends a stub
+  of an approach straight back;
+* **yield lines**: where each lane's centre line crosses the element's ``ref_line`` (stop line), which real maps
+  may draw as a long curve; without one, the end of its yielding lanelet;
 * **conflict zones**: the outline of the element's right-of-way lanelets (those whose traffic the entry yields
   to) as a :class:`~hwround.scenarios.roundabout.PolygonZone`; a circulating route conflicts with a leg where it
   runs through that outline, the entering route from its yield line to where it joins the ring.
+
+What the reader left out, cut or extended is named in :attr:`Roundabout.map_notes` (``hwround validate map.osm``
+prints it): the simulator drives one lane per entry, ring and exit.
 
 Frames: maps are y-up (east, north), the project's world is highway-env's y-down screen frame, so every point is
 mirrored (y -> -y) on the way in and out, as the circular scenarios are after their design.
