@@ -462,7 +462,7 @@ def _replay_inputs(args: argparse.Namespace):
     file is one recording, with its own clock and track ids, named by its file name."""
     from hwround.config import load_scenario_config
     from hwround.replay import load_tracks, match_tracks
-    from hwround.replay.decisions import census, find_sequences
+    from hwround.replay.decisions import census, census_markdown, find_sequences
     from hwround.scenarios import make_scenario
 
     names: dict[str, str] = {}
@@ -485,8 +485,6 @@ def _replay_inputs(args: argparse.Namespace):
         f"{total.enter_frames} enter frames)"
     )
     if not sequences:
-        from hwround.replay.decisions import census_markdown
-
         print(census_markdown(counts))  # why: how many vehicles were left out, and for what
         raise ValueError(
             f"no recorded vehicle stops (speed <= {args.stop_speed} m/s within {args.stop_distance} m) at the head of "
