@@ -81,9 +81,10 @@ def refuse_overwrite(
     raise OverwriteRefused(f"refusing to replace {named}{by}: pass {FORCE_FLAG} to replace it, or {instead}")
 
 
-def strict_json(value: Any) -> str:
-    """``value`` as strict JSON (indented): NaN and infinities become null, which every JSON reader takes."""
-    return json.dumps(json_safe(value), indent=2, allow_nan=False)
+def strict_json(value: Any, indent: int | None = 2) -> str:
+    """``value`` as strict JSON (indented; ``indent=None``: on one line, for per-frame data): NaN and infinities
+    become null, which every JSON reader takes."""
+    return json.dumps(json_safe(value), indent=indent, allow_nan=False)
 
 
 def json_safe(value: Any) -> Any:

@@ -396,7 +396,7 @@ def write_replay(
     js = out / "replay.json"
     rows = [{**asdict(r), "match": r.match, "scores": r.scores()} for r in results]
     data = {"command": command, **meta, "census": [asdict(c) for c in counts], "results": rows}
-    js.write_text(strict_json(data))
+    js.write_text(strict_json(data, indent=None))  # every frame of every row: one line keeps it a third the size
     return [md, js]
 
 
