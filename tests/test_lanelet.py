@@ -102,7 +102,7 @@ def test_a_scenario_yaml_names_its_map_relative_to_itself(maps, tmp_path):
 
 def test_bad_maps_are_refused_by_name(tmp_path, maps):
     import lanelet2
-    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d, createMapFromLanelets
+    from lanelet2.core import Lanelet, LineString3d, Point3d, createMapFromLanelets
 
     with pytest.raises(FileNotFoundError, match="nowhere.osm"):
         make_scenario(tmp_path / "nowhere.osm")
@@ -117,7 +117,7 @@ def test_bad_maps_are_refused_by_name(tmp_path, maps):
         10,
         LineString3d(11, [p(1, 0, 3), p(2, 50, 3)]),
         LineString3d(12, [p(3, 0, 0), p(4, 50, 0)]),
-        AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
+        _road(),
     )
     lanelet2.io.write(str(tmp_path / "road.osm"), createMapFromLanelets([road]), map_projector())
     with pytest.raises(GeometryError, match="no circulatory roadway"):
@@ -197,6 +197,19 @@ def test_a_stub_of_an_approach_is_extended_or_refused_with_its_length(tmp_path):
         env.reset(seed=0, options={"entry": entry, "config": usual})
 
 
+def _road():
+    """The attributes of a one-way urban road lanelet, as the project's exported maps have."""
+    from lanelet2.core import AttributeMap
+
+    return AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})
+
+
+def _line_attrs(subtype):
+    from lanelet2.core import AttributeMap
+
+    return AttributeMap({"type": "line_thin", "subtype": subtype})
+
+
 def _drives(path, roundabout):
     """300 s of high traffic without a collision or a deadlock, and two protocol episodes, on a map."""
     sim = TrafficSimulator(roundabout, "high", seed=0)
@@ -208,14 +221,16 @@ def _drives(path, roundabout):
 
 def _read_beside_train(path, maps):
     """The roundabout of a map made from ``train``'s, and ``train``'s own: still 3 legs and 9 routes, each yield
-    line within 0.3 m of train's."""
+    line within 0.3 m of train's and each route as long as train's."""
     loaded, train = make_scenario(str(path)), make_scenario(maps["train"])
     assert loaded.n_legs == 3 and len(loaded.routes) == len(train.routes)
     leg = _legs_by_stop_line(train, loaded)
     for s in loaded.stop_lines:
         assert np.hypot(*(s.center - train.stop_lines[leg[s.leg]].center)) < 0.3
-    for route in loaded.routes:
-        assert route.stop_s == pytest.approx(train.route(leg[route.entry], leg[route.exit]).stop_s, abs=0.3)
+    for route in loaded.routes:  # the roads the roundabout was drawn with, round its ring
+        original = train.route(leg[route.entry], leg[route.exit])
+        assert route.stop_s == pytest.approx(original.stop_s, abs=0.3)
+        assert route.length == pytest.approx(original.length, abs=0.4)
     return loaded, train
 
 
@@ -256,12 +271,12 @@ def _with_second_entry_road(source, target, length=30.0):
     )
     ids = iter(range(10**7, 10**8))
     point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)  # noqa: E731
-    bound = AttributeMap({"type": "line_thin", "subtype": "solid"})
+    bound = _line_attrs("solid")
     road = Lanelet(
         next(ids),
         LineString3d(next(ids), [point(far_left), m.pointLayer[attach.leftBound[0].id]], bound),
         LineString3d(next(ids), [point(far_right), m.pointLayer[attach.rightBound[0].id]], bound),
-        AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
+        _road(),
     )
     stop = [left + (far_left - left) / length * 1.0, right + (far_right - right) / length * 1.0]
     reg = RightOfWay(
@@ -303,13 +318,12 @@ def _with_second_lane_and_far_junction(source, target):
     entry = m.laneletLayer[regs[0].yieldLanelets()[0].id]
     ids = iter(range(10**7, 10**8))
     point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)  # noqa: E731
-    attrs = lambda: AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})  # noqa: E731
-    bound = lambda pts: LineString3d(next(ids), pts, AttributeMap({"type": "line_thin", "subtype": "solid"}))  # noqa: E731
+    bound = lambda pts: LineString3d(next(ids), pts, _line_attrs("solid"))  # noqa: E731
     shared = m.lineStringLayer[entry.leftBound.id]
     xy = np.array([[p.x, p.y] for p in shared])
     other = np.array([[p.x, p.y] for p in entry.rightBound])
     outward = xy - other  # from the right bound to the left: the side the new lane lies on
-    beside = Lanelet(next(ids), bound([point(q) for q in xy + outward]), shared, attrs())
+    beside = Lanelet(next(ids), bound([point(q) for q in xy + outward]), shared, _road())
     regs[0].addYieldLanelet(beside)
     beside.addRegulatoryElement(regs[0])
     m.add(beside)
@@ -318,7 +332,7 @@ def _with_second_lane_and_far_junction(source, target):
             next(ids),
             bound([point((x, 503.0)), point((x + 40, 503.0))]),
             bound([point((x, 500.0)), point((x + 40, 500.0))]),
-            attrs(),
+            _road(),
         )
         for x in (500.0, 560.0)
     ]
@@ -341,12 +355,6 @@ def test_a_second_lane_of_an_entry_and_another_junction_are_left_out_by_name(map
         f"yielding lanelet {beside} " in line and "another lane of the entry" in line for line in loaded.map_notes
     )
     assert any(f"RightOfWay {junction}:" in line and "another junction" in line for line in loaded.map_notes)
-    leg = _legs_by_stop_line(train, loaded)
-    for route in loaded.routes:  # the kept lanes are the roads the roundabout was drawn with
-        original = train.route(leg[route.entry], leg[route.exit])
-        assert route.stop_s == pytest.approx(original.stop_s, abs=0.4) and route.length == pytest.approx(
-            original.length, abs=0.4
-        )
     _drives(path, loaded)
 
 
@@ -357,7 +365,7 @@ def _with_inner_ring_lane(source, target, entry_lane=False):
     ring), in its RightOfWay element, and an exit a second lane that leaves the inner ring lane; returns (path,
     the entry lane's id, the exit lane's id) then."""
     import lanelet2
-    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d, RightOfWay
+    from lanelet2.core import Lanelet, LineString3d, Point3d, RightOfWay
 
     projector = map_projector()
     m = lanelet2.io.load(str(source), projector)
@@ -384,10 +392,8 @@ def _with_inner_ring_lane(source, target, entry_lane=False):
             else ll.rightBound
         )
         shared = m.lineStringLayer[inner_bound.id]
-        offset = LineString3d(
-            next(ids), [inner(p, width) for p in shared], AttributeMap({"type": "line_thin", "subtype": "dashed"})
-        )
-        attrs = AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})
+        offset = LineString3d(next(ids), [inner(p, width) for p in shared], _line_attrs("dashed"))
+        attrs = _road()
         pair = (offset, shared) if inner_bound.id == ll.leftBound.id else (shared, offset)
         m.add(Lanelet(next(ids), *pair, attrs))
     if not entry_lane:
@@ -400,8 +406,8 @@ def _with_inner_ring_lane(source, target, entry_lane=False):
     side = np.array([[p.x, p.y] for p in entry.leftBound]) - np.array([[p.x, p.y] for p in entry.rightBound])
     points = [Point3d(next(ids), float(p.x + d[0]), float(p.y + d[1]), 0.0) for p, d in zip(shared, side)]
     points[-1] = inner_points[shared[-1].id]  # the inner ring lane's inner bound starts there
-    bound = LineString3d(next(ids), points, AttributeMap({"type": "line_thin", "subtype": "dashed"}))
-    attrs = AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})
+    bound = LineString3d(next(ids), points, _line_attrs("dashed"))
+    attrs = _road()
     second = Lanelet(next(ids), bound, shared, attrs)
     reg.addYieldLanelet(second)
     second.addRegulatoryElement(reg)
@@ -426,9 +432,9 @@ def _with_inner_ring_lane(source, target, entry_lane=False):
     points[0] = inner_points[shared[0].id]
     exit_lane = Lanelet(
         next(ids),
-        LineString3d(next(ids), points, AttributeMap({"type": "line_thin", "subtype": "dashed"})),
+        LineString3d(next(ids), points, _line_attrs("dashed")),
         shared,
-        AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
+        _road(),
     )
     m.add(exit_lane)
     lanelet2.io.write(str(target), m, projector)
@@ -450,9 +456,6 @@ def test_a_two_lane_ring_is_driven_as_the_lane_its_roads_join(maps, tmp_path):
     (line,) = loaded.map_notes
     assert line.startswith("ring lanelets 1000") and "another lane of the ring" in line
     leg = _legs_by_stop_line(train, loaded)
-    for route in loaded.routes:  # the outer lane, as the roundabout's routes
-        original = train.route(leg[route.entry], leg[route.exit])
-        assert route.length == pytest.approx(original.length, abs=0.4)
     assert [len(r.conflicts) for r in loaded.routes] == [
         len(train.route(leg[r.entry], leg[r.exit]).conflicts) for r in loaded.routes
     ]
@@ -464,7 +467,7 @@ def _with_slip_lane(source, target):
     begins) straight to the start of another leg's exit lanelet, never entering the ring. Returns the path and
     the slip lane's id."""
     import lanelet2
-    from lanelet2.core import AttributeMap, Lanelet, LineString3d, RightOfWay
+    from lanelet2.core import Lanelet, LineString3d, RightOfWay
 
     projector = map_projector()
     m = lanelet2.io.load(str(source), projector)
@@ -480,9 +483,9 @@ def _with_slip_lane(source, target):
     exit_lane = m.laneletLayer[graph.following(curves[-1])[0].id]  # the lanelet after some exit curve
     ids = iter(range(10**7, 10**8))
     bound = lambda a, b: LineString3d(  # noqa: E731
-        next(ids), [m.pointLayer[a.id], m.pointLayer[b.id]], AttributeMap({"type": "line_thin", "subtype": "solid"})
+        next(ids), [m.pointLayer[a.id], m.pointLayer[b.id]], _line_attrs("solid")
     )
-    attrs = AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"})
+    attrs = _road()
     slip = Lanelet(
         next(ids),
         bound(approach.leftBound[-1], exit_lane.leftBound[0]),
@@ -499,10 +502,6 @@ def test_a_slip_lane_is_no_route_and_is_named(maps, tmp_path):
     loaded, train = _read_beside_train(path, maps)
     (line,) = loaded.map_notes
     assert line.startswith(f"lanelet {slip}: branches off the approach of entry ") and "a slip lane" in line
-    leg = _legs_by_stop_line(train, loaded)
-    for route in loaded.routes:  # every route goes round the ring, as the roundabout's do
-        original = train.route(leg[route.entry], leg[route.exit])
-        assert route.length == pytest.approx(original.length, abs=0.4)
     _drives(path, loaded)
 
 
@@ -511,7 +510,7 @@ def _with_exit_only_leg(source, target, length=25.0):
     the end of the ring lanelet farthest round the ring from every yield line, outwards. Returns the path and its
     id."""
     import lanelet2
-    from lanelet2.core import AttributeMap, Lanelet, LineString3d, Point3d, RightOfWay
+    from lanelet2.core import Lanelet, LineString3d, Point3d, RightOfWay
 
     projector = map_projector()
     m = lanelet2.io.load(str(source), projector)
@@ -532,12 +531,12 @@ def _with_exit_only_leg(source, target, length=25.0):
     half = np.array([-outward[1], outward[0]]) * np.linalg.norm(xy(left) - xy(right)) / 2
     ids = iter(range(10**7, 10**8))
     point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)  # noqa: E731
-    bound = lambda a, q: LineString3d(next(ids), [a, point(q)], AttributeMap({"type": "line_thin", "subtype": "solid"}))  # noqa: E731
+    bound = lambda a, q: LineString3d(next(ids), [a, point(q)], _line_attrs("solid"))  # noqa: E731
     road = Lanelet(
         next(ids),
         bound(left, middle + outward * length + half),
         bound(right, middle + outward * length - half),
-        AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
+        _road(),
     )
     m.add(road)
     lanelet2.io.write(str(target), m, projector)
@@ -549,9 +548,6 @@ def test_an_exit_only_leg_is_left_out_by_name(maps, tmp_path):
     loaded, train = _read_beside_train(path, maps)
     (line,) = loaded.map_notes
     assert line == f"exit lanelet {road}: no entry lies nearer to it than to another exit (an exit-only leg)"
-    leg = _legs_by_stop_line(train, loaded)
-    for route in loaded.routes:  # the legs' own exits, not the new road
-        assert route.length == pytest.approx(train.route(leg[route.entry], leg[route.exit]).length, abs=0.4)
     _drives(path, loaded)
 
 
@@ -566,9 +562,6 @@ def test_a_two_lane_entry_and_exit_of_a_two_lane_ring_drive_its_outer_lane(maps,
     ring_line, lane_line = sorted(loaded.map_notes)
     assert ring_line.startswith("ring lanelets 1000") and "another lane of the ring" in ring_line
     assert lane_line.startswith(f"yielding lanelet {second} of RightOfWay") and "another lane of the entry" in lane_line
-    leg = _legs_by_stop_line(train, loaded)
-    for route in loaded.routes:
-        assert route.length == pytest.approx(train.route(leg[route.entry], leg[route.exit]).length, abs=0.4)
     _drives(path, loaded)
 
 
