@@ -1,43 +1,32 @@
-"""The command-line options the traffic benchmarks share for the learned passives (``--learned MODEL`` and its
-shield), and the label their reports print."""
+"""The traffic options the traffic benchmarks share, as every ``hwround`` command spells them: ``--passives
+MODEL`` (learned passives) and ``--set task.drivers.learned.shield.gap=3 ...`` (any task key), and the label
+their reports print. The flags they replaced (``--learned``, ``--no-shield``, ``--shield-gap``, ...) are still
+read, so that the commands in older reports replay."""
 
 from __future__ import annotations
 
 import argparse
 
+from hwround.cli import add_traffic_options, traffic_overrides
 from hwround.config import DriverConfig
-from hwround.traffic.drivers.learned import learned_drivers
+from hwround.config.overrides import task_config
 
 
 def add_learned_arguments(parser: argparse.ArgumentParser, what: str) -> None:
-    """``--learned MODEL`` (help: ``what``), ``--no-shield``, ``--shield-gap`` and ``--aggressive-gap``."""
-    parser.add_argument("--learned", help=what)
-    parser.add_argument("--no-shield", action="store_true", help="learned passives without their safety shield")
-    parser.add_argument("--shield-gap", type=float, help="the learned passives' shield gap (s; default: the config's)")
-    parser.add_argument(
-        "--aggressive-gap",
-        type=float,
-        help="the gap an aggressive (1) learned passive accepts (s; default: the config's, else --shield-gap)",
-    )
-    parser.add_argument(
-        "--yield-to-entrants",
-        action=argparse.BooleanOptionalAction,
-        help="the shield's crossing protocol: circulating learned passives yield to entrants that cross (default: "
-        "the config's)",
-    )
+    """``--passives MODEL`` (help: ``what``) and ``--set task.KEY=VALUE ...``."""
+    add_traffic_options(parser, what, retired_benchmark_flags=True)
 
 
 def learned_from_args(args: argparse.Namespace) -> DriverConfig | None:
-    """The learned drivers the options ask for; None without ``--learned``."""
-    if not args.learned:
-        return None
-    return learned_drivers(
-        args.learned,
-        shield=not args.no_shield,
-        gap=args.shield_gap,
-        aggressive_gap=args.aggressive_gap,
-        yield_to_entrants=args.yield_to_entrants,
-    )
+    """The learned drivers the options ask for; None when the passives stay rule-based.
+
+    :raises SystemExit: ``--set`` sets learned-driver options without a learned-driver model (the error names them).
+    """
+    try:
+        drivers = task_config(traffic_overrides(args)).drivers
+    except ValueError as err:
+        raise SystemExit(f"error: {err}") from None
+    return drivers if drivers.policy == "learned" else None
 
 
 def shield_label(drivers: DriverConfig | None) -> str:

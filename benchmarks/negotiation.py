@@ -1,12 +1,12 @@
 """The negotiation the paper describes, measured: at each conflict between an entrant and a circulating vehicle
 (:func:`hwround.traffic.metrics.negotiations`), who went first, by the aggressiveness of both drivers; for the
-rule-based passives and, with ``--learned MODEL``, the learned ones.
+rule-based passives and, with ``--passives MODEL``, the learned ones.
 
 Writes ``results/negotiation.md`` (per traffic: conflicts, the share the timid driver yielded, and the share of
 conflicts the entrant won per aggressiveness bin of both) and ``results/negotiation.png`` (those shares as
 heat maps, one per traffic).
 
-    .venv/bin/python benchmarks/negotiation.py --learned models/passives_learned.zip [--duration 3600]
+    .venv/bin/python benchmarks/negotiation.py --passives models/passives_learned.zip [--duration 3600]
 """
 
 from __future__ import annotations
@@ -64,8 +64,9 @@ def main() -> None:
     parser.add_argument("--name", default="negotiation", help="the report's file name in --out (.md and .png)")
     args = parser.parse_args()
     kinds = {"rule-based": None}
-    if args.learned:
-        kinds["learned"] = learned_from_args(args)
+    drivers = learned_from_args(args)
+    if drivers is not None:
+        kinds["learned"] = drivers
     roundabout = make_scenario(args.scenario)
     found: dict[str, list[Conflict]] = {}
     for name, drivers in kinds.items():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 from pathlib import Path
 
 
@@ -17,21 +18,15 @@ def write_report(lines: list[str], out: Path | None) -> None:
 
 def command_line(script: str, args: argparse.Namespace, skip: tuple[str, ...] = ()) -> str:
     """The command that remakes a report: ``python benchmarks/<script>`` with every option of ``args`` that is set
-    (flags as typed, ``--no-x`` for a False boolean-optional one), except those named in ``skip``."""
+    (flags as typed, values shell-quoted), except those named in ``skip``."""
     parts = [f"python benchmarks/{script}"]
     for key, value in vars(args).items():
-        if value is None or key in skip:
+        if value is None or value is False or key in skip:
             continue
         flag = "--" + key.replace("_", "-")
         if value is True:
             parts.append(flag)
-        elif value is False:
-            if key in BOOLEAN_OPTIONAL:
-                parts.append("--no-" + key.replace("_", "-"))
         else:
-            parts.append(f"{flag} {' '.join(map(str, value)) if isinstance(value, list) else value}")
+            values = value if isinstance(value, list) else [value]
+            parts.append(f"{flag} {' '.join(shlex.quote(str(v)) for v in values)}")
     return " ".join(parts)
-
-
-#: Options whose False is typed (``--no-...``), not the default.
-BOOLEAN_OPTIONAL = ("yield_to_entrants",)

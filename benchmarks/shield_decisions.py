@@ -6,7 +6,7 @@ slower than 1 m/s): the action its policy chose and the one its shield drove, by
 crossing vehicle needs to reach the entrant's conflict zone (the observation's ``other_time``; 0 while it is in
 the zone).
 
-    .venv/bin/python benchmarks/shield_decisions.py --learned models/passives_learned.zip
+    .venv/bin/python benchmarks/shield_decisions.py --passives models/passives_learned.zip
 """
 
 from __future__ import annotations
@@ -79,9 +79,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="also write the table to this markdown file")
     args = parser.parse_args()
     roundabout = make_scenario("train", args.seed)
-    if not args.learned:
-        parser.error("--learned MODEL is required")
     drivers = learned_from_args(args)
+    if drivers is None:
+        parser.error("--passives MODEL (a learned-driver model) is required")
     rows = []
     for k, demand in enumerate(args.demands):
         sim = capacity_simulator(roundabout, demand, seed=args.seed + k, drivers=drivers)
@@ -101,7 +101,7 @@ def main() -> None:
                 ]
             )
     text = (
-        f"# At the yield line of a busy entry: the policy's choice and the shield's (`{args.learned}`)\n\n"
+        f"# At the yield line of a busy entry: the policy's choice and the shield's (`{drivers.learned.model}`)\n\n"
         f"{made_by(command_line('shield_decisions.py', args))}: decisions of "
         f"entrants waiting at train's leg 0 (front within {AT_LINE:g} m of the line, slower than "
         f"{WAITING_SPEED:g} m/s), {args.duration:.0f} s after {args.warmup:.0f} s of warm-up per demand.\n\n"

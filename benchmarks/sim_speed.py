@@ -4,11 +4,11 @@ One process, one run, both at simulation 15 Hz with a 5 Hz policy (3 simulation 
   - hwround: the train roundabout at the high level (8 passives), rule-based drivers;
   - highway-env 1.12.1: ``roundabout-generic-v0`` with ``vehicles_count=8`` and its default Kinematics
     observation, the ego car given the IDLE action.
-Target: hwround >= 20x highway-env. With ``--learned MODEL``, also the same roundabout with 8 learned
+Target: hwround >= 20x highway-env. With ``--passives MODEL``, also the same roundabout with 8 learned
 passives (one batched forward pass of the shared policy per decision; target of the learned-passives issue:
 >= 10x highway-env).
 
-    .venv/bin/python benchmarks/sim_speed.py [--seconds 20] [--learned models/passives_learned.zip]
+    .venv/bin/python benchmarks/sim_speed.py [--seconds 20] [--passives models/passives_learned.zip]
 """
 
 from __future__ import annotations
@@ -71,8 +71,9 @@ def main() -> None:
     print(f"hwround train/high (mean {mean_vehicles:.1f} passives): {ours:8.1f} simulated s / wall s")
     print(f"highway-env roundabout-generic-v0 (8 vehicles):        {theirs:8.1f} simulated s / wall s")
     print(f"ratio: {ours / theirs:.1f}x  (target >= 20x)")
-    if args.learned:
-        learned, mean_learned = hwround_rate(args.seconds, learned_from_args(args))
+    drivers = learned_from_args(args)
+    if drivers is not None:
+        learned, mean_learned = hwround_rate(args.seconds, drivers)
         print(f"hwround train/high, learned passives (mean {mean_learned:.1f}): {learned:8.1f} simulated s / wall s")
         print(
             f"learned / highway-env: {learned / theirs:.1f}x (target >= 10x); "

@@ -2,7 +2,9 @@
 deadlocks, and the longest time any passive spent in the network (bound: SimulationConfig.max_lifetime).
 
     .venv/bin/python benchmarks/soak.py                                          # the rule-based passives
-    .venv/bin/python benchmarks/soak.py --learned models/passives_learned.zip    # the learned ones
+    .venv/bin/python benchmarks/soak.py --passives models/passives_learned.zip    # the learned ones
+    .venv/bin/python benchmarks/soak.py --passives models/passives_learned.zip \
+        --set task.drivers.learned.shield.enabled=false                           # ... without their shield
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ def main() -> None:
     add_learned_arguments(parser, "a learned-driver model: soak its traffic instead of the rule-based one")
     args = parser.parse_args()
     drivers = learned_from_args(args)
-    print(f"passives: {'learned, ' + args.learned if args.learned else 'rule-based'}{shield_label(drivers)}")
+    print(f"passives: {'learned, ' + drivers.learned.model if drivers else 'rule-based'}{shield_label(drivers)}")
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("forkserver")) as pool:
         results = list(pool.map(functools.partial(soak_run, drivers=drivers), SOAK_JOBS))
     rows = [

@@ -6,7 +6,7 @@ passive-passive collisions and deadlocks. Then, per scenario, the capacity of le
 the circulating flow in front of it, beside HCM 2010's c = 1130 exp(-0.001 v_c).
 
     .venv/bin/python benchmarks/traffic.py [--duration 1800] [--seed 0] [--out benchmarks/results/traffic.md]
-    .venv/bin/python benchmarks/traffic.py --learned models/passives_learned.zip \
+    .venv/bin/python benchmarks/traffic.py --passives models/passives_learned.zip \
         --out benchmarks/results/traffic_learned.md
 """
 
@@ -58,7 +58,9 @@ def main() -> None:
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         command = command_line("traffic.py", args)
-        kind = f"learned passives ({args.learned}{shield_label(drivers)})" if args.learned else "rule-based passives"
+        kind = (
+            f"learned passives ({drivers.learned.model}{shield_label(drivers)})" if drivers else "rule-based passives"
+        )
         Path(args.out).write_text(
             f"# Traffic figures: {kind}\n\nMade by `{command}`.\n\n" + "\n\n".join(sections) + "\n"
         )

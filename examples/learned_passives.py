@@ -82,27 +82,33 @@ def keep_run_files(run_dir: Path) -> None:
 
 
 #: The shield's crossing protocol with entry gaps from 3 s (timid) to 1.5 s (aggressive): the options measured
-#: beside the default shield (``drivers.learned.shield`` in a config: gap, aggressive_gap, yield_to_entrants).
-PROTOCOL = ["--shield-gap", "3", "--aggressive-gap", "1.5", "--yield-to-entrants"]
-#: The same for ``hwround evaluate`` and ``hwround render`` (``--passives-shield``).
-PROTOCOL_SHIELD = ["gap=3", "aggressive_gap=1.5", "yield_to_entrants=true"]
+#: beside the default shield (``drivers.learned.shield`` in a config: gap, aggressive_gap, yield_to_entrants), in
+#: the ``--set`` syntax every command and benchmark shares.
+PROTOCOL = [
+    "--set",
+    "task.drivers.learned.shield.gap=3",
+    "task.drivers.learned.shield.aggressive_gap=1.5",
+    "task.drivers.learned.shield.yield_to_entrants=true",
+]
+#: The learned passives without their shield.
+NO_SHIELD = ["--set", "task.drivers.learned.shield.enabled=false"]
 
 
 def benchmarks() -> None:
     results = Path("benchmarks/results")
-    script(["benchmarks/soak.py", "--learned", PASSIVES], results / "soak_learned.txt", capture=True)
-    bare = ["--learned", PASSIVES, "--no-shield"]
+    script(["benchmarks/soak.py", "--passives", PASSIVES], results / "soak_learned.txt", capture=True)
+    bare = ["--passives", PASSIVES, *NO_SHIELD]
     script(["benchmarks/soak.py", *bare], results / "soak_learned_bare.txt", capture=True)
-    script(["benchmarks/sim_speed.py", "--learned", PASSIVES], results / "sim_speed_learned.txt", capture=True)
+    script(["benchmarks/sim_speed.py", "--passives", PASSIVES], results / "sim_speed_learned.txt", capture=True)
     out = results / "passive_observation.md"
     script(["benchmarks/passive_observation.py", "--out", str(out)], out)
     out = results / "traffic_learned.md"
-    script(["benchmarks/traffic.py", "--learned", PASSIVES, "--out", str(out)], out)
-    script(["benchmarks/negotiation.py", "--learned", PASSIVES], Path("results/negotiation.md"))
+    script(["benchmarks/traffic.py", "--passives", PASSIVES, "--out", str(out)], out)
+    script(["benchmarks/negotiation.py", "--passives", PASSIVES], Path("results/negotiation.md"))
     out = results / "shield_decisions.md"
-    script(["benchmarks/shield_decisions.py", "--learned", PASSIVES, "--out", str(out)], out)
+    script(["benchmarks/shield_decisions.py", "--passives", PASSIVES, "--out", str(out)], out)
     # The same model under the shield's crossing protocol, entry gaps graded by aggressiveness (an option).
-    protocol = ["--learned", PASSIVES, *PROTOCOL]
+    protocol = ["--passives", PASSIVES, *PROTOCOL]
     script(["benchmarks/soak.py", *protocol], results / "soak_learned_protocol.txt", capture=True)
     out = results / "traffic_learned_protocol.md"
     script(["benchmarks/traffic.py", *protocol, "--out", str(out)], out)
@@ -119,7 +125,7 @@ def benchmarks() -> None:
         run(["render", "--policy", "gap:3", *args])
     video = Path("results/videos/protocol/train_high_gap3_seed1.mp4")
     if not video.exists():
-        args = ["--passives", PASSIVES, "--passives-shield", *PROTOCOL_SHIELD, "--level", "high", "--seed", "1"]
+        args = ["--passives", PASSIVES, *PROTOCOL, "--level", "high", "--seed", "1"]
         run(["render", "--policy", "gap:3", *args, "--out", str(video.parent)])
 
 
@@ -147,7 +153,7 @@ def cross_table(episodes: int) -> Path:
     agents = (("D-A3C (rule-based passives)", ACTIVE_RULE), ("D-A3C (learned passives)", ACTIVE_LEARNED))
     # The four cells, and a fifth: the shipped agent against learned passives under the crossing protocol.
     wanted = [(model, path, traffic, spec, []) for model, path in agents for traffic, spec in TRAFFICS]
-    wanted.append((*agents[0], "learned, crossing protocol", PASSIVES, ["--passives-shield", *PROTOCOL_SHIELD]))
+    wanted.append((*agents[0], "learned, crossing protocol", PASSIVES, [*PROTOCOL]))
     for model, path, traffic, spec, shield in wanted:
         name = f"cross_{Path(path).stem}_{'rule' if spec == 'rule' else 'learned'}{'_protocol' if shield else ''}"
         done = DONE.get((path, spec))

@@ -117,12 +117,21 @@ def _noise_preset_names() -> list[str]:
 
 def _passives_spec(text: str) -> str:
     """``rule`` or the path of a learned-driver model (checked here, so a typo fails before any episode)."""
-    if text == "rule" or (text.endswith(".zip") and Path(text).is_file()):
-        return text
-    raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: rule, or an existing learned-driver .zip")
+    from hwround.traffic.drivers.learned import check_passives_spec
+
+    try:
+        return check_passives_spec(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 PASSIVES_HELP = "the passives' driver: rule, or a learned-driver model (.zip) (default: the scenario's, rule)"
+SET_HELP = (
+    "override task keys, dotted as in a training YAML, e.g. task.time_limit=60 or the learned passives' shield "
+    "task.drivers.learned.shield.gap=3 (docs/config_reference.md lists every key); checked by the schema; "
+    "merged last"
+)
+SHIELD_PREFIX = "task.drivers.learned.shield."
 
 
 def _override(text: str) -> str:
@@ -134,62 +143,110 @@ def _override(text: str) -> str:
     return text
 
 
-def _shield_option(text: str) -> tuple[str, object]:
-    """An argparse type: ``KEY=VALUE`` of the learned passives' shield (``drivers.learned.shield``), checked
-    against the schema here, so a typo or a value out of range fails before any episode."""
-    import yaml
-
-    from hwround.config.schema import ShieldConfig
-
-    key, sep, raw = text.partition("=")
-    allowed = sorted(ShieldConfig.__dataclass_fields__)
-    if not sep or key not in allowed:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: KEY=VALUE with KEY one of {allowed}")
-    value = yaml.safe_load(raw)
-    try:
-        from_mapping(ShieldConfig, {key: value}, source="--passives-shield")
-    except ConfigError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
-    return key, value
-
-
-SHIELD_HELP = (
-    "options of the learned passives' shield, KEY=VALUE (drivers.learned.shield; e.g. the crossing protocol: "
-    "gap=3 aggressive_gap=1.5 yield_to_entrants=true)"
-)
-
-
 def _task_override(text: str) -> str:
     """An argparse type: ``task.KEY=VALUE`` (dotted as in a training YAML's ``task:``), checked by the schema here
     so that a typo or a value out of range fails before any episode."""
-    from hwround.config.schema import TaskConfig
-    from hwround.config.validation import to_mapping, with_overrides
+    from hwround.config.overrides import check_task_override
 
-    text = _override(text)
-    if not text.startswith("task."):
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not allowed; allowed: task.KEY=VALUE (a key of the task, e.g. task.time_limit=60)"
-        )
     try:
-        from_mapping(TaskConfig, with_overrides({"task": to_mapping(TaskConfig())}, [text])["task"], source="--set")
-    except ConfigError as err:
+        return check_task_override(_override(text))
+    except ValueError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
-    return text
 
 
-def _task_overrides(texts: list[str] | None) -> dict:
-    """The task mapping that ``--set task.KEY=VALUE ...`` stands for (merged in order)."""
-    from hwround.config.validation import with_overrides
+def _shield_option(text: str) -> str:
+    """An argparse type for the retired ``--passives-shield KEY=VALUE``: the ``--set`` override it stands for."""
+    from hwround.config.schema import ShieldConfig
 
-    return with_overrides({}, list(texts or [])).get("task", {})
+    key, sep, _ = text.partition("=")
+    allowed = sorted(ShieldConfig.__dataclass_fields__)
+    if not sep or key not in allowed:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: KEY=VALUE with KEY one of {allowed}")
+    return _task_override(SHIELD_PREFIX + text)
 
 
-def _passives_overrides(args: argparse.Namespace) -> dict:
-    """The task override of ``--passives`` and ``--passives-shield`` (a ValueError for shield options without a
-    learned-driver model)."""
-    from hwround.traffic.drivers.learned import passives_task
+class RetiredFlag(argparse.Action):
+    """A flag replaced by ``--passives`` / ``--set``, still read so that the commands written into older results
+    replay: it stores what it stands for (``--set`` overrides, or the ``--passives`` model) and prints the new
+    spelling. Hidden from ``--help``.
 
-    return passives_task(args.passives, dict(args.passives_shield or []))
+    :param stands_for: the values given (None for a flag without one) -> ``("set", [overrides])`` or
+        ``("passives", spec)``.
+    """
+
+    def __init__(self, option_strings, dest, stands_for, nargs=None, **kwargs):
+        self.stands_for = stands_for
+        super().__init__(option_strings, dest, nargs=nargs, help=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        dest, value = self.stands_for(values)
+        if dest == "set":
+            namespace.set = [*(namespace.set or []), *value]
+            spelled = "--set " + " ".join(value)
+        else:
+            namespace.passives = value
+            spelled = f"--passives {value}"
+        print(f"note: {option_string} is retired; it stands for {spelled}", file=sys.stderr)
+
+
+def _shield_key(key: str, convert=None):
+    """The ``stands_for`` of a retired flag that sets one shield key (``convert``: its value's YAML text)."""
+
+    def stands_for(value):
+        text = value if convert is None else convert(value)
+        return "set", [_task_override(f"{SHIELD_PREFIX}{key}={text}")]
+
+    return stands_for
+
+
+def add_traffic_options(
+    parser: argparse.ArgumentParser, passives_help: str = PASSIVES_HELP, retired_benchmark_flags: bool = False
+) -> None:
+    """The traffic options every command and benchmark shares: ``--passives SPEC`` (rule, or a learned-driver
+    model) and ``--set task.KEY=VALUE ...`` (any task key; the learned passives' shield is
+    ``task.drivers.learned.shield.*``). :func:`traffic_overrides` turns them into the task override.
+
+    The retired ``--passives-shield KEY=VALUE`` is still read; ``retired_benchmark_flags`` also reads the
+    benchmarks' retired ``--learned MODEL``, ``--no-shield``, ``--shield-gap S``, ``--aggressive-gap S`` and
+    ``--[no-]yield-to-entrants`` (each as the ``--passives`` / ``--set`` it stands for).
+    """
+    parser.add_argument("--passives", type=_passives_spec, help=passives_help)
+    parser.add_argument(
+        "--set", nargs="+", action="extend", type=_task_override, metavar="task.KEY=VALUE", help=SET_HELP
+    )
+    parser.add_argument(
+        "--passives-shield", nargs="+", type=_shield_option, action=RetiredFlag, stands_for=lambda v: ("set", v)
+    )
+    if not retired_benchmark_flags:
+        return
+    parser.add_argument(
+        "--learned", type=_passives_spec, action=RetiredFlag, stands_for=lambda v: ("passives", v), dest="passives"
+    )
+    for flag, key, value in (
+        ("--no-shield", "enabled", "false"),
+        ("--yield-to-entrants", "yield_to_entrants", "true"),
+        ("--no-yield-to-entrants", "yield_to_entrants", "false"),
+    ):
+        override = f"{SHIELD_PREFIX}{key}={value}"
+        parser.add_argument(flag, nargs=0, action=RetiredFlag, stands_for=lambda _, o=override: ("set", [o]))
+    for flag, key in (("--shield-gap", "gap"), ("--aggressive-gap", "aggressive_gap")):
+        parser.add_argument(
+            flag,
+            type=_bounded(float, 0.0),
+            action=RetiredFlag,
+            stands_for=lambda x, k=key: ("set", [_task_override(f"{SHIELD_PREFIX}{k}={x:g}")]),
+        )
+
+
+def traffic_overrides(args: argparse.Namespace) -> dict:
+    """The task override of :func:`add_traffic_options`' ``--passives`` and ``--set`` (``--set`` wins).
+
+    :raises ValueError: ``--set`` sets options of learned passives while the passives are not learned ones.
+    """
+    from hwround.config.overrides import task_overrides
+    from hwround.traffic.drivers.learned import traffic_task
+
+    return traffic_task(args.passives, task_overrides(args.set))
 
 
 def _evaluation_noise() -> str:
@@ -293,7 +350,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     writable_dir(args.out)
     # Bad options are named before any refusal; --set goes last, over --noise and --passives.
-    task = deep_merge({**noise_task(args.noise), **_passives_overrides(args)}, _task_overrides(args.set))
+    task = deep_merge(noise_task(args.noise), traffic_overrides(args))
     name = args.name or f"evaluate_{args.scenario}"
     out = Path(args.out)
     refuse_overwrite(
@@ -326,7 +383,6 @@ def _evaluate(args: argparse.Namespace) -> int:
         "noise": args.noise,
         "noise_task": noise_task(args.noise),
         "passives": args.passives or "rule",
-        "passives_shield": dict(args.passives_shield or []),
         "set": list(args.set or []),
         "batch": args.batch,
     }
@@ -511,7 +567,7 @@ def _render(args: argparse.Namespace) -> int:
     from hwround.evaluation.videos import record_episodes, video_paths
 
     writable_dir(args.out)
-    _passives_overrides(args)  # bad shield options are named before any refusal
+    task = traffic_overrides(args)  # bad options are named before any refusal
     targets = video_paths(args.policy, args.scenario, args.level, args.episodes, args.seed, args.out, args.gif)
     refuse_overwrite(targets, None, args.force, "choose another --out or --seed")
     results = record_episodes(
@@ -525,8 +581,7 @@ def _render(args: argparse.Namespace) -> int:
         gif=args.gif,
         actives=args.actives,
         noise=args.noise,
-        passives=args.passives,
-        passives_shield=dict(args.passives_shield or []),
+        task=task,
     )
     for r in results:
         for path in r["paths"]:
@@ -656,16 +711,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"fix the active's aggressiveness, {AGGRESSIVENESS_RANGE} (default: U[0, 1])",
     )
     ev.add_argument("--noise", type=_noise_spec, help=NOISE_HELP)
-    ev.add_argument("--passives", type=_passives_spec, help=PASSIVES_HELP)
-    ev.add_argument("--passives-shield", nargs="+", type=_shield_option, metavar="KEY=VALUE", help=SHIELD_HELP)
-    ev.add_argument(
-        "--set",
-        nargs="+",
-        type=_task_override,
-        metavar="task.KEY=VALUE",
-        help="override task keys, dotted as in a training YAML (e.g. task.time_limit=60 task.policy_frequency=1.0); "
-        "checked by the schema; merged over --noise and --passives",
-    )
+    add_traffic_options(ev)
     ev.set_defaults(func=_evaluate)
 
     ag = sub.add_parser(
@@ -758,10 +804,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=_noise_spec,
         help=f"{NOISE_HELP}; --noise alone: the evaluation preset",
     )
-    rd.add_argument(
-        "--passives", type=_passives_spec, help=f"{PASSIVES_HELP}; learned passives show their chosen actions"
-    )
-    rd.add_argument("--passives-shield", nargs="+", type=_shield_option, metavar="KEY=VALUE", help=SHIELD_HELP)
+    add_traffic_options(rd, f"{PASSIVES_HELP}; learned passives show their chosen actions")
     rd.set_defaults(func=_render)
 
     tr = sub.add_parser("train", help="train an agent: a run folder with model, config, curve; resumable")

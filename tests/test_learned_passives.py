@@ -256,7 +256,7 @@ def test_the_active_meets_learned_passives_by_one_switch_in_evaluate_and_render(
     assert "'missing.zip' is not allowed; allowed: rule, or an existing learned-driver .zip" in capsys.readouterr().err
 
 
-def test_the_shield_options_of_learned_passives_by_one_switch_in_evaluate(untrained_model, tmp_path, capsys):
+def test_the_shield_options_of_learned_passives_by_set_in_evaluate(untrained_model, tmp_path, capsys):
     from hwround.envs import RoundaboutInsertionEnv
     from hwround.traffic.drivers.learned import passives_task
 
@@ -265,16 +265,28 @@ def test_the_shield_options_of_learned_passives_by_one_switch_in_evaluate(untrai
     env.reset(seed=0)
     shield_config = env.sim.policy.learned.shield
     assert (shield_config.gap, shield_config.aggressive_gap, shield_config.yield_to_entrants) == (3.0, 1.5, True)
-    args = ["--policy", "gap:3", "--episodes", "2", "--levels", "low", "--out", str(tmp_path), "--name", "p"]
-    options = ["--passives-shield", "gap=3", "aggressive_gap=1.5", "yield_to_entrants=true"]
-    assert main(["evaluate", *args, "--passives", str(untrained_model), *options]) == 0
-    assert json.loads((tmp_path / "p.json").read_text())["passives_shield"] == protocol
+    args = ["--policy", "gap:3", "--episodes", "2", "--levels", "low", "--out", str(tmp_path)]
+    shield = "task.drivers.learned.shield."
+    options = ["--set", f"{shield}gap=3", f"{shield}aggressive_gap=1.5", f"{shield}yield_to_entrants=true"]
+    assert main(["evaluate", *args, "--name", "p", "--passives", str(untrained_model), *options]) == 0
+    written = json.loads((tmp_path / "p.json").read_text())
+    assert written["set"] == options[1:]
+    # The retired --passives-shield still reads, as the --set it stands for (so older commands replay).
+    retired = ["--passives-shield", "gap=3", "aggressive_gap=1.5", "yield_to_entrants=true"]
+    assert main(["evaluate", *args, "--name", "q", "--passives", str(untrained_model), *retired]) == 0
+    assert "--passives-shield is retired; it stands for --set " + " ".join(options[1:]) in capsys.readouterr().err
+    replayed = json.loads((tmp_path / "q.json").read_text())
+    assert replayed["set"] == options[1:] and replayed["summary"] == written["summary"]
     # Without a model, and with a key or value the schema does not allow: errors that name them.
     assert main(["evaluate", *args, *options]) == 2
-    assert "need learned passives (a model), not 'the default'" in capsys.readouterr().err
-    for bad, message in (("gap=30", "'gap' = 30"), ("yield=1", "KEY one of ['aggressive_gap'")):
+    expected = f"{shield}gap, {shield}aggressive_gap, {shield}yield_to_entrants set options of learned passives, "
+    assert expected in capsys.readouterr().err
+    for bad, message in (
+        (f"{shield}gap=30", f"{shield}gap=30: 'drivers.learned.shield.gap' = 30.0 is not allowed; allowed: a number"),
+        (f"{shield}yield=1", "allowed: one of the keys enabled, gap, aggressive_gap, yield_to_entrants"),
+    ):
         with pytest.raises(SystemExit):
-            main(["evaluate", *args, "--passives", str(untrained_model), "--passives-shield", bad])
+            main(["evaluate", *args, "--passives", str(untrained_model), "--set", bad])
         assert message in capsys.readouterr().err
 
 
@@ -640,7 +652,7 @@ def test_the_shipped_shielded_passives_do_not_collide():
         assert 0.0 < result.overridden < 0.2  # the shield works, and the policy still drives
 
 
-def test_the_benchmarks_learned_options_reach_the_shield_and_their_made_by_line_replays_them(monkeypatch):
+def test_the_benchmarks_traffic_options_reach_the_shield_and_their_made_by_line_replays_them(monkeypatch, capsys):
     import argparse
     from pathlib import Path
 
@@ -648,19 +660,31 @@ def test_the_benchmarks_learned_options_reach_the_shield_and_their_made_by_line_
     from learned_args import add_learned_arguments, learned_from_args, shield_label
     from report import command_line
 
+    model = str(Path(__file__).resolve().parents[1] / LearnedDriverConfig().model)
     parser = argparse.ArgumentParser()
     add_learned_arguments(parser, "a model")
     parser.add_argument("--scenarios", nargs="+", default=["train"])
-    argv = ["--learned", "m.zip", "--shield-gap", "3", "--aggressive-gap", "1.5", "--yield-to-entrants"]
+    shield = "task.drivers.learned.shield."
+    argv = ["--passives", model, "--set", f"{shield}gap=3", f"{shield}aggressive_gap=1.5"]
+    argv += [f"{shield}yield_to_entrants=true"]
     args = parser.parse_args(argv)
     shield_config = learned_from_args(args).learned.shield
     assert (shield_config.gap, shield_config.aggressive_gap, shield_config.yield_to_entrants) == (3.0, 1.5, True)
     label = shield_label(learned_from_args(args))
     assert label == ", shielded (gap 3 s timid .. 1.5 s aggressive, circulating yield to crossing entrants)"
     assert learned_from_args(parser.parse_args([])) is None
-    # The Made-by line parses back to the same options, a False boolean-optional one included.
-    for given in (argv, ["--learned", "m.zip", "--no-yield-to-entrants", "--no-shield", "--scenarios", "a", "b"]):
+    # The retired flags stand for the same options (the commands of older reports replay).
+    retired = ["--learned", model, "--shield-gap", "3", "--aggressive-gap", "1.5", "--yield-to-entrants"]
+    assert learned_from_args(parser.parse_args(retired)) == learned_from_args(args)
+    bare = parser.parse_args(["--learned", model, "--no-yield-to-entrants", "--no-shield"])
+    assert shield_label(learned_from_args(bare)) == ", bare policy"
+    assert not learned_from_args(bare).learned.shield.yield_to_entrants
+    assert f"--no-shield is retired; it stands for --set {shield}enabled=false" in capsys.readouterr().err
+    # The Made-by line parses back to the same options, and spells them the new way.
+    for given in (argv, retired, ["--learned", model, "--no-shield", "--scenarios", "a", "b"]):
         args = parser.parse_args(given)
         line = command_line("traffic.py", args)
-        assert line.startswith("python benchmarks/traffic.py ")
+        assert line.startswith("python benchmarks/traffic.py --passives ") and "--learned" not in line
         assert parser.parse_args(line.split()[2:]) == args
+    with pytest.raises(SystemExit, match="set options of learned passives, but the passives are 'rule'"):
+        learned_from_args(parser.parse_args(["--set", f"{shield}gap=3"]))

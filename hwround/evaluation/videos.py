@@ -6,15 +6,18 @@ It sits above the envs and the baselines (it drives them); the frames themselves
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from hwround.baselines import make_policy
+from hwround.config.validation import deep_merge
 from hwround.envs import RoundaboutInsertionEnv
 from hwround.rendering.video import EpisodeRecorder
 from hwround.task.noise import noise_task
-from hwround.traffic.drivers.learned import passives_task
+from hwround.traffic.drivers.learned import traffic_task
 
 
 def video_name(policy_spec: str, scenario: str, level: str, seed: int) -> str:
@@ -43,7 +46,7 @@ def record_episodes(
     actives: int = 1,
     noise: str | None = None,
     passives: str | None = None,
-    passives_shield: dict | None = None,
+    task: Mapping[str, Any] | None = None,
     size: tuple[int, int] = (720, 720),
     hold_seconds: float = 1.0,
 ) -> list[dict]:
@@ -51,16 +54,10 @@ def record_episodes(
 
     ``noise`` is a noise spec (:mod:`hwround.task.noise`, e.g. ``camera``): the observation layers then show the
     passives as perceived, and the active drives its perturbed path. ``passives``: ``rule`` or a learned-driver
-    model; learned passives show the action each last chose; ``passives_shield``: options of their shield
-    (``drivers.learned.shield``)."""
-    task = {
-        "scenario": scenario,
-        "level": level,
-        "actives": actives,
-        **noise_task(noise),
-        **passives_task(passives, passives_shield),
-    }
-    env = RoundaboutInsertionEnv(config={"task": task})
+    model; learned passives show the action each last chose. ``task``: further task keys merged last (the
+    mapping of ``--set task.KEY=VALUE ...``, e.g. ``{"drivers": {"learned": {"shield": {"gap": 3}}}}``)."""
+    overrides = {"scenario": scenario, "level": level, "actives": actives, **noise_task(noise)}
+    env = RoundaboutInsertionEnv(config={"task": deep_merge(overrides, traffic_task(passives, task))})
     policy = make_policy(policy_spec, env, seed=seed)
     fps = env.task.simulation.frequency
     results = []

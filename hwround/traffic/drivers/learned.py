@@ -32,9 +32,10 @@ take gaps shorter than their own slow entry and the circulating drivers give way
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -608,6 +609,38 @@ def trained_accelerations(model: str | Path) -> tuple[float, ...] | None:
         return tuple(float(a) for a in config["task"]["drivers"]["learned"]["accelerations"])
     except (TypeError, KeyError):
         return None
+
+
+def check_passives_spec(text: str) -> str:
+    """``text`` when it is ``rule`` or the path of an existing learned-driver model (``.zip``).
+
+    :raises ValueError: anything else, naming what is allowed.
+    """
+    if text == "rule" or (text.endswith(".zip") and Path(text).is_file()):
+        return text
+    raise ValueError(f"{text!r} is not allowed; allowed: rule, or an existing learned-driver .zip")
+
+
+def traffic_task(passives: str | None, task: Mapping[str, Any] | None = None) -> dict:
+    """The task override of ``--passives SPEC --set task.KEY=VALUE ...``: :func:`passives_task` of ``passives``
+    with ``task`` (the ``--set`` mapping) merged over it, so a ``--set`` key wins.
+
+    :raises ValueError: ``task`` sets options of the learned passives (``drivers.learned``) while the passives
+        are not learned ones: the options would do nothing.
+    """
+    from hwround.config.overrides import dotted_keys
+    from hwround.config.validation import deep_merge
+
+    task = dict(task or {})
+    merged = deep_merge(passives_task(passives), task)
+    learned_keys = dotted_keys(task.get("drivers", {}).get("learned", {}), "task.drivers.learned.")
+    policy = merged.get("drivers", {}).get("policy", DriverConfig().policy)
+    if learned_keys and policy != "learned":
+        raise ValueError(
+            f"{', '.join(learned_keys)} set options of learned passives, but the passives are {policy!r}: choose "
+            "learned ones with --passives MODEL (or --set task.drivers.policy=learned)"
+        )
+    return merged
 
 
 def passives_task(spec: str | None, shield: dict | None = None) -> dict:
