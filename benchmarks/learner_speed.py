@@ -12,7 +12,7 @@ Frames per second are counted from each run's first env step to its end, so proc
 left out for every algorithm alike. Targets: DA3C >= 1.5x SB3 A2C's frames per second, and
 >= 70% of its compute ceiling.
 
-    .venv/bin/python benchmarks/learner_speed.py [--steps 6000] [--out benchmarks/results/learner_speed.md]
+    .venv/bin/python benchmarks/learner_speed.py [--steps 6000] [--out results/benchmarks/learner_speed.md]
 """
 
 from __future__ import annotations

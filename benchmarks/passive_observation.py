@@ -9,7 +9,7 @@
    features hold what the rule-based drivers decide from; it does not say that a raster would not hold more.
 
     .venv/bin/python benchmarks/passive_observation.py [--seconds 1800] \
-        [--out benchmarks/results/passive_observation.md]
+        [--out results/benchmarks/passive_observation.md]
 """
 
 from __future__ import annotations

@@ -95,7 +95,7 @@ NO_SHIELD = ["--set", "task.drivers.learned.shield.enabled=false"]
 
 
 def benchmarks() -> None:
-    results = Path("benchmarks/results")
+    results = Path("results/benchmarks")
     script(["benchmarks/soak.py", "--passives", PASSIVES], results / "soak_learned.txt", capture=True)
     bare = ["--passives", PASSIVES, *NO_SHIELD]
     script(["benchmarks/soak.py", *bare], results / "soak_learned_bare.txt", capture=True)
