@@ -25,7 +25,8 @@ from hwround.reporting import table
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = "passives_train"
-PASSIVES = "models/passives_learned.zip"
+#: The shared policy ships inside the package (the learned drivers' default names it; see hwround.config.shipped).
+PASSIVES = "hwround/models/passives_learned.zip"
 ACTIVE_RULE = "models/train_da3c_anchored.zip"
 ACTIVE_LEARNED = "models/train_da3c_learned_passives.zip"
 PYTHON = sys.executable

@@ -95,6 +95,25 @@ def test_an_env_runs_from_another_folder(installed):
     assert result.stdout.strip() == "campus (16, 84, 84)"
 
 
+def test_the_learned_drivers_default_model_ships_in_the_wheel(installed):
+    # The learned passives' default names a shipped model: from a wheel it is the package's own copy, and
+    # traffic of learned passives runs outside the checkout.
+    code = (
+        "from hwround.config.schema import LearnedDriverConfig\n"
+        "from hwround.config.shipped import resolve_model, checkout_models\n"
+        "from hwround.scenarios import make_scenario\n"
+        "from hwround.traffic.drivers.learned import learned_drivers\n"
+        "from hwround.traffic.metrics import simulate_figures\n"
+        "path = resolve_model(LearnedDriverConfig().model)\n"
+        "drivers = learned_drivers(LearnedDriverConfig().model)\n"
+        "figures = simulate_figures(make_scenario('train'), 'low', 30.0, 0, drivers=drivers)\n"
+        "print(checkout_models(), path.parent.parent.name, path.name, figures.collisions)\n"
+    )
+    result = _run(installed, "-c", code)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["None", "hwround", "passives_learned.zip", "0"]
+
+
 def test_demo_runs_from_another_folder(installed, tmp_path):
     config = tmp_path / "demo.yaml"
     config.write_text("scenario: train\nlevel: low\nseed: 0\nduration: 10.0\n")

@@ -253,7 +253,10 @@ def test_the_active_meets_learned_passives_by_one_switch_in_evaluate_and_render(
     assert list(tmp_path.glob("*.mp4"))
     with pytest.raises(SystemExit):
         main(["evaluate", "--policy", "gap:3", "--passives", "missing.zip"])
-    assert "'missing.zip' is not allowed; allowed: rule, or an existing learned-driver .zip" in capsys.readouterr().err
+    assert (
+        "'missing.zip' is not allowed; allowed: rule, or a learned-driver model (an existing .zip, or a shipped one: "
+        in capsys.readouterr().err
+    )
 
 
 def test_the_shield_options_of_learned_passives_by_set_in_evaluate(untrained_model, tmp_path, capsys):
@@ -660,7 +663,9 @@ def test_the_benchmarks_traffic_options_reach_the_shield_and_their_made_by_line_
     from learned_args import add_learned_arguments, learned_from_args, shield_label
     from report import command_line
 
-    model = str(Path(__file__).resolve().parents[1] / LearnedDriverConfig().model)
+    from hwround.config.shipped import resolve_model
+
+    model = str(resolve_model(LearnedDriverConfig().model))
     parser = argparse.ArgumentParser()
     add_learned_arguments(parser, "a model")
     parser.add_argument("--scenarios", nargs="+", default=["train"])

@@ -347,12 +347,11 @@ def test_a_slim_model_predicts_as_the_full_one_and_learns_on(tmp_path):
 
 
 def test_shipped_models_are_slim():
-    from pathlib import Path
-
+    from hwround.config.shipped import model_dirs
     from sb3_dA3C.common.model_file import inspect_model_file, is_slim
 
-    models = sorted((Path(__file__).resolve().parents[1] / "models").glob("*.zip"))
-    assert models
+    models = sorted(p for d in model_dirs() for p in d.glob("*.zip"))
+    assert {"train_da3c_scratch", "passives_learned"} <= {p.stem for p in models}
     for path in models:
         if inspect_model_file(path).algorithm in ("DA3C", "A3C"):
             assert is_slim(path) and path.stat().st_size <= 4_000_000, path

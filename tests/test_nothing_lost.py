@@ -120,10 +120,10 @@ def test_ship_refuses_to_replace_a_model_and_says_when_a_run_is_unfinished(kille
 
 
 def test_every_shipped_card_is_strict_json():
-    from hwround.config import CONFIG_DIR
+    from hwround.config.shipped import model_dirs
 
-    cards = sorted((CONFIG_DIR.parents[1] / "models").glob("*.json"))
-    assert cards
+    cards = sorted(p for d in model_dirs() for p in d.glob("*.json"))
+    assert {"train_da3c_scratch", "passives_learned"} <= {p.stem for p in cards}
     for card in cards:
         strict_load(card.read_text())
     assert strict_json({"kl": float("nan"), "x": [np.float64("inf"), np.int64(3)]}) == strict_json(

@@ -13,7 +13,7 @@ from hwround.envs import MultiActiveVecEnv, RoundaboutInsertionEnv
 from hwround.traffic import TrafficSimulator
 from hwround.traffic.drivers.learned import passives_task
 
-LEARNED = passives_task("models/passives_learned.zip")
+LEARNED = passives_task("passives_learned")
 
 
 def _steps(env, actions):

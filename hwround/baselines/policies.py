@@ -36,6 +36,7 @@ import numpy as np
 
 from hwround.baselines.base import NP, BaselinePolicy, P
 from hwround.config.registry import Registry
+from hwround.config.shipped import resolve_model
 from hwround.task.actions import OutputState
 from hwround.traffic.style import interpolate
 
@@ -378,7 +379,9 @@ def load_model(path: str, env=None):
     """Load a saved model with the class that saved it (read from the file: sb3_dA3C's DA3C / A3C, SB3's PPO /
     A2C). Given ``env``, a model trained on another observation space is refused, naming both spaces.
 
-    :raises FileNotFoundError: no file at ``path``.
+    ``path``: a file, or a shipped model's path or name (:func:`hwround.config.shipped.resolve_model`).
+
+    :raises FileNotFoundError: no such file, nor a shipped model of that name.
     :raises ValueError: the file is no model (text, truncated, another archive), or one of another algorithm
         or observation space.
     """
@@ -389,6 +392,7 @@ def load_model(path: str, env=None):
     from sb3_dA3C import A3C, DA3C
     from sb3_dA3C.common.model_file import check_observation_space, inspect_model_file
 
+    path = str(resolve_model(path))
     saved = inspect_model_file(path)
     classes = {"DA3C": DA3C, "A3C": A3C, "PPO": PPO, "A2C": A2C}
     if saved.algorithm not in classes:

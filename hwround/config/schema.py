@@ -285,9 +285,10 @@ class LearnedDriverConfig:
     from its inputs (target speed, aggressiveness, distance to goal, elapsed-time ratio)."""
 
     model: str = param(
-        "models/passives_learned.zip",
-        doc="the shared policy (an SB3 / sb3_dA3C zip trained by hwround train with agent: passives); a relative "
-        "path is looked up in the working directory, then in the project root",
+        "passives_learned",
+        doc="the shared policy (an SB3 / sb3_dA3C zip trained by hwround train with agent: passives): a path, or a "
+        "shipped model's name; a path that is not a file is looked up by its file name in $HWROUND_MODELS, the "
+        "checkout's models/ and the package's own models (hwround.config.shipped; the default ships in the wheel)",
     )
     accelerations: tuple[float, ...] = param(
         (1.0, 0.0, -2.0),

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from hwround.config.shipped import find_model
 from hwround.config.validation import config_differences
 from hwround.outputs import json_safe, provenance, provenance_line, strict_json
 from hwround.reporting import table
@@ -171,7 +172,8 @@ def _referenced_files(value) -> list[str]:
         return [f for v in value.values() for f in _referenced_files(v)]
     if isinstance(value, (list, tuple)):
         return [f for v in value for f in _referenced_files(v)]
-    return [value] if isinstance(value, str) and value.endswith(".zip") and Path(value).is_file() else []
+    found = find_model(value) if isinstance(value, str) and value.endswith(".zip") else None
+    return [] if found is None else [str(found)]
 
 
 def _parses(line: str) -> bool:

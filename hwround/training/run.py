@@ -30,6 +30,7 @@ from stable_baselines3.common.logger import configure
 
 from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_yaml
 from hwround.config.schema import TrainConfig
+from hwround.config.shipped import find_model, resolve_model
 from hwround.config.validation import check_scalar, config_differences, from_mapping, to_mapping, with_overrides
 from hwround.outputs import git_commit, strict_json
 from hwround.training.algorithms import (
@@ -290,7 +291,7 @@ def train(
     trains it (default: this process's). ``force`` deletes an existing run folder before a new run.
     """
     folder = Path(out) / cfg.name
-    if not resume and cfg.init_from is not None and not Path(cfg.init_from).is_file():
+    if not resume and cfg.init_from is not None and find_model(cfg.init_from) is None:
         raise FileNotFoundError(f"init_from: no model file at {cfg.init_from}")  # before --force deletes anything
     if prepare_run_folder(cfg, folder, resume, force):
         meta = json.loads((folder / "meta.json").read_text())
@@ -303,7 +304,7 @@ def train(
         print(f"{folder}: resuming at {model.num_timesteps} of {cfg.frames} frames")
     else:
         if cfg.init_from is not None:
-            model.set_parameters(cfg.init_from, exact_match=False)
+            model.set_parameters(str(resolve_model(cfg.init_from)), exact_match=False)
         if cfg.imitation.teacher is not None:
             _warm_start(cfg, model, run, progress)
         if cfg.pretraining.decisions > 0:

@@ -1,9 +1,9 @@
 # D-A3C against learned passives (the cross table of the learned-passives issue): the shipped agent's recipe
 # (da3c_train_anchored: from the gap:3 imitation warm start, anchored to it, gamma 0.998) with every passive
-# driven by the shared learned policy models/passives_learned.zip (made by passives_train). Train it with
+# driven by the shared learned policy passives_learned (made by passives_train). Train it with
 #   hwround train --config da3c_train_learned_passives --out runs
 name: da3c_train_learned_passives
-description: D-A3C on train against learned passives (models/passives_learned.zip), from the gap:3 imitation, anchored
+description: D-A3C on train against learned passives (passives_learned), from the gap:3 imitation, anchored
 algorithm:
   name: da3c
   learners: 2            # one per core of the 2-core machines this project trains on
@@ -20,7 +20,7 @@ task:
   drivers:
     policy: learned
     learned:
-      model: models/passives_learned.zip
+      model: passives_learned
 level_mix: [low, medium, high]
 init_from: models/train_warm_start.zip
 frames: 150000

@@ -46,6 +46,7 @@ from hwround.config.schema import (
     ShieldConfig,
     SimulationConfig,
 )
+from hwround.config.shipped import find_model, resolve_model, shipped_names
 from hwround.traffic.drivers.base import DriverDecision
 from hwround.traffic.view import DriverView, arrival_times
 
@@ -435,15 +436,6 @@ def _policy_layers(state: dict[str, np.ndarray]) -> list[tuple[np.ndarray, np.nd
     return layers + [(state["action_net.weight"], state["action_net.bias"])]
 
 
-def resolve_model(path: str) -> Path:
-    """A model path as given, else relative to the project root (where ``models/`` lies in a checkout)."""
-    given = Path(path)
-    if given.is_file() or given.is_absolute():
-        return given
-    root = Path(__file__).resolve().parents[3] / given
-    return root if root.is_file() else given
-
-
 # ------------------------------------------------------------------------------------------------ the driver
 
 
@@ -484,7 +476,13 @@ class LearnedDriver:
     @property
     def policy(self) -> NumpyPolicy:
         if self._policy is None:
-            self._policy = NumpyPolicy.load(resolve_model(self.learned.model))
+            try:
+                path = resolve_model(self.learned.model)
+            except FileNotFoundError as err:
+                raise FileNotFoundError(
+                    f"no learned-driver model: {err}; train one (docs/learned_passives.md)"
+                ) from None
+            self._policy = NumpyPolicy.load(path)
             if self._policy.input_size != OBSERVATION_SIZE:
                 raise ValueError(
                     f"{self.learned.model} takes {self._policy.input_size} inputs; the learned driver gives "
@@ -598,7 +596,7 @@ def trained_accelerations(model: str | Path) -> tuple[float, ...] | None:
 
     import yaml
 
-    path = Path(model)
+    path = find_model(model) or Path(model)
     card, run_config = path.with_suffix(".json"), path.parent / "config.yaml"
     config = None
     if card.is_file():
@@ -612,13 +610,17 @@ def trained_accelerations(model: str | Path) -> tuple[float, ...] | None:
 
 
 def check_passives_spec(text: str) -> str:
-    """``text`` when it is ``rule`` or the path of an existing learned-driver model (``.zip``).
+    """``text`` when it is ``rule`` or a learned-driver model: a ``.zip`` that exists, or a shipped model's path or
+    name (:func:`~hwround.config.shipped.find_model`, e.g. ``passives_learned``).
 
     :raises ValueError: anything else, naming what is allowed.
     """
-    if text == "rule" or (text.endswith(".zip") and Path(text).is_file()):
+    if text == "rule" or find_model(text) is not None:
         return text
-    raise ValueError(f"{text!r} is not allowed; allowed: rule, or an existing learned-driver .zip")
+    raise ValueError(
+        f"{text!r} is not allowed; allowed: rule, or a learned-driver model (an existing .zip, or a shipped one: "
+        f"{', '.join(shipped_names())})"
+    )
 
 
 def traffic_task(passives: str | None, task: Mapping[str, Any] | None = None) -> dict:
