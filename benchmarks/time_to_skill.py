@@ -6,7 +6,7 @@ goal (trained-agents issue): <= 1 hour on the 2 cores of the machines this proje
 
     .venv/bin/python benchmarks/time_to_skill.py --config da3c_train_anchored --out runs/time_to_skill
     .venv/bin/python benchmarks/time_to_skill.py --run runs/da3c_train_anchored_seed0 \
-        --stages models/train_dagger_gap3.json models/train_warm_start.json   # a run, and the stages before it
+        --stages models/retired/train_dagger_gap3.json models/train_warm_start.json   # a run, and the stages before it
 
 A run that starts from another stage's model (``init_from``) names the model cards of those stages with
 ``--stages``: their wall time (the imitation's, or the whole run's) is added to the run's own.

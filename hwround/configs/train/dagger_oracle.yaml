@@ -1,4 +1,4 @@
-# The oracle's student (issue: a stronger teacher): the imitation of models/train_dagger_gap3.zip with the oracle
+# The oracle's student (a stronger teacher): the imitation of train_dagger_gap3 (retired; card in models/retired/) with the oracle
 # (hwround.baselines.oracle: perfect foresight on env snapshots, privileged and non-causal) as the teacher instead
 # of gap:3, on the same budget: 20,000 decisions of the oracle cloned, then 3 DAgger rounds of 10,000 decisions
 # the network drives and the oracle labels, 2 epochs each, the same seeds. The student sees only the bird's-eye
