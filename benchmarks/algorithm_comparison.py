@@ -8,8 +8,8 @@ seed by seed (every algorithm at seed 0, then at seed 1, ...) so that a comparis
 
 A run killed midway goes on from its checkpoint at the next call (``hwround train --resume``); a finished run or
 evaluation is not made again. After each run, its small files (``episodes.csv``, ``evals.csv``, ``meta.json``,
-``config.yaml``, ``progress*.csv``, ``curve.png``) are copied to ``results/algorithm_comparison/runs/<run>/``
-and the report is regenerated from what is there:
+``config.yaml``) are copied to ``results/algorithm_comparison/runs/<run>/``, with its evaluation's summary
+(``evals/<run>.json``), and the report is regenerated from what is there:
 
 * ``results/algorithm_comparison.png``: the moving average of the positive-episode ratio (reaches) of the
   training episodes against episodes and against wall clock, mean and spread over seeds, one colour per algorithm;
@@ -43,7 +43,7 @@ sys.path.insert(0, str(ROOT))
 # The helpers beside this script, also when it is imported by path (as the tests do) rather than run.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from run_folders import finished, hwround_command, keep_small_files, relative  # noqa: E402
+from run_folders import finished, hwround_command, keep_evaluation_summary, keep_small_files, relative  # noqa: E402
 
 from hwround.training.comparison import (  # noqa: E402
     ALGORITHMS,
@@ -79,6 +79,7 @@ def run_one(
         command = evaluate_command(run.name, episodes, relative(runs), relative(evals))
         print(f"evaluating {run.name}: hwround {shlex.join(command)}", flush=True)
         subprocess.run(hwround_command(command), check=True, cwd=ROOT)
+    keep_evaluation_summary(evals, run.name)
     keep_small_files(run, results / "runs" / run.name, KEPT_FILES, args)
 
 

@@ -34,11 +34,22 @@ def finished(run: Path, frames: int | None) -> bool:
 
 
 def keep_small_files(run: Path, kept: Path, names: Iterable[str], train_args: list[str]) -> None:
-    """Copy the run's files named ``names`` (and its ``progress*.csv``) to ``kept``, with the command that trains
-    it in ``train_command.txt``."""
+    """Copy the run's files named ``names`` to ``kept``, with the command that trains it in
+    ``train_command.txt`` (the rest of the run folder, its curve and logger output, that command makes again)."""
     names = set(names)
     kept.mkdir(parents=True, exist_ok=True)
     for path in sorted(run.iterdir()):
-        if path.name in names or (path.name.startswith("progress") and path.suffix == ".csv"):
+        if path.name in names:
             shutil.copyfile(path, kept / path.name)
     (kept / "train_command.txt").write_text("hwround " + shlex.join(train_args) + "\n")
+
+
+#: What ``hwround evaluate`` writes beside ``<name>.json`` that a study's report does not read.
+EVALUATION_EXTRAS = (".md", ".csv", "_episodes.csv")
+
+
+def keep_evaluation_summary(evals: Path, name: str) -> None:
+    """Delete the files of the evaluation ``evals/<name>`` other than its ``.json`` (the summary, with the command
+    that made it, which the reports read): the command writes them again."""
+    for suffix in EVALUATION_EXTRAS:
+        (evals / f"{name}{suffix}").unlink(missing_ok=True)

@@ -4,7 +4,8 @@ Both students are the imitation warm start of ``hwround train`` (``imitation:``)
 of the teacher cloned, then 3 DAgger rounds of 10,000 decisions the network drives and the teacher labels,
 2 epochs each, the same seeds. Only the teacher differs:
 
-- gap:3's student: ``train_dagger_gap3`` (retired: its card is ``models/retired/train_dagger_gap3.json``) (config ``da3c_train_imitation``, its frame-0 network);
+- gap:3's student: ``train_dagger_gap3`` (config ``da3c_train_imitation``, its frame-0 network; retired: its card
+  is ``models/retired/train_dagger_gap3.json``);
 - the oracle's student: ``runs/dagger_oracle/best.zip`` (config ``dagger_oracle``; not shipped unless it wins).
 
 Each is evaluated by its own ``hwround evaluate`` command on the protocol's episodes (train, seed 0, the same

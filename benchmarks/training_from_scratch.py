@@ -28,14 +28,14 @@ sys.path.insert(0, str(ROOT))
 # The helpers beside this script, also when it is imported by path (as the tests do) rather than run.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from run_folders import finished, hwround_command, keep_small_files, relative  # noqa: E402
+from run_folders import finished, hwround_command, keep_evaluation_summary, keep_small_files, relative  # noqa: E402
 
 from hwround.training.from_scratch import load_probes, load_runs, write_report  # noqa: E402
 
 #: Episodes per traffic level of the protocol evaluation of each run's end.
 EVALUATION_EPISODES = 200
 #: A run's files the report keeps (``progress*.csv`` too).
-KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "curve.png", "pretraining.json")
+KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "pretraining.json")
 
 
 def run_one(recipe: str, seed: int, runs: Path, data: Path, frames: int | None, episodes: int) -> None:
@@ -58,6 +58,7 @@ def run_one(recipe: str, seed: int, runs: Path, data: Path, frames: int | None, 
         command += ["--episodes", str(episodes), "--out", relative(evals), "--name", name, "--force"]
         print(f"evaluating {name}: hwround {shlex.join(command)}", flush=True)
         subprocess.run(hwround_command(command), check=True, cwd=ROOT)
+    keep_evaluation_summary(evals, name)
     keep_small_files(run, data / "runs" / name, KEPT_FILES, args)
 
 

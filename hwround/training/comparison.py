@@ -28,7 +28,7 @@ ALGORITHMS = tuple(REGISTERED)
 LABELS = {name: algorithm.label for name, algorithm in REGISTERED.items()}
 COLOURS = {name: algorithm.colour for name, algorithm in REGISTERED.items()}
 #: A run's files the comparison keeps (``progress*.csv`` too).
-KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "curve.png")
+KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml")
 #: Episodes of the moving average (SB3's success-rate window).
 WINDOW = 100
 #: The positive-episode ratio that counts as having learned the task (0.9).
