@@ -1,5 +1,5 @@
-"""Seeds of one training config, side by side: the learning curves and the stability target of the trained-agents
-issue (each seed's deterministic evaluation reaches >= 0.95 at medium traffic, and none falls more than 0.05 below
+"""Seeds of one training config, side by side: the learning curves and the project's stability
+target (each seed's deterministic evaluation reaches >= 0.95 at medium traffic, and none falls more than 0.05 below
 its best later in its run).
 
 Reads the run folders of ``hwround train --config CONFIG --seed S`` (``evals.csv``, ``meta.json``,

@@ -5,7 +5,7 @@ One process, one run, both at simulation 15 Hz with a 5 Hz policy (3 simulation 
   - highway-env 1.12.1: ``roundabout-generic-v0`` with ``vehicles_count=8`` and its default Kinematics
     observation, the ego car given the IDLE action.
 Target: hwround >= 20x highway-env. With ``--passives MODEL``, also the same roundabout with 8 learned
-passives (one batched forward pass of the shared policy per decision; target of the learned-passives issue:
+passives (one batched forward pass of the shared policy per decision; the project's target for them:
 >= 10x highway-env).
 
     .venv/bin/python benchmarks/sim_speed.py [--seconds 20] [--passives models/passives_learned.zip]

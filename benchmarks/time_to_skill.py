@@ -2,7 +2,7 @@
 
 The run's evaluations (``evals.csv``, written by ``hwround train``: the protocol, a deterministic policy,
 held-out seeds, the levels of its config) carry the run's wall clock, warm start and evaluations included. The
-goal (trained-agents issue): <= 1 hour on the 2 cores of the machines this project trains on.
+project's goal: <= 1 hour on the 2 cores of the machines this project trains on.
 
     .venv/bin/python benchmarks/time_to_skill.py --config da3c_train_anchored --out runs/time_to_skill
     .venv/bin/python benchmarks/time_to_skill.py --run runs/da3c_train_anchored_seed0 \

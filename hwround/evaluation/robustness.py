@@ -17,7 +17,7 @@ from hwround.evaluation.protocol import evaluate
 from hwround.reporting import table, write_rows
 from hwround.task.noise import noise_preset, noise_task
 
-#: The sweep of the noise-curriculum issue: clean to twice the evaluation level.
+#: The robustness sweep of docs/noise.md: clean to twice the evaluation level.
 DEFAULT_SCALES = (0.0, 0.5, 1.0, 1.5, 2.0)
 
 

@@ -1,6 +1,6 @@
 """The active's insertion task (paper, Decision-Making Module): output states, reward terms, path noise.
 
-The gymnasium environment that assembles them is the subject of the insertion-task issue.
+The gymnasium environment that assembles them is :class:`hwround.envs.RoundaboutInsertionEnv`.
 """
 
 from hwround.task.actions import OutputState, command_acceleration
