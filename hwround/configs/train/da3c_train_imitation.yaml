@@ -1,8 +1,8 @@
 # D-A3C on the training roundabout after a warm start that imitates critical-gap acceptance (gap:3, which
 # reads the simulator): a documented deviation from the paper (hwround/training/imitation.py says why).
 # gap:3 rather than gap:5: a vehicle 3 s from the merge point (~25 m) is inside the 50 m view, one 5 s away
-# often is not, so gap:5 asks for decisions the observation cannot explain; and gap:3 reaches more
-# (300 held-out episodes at medium: 0.987 / 0.007 / 0.007 against gap:5's 0.957 / 0.000 / 0.043).
+# often is not, so gap:5 asks for decisions the observation cannot explain (both rules' figures: the tables in
+# results/, e.g. results/table1_train.md).
 # The paper's reward, task and network; every traffic level mixed. Train it again with
 #   hwround train --config da3c_train_imitation
 name: da3c_train_imitation

@@ -1,6 +1,6 @@
 # D-A3C on the training roundabout whose warm start reads the active's aggressiveness: the gap:3 warm start
 # (models/train_warm_start.zip) imitates gap:4,2, critical-gap acceptance whose critical gap is the active's style
-# (4 s at aggressiveness 0, 2 s at 1: at medium traffic gap:4 crashes 0.003 and gap:2 0.037 of 300 episodes, so
+# (4 s at aggressiveness 0, 2 s at 1: gap:2 crashes more often than gap:4, so
 # bold actives trade safety for time as the paper's reward asks, crash cost -beta - gamma * alpha), then D-A3C
 # refines it anchored to that imitation (KL, as da3c_train_anchored). gap:3 ignores the aggressiveness input, so
 # an agent imitating it cannot show the paper's aggressiveness figure. Train it again with
