@@ -75,9 +75,9 @@ def _vehicles_around(env, k: int = 0) -> tuple[np.ndarray, int]:
     """Rows of the vehicles that count for the paper's rule (every other vehicle, passive or active, but those
     behind active ``k`` on its own approach), and that active's row."""
     sim, active = env.sim, env.actives[k]
-    n, t = sim.n, sim.table
+    live, t = sim.live(), sim.table
     row = env.row(active)
-    behind = (t.entry[sim.vehicles.route[:n]] == active.entry) & (sim.vehicles.s[:n] < sim.vehicles.s[row])
+    behind = (t.entry[live.route] == active.entry) & (live.s < live.s[row])
     mask = ~behind
     mask[row] = False
     return np.flatnonzero(mask), row
@@ -86,13 +86,13 @@ def _vehicles_around(env, k: int = 0) -> tuple[np.ndarray, int]:
 def _conflicting(env, k: int = 0) -> tuple[np.ndarray, int]:
     """Rows of vehicles that could conflict with active ``k``, and that active's row."""
     sim, active = env.sim, env.actives[k]
-    n, t = sim.n, sim.table
+    live, t = sim.live(), sim.table
     row = env.row(active)
     leg = active.entry
-    routes = sim.vehicles.route[:n]
+    routes = live.route
     crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
-    not_cleared = sim.vehicles.s[:n] - sim.vehicles.length[:n] / 2 < t.span_end[routes, leg]
-    ahead_on_approach = (t.entry[routes] == leg) & (sim.vehicles.s[:n] > sim.vehicles.s[row])
+    not_cleared = live.s - live.length / 2 < t.span_end[routes, leg]
+    ahead_on_approach = (t.entry[routes] == leg) & (live.s > live.s[row])
     mask = crosses & not_cleared | ahead_on_approach  # other actives count as well; the active itself not
     leader, _ = env.active_leader(active)
     if leader >= 0:
@@ -185,7 +185,7 @@ class CriticalGapPolicy(BaselinePolicy):
         row = env.row(active)
         front = sim.view.front[row]
         leader, gap = env.active_leader(active)
-        if leader >= 0 and gap < self._following_gap(float(sim.vehicles.v[row]), float(sim.vehicles.v[leader])):
+        if leader >= 0 and gap < self._following_gap(float(sim.live().v[row]), float(sim.live().v[leader])):
             return NP
         if front > t.stop_s[active.route] + LINE_TOLERANCE:
             return P
@@ -238,7 +238,7 @@ class ClockPolicy(BaselinePolicy):
         self._last_time = now
         active = env.actives[active]
         row = env.row(active)
-        standing = float(env.sim.vehicles.v[row]) <= STOP_SPEED and 0.0 <= env.distance_to_stop_line(active)
+        standing = float(env.sim.live().v[row]) <= STOP_SPEED and 0.0 <= env.distance_to_stop_line(active)
         standing = standing and env.distance_to_stop_line(active) <= STOP_DISTANCE
         if standing:
             self._stood_since.setdefault(active.vehicle_id, now)

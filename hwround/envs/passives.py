@@ -190,12 +190,11 @@ class PassiveTrainingVecEnv(OneWorldVecEnv):
 
     def _snapshot(self) -> dict[int, tuple[float, float, float, float]]:
         """Per live vehicle: arc length, arc length at which it leaves its route, aggressiveness, target speed."""
-        sim, veh = self.sim, self.sim.vehicles
-        n = sim.n
-        end = sim.table.length[veh.route[:n]] - veh.length[:n] / 2
+        sim, veh = self.sim, self.sim.live()
+        end = sim.table.length[veh.route] - veh.length / 2
         return {
             int(i): (float(s), float(e), float(a), float(v))
-            for i, s, e, a, v in zip(veh.id[:n], veh.s[:n], end, veh.aggressiveness[:n], veh.target_speed[:n])
+            for i, s, e, a, v in zip(veh.id, veh.s, end, veh.aggressiveness, veh.target_speed)
         }
 
     def _outcome(self, vid: int, crashed: set[int]) -> str | None:
@@ -204,13 +203,13 @@ class PassiveTrainingVecEnv(OneWorldVecEnv):
         row = self.sim.find_row(vid)
         if row is None:
             return "reach"  # the simulator removes a vehicle at its route's end
-        veh = self.sim.vehicles
+        veh = self.sim.live()
         budget = available_time(self.sim.table.length[veh.route[row]], veh.target_speed[row], self.learned)
         return "time_over" if self.sim.time - veh.spawn_time[row] > budget else None
 
     def _step_rewards(self, before: dict[int, tuple[float, float, float, float]]) -> np.ndarray:
         """Each slot's reward for the decision period just simulated (terminal terms apart)."""
-        sim, veh, t = self.sim, self.sim.vehicles, self.sim.table
+        sim, veh, t = self.sim, self.sim.live(), self.sim.table
         out = np.zeros(self.num_envs)
         live = [(k, int(vid)) for k, vid in enumerate(self.ids) if vid >= 0]
         rows = np.array([sim.find_row(vid) if sim.has_vehicle(vid) else -1 for _, vid in live], dtype=np.int64)

@@ -108,11 +108,11 @@ class TrafficRenderer:
 
     def render_traffic(self, sim, colors: np.ndarray | None = None) -> np.ndarray:
         """A frame of a :class:`~hwround.traffic.TrafficSimulator`'s current state (``colors``: per row)."""
-        n = sim.n
+        live = sim.live()
         if colors is None:
-            colors = aggressiveness_color(sim.vehicles.aggressiveness[:n])
-            colors[sim.vehicles.external[:n]] = EXTERNAL
-        return self.render(sim.view.xy, sim.view.cos_sin, sim.vehicles.length[:n], sim.vehicles.width[:n], colors)
+            colors = aggressiveness_color(live.aggressiveness)
+            colors[live.external] = EXTERNAL
+        return self.render(sim.view.xy, sim.view.cos_sin, live.length, live.width, colors)
 
     @property
     def surface(self) -> pygame.Surface:

@@ -62,7 +62,7 @@ class EpisodeRecorder:
 
     def _colors(self) -> tuple[np.ndarray, list[int | None]]:
         sim = self.env.sim
-        colors = aggressiveness_color(sim.vehicles.aggressiveness[: sim.n])
+        colors = aggressiveness_color(sim.live().aggressiveness)
         states = []
         for active in self.env.actives:
             row = self.env.row(active)
@@ -97,7 +97,7 @@ class EpisodeRecorder:
             return
         n = sim.n
         pixels = self._renderer.world_to_pixel(sim.view.xy[:n])
-        for row in np.flatnonzero(~sim.vehicles.external[:n]):
+        for row in np.flatnonzero(~sim.live().external):
             symbol, color = ACTION_MARKS[int(driver.last_action[row])]
             if driver.overridden[row]:
                 symbol += "!"
@@ -112,7 +112,7 @@ class EpisodeRecorder:
         y = 6
         for k, active in enumerate(env.actives):
             row = env.row(active)
-            speed = float(sim.vehicles.v[row]) if row is not None else 0.0
+            speed = float(sim.live().v[row]) if row is not None else 0.0
             elapsed = sim.time - active.start_time
             label = f"#{k} " if len(env.actives) > 1 else ""
             self._text(

@@ -112,7 +112,7 @@ class TrackRecorder:
         self.sizes: dict[int, tuple[float, float]] = {}
 
     def sample(self, sim: TrafficSimulator) -> None:
-        n, veh, view = sim.n, sim.vehicles, sim.view
+        n, veh, view = sim.n, sim.live(), sim.view
         rows = np.arange(n) if self.external else np.flatnonzero(~veh.external[:n])
         for r in rows:
             vid = int(veh.id[r])
@@ -248,9 +248,7 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
             elif vid is not None and not present:
                 sim.remove_vehicle(vid)
             elif vid is not None:
-                row = sim.row_of(vid)
-                sim.vehicles.s[row], sim.vehicles.v[row] = rv.progress_at(now)
+                sim.set_progress(vid, *rv.progress_at(now))
         if self.actives and self.ego is not None and self.row(self.actives[0]) is not None:
-            row = self.row(self.actives[0])
-            sim.vehicles.s[row], sim.vehicles.v[row] = self.ego.progress_at(now)
+            sim.set_progress(self.actives[0].vehicle_id, *self.ego.progress_at(now))
         sim.refresh_view()

@@ -276,6 +276,17 @@ class TrafficSimulator:
     def has_vehicle(self, vehicle_id: int) -> bool:
         return vehicle_id in self._rows
 
+    def live(self) -> VehicleState:
+        """The live rows ``0..n-1`` of the vehicle state, read-only: how layers above the simulator read it (poses
+        and leaders: :attr:`view`; one vehicle's row: :meth:`row_of`)."""
+        return self.vehicles.rows(self.n, read_only=True)
+
+    def set_progress(self, vehicle_id: int, s: float, speed: float) -> None:
+        """Put a vehicle driven by hand (an external one) at arc length ``s`` (m) of its route with speed ``speed``
+        (m/s): a replayed recording drives its vehicles so; call :meth:`refresh_view` once all are placed."""
+        row = self.row_of(vehicle_id)
+        self.vehicles.s[row], self.vehicles.v[row] = s, speed
+
     def set_acceleration(self, vehicle_id: int, acceleration: float) -> None:
         """Acceleration (m/s^2) an external vehicle applies from the next step on."""
         self.vehicles.external_acceleration[self.row_of(vehicle_id)] = acceleration
