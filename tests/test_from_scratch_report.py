@@ -6,7 +6,7 @@ import json
 
 import yaml
 
-from hwround.training.from_scratch import deviations, load_runs, write_report
+from hwround.training.from_scratch import chance_of_fall, deviations, load_runs, write_report
 
 
 def _level(level, reach, shares):
@@ -93,3 +93,12 @@ def test_the_report_shows_the_indecision_penalty_of_each_measured_mode(tmp_path)
         ["held", "-0.600"],
     ]
     assert all("`python benchmarks/reward_terms.py --policy random --hold 1 8`" in line for line in lines)
+
+
+def test_the_chance_of_a_fall_is_what_evaluation_noise_alone_gives():
+    # A policy that always reaches never falls; any fall is impossible for it.
+    assert chance_of_fall(1.0, 50, 10, 0.0) == 1.0 and chance_of_fall(1.0, 50, 10, 0.02) == 0.0
+    # Two evaluations of one episode at reach 0.5: of (0, 0), (0, 1), (1, 0), (1, 1) only (1, 0) falls, by 1.
+    assert abs(chance_of_fall(0.5, 1, 2, 1.0) - 0.25) < 0.01
+    # More evaluations of a noisy policy: a fall of 0.08 on 50-episode evaluations is common at reach 0.97.
+    assert chance_of_fall(0.97, 50, 15, 0.08) > chance_of_fall(0.97, 50, 3, 0.08) > 0.0

@@ -61,6 +61,17 @@ class ScratchRun:
         later = [e["reach"] for e in self.evals[k:]]
         return float(self.evals[k]["reach"] - min(later))
 
+    def chance_of_the_fall(self) -> float | None:
+        """How often a policy whose reach never changes would show this run's fall: :func:`chance_of_fall` with
+        the mean reach of the evaluations from the first skilled one on, their number, and the episodes of each
+        (the config's ``evaluation.episodes``); None before skill."""
+        skilled = self.first_skilled()
+        if skilled is None:
+            return None
+        later = [e["reach"] for e in self.evals[self.evals.index(skilled) :]]
+        episodes = int(self.config.get("evaluation", {}).get("episodes", 50))
+        return chance_of_fall(float(np.mean(later)), episodes, len(later), self.fall_after_best())
+
     def level(self, name: str) -> dict:
         assert self.evaluation is not None
         return next(s for s in self.evaluation["summary"] if s["level"] == name)
@@ -193,6 +204,22 @@ def _f(value: float | None, digits: int = 3) -> str:
     return "never" if value is None else f"{value:.{digits}f}"
 
 
+def chance_of_fall(reach: float, episodes: int, evaluations: int, fall: float, draws: int = 20_000) -> float:
+    """The probability that ``evaluations`` evaluations of ``episodes`` episodes each, of a policy whose reach
+    is ``reach`` throughout, show a fall of at least ``fall`` below their best after it (as
+    :meth:`ScratchRun.fall_after_best` measures it): each evaluation's reach is Binomial(episodes, reach) /
+    episodes; the probability is estimated from ``draws`` runs of a fixed generator (so the report is
+    reproducible). A large value says the fall is what evaluation noise alone gives."""
+    rng = np.random.default_rng(0)
+    reaches = rng.binomial(episodes, reach, size=(draws, evaluations)) / episodes
+    best = reaches.argmax(axis=1)  # the first best, as fall_after_best takes it
+    # The minimum over each evaluation and all after it: a reversed running minimum.
+    later_min = np.minimum.accumulate(reaches[:, ::-1], axis=1)[:, ::-1]
+    rows = np.arange(draws)
+    falls = reaches[rows, best] - later_min[rows, best]
+    return float(np.mean(falls >= fall - 1e-9))
+
+
 def run_rows(runs: list[ScratchRun]) -> list[list[str]]:
     rows = []
     for r in runs:
@@ -210,6 +237,7 @@ def run_rows(runs: list[ScratchRun]) -> list[list[str]]:
                 f"{best['reach']:.3f} at {int(best['frames']):,}",
                 f"{last['reach']:.3f} / {last['crash']:.3f} / {last['time_over']:.3f}",
                 f"{r.fall_after_best():.3f}",
+                "-" if r.chance_of_the_fall() is None else f"{r.chance_of_the_fall():.2f}",
             ]
         )
     return rows
@@ -318,7 +346,9 @@ def write_report(
         "## Runs",
         "",
         f"Wall clock on 2 cores, pre-training included. 'to skill': the first periodic evaluation at reach >= "
-        f"{SKILL}. 'fall': how far a later evaluation fell below the run's best.",
+        f"{SKILL}. 'fall': how far a later evaluation fell below the run's best. 'fall by chance': how often a "
+        "policy whose reach never changed (the mean of the run's evaluations from skill on) shows as large a fall "
+        "over as many evaluations of as many episodes (binomial, 20,000 draws): evaluation noise alone.",
         "",
         table(
             [
@@ -331,6 +361,7 @@ def write_report(
                 "best evaluation",
                 "last evaluation (reach / crash / time-over)",
                 "fall",
+                "fall by chance",
             ],
             run_rows(runs),
         ),
