@@ -55,7 +55,9 @@ def reference() -> str:
         "",
         "Generated from the schema (`hwround/config/schema.py`, each field's `param(doc=...)`) by "
         "`python -m hwround.config.reference > docs/config_reference.md`; a test checks it is current. Keys are "
-        "dotted as in the YAML, and as `hwround train --set KEY=VALUE` takes them.",
+        "dotted as in the YAML, and as `hwround train --set KEY=VALUE` takes them; `hwround evaluate`, `hwround "
+        "render` and the traffic benchmarks take the task's keys the same way (`--set task.KEY=VALUE`, e.g. "
+        "`--set task.drivers.learned.shield.gap=3`).",
         "",
     ]
     for title, cls in ROOTS:
