@@ -27,7 +27,7 @@ from hwround.training.algorithms import ALGORITHMS as REGISTERED
 ALGORITHMS = tuple(REGISTERED)
 LABELS = {name: algorithm.label for name, algorithm in REGISTERED.items()}
 COLOURS = {name: algorithm.colour for name, algorithm in REGISTERED.items()}
-#: A run's files the comparison keeps (``progress*.csv`` too).
+#: A run's files the comparison keeps (what its report reads).
 KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml")
 #: Episodes of the moving average (SB3's success-rate window).
 WINDOW = 100
