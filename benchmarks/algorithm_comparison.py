@@ -43,9 +43,7 @@ sys.path.insert(0, str(ROOT))
 # The helpers beside this script, also when it is imported by path (as the tests do) rather than run.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from run_folders import finished, hwround_command, keep_evaluation_summary, keep_small_files, relative  # noqa: E402
-
-from hwround.training.comparison import (  # noqa: E402
+from comparison_report import (  # noqa: E402
     ALGORITHMS,
     KEPT_FILES,
     PREFIXES,
@@ -55,6 +53,7 @@ from hwround.training.comparison import (  # noqa: E402
     train_command,
     write_report,
 )
+from run_folders import finished, hwround_command, keep_evaluation_summary, keep_small_files, relative  # noqa: E402
 
 #: Episodes per traffic level of the protocol evaluation at the end of each run.
 EVALUATION_EPISODES = 150

@@ -6,7 +6,7 @@ midway goes on from its checkpoint at the next call (``--resume``) and a finishe
 finished run is evaluated by the protocol (``hwround evaluate``: deterministic policy, the 3 levels of train,
 ``--episodes`` per level), its small files are copied to ``results/training_from_scratch/runs/<run>/`` and the
 report is regenerated from what is there: ``results/training_from_scratch.md`` and ``.png``
-(:mod:`hwround.training.from_scratch`).
+(``benchmarks/from_scratch_report.py``).
 
     .venv/bin/python benchmarks/training_from_scratch.py --recipes scratch_da3c --seeds 0 1 2
     .venv/bin/python benchmarks/training_from_scratch.py --recipes scratch_da3c --seeds 0 --frames 300000
@@ -28,9 +28,8 @@ sys.path.insert(0, str(ROOT))
 # The helpers beside this script, also when it is imported by path (as the tests do) rather than run.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from from_scratch_report import load_probes, load_runs, write_report  # noqa: E402
 from run_folders import finished, hwround_command, keep_evaluation_summary, keep_small_files, relative  # noqa: E402
-
-from hwround.training.from_scratch import load_probes, load_runs, write_report  # noqa: E402
 
 #: Episodes per traffic level of the protocol evaluation of each run's end.
 EVALUATION_EPISODES = 200

@@ -3,6 +3,8 @@ resume, and the report's figures are the ones its run data gives (hand-made runs
 
 import csv
 import json
+import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -11,7 +13,11 @@ import pytest
 from hwround.config.validation import to_mapping
 from hwround.training import load_train_config
 from hwround.training.callbacks import EpisodeLog
-from hwround.training.comparison import (
+
+# The study's report lives beside its benchmark.
+sys.path.append(str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+from comparison_report import (  # noqa: E402
     ALGORITHMS,
     WINDOW,
     first_reaching,
@@ -173,7 +179,8 @@ def test_the_committed_comparison_regenerates_from_its_run_data(tmp_path):
 
 
 def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
-    from hwround.training.comparison import study_paths, train_command
+    from comparison_report import study_paths, train_command
+
     from hwround.training.run import load_train_config
 
     assert study_paths("compare") == ("runs/algorithm_comparison", "results/algorithm_comparison")

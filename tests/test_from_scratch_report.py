@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
 
 import yaml
 
-from hwround.training.from_scratch import chance_of_fall, deviations, load_runs, write_report
+# The study's report lives beside its benchmark.
+sys.path.append(str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+from from_scratch_report import chance_of_fall, deviations, load_runs, write_report  # noqa: E402
 
 
 def _level(level, reach, shares):

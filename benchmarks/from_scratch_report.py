@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from comparison_report import LEVELS, moving_average
 
 from hwround.outputs import made_by
 from hwround.reporting import table
-from hwround.training.comparison import LEVELS, moving_average
 
 #: The skill threshold of a from-scratch run: a deterministic evaluation at or above this reach (medium traffic).
 SKILL = 0.95
