@@ -18,6 +18,9 @@ from hwround.traffic.metrics import capacity_curve, simulate_experiment
 #: results/table1_train_anchored.md).
 SHIPPED_MODEL = "train_da3c_scratch"
 FALLBACK_POLICY = "gap:5"
+#: The circulating demands (veh/h) of the demo's short entry-capacity curve, each measured for the config's
+#: ``duration``.
+CAPACITY_DEMANDS = (0.0, 400.0, 800.0, 1200.0)
 
 
 def demo_policy() -> str:
@@ -46,11 +49,11 @@ def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
     print()
     print(figures_table(results))
     print()
-    print("entry capacity of leg 0 (saturated) against circulating flow:")
+    print(f"entry capacity of leg 0 (saturated) against circulating flow, {cfg.duration:.0f} s per demand:")
     points = capacity_curve(
         roundabout,
-        [0.0, 400.0, 800.0, 1200.0],
-        duration=600.0,
+        list(CAPACITY_DEMANDS),
+        duration=cfg.duration,
         warmup=cfg.warmup,
         seed=cfg.seed,
         drivers=cfg.drivers,

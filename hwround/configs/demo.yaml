@@ -3,4 +3,4 @@
 scenario: train
 level: high
 seed: 0
-duration: 240.0     # measured seconds per level, after a 60 s warm-up
+duration: 240.0     # measured seconds per level and per point of the capacity curve, after a 60 s warm-up
