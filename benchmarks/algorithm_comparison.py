@@ -53,7 +53,14 @@ from comparison_report import (  # noqa: E402
     train_command,
     write_report,
 )
-from run_folders import finished, hwround_command, keep_evaluation_summary, keep_small_files, relative  # noqa: E402
+from run_folders import (  # noqa: E402
+    finished,
+    hwround_command,
+    keep_evaluation_summary,
+    keep_small_files,
+    kept_from_earlier,
+    relative,
+)
 
 #: Episodes per traffic level of the protocol evaluation at the end of each run.
 EVALUATION_EPISODES = 150
@@ -66,6 +73,9 @@ def run_one(
     run = runs / f"{prefix}_{algorithm}_seed{seed}"
     args = train_command(algorithm, seed, relative(runs), frames, prefix)
     evals = results / "evals"
+    if not run.exists() and kept_from_earlier(results / "runs" / run.name, evals / f"{run.name}.json", frames):
+        print(f"{run.name}: done in an earlier session (its kept data), not trained again", flush=True)
+        return
     if not finished(run, frames):
         resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
         if not resume and run.exists():

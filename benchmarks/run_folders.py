@@ -26,8 +26,19 @@ def relative(path: Path) -> str:
 
 def finished(run: Path, frames: int | None) -> bool:
     """Whether the run is done: finished, and (with ``frames``) trained on at least that budget."""
-    meta = run / "meta.json"
-    if not (meta.exists() and (run / "model.zip").exists()):
+    return (run / "model.zip").exists() and finished_meta(run / "meta.json", frames)
+
+
+def kept_from_earlier(kept: Path, evaluation: Path, frames: int | None) -> bool:
+    """Whether a run is already done in the study's kept data (``kept``: its small files; ``evaluation``: its
+    summary) though its run folder is gone: run folders stay on the machine that trained them, the kept data is
+    committed, so a study grown over several sessions trains each run once."""
+    return evaluation.exists() and finished_meta(kept / "meta.json", frames)
+
+
+def finished_meta(meta: Path, frames: int | None) -> bool:
+    """Whether ``meta.json`` says its run finished (with ``frames``: on at least that budget)."""
+    if not meta.exists():
         return False
     data = json.loads(meta.read_text())
     return "finished" in data and (frames is None or data["frames"] >= frames)

@@ -29,7 +29,14 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from from_scratch_report import load_probes, load_runs, write_report  # noqa: E402
-from run_folders import finished, hwround_command, keep_evaluation_summary, keep_small_files, relative  # noqa: E402
+from run_folders import (  # noqa: E402
+    finished,
+    hwround_command,
+    keep_evaluation_summary,
+    keep_small_files,
+    kept_from_earlier,
+    relative,
+)
 
 #: Episodes per traffic level of the protocol evaluation of each run's end.
 EVALUATION_EPISODES = 200
@@ -44,6 +51,9 @@ def run_one(recipe: str, seed: int, runs: Path, data: Path, frames: int | None, 
     args = ["train", "--config", recipe, "--seed", str(seed), "--out", relative(runs), "--no-progress"]
     args += ["--frames", str(frames)] if frames is not None else []
     evals = data / "evals"
+    if not run.exists() and kept_from_earlier(data / "runs" / name, evals / f"{name}.json", frames):
+        print(f"{name}: done in an earlier session (its kept data), not trained again", flush=True)
+        return
     if not finished(run, frames):
         resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
         if not resume and run.exists():

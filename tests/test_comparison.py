@@ -192,3 +192,27 @@ def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
     shared = {(c.frames, tuple(c.algorithm.hold), c.algorithm.gae_lambda, c.pretraining.decisions) for c in configs}
     assert shared == {(500_000, (1, 8), 0.95, 24_000)}  # one budget, one exploration, one pre-training
     assert [c.algorithm.aux_coef > 0 for c in configs] == [True, True, False, False]
+
+
+def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monkeypatch):
+    """Run folders stay on the machine that trained them; the kept small files and evaluation are committed, so a
+    study grown over several sessions skips what they show finished, and trains what they do not."""
+    from run_folders import kept_from_earlier
+
+    import algorithm_comparison as bench
+
+    kept, evaluation = tmp_path / "results" / "runs" / "recipe_da3c_seed0", tmp_path / "results" / "evals"
+    kept.mkdir(parents=True)
+    evaluation.mkdir()
+    (kept / "meta.json").write_text(json.dumps({"frames": 500_000, "finished": "x"}))
+    assert not kept_from_earlier(kept, evaluation / "recipe_da3c_seed0.json", None)  # not evaluated yet
+    (evaluation / "recipe_da3c_seed0.json").write_text("{}")
+    assert kept_from_earlier(kept, evaluation / "recipe_da3c_seed0.json", 500_000)
+    assert not kept_from_earlier(kept, evaluation / "recipe_da3c_seed0.json", 600_000)  # a larger budget
+    trained = []
+    monkeypatch.setattr(bench.subprocess, "run", lambda *a, **k: trained.append(a))
+    bench.run_one("da3c", 0, tmp_path / "runs", tmp_path / "results", 500_000, 10, "recipe")
+    assert trained == []
+    with pytest.raises(FileNotFoundError):  # a larger budget trains (here: a stub that makes nothing)
+        bench.run_one("da3c", 0, tmp_path / "runs", tmp_path / "results", 600_000, 10, "recipe")
+    assert "--config" in trained[0][0] and "recipe_da3c" in trained[0][0]
