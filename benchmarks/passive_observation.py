@@ -102,11 +102,11 @@ def raster_cost(repeats: int = 500) -> float:
     env = RoundaboutInsertionEnv(config={"task": {"level": "high"}})
     env.reset(seed=0)
     active, sim = env.actives[0], env.sim
-    row = env.row(active)
-    boxes = env.vehicle_boxes()
+    position, heading = sim.pose_of(active.vehicle_id)
+    boxes = sim.boxes()
     start = time.perf_counter()
     for _ in range(repeats):
-        env.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes, active.static)
+        env.observer.view.frame(position, heading, boxes, active.static)
     env.close()
     return (time.perf_counter() - start) / repeats * 1e6
 

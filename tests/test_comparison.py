@@ -197,9 +197,8 @@ def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
 def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monkeypatch):
     """Run folders stay on the machine that trained them; the kept small files and evaluation are committed, so a
     study grown over several sessions skips what they show finished, and trains what they do not."""
-    from run_folders import kept_from_earlier
-
     import algorithm_comparison as bench
+    from run_folders import kept_from_earlier
 
     kept, evaluation = tmp_path / "results" / "runs" / "recipe_da3c_seed0", tmp_path / "results" / "evals"
     kept.mkdir(parents=True)

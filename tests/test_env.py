@@ -464,5 +464,5 @@ def test_cached_static_layers_equal_a_fresh_rasterization():
     env.reset(options={"entry": 1, "exit": 2})
     active = env.actives[0]
     assert active.static is first  # rasterized once per route
-    drawn = env.raster.draw_episode(active.path, env.roundabout.stop_lines[1], env.task.observation)
+    drawn = env.observer.raster.draw_episode(active.path, env.roundabout.stop_lines[1], env.task.observation)
     np.testing.assert_array_equal(first, drawn)

@@ -41,7 +41,7 @@ def test_a_new_static_layer_in_a_few_lines(ring_layer):
     np.testing.assert_array_equal(newest[:4], first["image"][-4:])  # the paper's layers are untouched
     ring, navigable = newest[4] > 0, newest[0] > 0
     assert 0 < ring.sum() < navigable.sum() and navigable[ring].all()  # part of the navigable space
-    assert layers_to_rgb(newest, more.view.layers).shape == (84, 5 * 84, 3)
+    assert layers_to_rgb(newest, more.observer.view.layers).shape == (84, 5 * 84, 3)
 
 
 def test_layers_in_any_order_and_a_dynamic_layer_alone():

@@ -291,3 +291,37 @@ def test_the_capacity_setup_saturates_the_subject_leg_and_sends_the_upstream_leg
     fig = traffic_figures(sim.log, roundabout.n_legs, 60.0, 300.0)
     assert fig.circulating_flow[0] > 300.0  # the upstream demand circulates past leg 0
     assert (entries == 0).sum() >= 3  # a queue waits at the saturated leg
+
+
+def test_the_query_api_answers_about_one_vehicle_by_id(train):
+    """What the layers above read, by vehicle id, on hand-placed vehicles: speed, front, pose, leaders, the merge
+    lag at an entry, an entry's approach."""
+    sim = quiet_sim(train)
+    route = train.route(0, 1)
+    back = sim.add_vehicle(route.index, 10.0, 3.0, length=4.0, external=True)
+    ahead = sim.add_vehicle(route.index, 20.0, 5.0, length=4.0, external=True)
+    assert (sim.speed_of(back), sim.length_of(back), sim.front_of(back)) == (3.0, 4.0, 12.0)
+    xy, heading = sim.pose_of(back)
+    expected_xy, expected_heading = sim.table.pose(np.array([route.index]), np.array([10.0]))
+    np.testing.assert_allclose(xy, expected_xy[0])
+    np.testing.assert_allclose(heading, expected_heading[0])
+    # Bumper to bumper: (20 - 2) - (10 + 2) = 6 m, by either leader.
+    assert sim.queue_leader_of(back) == (sim.row_of(ahead), pytest.approx(6.0))
+    assert sim.leader_of(back) == (sim.row_of(ahead), pytest.approx(6.0))
+    assert sim.queue_leader_of(ahead) == (-1, np.inf)
+    fronts, rears, speeds = sim.approach(0)
+    np.testing.assert_allclose(np.sort(fronts), [12.0, 22.0])
+    np.testing.assert_allclose(np.sort(rears), [8.0, 18.0])
+    np.testing.assert_allclose(np.sort(speeds), [3.0, 5.0])
+    assert sim.approach(1)[0].size == 0
+    assert not sim.has_committed(back)
+    box = sim.boxes()[sim.row_of(back)]
+    np.testing.assert_allclose(box[:3], [*expected_xy[0], np.arctan2(expected_heading[0, 1], expected_heading[0, 0])])
+    assert box[3] == 4.0
+    # Nobody crosses leg 0's zone: no lag. A circulating car 20 m before the merge point at 10 m/s: 2 s.
+    assert sim.merge_lag(0, back) == (np.inf, False)
+    place_circulating(sim, 0, distance_to_merge=20.0, speed=10.0)
+    lag, inside = sim.merge_lag(0, back)
+    assert lag == pytest.approx(2.0) and not inside
+    with pytest.raises(KeyError, match="vehicle 999 is not on the road"):
+        sim.speed_of(999)

@@ -132,3 +132,54 @@ def test_frenet_hand_value():
 def test_bad_stop_index():
     with pytest.raises(ValueError, match="stop_index 0"):
         draw_bezier(straight(), 0, np.random.default_rng(0), 1.0)
+
+
+def merging_active(gap_behind: float, passive_speed: float, gap_ahead: float | None = None):
+    """An active 2 m past its merge point at 5 m/s on ``train``, a circulating passive ``gap_behind`` m behind it
+    at ``passive_speed``, and (with ``gap_ahead``) a car ahead of it; no arrivals."""
+    from hwround.config import TrafficLevelConfig
+    from hwround.scenarios import make_scenario
+    from hwround.traffic import TrafficSimulator
+
+    train = make_scenario("train")
+    sim = TrafficSimulator(train, TrafficLevelConfig(max_vehicles=8, arrival_rate=1.0), arrival_rates=np.zeros(3))
+    t, route = sim.table, train.route(0, 1)
+    active = sim.add_vehicle(route.index, route.merge_s + 2.0, 5.0, length=4.5, external=True)
+    circulating = int(np.flatnonzero(np.isfinite(t.span_start[:, 0]) & ~t.span_entering[:, 0])[0])
+    # Its front gap_behind behind the active's rear: the merge point of leg 0 is span_end on its route.
+    s = t.span_end[circulating, 0] + 2.0 - 4.5 - gap_behind
+    sim.add_vehicle(circulating, s, passive_speed, length=4.5)
+    if gap_ahead is not None:
+        sim.add_vehicle(route.index, route.merge_s + 2.0 + 4.5 + gap_ahead, 5.0, length=4.5, external=True)
+    sim.refresh_view()
+    return sim, active, route
+
+
+@pytest.mark.parametrize(
+    "gap_behind, passive_speed, gap_ahead, flags",
+    [
+        (5.0, 8.0, None, (False, True)),  # c_f: 0 <= 5 m < 8 m/s * 3 s
+        (30.0, 8.0, None, (False, False)),  # 30 m >= 24 m: outside the 3 s region
+        (5.0, 8.0, 4.0, (True, True)),  # d_s: 4 m ahead < 5 m/s * 1 s
+        (30.0, 8.0, 6.0, (False, False)),  # 6 m >= 5 m
+    ],
+)
+def test_danger_flags_read_the_hand_placed_traffic(gap_behind, passive_speed, gap_ahead, flags):
+    from hwround.task.judging import danger_flags
+
+    sim, active, route = merging_active(gap_behind, passive_speed, gap_ahead)
+    assert danger_flags(sim, active, route.index, R) == flags
+
+
+def test_the_outcome_is_crash_then_reach_then_time_over():
+    from hwround.task.judging import REACH_MARGIN, outcome
+
+    sim, active, route = merging_active(30.0, 8.0)
+    assert outcome(sim, active, route.index, set(), elapsed=10.0, time_limit=60.0) is None
+    assert outcome(sim, active, route.index, set(), elapsed=60.0, time_limit=60.0) == "time_over"
+    assert outcome(sim, active, route.index, {active}, elapsed=60.0, time_limit=60.0) == "crash"
+    sim.set_progress(active, route.length - REACH_MARGIN - 2.25, 5.0)  # its front at the margin before the end
+    sim.refresh_view()
+    assert outcome(sim, active, route.index, set(), elapsed=60.0, time_limit=60.0) == "reach"
+    sim.remove_vehicle(active)  # gone from the road at its route's end
+    assert outcome(sim, active, route.index, set(), elapsed=1.0, time_limit=60.0) == "reach"

@@ -181,13 +181,12 @@ class CriticalGapPolicy(BaselinePolicy):
 
     def act(self, active: int = 0) -> int:
         env = self.env
-        sim, active, t = env.sim, env.actives[active], env.sim.table
-        row = env.row(active)
-        front = sim.view.front[row]
+        sim, active = env.sim, env.actives[active]
         leader, gap = env.active_leader(active)
-        if leader >= 0 and gap < self._following_gap(float(sim.live().v[row]), float(sim.live().v[leader])):
+        speed = sim.speed_of(active.vehicle_id)
+        if leader >= 0 and gap < self._following_gap(speed, float(sim.live().v[leader])):
             return NP
-        if front > t.stop_s[active.route] + LINE_TOLERANCE:
+        if sim.front_of(active.vehicle_id) > sim.table.stop_s[active.route] + LINE_TOLERANCE:
             return P
         lag, inside = env.merge_lag(active)
         if inside:
@@ -237,9 +236,8 @@ class ClockPolicy(BaselinePolicy):
             self._stood_since.clear()
         self._last_time = now
         active = env.actives[active]
-        row = env.row(active)
-        standing = float(env.sim.live().v[row]) <= STOP_SPEED and 0.0 <= env.distance_to_stop_line(active)
-        standing = standing and env.distance_to_stop_line(active) <= STOP_DISTANCE
+        standing = env.sim.speed_of(active.vehicle_id) <= STOP_SPEED
+        standing = standing and 0.0 <= env.distance_to_stop_line(active) <= STOP_DISTANCE
         if standing:
             self._stood_since.setdefault(active.vehicle_id, now)
         since = self._stood_since.get(active.vehicle_id)

@@ -6,6 +6,16 @@ states -> accelerations, ``policy_frequency`` decisions per second of ``simulati
 -> ``_rewards`` / ``_outcome``. Passive traffic runs in :class:`~hwround.traffic.TrafficSimulator`; highway-env
 provides the road network, lanes, the life cycle and gymnasium compliance.
 
+The env assembles the task's parts, each in its own module of :mod:`hwround.task`, and asks the simulator
+through its query API (by vehicle id) rather than reading its state arrays:
+
+* where a new active starts: :mod:`~hwround.task.spawn` (starts that fit), :mod:`~hwround.task.path_noise`
+  (its episode's path);
+* what it sees: :class:`~hwround.task.observer.ActiveObserver` (frames), ``observation_vector``;
+* what its reward reads: :mod:`~hwround.task.judging` (leader, d_s, c_f, outcome), and the terms themselves:
+  :mod:`~hwround.task.reward`;
+* how its output state drives it: :func:`~hwround.task.actions.command_acceleration`.
+
 One instance may hold several actives (``task.actives``), each with its own observation, reward and episode;
 :class:`~hwround.envs.vec.MultiActiveVecEnv` presents them as SB3 ``VecEnv`` slots. The gymnasium API
 (``reset`` / ``step``) drives a single active.
@@ -28,32 +38,17 @@ from highway_env.road.road import Road
 from hwround.config.schema import StartConfig, TaskConfig
 from hwround.config.validation import check_scalar, deep_merge, from_mapping, to_mapping
 from hwround.scenarios import Roundabout, make_scenario
+from hwround.task import judging
 from hwround.task.actions import OutputState, command_acceleration, curve_speed
 from hwround.task.auxiliary import auxiliary_targets
-from hwround.task.layers import resolve_layers
-from hwround.task.observation import EgoView, WorldRaster, perceive
-from hwround.task.path_noise import perturb_polyline
-from hwround.task.reward import (
-    cuts_in_front,
-    r_danger,
-    r_indecision,
-    r_speed,
-    r_terminal,
-    safety_distance_violated,
-)
-from hwround.task.spawn import Start, find_start
+from hwround.task.observer import VECTOR_BOUND, VECTOR_SIZE, ActiveObserver, observation_vector
+from hwround.task.path_noise import episode_path
+from hwround.task.reward import r_danger, r_indecision, r_speed, r_terminal
+from hwround.task.spawn import Start, check_room_to_start, fit_start
 from hwround.traffic import TrafficSimulator
-from hwround.traffic.kernels import lane_leader
-from hwround.traffic.view import arrival_times
 
 #: Spacing (m) of the places a new active among driving ones may take when no drawn start fits.
 SCAN_STEP = 0.5
-#: Length of the vector observation: speed, target speed, aggressiveness, last action (one-hot of 3).
-VECTOR_SIZE = 6
-#: The vector's entries are clipped to +-this (aggressiveness may lie outside [0, 1]; speeds are scaled to ~1).
-VECTOR_BOUND = 10.0
-#: An active whose front is this close (m) to its route's end has reached it (the route ends at the map's edge).
-REACH_MARGIN = 0.5
 
 
 @dataclass
@@ -146,6 +141,8 @@ class RoundaboutInsertionEnv(AbstractEnv):
             if isinstance(task, Mapping):
                 config["task"] = {"scenario": scenario, **task}
         self.sim: TrafficSimulator | None = None
+        #: What the actives see (built with the road: the scenario's raster and each route's static layers).
+        self.observer: ActiveObserver | None = None
         #: False until a reset() has completed (and again while one runs): step() needs a finished reset.
         self._ready = False
         self.roundabout: Roundabout | None = None
@@ -277,14 +274,11 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 self.roundabout, task.level, task.drivers, task.simulation, seed=0, extra_capacity=task.actives
             )
             self._scenario_key = key
-            self._raster_key = None
+            self._observer_key = None
             self._renderer = None
-        if self._raster_key != (key, task.observation):
-            layers = resolve_layers(task.observation.layers)
-            self.raster = WorldRaster(self.roundabout, task.observation, layers)
-            self.view = EgoView(self.raster, task.observation, layers)
-            self._raster_key = (key, task.observation)
-            self._static_cache: dict[tuple, np.ndarray] = {}
+        if self._observer_key != (key, task.observation):
+            self.observer = ActiveObserver(self.roundabout, task.observation)
+            self._observer_key = (key, task.observation)
         traffic_seed = int(self.np_random.integers(2**31)) if seed is None else seed
         self.sim.reset(traffic_seed)
         self.sim.run(task.warmup)
@@ -331,9 +325,9 @@ class RoundaboutInsertionEnv(AbstractEnv):
         route = self.roundabout.route(entry, exit_)
         aggressiveness = float(options.get("aggressiveness", rng.uniform(*task.aggressiveness)))
         target = float(options.get("target_speed", rng.uniform(*task.target_speed)))
-        start = self._fit_start(route, entry, target, rng, task.start)
+        start = self._fit_start(route, target, rng, task.start)
         if start is None:
-            self._check_room_to_start(route, entry)
+            check_room_to_start(route, task.length, task.start)
         if start is None and not wait:
             # Any free place on the approach, nearest to the drawn range first, as slow as fits; a follower
             # may have to brake as hard as it can (drivers.max_braking) rather than comfortably.
@@ -341,7 +335,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             scan = np.arange(0.0, farthest, SCAN_STEP)
             scan = scan[np.argsort(np.abs(scan - np.mean(task.start.distance)), kind="stable")]
             hard = replace(task.start, follower_braking=task.drivers.max_braking)
-            start = self._fit_start(route, entry, target, rng, hard, scan)
+            start = self._fit_start(route, target, rng, hard, scan)
         waited = 0.0
         while start is None:
             # Wait for room: the traffic runs on a decision period; actives already driving keep their last
@@ -357,7 +351,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
                         sim.set_acceleration(other.vehicle_id, self._acceleration(other))
                 sim.step()
             waited += 1.0 / task.policy_frequency
-            start = self._fit_start(route, entry, target, rng, task.start)
+            start = self._fit_start(route, target, rng, task.start)
         s, speed = start.s, start.speed
         vid = sim.add_vehicle(
             route.index,
@@ -373,24 +367,11 @@ class RoundaboutInsertionEnv(AbstractEnv):
             vid, route.index, entry, target, aggressiveness, sim.time, deque(maxlen=task.observation.frames), rng=rng
         )
         active.noise_scale = episode_noise_scale(task.noise_scale, rng)
-        path = route.polyline(task.simulation.sample_spacing)
-        path_noised = task.path_noise.enabled and active.noise_scale > 0.0
-        if path_noised:
-            stop_index = int(route.stop_s / route.length * (len(path) - 1))
-            noise = task.path_noise
-            sigma = noise.control_sigma * active.noise_scale
-            path, _ = perturb_polyline(path, stop_index, rng, sigma, noise.max_offset)
+        path, noised = episode_path(route, task.simulation.sample_spacing, task.path_noise, rng, active.noise_scale)
+        if noised:
             sim.set_path(vid, path)
         active.path = path
-        if path_noised:
-            active.static = self.raster.draw_episode(path, self.roundabout.stop_lines[entry], task.observation)
-        else:  # the same layers for every episode on this route: rasterize them once
-            key = (route.index, task.observation)
-            if key not in self._static_cache:
-                self._static_cache[key] = self.raster.draw_episode(
-                    path, self.roundabout.stop_lines[entry], task.observation
-                )
-            active.static = self._static_cache[key]
+        active.static = self.observer.static_layers(route.index, path, self.roundabout.stop_lines[entry], noised)
         frame = self._frame(active)
         for _ in range(task.observation.frames):
             active.frames.append(frame)
@@ -459,50 +440,13 @@ class RoundaboutInsertionEnv(AbstractEnv):
                 sim.remove_vehicle(active.vehicle_id)
         return results
 
-    def _check_room_to_start(self, route, entry: int) -> None:
-        """Refuse an approach too short for any start (a map's stub of a road before its yield line), rather than
-        wait for room that never comes."""
-        task = self.task
-        room = route.stop_s - task.length - task.start.margin  # the farthest start distance that fits
-        where = f"entry {entry}'s approach is {route.stop_s:.1f} m from where its road begins to its yield line"
-        if room <= 0:
-            raise ValueError(
-                f"{where}; an active starts on it only if it is longer than the active ({task.length:g} m, "
-                f"task.length) and the clearance behind it ({task.start.margin:g} m, task.start.margin): extend "
-                "the approach (a map's road before the yield line) or lower those"
-            )
-        if room < task.start.distance[0]:
-            raise ValueError(
-                f"{where}; the nearest start of task.start.distance {list(task.start.distance)} m needs "
-                f"{task.start.distance[0] + task.length + task.start.margin:g} m (with the active's length and "
-                f"task.start.margin): lower task.start.distance to at most {room:.1f} m there, or extend the approach"
-            )
-
     def _fit_start(
-        self,
-        route,
-        entry: int,
-        target_speed: float,
-        rng: np.random.Generator,
-        cfg: StartConfig,
-        scan: np.ndarray | None = None,
+        self, route, target_speed: float, rng: np.random.Generator, cfg: StartConfig, scan: np.ndarray | None = None
     ) -> Start | None:
-        sim = self.sim
-        n = sim.n
-        lane = sim.table.entry[sim.vehicles.route[:n]] == entry  # every route from this entry shares its approach
-        half = sim.vehicles.length[:n][lane] / 2
-        s = sim.vehicles.s[:n][lane]
-        return find_start(
-            route.stop_s,
-            self.task.length,
-            target_speed,
-            s + half,
-            s - half,
-            sim.vehicles.v[:n][lane],
-            rng,
-            cfg,
-            self.task.action.max_deceleration,
-            scan,
+        """Where the new active on ``route`` starts, or None when no start fits now (:func:`fit_start`); a
+        subclass that places its active otherwise (a replay: where the recording has it) overrides this."""
+        return fit_start(
+            self.sim, route, self.task.length, target_speed, rng, cfg, self.task.action.max_deceleration, scan
         )
 
     def _substeps(self) -> int:
@@ -514,73 +458,40 @@ class RoundaboutInsertionEnv(AbstractEnv):
         return self.sim.find_row(active.vehicle_id)
 
     def has_entered(self, active: Active) -> bool:
-        """Whether ``active`` has started its entry: its front is ``simulation.commit_distance`` past its yield
+        """Whether ``active`` has started its entry: its front ``simulation.commit_distance`` past its yield
         line (stopped at the line, it has not)."""
-        return bool(self.sim.vehicles.committed[self.row(active)])
+        return self.sim.has_committed(active.vehicle_id)
 
     def active_leader(self, active: Active) -> tuple[int, float]:
-        """The row of the vehicle ahead of ``active`` and the bumper-to-bumper gap (-1, inf: none).
-
-        Until it enters (its front ``simulation.commit_distance`` past its yield line, as the passives judge it),
-        only a vehicle physically ahead on its own lane (a queue): a circulating vehicle near its merge point is
-        a conflict there, not a leader. Once it enters, the simulator's leader, which includes a vehicle it
-        merges behind.
-        """
-        sim, row = self.sim, self.row(active)
-        if self.has_entered(active):
-            return int(sim.view.leader[row]), float(sim.view.leader_gap[row])
-        n = sim.n
-        leader, gap = lane_leader(
-            sim.table.runs, sim.vehicles.route[:n], sim.vehicles.s[:n], sim.vehicles.length[:n], row
-        )
-        return int(leader), float(gap)
+        """The row of the vehicle ahead of ``active`` and the bumper-to-bumper gap (-1, inf: none): only a queue
+        ahead on its own lane until it enters, then the simulator's leader (:func:`judging.active_leader`)."""
+        return judging.active_leader(self.sim, active.vehicle_id)
 
     def merge_lag(self, active: Active, after_inside: bool = False) -> tuple[float, bool]:
         """How the active's merge looks now: the seconds until the next vehicle that crosses its entry's
         conflict zone reaches the merge point (inf: none coming), and whether one is inside that zone.
-        ``after_inside``: the next such vehicle not yet inside the zone (the gap offered behind the one passing,
-        which drivers who go as it clears accept).
+        ``after_inside``: the next such vehicle not yet inside the zone (:meth:`TrafficSimulator.merge_lag`).
 
         Gap acceptance (:class:`~hwround.baselines.CriticalGapPolicy`) and the auxiliary targets read it."""
-        sim, t = self.sim, self.sim.table
-        row = self.row(active)
-        n, leg = sim.n, active.entry
-        routes = sim.vehicles.route[:n]
-        merge = t.span_end[routes, leg]
-        crosses = np.isfinite(t.span_start[routes, leg]) & ~t.span_entering[routes, leg]
-        crosses[row] = False
-        distance = merge - sim.view.front
-        inside = (
-            crosses
-            & (sim.view.front > t.span_start[routes, leg])
-            & (sim.vehicles.s[:n] - sim.vehicles.length[:n] / 2 < merge)
-        )
-        coming = crosses & (distance > 0)
-        if after_inside:
-            coming &= ~inside
-        lag = np.where(coming, arrival_times(distance, sim.vehicles.v[:n]), np.inf).min(initial=np.inf)
-        return float(lag), bool(inside.any())
+        return self.sim.merge_lag(active.entry, active.vehicle_id, after_inside)
 
     def distance_to_stop_line(self, active: Active) -> float:
         """Metres from the active's front bumper to its yield line (negative once past it)."""
-        row = self.row(active)
-        return float(self.sim.table.stop_s[active.route] - self.sim.view.front[row])
+        return float(self.sim.table.stop_s[active.route] - self.sim.front_of(active.vehicle_id))
 
     def _acceleration(self, active: Active) -> float:
-        row = self.row(active)
         sim, a = self.sim, self.task.action
-        front = sim.vehicles.s[row] + sim.vehicles.length[row] / 2
-        to_stop = float(sim.table.stop_s[active.route] - front)
+        to_stop = self.distance_to_stop_line(active)
         if a.stop_behind_leader and to_stop > 0:
             leader, gap = self.active_leader(active)
             if leader >= 0:
                 # A car queued before the yield line is where "stop at the line" has to stop.
                 to_stop = max(min(to_stop, gap - a.leader_margin), 1e-3)
-        curvature = float(sim.table.kappa_at(sim.vehicles.route[row : row + 1], sim.vehicles.s[row : row + 1])[0])
+        curvature = sim.curvature_of(active.vehicle_id)
         state = OutputState.NOT_PERMITTED if active.last_action is None else active.last_action
         return command_acceleration(
             state,
-            float(sim.vehicles.v[row]),
+            sim.speed_of(active.vehicle_id),
             active.target_speed,
             to_stop,
             a.max_acceleration,
@@ -592,44 +503,17 @@ class RoundaboutInsertionEnv(AbstractEnv):
     # ------------------------------------------------------------------------------------------ judging
 
     def _outcome(self, active: Active, crashed: set[int]) -> str | None:
-        if active.vehicle_id in crashed:
-            return "crash"
-        row = self.row(active)
-        if row is None or self.sim.view.front[row] >= self.sim.table.length[active.route] - REACH_MARGIN:
-            return "reach"
-        if self.sim.time - active.start_time >= self.time_limit - 1e-9:
-            return "time_over"
-        return None
-
-    def _danger(self, active: Active, row: int) -> tuple[bool, bool]:
-        """d_s and c_f of the paper's r_danger, from the simulator's leaders (see docs/task.md, Reward)."""
-        sim, cfg = self.sim, self.task.reward
-        n = sim.n
-        leader, gap = self.active_leader(active)
-        d_s = bool(leader >= 0 and safety_distance_violated(gap, sim.vehicles.v[row], cfg))
-        # c_f: while the active merges (front past its yield line, rear not yet a length past the merge),
-        # a passive already in the ring has it as leader within 3 s of its own travel.
-        t = sim.table
-        front = sim.view.front[row]
-        merging = t.stop_s[active.route] <= front <= t.merge_s[active.route] + 2 * sim.vehicles.length[row]
-        c_f = False
-        if merging:
-            followers = np.flatnonzero(sim.view.leader[:n] == row)
-            for f in followers:
-                inside = t.merge_s[sim.vehicles.route[f]] <= sim.vehicles.s[f] and not sim.vehicles.external[f]
-                if inside and cuts_in_front(sim.view.leader_gap[f], sim.vehicles.v[f], cfg):
-                    c_f = True
-        return d_s, c_f
+        elapsed = self.sim.time - active.start_time
+        return judging.outcome(self.sim, active.vehicle_id, active.route, crashed, elapsed, self.time_limit)
 
     def _rewards(self, active: Active, crashed: set[int]) -> dict:
         cfg = self.task.reward
         active.outcome = self._outcome(active, crashed)
-        row = self.row(active)
-        speed = float(self.sim.vehicles.v[row]) if row is not None else active.target_speed
-        d_s, c_f = self._danger(active, row) if row is not None else (False, False)
-        if row is not None and np.isnan(active.stop_line_time):
-            if self.sim.view.front[row] >= self.sim.table.stop_s[active.route]:
-                active.stop_line_time = self.sim.time - active.start_time
+        vid, on_road = active.vehicle_id, self.sim.has_vehicle(active.vehicle_id)
+        speed = self.sim.speed_of(vid) if on_road else active.target_speed
+        d_s, c_f = judging.danger_flags(self.sim, vid, active.route, cfg) if on_road else (False, False)
+        if on_road and np.isnan(active.stop_line_time) and self.distance_to_stop_line(active) <= 0.0:
+            active.stop_line_time = self.sim.time - active.start_time
         terms = {
             "r_danger": r_danger(active.aggressiveness, d_s, c_f, cfg),
             "r_terminal": r_terminal(active.outcome, active.aggressiveness, cfg),
@@ -650,43 +534,22 @@ class RoundaboutInsertionEnv(AbstractEnv):
 
     # ------------------------------------------------------------------------------------------ observing
 
-    def vehicle_boxes(self) -> np.ndarray:
-        """Every vehicle on the road as a box (n, 5): x, y, heading, length, width (what the obstacles layer draws,
-        before perception noise)."""
-        sim = self.sim
-        n = sim.n
-        boxes = np.empty((n, 5))
-        boxes[:, :2] = sim.view.xy
-        boxes[:, 2] = np.arctan2(sim.view.cos_sin[:, 1], sim.view.cos_sin[:, 0])
-        boxes[:, 3] = sim.vehicles.length[:n]
-        boxes[:, 4] = sim.vehicles.width[:n]
-        return boxes
-
     def _frame(self, active: Active) -> np.ndarray:
-        obs = self.task.observation
         if not self._observation_enabled:
-            return np.zeros((len(obs.layers), obs.size, obs.size), dtype=np.uint8)
-        sim = self.sim
-        row = self.row(active)
-        boxes = self.vehicle_boxes()
-        if self.task.perception_noise.enabled and active.noise_scale > 0.0:
-            boxes = perceive(boxes, row, self.task.perception_noise, active.rng, active.noise_scale)
-        return self.view.frame(sim.view.xy[row], sim.view.cos_sin[row], boxes, active.static)
+            return self.observer.blank_frame()
+        task = self.task
+        return self.observer.frame(
+            self.sim, active.vehicle_id, active.static, task.perception_noise, active.rng, active.noise_scale
+        )
 
     def observation(self, active: Active) -> dict:
-        obs = self.task.observation
-        row = self.row(active)
-        speed = float(self.sim.vehicles.v[row]) if row is not None else 0.0
-        vector = np.zeros(VECTOR_SIZE, dtype=np.float32)
-        vector[0] = speed / obs.speed_scale
-        vector[1] = active.target_speed / obs.speed_scale
-        vector[2] = active.aggressiveness
-        if active.last_action is not None:
-            vector[3 + active.last_action] = 1.0
-        return {
-            "image": np.concatenate(list(active.frames), axis=0),
-            "vector": np.clip(vector, -VECTOR_BOUND, VECTOR_BOUND),
-        }
+        """``active``'s observation: its stack of the last ``observation.frames`` frames and its vector."""
+        on_road = self.sim.has_vehicle(active.vehicle_id)
+        speed = self.sim.speed_of(active.vehicle_id) if on_road else 0.0
+        vector = observation_vector(
+            speed, active.target_speed, active.aggressiveness, active.last_action, self.task.observation.speed_scale
+        )
+        return {"image": np.concatenate(list(active.frames), axis=0), "vector": vector}
 
     def info_for(self, active: Active, terms: dict) -> dict:
         info = {k: v for k, v in terms.items() if k != "reward"}
@@ -756,10 +619,9 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def immutable_parts(self) -> list[Any]:
         """What copies of this env share instead of copying: built once, never changed (a subclass that holds
         more such parts adds them)."""
-        shared = [self.roundabout, getattr(self, "raster", None), getattr(self, "view", None), self.road]
+        shared = [self.roundabout, self.observer, self.road]
         shared += [self.observation_space, self.action_space, self.config.get("task")]
-        shared += [self._scenario_key, getattr(self, "_raster_key", None)]  # tuples of frozen configs
-        shared += list(getattr(self, "_static_cache", {}).values())
+        shared += [self._scenario_key, getattr(self, "_observer_key", None)]  # tuples of frozen configs
         for active in self.actives:
             shared += [active.static, active.path]
         return shared

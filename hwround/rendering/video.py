@@ -133,7 +133,7 @@ class EpisodeRecorder:
         the scene."""
         active = self.env.actives[0]
         frame = active.frames[-1]
-        layers = self.env.view.layers
+        layers = self.env.observer.view.layers
         if len(layers) % 2:  # an empty tile completes the last row
             frame = np.concatenate([frame, np.zeros_like(frame[:1])])
             layers = (*layers, BLANK_LAYER)

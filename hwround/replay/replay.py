@@ -210,9 +210,9 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
         if self.ego is not None:
             self.sync()
 
-    def _fit_start(self, route, entry, target_speed, rng, cfg, scan=None) -> Start | None:
+    def _fit_start(self, route, target_speed, rng, cfg, scan=None) -> Start | None:
         if self.ego is None:
-            return super()._fit_start(route, entry, target_speed, rng, cfg, scan)
+            return super()._fit_start(route, target_speed, rng, cfg, scan)
         s, v = self.ego.progress_at(self.t0)
         return Start(s, v)
 

@@ -18,6 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hwround.config.schema import PathNoiseConfig
+from hwround.scenarios.roundabout import Route
+
 
 def de_casteljau(control: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Points of the Bezier curve with ``control`` points (k, 2) at parameters ``t`` (n,) -> (n, 2).
@@ -94,3 +97,16 @@ def perturb_polyline(
     draw = draw_bezier(points, stop_index, rng, sigma, max_offset)
     curve = frenet_to_xy(points, de_casteljau(draw.controls, np.linspace(0.0, 1.0, samples)))
     return np.concatenate([points[: draw.start], curve, points[draw.end + 1 :]]), draw
+
+
+def episode_path(
+    route: Route, spacing: float, noise: PathNoiseConfig, rng: np.random.Generator, noise_scale: float
+) -> tuple[np.ndarray, bool]:
+    """The path an active drives this episode: ``route`` sampled every ~``spacing`` m, with its Bezier noise
+    (``noise_scale`` times ``noise.control_sigma``) when enabled; and whether it was noised."""
+    path = route.polyline(spacing)
+    if not (noise.enabled and noise_scale > 0.0):
+        return path, False
+    stop_index = int(route.stop_s / route.length * (len(path) - 1))
+    path, _ = perturb_polyline(path, stop_index, rng, noise.control_sigma * noise_scale, noise.max_offset)
+    return path, True

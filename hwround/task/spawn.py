@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from hwround.config.schema import StartConfig
+from hwround.scenarios.roundabout import Route
+from hwround.traffic import TrafficSimulator
 
 
 @dataclass(frozen=True)
@@ -98,6 +100,42 @@ def find_start(
             continue
         return Start(front - length / 2, float(np.clip(target_speed * share, v_min, v_max)))
     return None
+
+
+def fit_start(
+    sim: TrafficSimulator,
+    route: Route,
+    length: float,
+    target_speed: float,
+    rng: np.random.Generator,
+    cfg: StartConfig,
+    d_max: float,
+    scan: np.ndarray | None = None,
+) -> Start | None:
+    """:func:`find_start` for an active of ``length`` on ``route``, among the vehicles on its entry's approach now
+    (every route from that entry shares it)."""
+    fronts, rears, speeds = sim.approach(route.entry)
+    return find_start(route.stop_s, length, target_speed, fronts, rears, speeds, rng, cfg, d_max, scan)
+
+
+def check_room_to_start(route: Route, length: float, cfg: StartConfig) -> None:
+    """Refuse an approach too short for any start (a map's stub of a road before its yield line), rather than
+    wait for room that never comes: it must hold the active (``length``), the clearance behind it
+    (``cfg.margin``) and the nearest start distance of ``cfg.distance``."""
+    room = route.stop_s - length - cfg.margin  # the farthest start distance that fits
+    where = f"entry {route.entry}'s approach is {route.stop_s:.1f} m from where its road begins to its yield line"
+    if room <= 0:
+        raise ValueError(
+            f"{where}; an active starts on it only if it is longer than the active ({length:g} m, "
+            f"task.length) and the clearance behind it ({cfg.margin:g} m, task.start.margin): extend "
+            "the approach (a map's road before the yield line) or lower those"
+        )
+    if room < cfg.distance[0]:
+        raise ValueError(
+            f"{where}; the nearest start of task.start.distance {list(cfg.distance)} m needs "
+            f"{cfg.distance[0] + length + cfg.margin:g} m (with the active's length and "
+            f"task.start.margin): lower task.start.distance to at most {room:.1f} m there, or extend the approach"
+        )
 
 
 def _draws(rng: np.random.Generator, cfg: StartConfig):

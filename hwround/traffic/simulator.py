@@ -28,11 +28,11 @@ from hwround.scenarios.roundabout import Roundabout
 from hwround.traffic.collisions import colliding_pairs
 from hwround.traffic.drivers import Driver, DriverDecision, make_driver
 from hwround.traffic.idm import stopping_speed
-from hwround.traffic.kernels import advance_vehicles, leader_gaps
+from hwround.traffic.kernels import advance_vehicles, lane_leader, leader_gaps
 from hwround.traffic.routes import RouteTable, build_route_table
 from hwround.traffic.state import VehicleState
 from hwround.traffic.style import STYLE_FIELDS, Styles, interpolate, sample_styles
-from hwround.traffic.view import DriverView, TrafficView
+from hwround.traffic.view import DriverView, TrafficView, arrival_times
 
 
 @dataclass
@@ -280,6 +280,99 @@ class TrafficSimulator:
         """The live rows ``0..n-1`` of the vehicle state, read-only: how layers above the simulator read it (poses
         and leaders: :attr:`view`; one vehicle's row: :meth:`row_of`)."""
         return self.vehicles.rows(self.n, read_only=True)
+
+    # ------------------------------------------------------------------------------------------ queries
+    # What the layers above ask about one vehicle, by id (rows move when vehicles leave), read-only: the task's
+    # rules, the env and the baselines ask these instead of reading the state arrays.
+
+    def speed_of(self, vehicle_id: int) -> float:
+        """Its speed (m/s)."""
+        return float(self.vehicles.v[self.row_of(vehicle_id)])
+
+    def length_of(self, vehicle_id: int) -> float:
+        """Its length (m)."""
+        return float(self.vehicles.length[self.row_of(vehicle_id)])
+
+    def front_of(self, vehicle_id: int) -> float:
+        """The arc length (m) of its front bumper along its route, as of the last step (:attr:`view`)."""
+        return float(self.view.front[self.row_of(vehicle_id)])
+
+    def has_committed(self, vehicle_id: int) -> bool:
+        """Whether it has started its entry: its front ``simulation.commit_distance`` past its yield line."""
+        return bool(self.vehicles.committed[self.row_of(vehicle_id)])
+
+    def pose_of(self, vehicle_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """Its centre (x, y) and heading as (cos, sin), as of the last step."""
+        row = self.row_of(vehicle_id)
+        return self.view.xy[row], self.view.cos_sin[row]
+
+    def curvature_of(self, vehicle_id: int) -> float:
+        """The curvature (1/m) its route has where its centre is."""
+        row = self.row_of(vehicle_id)
+        return float(self.table.kappa_at(self.vehicles.route[row : row + 1], self.vehicles.s[row : row + 1])[0])
+
+    def leader_of(self, vehicle_id: int) -> tuple[int, float]:
+        """The row of the vehicle it follows and the bumper-to-bumper gap (m), as the drivers see it (virtual
+        leaders included: a committed vehicle about to merge ahead); (-1, inf) for none."""
+        row = self.row_of(vehicle_id)
+        return int(self.view.leader[row]), float(self.view.leader_gap[row])
+
+    def queue_leader_of(self, vehicle_id: int) -> tuple[int, float]:
+        """The row of the vehicle physically ahead of it on its own lane and the gap (m), without virtual leaders
+        (a circulating vehicle near its merge point is a conflict there, not a leader); (-1, inf) for none."""
+        n, veh = self.n, self.vehicles
+        leader, gap = lane_leader(self.table.runs, veh.route[:n], veh.s[:n], veh.length[:n], self.row_of(vehicle_id))
+        return int(leader), float(gap)
+
+    def ring_followers_of(self, vehicle_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """The passives already in the ring (centre past their own merge point) that have it as their leader:
+        their gaps to it (m) and their speeds (m/s)."""
+        n, veh, t = self.n, self.vehicles, self.table
+        followers = np.flatnonzero(self.view.leader[:n] == self.row_of(vehicle_id))
+        inside = (t.merge_s[veh.route[followers]] <= veh.s[followers]) & ~veh.external[followers]
+        followers = followers[inside]
+        return self.view.leader_gap[followers], veh.v[followers]
+
+    def approach(self, entry: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The vehicles on ``entry``'s lanes (every route from it shares its approach): the arc lengths of their
+        fronts and rears along their routes, and their speeds."""
+        n, veh = self.n, self.vehicles
+        lane = self.table.entry[veh.route[:n]] == entry
+        half = veh.length[:n][lane] / 2
+        s = veh.s[:n][lane]
+        return s + half, s - half, veh.v[:n][lane]
+
+    def merge_lag(self, entry: int, vehicle_id: int | None = None, after_inside: bool = False) -> tuple[float, bool]:
+        """How a merge at ``entry`` looks now: the seconds until the next vehicle that crosses the entry's conflict
+        zone reaches its merge point (inf: none coming), and whether one is inside that zone.
+
+        :param vehicle_id: a vehicle left out (the one that would merge).
+        :param after_inside: the next such vehicle not yet inside the zone (the gap offered behind the one
+            passing, which drivers who go as it clears accept).
+        """
+        t, n, veh = self.table, self.n, self.vehicles
+        routes = veh.route[:n]
+        merge = t.span_end[routes, entry]
+        crosses = np.isfinite(t.span_start[routes, entry]) & ~t.span_entering[routes, entry]
+        if vehicle_id is not None:
+            crosses[self.row_of(vehicle_id)] = False
+        distance = merge - self.view.front
+        inside = crosses & (self.view.front > t.span_start[routes, entry]) & (veh.s[:n] - veh.length[:n] / 2 < merge)
+        coming = crosses & (distance > 0)
+        if after_inside:
+            coming &= ~inside
+        lag = np.where(coming, arrival_times(distance, veh.v[:n]), np.inf).min(initial=np.inf)
+        return float(lag), bool(inside.any())
+
+    def boxes(self) -> np.ndarray:
+        """Every vehicle as a box (n, 5): centre x, y, heading (rad), length, width (m), as of the last step."""
+        n = self.n
+        boxes = np.empty((n, 5))
+        boxes[:, :2] = self.view.xy
+        boxes[:, 2] = np.arctan2(self.view.cos_sin[:, 1], self.view.cos_sin[:, 0])
+        boxes[:, 3] = self.vehicles.length[:n]
+        boxes[:, 4] = self.vehicles.width[:n]
+        return boxes
 
     def set_progress(self, vehicle_id: int, s: float, speed: float) -> None:
         """Put a vehicle driven by hand (an external one) at arc length ``s`` (m) of its route with speed ``speed``
