@@ -6,27 +6,24 @@ from __future__ import annotations
 from pathlib import Path
 
 from hwround.config.loader import load_experiment
-from hwround.config.shipped import find_model
+from hwround.config.shipped import resolve_model
 from hwround.rendering import TrafficRenderer, save_png
 from hwround.reporting import capacity_table, figures_table
 from hwround.scenarios import describe_roundabout, make_scenario
 from hwround.traffic.metrics import capacity_curve, simulate_experiment
 
-#: The shipped agent (in a clone of the repository, or $HWROUND_MODELS; a wheel carries only the learned
-#: passives), and the baseline that drives the demo's video when it is absent: D-A3C trained from scratch, which
-#: beats the anchored imitation agent on Table 1's protocol (results/table1_train_scratch.md against
-#: results/table1_train_anchored.md).
+#: The demo's agent, package data (``hwround/models/``) so that the demo drives it from a wheel too: D-A3C trained
+#: from scratch, which beats the anchored imitation agent on Table 1's protocol (results/table1_train_scratch.md
+#: against results/table1_train_anchored.md).
 SHIPPED_MODEL = "train_da3c_scratch"
-FALLBACK_POLICY = "gap:5"
 #: The circulating demands (veh/h) of the demo's short entry-capacity curve, each measured for the config's
 #: ``duration``.
 CAPACITY_DEMANDS = (0.0, 400.0, 800.0, 1200.0)
 
 
 def demo_policy() -> str:
-    """The policy of the demo's video: the shipped agent when found, else critical-gap acceptance."""
-    found = find_model(SHIPPED_MODEL)
-    return FALLBACK_POLICY if found is None else str(found)
+    """The policy of the demo's video: the shipped agent (``$HWROUND_MODELS`` may hold another of its name)."""
+    return str(resolve_model(SHIPPED_MODEL))
 
 
 def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:

@@ -120,3 +120,4 @@ def test_demo_runs_from_another_folder(installed, tmp_path):
     result = _run(installed, "-m", "hwround", "demo", "--config", str(config), "--out", str(tmp_path / "out"))
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "out" / "demo_train_low.png").is_file()
+    assert "video of one episode (train_da3c_scratch.zip," in result.stdout  # the agent, not a fallback
