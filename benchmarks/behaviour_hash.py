@@ -25,7 +25,7 @@ import numpy as np
 
 from hwround.baselines import make_policy
 from hwround.envs import MultiActiveVecEnv, RoundaboutInsertionEnv
-from hwround.outputs import strict_json
+from hwround.outputs import stamp_record, strict_json
 from hwround.scenarios import make_scenario
 from hwround.traffic import TrafficSimulator
 
@@ -119,10 +119,11 @@ def main() -> None:
     for key in ("env/medium/noise", "vec/medium/3 actives"):
         print(f"{key}: {digests[key]}")
     if args.out is not None:
-        args.out.write_text(strict_json(digests) + "\n")
+        args.out.write_text(strict_json(stamp_record(digests)) + "\n")
         print(f"wrote {args.out}")
     if args.compare is not None:
         before = json.loads(args.compare.read_text())
+        before.pop("made_by", None)  # the stamp of the code that wrote them, not a digest
         changed = sorted(k for k in set(before) | set(digests) if before.get(k) != digests.get(k))
         if changed:
             print(f"differ from {args.compare}: {', '.join(changed)}")

@@ -6,14 +6,17 @@ import argparse
 import shlex
 from pathlib import Path
 
+from hwround.outputs import stamp_markdown
+
 
 def write_report(lines: list[str], out: Path | None) -> None:
-    """Print the markdown ``lines``; also write them to ``out`` if it is set."""
+    """Print the markdown ``lines``; also write them to ``out`` if it is set, stamped with the version and commit
+    that made them."""
     text = "\n".join(lines)
     print(text)
     if out:
         out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(text + "\n")
+        out.write_text(stamp_markdown(text + "\n"))
 
 
 def command_line(script: str, args: argparse.Namespace, skip: tuple[str, ...] = ()) -> str:

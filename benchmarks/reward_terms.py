@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from hwround.outputs import stamp_markdown, stamp_record
+
 TERMS = ("r_danger", "r_terminal", "r_indecision", "r_speed")
 
 
@@ -99,9 +101,9 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['r_speed']:.3f} | {r['reach']:.2f} | {r['crash']:.2f} | {r['time_over']:.2f} |"
         )
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"{args.name}.md").write_text("\n".join(lines) + "\n")
+    (args.out / f"{args.name}.md").write_text(stamp_markdown("\n".join(lines) + "\n"))
     record = {"command": command, "policy": args.policy, "episodes": args.episodes, "level": args.level, "rows": rows}
-    (args.out / f"{args.name}.json").write_text(json.dumps(record, indent=1) + "\n")
+    (args.out / f"{args.name}.json").write_text(json.dumps(stamp_record(record), indent=1) + "\n")
     print("\n".join(lines))
     return 0
 

@@ -20,6 +20,8 @@ import shutil
 import sys
 from pathlib import Path
 
+from hwround.outputs import stamp_markdown
+
 KEPT = ("evals.csv", "meta.json", "config.yaml", "imitation.json")
 
 
@@ -131,7 +133,8 @@ def main(argv: list[str] | None = None) -> int:
                     shutil.copyfile(folder / name, keep / name)
         runs.append(r)
     args.results.mkdir(parents=True, exist_ok=True)
-    (args.results / f"{args.name}.md").write_text(markdown(runs, args.target, args.max_drop, command, args.note))
+    text = markdown(runs, args.target, args.max_drop, command, args.note)
+    (args.results / f"{args.name}.md").write_text(stamp_markdown(text))
     plot(runs, args.results / f"{args.name}.png", args.target)
     print((args.results / f"{args.name}.md").read_text())
     return 0

@@ -22,10 +22,11 @@ import csv
 import json
 import os
 import platform
+import shlex
 import sys
 from pathlib import Path
 
-from hwround.outputs import strict_json
+from hwround.outputs import stamp_markdown, stamp_record, strict_json
 
 GOAL_S = 3600.0
 
@@ -98,8 +99,8 @@ def markdown(r: dict) -> str:
     lines += [
         "",
         f"Run `{r['run']}`, made by `{r['command']}` on {r['cpus']} CPUs; written by "
-        "`benchmarks/time_to_skill.py`. Every evaluation of the run (wall-clock includes the warm start and the "
-        "evaluations themselves):",
+        f"`{r.get('report_command', 'python benchmarks/time_to_skill.py')}`. Every evaluation of the run "
+        "(wall-clock includes the warm start and the evaluations themselves):",
         "",
         "| frames | wall-clock (min) | reach | crash | time-over |",
         "|---:|---:|---:|---:|---:|",
@@ -126,18 +127,18 @@ def main(argv: list[str] | None = None) -> int:
     if not 0.0 < args.threshold <= 1.0:
         parser.error(f"--threshold {args.threshold} is not allowed; allowed: a reach rate in (0, 1]")
     run = args.run
+    command = "python benchmarks/time_to_skill.py " + shlex.join(sys.argv[1:] if argv is None else argv)
     if args.config is not None:
         from hwround.training.run import load_train_config, resolve_config_path, train
 
         cfg = load_train_config(resolve_config_path(args.config))
         folder = Path(args.out) / cfg.name
         resume = (folder / "checkpoint.zip").exists()
-        command = "python benchmarks/time_to_skill.py " + " ".join(sys.argv[1:] if argv is None else argv)
         run = train(cfg, args.out, resume=resume, command=command)
-    r = report(run, args.threshold, args.stages)
+    r = {**report(run, args.threshold, args.stages), "report_command": command}
     args.results.mkdir(parents=True, exist_ok=True)
-    (args.results / f"{args.name}.md").write_text(markdown(r))
-    (args.results / f"{args.name}.json").write_text(strict_json(r))
+    (args.results / f"{args.name}.md").write_text(stamp_markdown(markdown(r)))
+    (args.results / f"{args.name}.json").write_text(strict_json(stamp_record(r)))
     print(markdown(r))
     return 0
 

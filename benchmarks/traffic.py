@@ -18,6 +18,7 @@ from pathlib import Path
 from learned_args import add_learned_arguments, learned_from_args, shield_label
 from report import command_line
 
+from hwround.outputs import made_by
 from hwround.reporting import capacity_table, figures_table
 from hwround.scenarios import make_scenario
 from hwround.traffic.metrics import capacity_curve, simulate_figures
@@ -62,7 +63,7 @@ def main() -> None:
             f"learned passives ({drivers.learned.model}{shield_label(drivers)})" if drivers else "rule-based passives"
         )
         Path(args.out).write_text(
-            f"# Traffic figures: {kind}\n\nMade by `{command}`.\n\n" + "\n\n".join(sections) + "\n"
+            f"# Traffic figures: {kind}\n\n{made_by(command)}.\n\n" + "\n\n".join(sections) + "\n"
         )
 
 

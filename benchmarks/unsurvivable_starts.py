@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from hwround.evaluation import evaluate
+from hwround.outputs import made_by
 from hwround.reporting import table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,7 +45,7 @@ def main() -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     report = args.out / "unsurvivable_starts.md"
     report.write_text(
-        f"# Unsurvivable starts\n\nMade by `{command}`.\n\n{text}\n\nCrashed episodes (first 10): {first}\n"
+        f"# Unsurvivable starts\n\n{made_by(command)}.\n\n{text}\n\nCrashed episodes (first 10): {first}\n"
     )
     print(text, f"\ncrashed episodes (first 10): {first}\nwrote {report}", sep="\n")
     return 1 if crashed else 0

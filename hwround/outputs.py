@@ -141,3 +141,21 @@ def provenance_line(stamp: dict[str, Any] | None = None) -> str:
     commit = str(stamp["git_commit"])[:12]
     dirty = " (uncommitted changes)" if stamp["git_dirty"] else ""
     return f"hwround {stamp['hwround']}, commit {commit}{dirty}"
+
+
+#: How a stamp reads in a report (what :func:`provenance_line` writes), to tell a stamped report from one without.
+STAMP_PATTERN = re.compile(r"hwround \S+, commit \S+")
+
+
+def stamp_markdown(text: str, stamp: dict[str, Any] | None = None) -> str:
+    """``text`` (a Markdown report) with the version and commit that made it: as it is when it already carries a
+    stamp (a :func:`made_by` line), else with one appended."""
+    if STAMP_PATTERN.search(text):
+        return text
+    return f"{text.rstrip()}\n\n_{provenance_line(stamp)}_\n"
+
+
+def stamp_record(record: dict[str, Any], stamp: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``record`` (a JSON result) with the version and commit that made it under ``made_by``, as
+    the protocol's evaluation summaries carry it."""
+    return {**record, "made_by": stamp if stamp is not None else provenance()}
