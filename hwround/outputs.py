@@ -100,14 +100,18 @@ def json_safe(value: Any) -> Any:
     return value
 
 
+#: What counts as the code that runs, for a stamp's "uncommitted changes" (results being written do not).
+CODE_PATHS = ("hwround", "sb3_dA3C", "benchmarks", "examples", "pyproject.toml")
+
+
 def git_commit() -> dict[str, Any]:
-    """The commit of the code that runs, and whether the checkout had uncommitted changes ("unknown" / None
-    outside a git checkout, e.g. from an installed wheel)."""
+    """The commit of the code that runs, and whether the checkout's code (:data:`CODE_PATHS`) had uncommitted
+    changes ("unknown" / None outside a git checkout, e.g. from an installed wheel)."""
     root = Path(__file__).resolve().parents[1]
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True)
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", *CODE_PATHS],
             cwd=root,
             capture_output=True,
             text=True,
