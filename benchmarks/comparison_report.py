@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from hwround.outputs import made_by
+from hwround.outputs import made_by, open_text
 from hwround.reporting import table
 from hwround.training.algorithms import ALGORITHMS as REGISTERED
 
@@ -137,7 +137,7 @@ def first_reaching(curve: np.ndarray, axis: np.ndarray, target: float) -> float 
 
 def load_run(folder: Path, evals: Path) -> ComparisonRun:
     meta = json.loads((folder / "meta.json").read_text())
-    with (folder / "episodes.csv").open() as fh:
+    with open_text(folder / "episodes.csv") as fh:  # kept compressed: episodes.csv.gz
         rows = list(csv.DictReader(fh))
     if not rows:
         raise ValueError(f"{folder}/episodes.csv holds no episode")

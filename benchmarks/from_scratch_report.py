@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 from comparison_report import LEVELS, moving_average
 
-from hwround.outputs import made_by
+from hwround.outputs import made_by, open_text
 from hwround.reporting import table
 
 #: The skill threshold of a from-scratch run: a deterministic evaluation at or above this reach (medium traffic).
@@ -105,9 +105,10 @@ def deviations(config: dict) -> list[str]:
 
 
 def _read_csv(path: Path) -> list[dict[str, str]]:
-    if not path.exists():
+    """The rows of a kept CSV (or of its compressed copy, ``<name>.gz``); none when neither exists."""
+    if not (path.exists() or path.with_name(path.name + ".gz").exists()):
         return []
-    with path.open() as fh:
+    with open_text(path) as fh:
         return list(csv.DictReader(fh))
 
 

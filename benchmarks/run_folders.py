@@ -10,6 +10,8 @@ import sys
 from collections.abc import Iterable
 from pathlib import Path
 
+from hwround.outputs import write_gzip
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -44,13 +46,21 @@ def finished_meta(meta: Path, frames: int | None) -> bool:
     return "finished" in data and (frames is None or data["frames"] >= frames)
 
 
+#: The kept run logs stored gzip-compressed (``<name>.gz``; the reports read either): the long per-episode ones.
+COMPRESSED_LOGS = ("episodes.csv",)
+
+
 def keep_small_files(run: Path, kept: Path, names: Iterable[str], train_args: list[str]) -> None:
-    """Copy the run's files named ``names`` to ``kept``, with the command that trains it in
-    ``train_command.txt`` (the rest of the run folder, its curve and logger output, that command makes again)."""
+    """Copy the run's files named ``names`` to ``kept`` (:data:`COMPRESSED_LOGS` compressed), with the command that
+    trains it in ``train_command.txt`` (the rest of the run folder, its curve and logger output, that command
+    makes again)."""
     names = set(names)
     kept.mkdir(parents=True, exist_ok=True)
     for path in sorted(run.iterdir()):
-        if path.name in names:
+        if path.name in names and path.name in COMPRESSED_LOGS:
+            write_gzip(path, kept / f"{path.name}.gz")
+            (kept / path.name).unlink(missing_ok=True)  # an uncompressed copy kept before
+        elif path.name in names:
             shutil.copyfile(path, kept / path.name)
     (kept / "train_command.txt").write_text("hwround " + shlex.join(train_args) + "\n")
 

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from hwround.cli import main as hwround
-from hwround.outputs import made_by
+from hwround.outputs import made_by, write_gzip
 from hwround.reporting import table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,7 +78,9 @@ def keep_run_files(run_dir: Path) -> None:
     if run_dir.is_dir():
         kept.mkdir(parents=True, exist_ok=True)
         for name in KEPT:
-            if (run_dir / name).exists():
+            if (run_dir / name).exists() and name == "episodes.csv":  # the long log, kept compressed
+                write_gzip(run_dir / name, kept / f"{name}.gz")
+            elif (run_dir / name).exists():
                 shutil.copyfile(run_dir / name, kept / name)
 
 

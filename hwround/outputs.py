@@ -9,14 +9,16 @@ labels file) is refused whenever it exists.
 
 from __future__ import annotations
 
+import gzip
 import json
 import math
 import re
 import shlex
+import shutil
 import subprocess
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 #: The flag that lets a command replace what another command made.
 FORCE_FLAG = "--force"
@@ -163,3 +165,23 @@ def stamp_record(record: dict[str, Any], stamp: dict[str, Any] | None = None) ->
     """``record`` (a JSON result) with the version and commit that made it under ``made_by``, as
     the protocol's evaluation summaries carry it."""
     return {**record, "made_by": stamp if stamp is not None else provenance()}
+
+
+def write_gzip(source: Path, target: Path) -> None:
+    """Copy the file ``source`` to ``target`` gzip-compressed, byte for byte the same for the same content (no
+    file name or time in the header), so a kept log that did not change leaves git's tree unchanged."""
+    with Path(source).open("rb") as src, Path(target).open("wb") as raw:
+        with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as out:
+            shutil.copyfileobj(src, out)
+
+
+def open_text(path: Path) -> IO[str]:
+    """Open ``path`` for reading text, or its compressed copy ``<path>.gz`` when only that exists (a kept run
+    log: :func:`write_gzip`)."""
+    path = Path(path)
+    if path.exists():
+        return path.open()
+    compressed = path.with_name(path.name + ".gz")
+    if compressed.exists():
+        return gzip.open(compressed, "rt")
+    raise FileNotFoundError(f"no file {path} (nor {compressed.name} beside it)")

@@ -215,3 +215,26 @@ def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monke
     with pytest.raises(FileNotFoundError):  # a larger budget trains (here: a stub that makes nothing)
         bench.run_one("da3c", 0, tmp_path / "runs", tmp_path / "results", 600_000, 10, "recipe")
     assert "--config" in trained[0][0] and "recipe_da3c" in trained[0][0]
+
+
+def test_a_kept_run_log_is_compressed_and_read_back_the_same(tmp_path):
+    """The long per-episode log of a kept run is stored as episodes.csv.gz, the same bytes for the same content
+    (no name or time in its header), and the reports read it as they read the plain file."""
+    from run_folders import keep_small_files
+
+    from hwround.outputs import open_text
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "episodes.csv").write_text("frames,wall_s,outcome\n100,1.5,reach\n")
+    (run / "meta.json").write_text("{}")
+    kept = tmp_path / "kept"
+    keep_small_files(run, kept, ["episodes.csv", "meta.json"], ["train", "--config", "x"])
+    assert sorted(p.name for p in kept.iterdir()) == ["episodes.csv.gz", "meta.json", "train_command.txt"]
+    first = (kept / "episodes.csv.gz").read_bytes()
+    keep_small_files(run, kept, ["episodes.csv"], ["train"])
+    assert (kept / "episodes.csv.gz").read_bytes() == first
+    with open_text(kept / "episodes.csv") as fh:
+        assert fh.read() == "frames,wall_s,outcome\n100,1.5,reach\n"
+    with pytest.raises(FileNotFoundError, match="nor evals.csv.gz"):
+        open_text(kept / "evals.csv")
