@@ -241,3 +241,51 @@ def test_an_anchor_needs_a_reference_and_a_weight():
     assert dataclasses.replace(spec, anchor_state=reference.state_dict()).make_anchor() is None  # weight 0
     anchor = dataclasses.replace(spec, anchor_coef=0.1, anchor_state=reference.state_dict()).make_anchor()
     assert all(not p.requires_grad for p in anchor.parameters())
+
+
+def test_images_go_through_the_learner_in_channels_last_memory_with_the_same_numbers():
+    """A learner stacks image observations into channels-last memory and holds its copy's convolutions so (the
+    fast layout for oneDNN's CPU convolutions): its gradient is the one of the plain layout to float precision."""
+    from sb3_dA3C.common.learner import _stack, _to_tensor
+    from sb3_dA3C.extractors import InsertionExtractor
+
+    space = gym.spaces.Dict(
+        {
+            "image": gym.spaces.Box(0, 255, (8, 84, 84), dtype=np.uint8),
+            "vector": gym.spaces.Box(-10, 10, (6,), dtype=np.float32),
+        }
+    )
+    rng = np.random.default_rng(0)
+    steps = [space.sample() | {"image": rng.integers(0, 256, (8, 84, 84), dtype=np.uint8)} for _ in range(12)]
+    batch = _to_tensor(_stack(steps), batched=True)
+    assert batch["image"].is_contiguous(memory_format=torch.channels_last)
+    assert torch.equal(batch["image"], torch.as_tensor(np.stack([s["image"] for s in steps])))
+    assert _to_tensor(steps[0])["image"].is_contiguous(memory_format=torch.channels_last)
+    spec = dataclasses.replace(
+        cartpole_spec(),
+        observation_space=space,
+        action_space=gym.spaces.Discrete(3),
+        policy_class=__import__("stable_baselines3.common.policies", fromlist=["x"]).MultiInputActorCriticPolicy,
+        policy_kwargs={"features_extractor_class": InsertionExtractor},
+    )
+    torch.manual_seed(0)
+    policy = spec.make_policy()
+    plain = copy.deepcopy(policy)  # contiguous weights, fed contiguous tensors below
+    slot = Slot(policy)
+    assert slot.policy.features_extractor.cnn[0].weight.is_contiguous(memory_format=torch.channels_last)
+    actions = [np.int64(k % 3) for k in range(len(steps))]
+    for obs, action in zip(steps, actions):
+        slot.record(obs, action, 0.1)
+    grads, _ = slot.gradient(None, spec)
+    # The same loss by the plain layout.
+    contiguous = {key: torch.as_tensor(np.stack([s[key] for s in steps])) for key in ("image", "vector")}
+    values, log_prob, entropy = plain.evaluate_actions(contiguous, torch.as_tensor(np.array(actions)))
+    from sb3_dA3C.common.losses import actor_critic_loss, discounted_returns
+
+    returns = torch.as_tensor(discounted_returns(np.full(len(steps), 0.1), spec.gamma, 0.0), dtype=torch.float32)
+    loss, _ = actor_critic_loss(log_prob, values.flatten(), entropy, returns, spec.vf_coef, spec.ent_coef)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(plain.parameters(), spec.max_grad_norm)
+    for got, param in zip(grads, plain.parameters()):
+        assert got.is_contiguous()  # pushed in the global network's layout
+        torch.testing.assert_close(got, param.grad, rtol=1e-4, atol=1e-6)

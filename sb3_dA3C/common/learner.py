@@ -86,7 +86,7 @@ class LearnerSpec:
         """The frozen reference policy of the anchor term, or None without one."""
         if self.anchor_state is None or self.anchor_coef == 0.0:
             return None
-        anchor = self.make_policy()
+        anchor = self.make_policy().to(memory_format=torch.channels_last)  # as the learners' copies (IMAGE_AXES)
         anchor.load_state_dict(self.anchor_state)
         anchor.set_training_mode(False)
         for p in anchor.parameters():
@@ -162,13 +162,40 @@ def _batch_of_one(obs: Any) -> Any:
     return np.asarray(obs)[None]
 
 
+# Images (an observation of 3 axes, C x H x W) go through the network in channels-last memory (N, C, H, W
+# tensors whose memory is N, H, W, C), as the learner's copies of the network hold their convolutions' weights:
+# on CPU, oneDNN's convolutions run the batched gradient pass about twice as fast so
+# (results/benchmarks/learner_breakdown.md), with the same numbers to float precision. An image batch is
+# stacked into that layout directly (one copy, as np.stack makes anyway), and torch keeps numpy's strides.
+IMAGE_AXES = 3
+
+
+def _image_batch(images: list[np.ndarray]) -> np.ndarray:
+    """Images (C, H, W each) stacked as an (N, C, H, W) array whose memory is channels-last (N, H, W, C)."""
+    channels, height, width = images[0].shape
+    out = np.empty((len(images), height, width, channels), dtype=images[0].dtype)  # np.stack keeps their order
+    for k, image in enumerate(images):
+        out[k] = image.transpose(1, 2, 0)
+    return out.transpose(0, 3, 1, 2)
+
+
+def _stack_field(values: list) -> np.ndarray:
+    first = np.asarray(values[0])
+    if first.ndim == IMAGE_AXES:
+        return _image_batch([np.asarray(v) for v in values])
+    return np.stack(values)
+
+
 def _to_tensor(obs: Any, batched: bool = False) -> Any:
-    """An observation (or a batch) as tensors sharing its memory: SB3's ``obs_to_tensor`` deep-copies it and
-    checks its space at every call, which costs a learner more than its fully connected layers."""
+    """An observation (or a batch, ``batched``) as tensors: SB3's ``obs_to_tensor`` deep-copies it and checks its
+    space at every call, which costs a learner more than its fully connected layers. A batch shares its memory;
+    a single image is copied once into channels-last memory (the others are views with a leading axis of 1)."""
     if isinstance(obs, dict):
         return {key: _to_tensor(value, batched) for key, value in obs.items()}
     array = np.asarray(obs)
-    return torch.as_tensor(array if batched else array[None])
+    if not batched:
+        array = _image_batch([array]) if array.ndim == IMAGE_AXES else array[None]
+    return torch.as_tensor(array)
 
 
 def _slot_obs(obs: Any, k: int) -> Any:
@@ -179,8 +206,8 @@ def _slot_obs(obs: Any, k: int) -> Any:
 
 def _stack(batch: list) -> Any:
     if isinstance(batch[0], dict):
-        return {key: np.stack([b[key] for b in batch]) for key in batch[0]}
-    return np.stack(batch)
+        return {key: _stack_field([b[key] for b in batch]) for key in batch[0]}
+    return _stack_field(batch)
 
 
 class Slot:
@@ -198,7 +225,8 @@ class Slot:
         hold: tuple[int, int] = (1, 1),
         rng: np.random.Generator | None = None,
     ) -> None:
-        self.policy = policy
+        # Convolutions' weights in channels-last memory, as the image batches (see IMAGE_AXES).
+        self.policy = policy.to(memory_format=torch.channels_last)
         self.anchor = anchor
         self.policy.set_training_mode(False)
         # The fast path below reads an ActorCriticPolicy's parts; other policies sample through SB3's API.
@@ -301,7 +329,11 @@ class Slot:
         policy.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(policy.parameters(), spec.max_grad_norm)
-        grads = [None if p.grad is None else p.grad.detach().clone() for p in policy.parameters()]
+        # In the global network's (contiguous) memory format, whatever the local copy's.
+        grads = [
+            None if p.grad is None else p.grad.detach().clone(memory_format=torch.contiguous_format)
+            for p in policy.parameters()
+        ]
         self.observations, self.actions, self.rewards, self.sampled, self.targets = [], [], [], [], []
         return grads, parts
 
