@@ -6,7 +6,8 @@ through ``"MultiInputPolicy"``):
   - SB3 A2C with 2 envs (``n_steps=5``);  SB3 PPO with 2 envs (``n_steps=128``, batch 64, 4 epochs);
   - the compute ceiling of each: the network's forward + backward (+ optimizer step) alone, at the batch sizes
     that algorithm uses, on the same 2 cores (two 1-thread processes for the asynchronous learners, one
-    2-thread process for SB3's, as each runs). For D-A3C the update batch is the mean episode length of its run.
+    2-thread process for SB3's, as each runs; images in channels-last memory for the asynchronous learners, as
+    they run them). For D-A3C the update batch is the mean episode length of its run.
 
 Frames per second are counted from each run's first env step to its end, so process and env start-up is
 left out for every algorithm alike. Targets: DA3C >= 1.5x SB3 A2C's frames per second, and
@@ -77,11 +78,16 @@ def _batch(obs: dict, n: int) -> dict:
     return {k: np.repeat(v[None], n, axis=0) for k, v in obs.items()}
 
 
-def _compute(plan: list[tuple[str, int, int]], seconds: float) -> float:
-    """Frames per second of a plan of (kind, batch, frames it serves): 'act' = forward, 'train' = fwd + bwd + Adam."""
+def _compute(plan: list[tuple[str, int, int]], seconds: float, channels_last: bool = False) -> float:
+    """Frames per second of a plan of (kind, batch, frames it serves): 'act' = forward, 'train' = fwd + bwd + Adam.
+    ``channels_last``: images and convolutions in channels-last memory, as sb3_dA3C's learners run them."""
     policy, obs = _policy()
     policy.set_training_mode(False)
     tensors = {batch: policy.obs_to_tensor(_batch(obs, batch))[0] for _, batch, _ in plan}
+    if channels_last:
+        policy.to(memory_format=torch.channels_last)
+        for batch in tensors.values():
+            batch["image"] = batch["image"].contiguous(memory_format=torch.channels_last)
     optimizer = torch.optim.Adam(policy.parameters(), lr=1e-4)
     frames, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:
@@ -102,15 +108,19 @@ def _compute(plan: list[tuple[str, int, int]], seconds: float) -> float:
 
 
 def _compute_in_process(args) -> float:
-    plan, seconds, threads = args
+    plan, seconds, threads, channels_last = args
     torch.set_num_threads(threads)
-    return _compute(plan, seconds)
+    return _compute(plan, seconds, channels_last)
 
 
-def ceiling(plan: list[tuple[str, int, int]], processes: int, threads: int, seconds: float) -> float:
-    """The plan's frames per second on ``processes`` concurrent processes of ``threads`` threads each, summed."""
+def ceiling(
+    plan: list[tuple[str, int, int]], processes: int, threads: int, seconds: float, channels_last: bool = False
+) -> float:
+    """The plan's frames per second on ``processes`` concurrent processes of ``threads`` threads each, summed
+    (``channels_last``: in the memory layout of sb3_dA3C's learners)."""
     with mp.get_context("forkserver").Pool(processes) as pool:
-        return float(sum(pool.map(_compute_in_process, [(plan, seconds, threads)] * processes)))
+        jobs = [(plan, seconds, threads, channels_last)] * processes
+        return float(sum(pool.map(_compute_in_process, jobs)))
 
 
 def main() -> None:
@@ -129,7 +139,7 @@ def main() -> None:
         (
             "DA3C (2 learners)",
             fps,
-            ceiling([("act", 1, 1)] * episode + [("train", episode, 0)], 2, 1, args.ceiling_seconds),
+            ceiling([("act", 1, 1)] * episode + [("train", episode, 0)], 2, 1, args.ceiling_seconds, True),
         )
     )
     fps, _ = measure(A3C("MultiInputPolicy", ENV_ID, n_workers=2, n_steps=5, **COMMON), args.steps)
@@ -137,7 +147,7 @@ def main() -> None:
         (
             "A3C (2 learners, n_steps 5)",
             fps,
-            ceiling([("act", 1, 1)] * 5 + [("train", 5, 0)], 2, 1, args.ceiling_seconds),
+            ceiling([("act", 1, 1)] * 5 + [("train", 5, 0)], 2, 1, args.ceiling_seconds, True),
         )
     )
     torch.set_num_threads(cores)  # SB3's algorithms run in one process: give it every core
