@@ -267,6 +267,31 @@ def ranking_rows(runs: list[ComparisonRun]) -> list[list[str]]:
     return rows
 
 
+def setting(runs: list[ComparisonRun]) -> str:
+    """What every run of the study shares, read from the first run's config (the configs differ only in what is
+    an algorithm's own, as tests/test_comparison.py checks): scenario, traffic, aggressiveness, and the
+    from-scratch recipe's learner options where the configs set them."""
+    cfg = runs[0].config
+    task = cfg.get("task", {})
+    mix = cfg.get("level_mix") or [task.get("level", "high")]
+    traffic = f"{mix[0]} traffic" if len(mix) == 1 else f"traffic levels mixed ({', '.join(mix)})"
+    low, high = task.get("aggressiveness", [0.0, 1.0])
+    parts = [
+        f"{task.get('scenario', 'train')}, {traffic}, aggressiveness U[{low:g}, {high:g}], from scratch, the "
+        "paper's reward and network, 2 learner processes or 2 envs, the frame budget of its config"
+    ]
+    decisions = (cfg.get("pretraining") or {}).get("decisions", 0)
+    if decisions:
+        parts.append(f"feature pre-training on simulator targets before RL ({decisions:,} decisions)")
+    hold = list((cfg.get("algorithm") or {}).get("hold", [1, 1]))
+    if hold != [1, 1]:
+        parts.append(f"held exploration (a sampled output state kept {hold[0]} to {hold[1]} decisions)")
+    auxiliary = sorted({LABELS[r.algorithm] for r in runs if r.config.get("algorithm", {}).get("aux_coef", 0) > 0})
+    if auxiliary:
+        parts.append(f"the auxiliary loss during RL for {', '.join(auxiliary)}")
+    return "; ".join(parts)
+
+
 def hyperparameter_rows(runs: list[ComparisonRun]) -> tuple[list[str], list[list[str]]]:
     """Per algorithm, the ``algorithm`` block of its runs' config (the first seed's; seeds differ in nothing else)."""
     configs = {}
@@ -390,9 +415,7 @@ def write_report(
         "# Algorithm comparison: D-A3C, A3C, A2C and PPO",
         "",
         f"{made_by(command)} from the run data in `{out.name}/` (training episodes, meta, config of every run; "
-        f"protocol evaluations in `{out.name}/evals/`). Plot: `{png.name}`. Every run: train, high traffic (at "
-        "most 8 passives), aggressiveness U[0, 1], from scratch, the paper's reward and network, 2 learner "
-        "processes or 2 envs, the frame budget of its config.",
+        f"protocol evaluations in `{out.name}/evals/`). Plot: `{png.name}`. Every run: {setting(runs)}.",
         "",
         "## Ranking (protocol evaluation at the end, mean over the 3 levels; mean ± sd over seeds)",
         "",
@@ -450,9 +473,9 @@ def write_report(
         "## Hyperparameters (each run's config.yaml)",
         "",
         "No search: the hyperparameters every algorithm has (learning rate, gamma, entropy and value weights, "
-        "gradient clipping) are one shared set, the schema's defaults; what is an algorithm's own is its paper's "
-        "or its library's default (A3C's t_max 5, SB3 A2C's n_steps 5 with RMSprop, PPO's Atari horizon of 128 "
-        "with 4 epochs, minibatches of 64, clip 0.2, GAE 0.95). n_steps None is D-A3C's whole episode.",
+        "gradient clipping) are one shared set; what is an algorithm's own is its paper's or its library's "
+        "default (A3C's t_max 5, SB3 A2C's n_steps 5 with RMSprop, PPO's Atari horizon of 128 with 4 epochs, "
+        "minibatches of 64, clip 0.2). n_steps None is D-A3C's whole episode.",
         "",
         table(*hyperparameter_rows(runs)),
         "",

@@ -238,3 +238,28 @@ def test_a_kept_run_log_is_compressed_and_read_back_the_same(tmp_path):
         assert fh.read() == "frames,wall_s,outcome\n100,1.5,reach\n"
     with pytest.raises(FileNotFoundError, match="nor evals.csv.gz"):
         open_text(kept / "evals.csv")
+
+
+def test_the_reports_setting_is_read_from_the_runs_configs():
+    from comparison_report import setting
+
+    paper = SimpleNamespace(algorithm="da3c", config={"task": {"scenario": "train", "level": "high"}})
+    assert setting([paper]) == (
+        "train, high traffic, aggressiveness U[0, 1], from scratch, the paper's reward and network, 2 learner "
+        "processes or 2 envs, the frame budget of its config"
+    )
+    recipe = {
+        "task": {"scenario": "train", "aggressiveness": [0.0, 1.0]},
+        "level_mix": ["low", "medium", "high"],
+        "pretraining": {"decisions": 24000},
+        "algorithm": {"hold": [1, 8], "aux_coef": 1.0},
+    }
+    runs = [
+        SimpleNamespace(algorithm="da3c", config=recipe),
+        SimpleNamespace(algorithm="a2c", config={**recipe, "algorithm": {"hold": [1, 8], "aux_coef": 0.0}}),
+    ]
+    text = setting(runs)
+    assert text.startswith("train, traffic levels mixed (low, medium, high), aggressiveness U[0, 1]")
+    assert "pre-training on simulator targets before RL (24,000 decisions)" in text
+    assert "held exploration (a sampled output state kept 1 to 8 decisions)" in text
+    assert text.endswith("the auxiliary loss during RL for D-A3C")
