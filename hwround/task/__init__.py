@@ -1,4 +1,7 @@
-"""The active's insertion task (paper, Decision-Making Module): output states, reward terms, path noise.
+"""The active's insertion task (paper, Decision-Making Module), one job per module: output states and their
+accelerations (``actions``), the reward terms (``reward``) and what they read from the traffic (``judging``), the
+observation (``layers``, ``observation``, ``observer``), starts that fit (``spawn``), perception and Bezier path
+noise (``noise``, ``path_noise``), the training-only auxiliary targets (``auxiliary``).
 
 The gymnasium environment that assembles them is :class:`hwround.envs.RoundaboutInsertionEnv`.
 """
