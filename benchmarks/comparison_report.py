@@ -152,17 +152,24 @@ def load_run(folder: Path, evals: Path) -> ComparisonRun:
         decisions=np.array([[int(r["permitted"]), int(r["not_permitted"]), int(r["caution"])] for r in rows]),
         meta=meta,
         config=yaml.safe_load((folder / "config.yaml").read_text()) if (folder / "config.yaml").exists() else {},
-        # The command as the benchmark runs it from the project root (``train_command.txt`` keeps the exact one).
-        command="hwround " + " ".join(_run_command(meta, folder)),
+        command=_run_command(meta, folder),
         evaluation=json.loads(evaluation.read_text()) if evaluation.exists() else None,
     )
 
 
-def _run_command(meta: dict, folder: Path) -> list[str]:
+def _study_prefix(config: dict) -> str:
+    """The study a run belongs to, from its config's name (``recipe_da3c_seed0``: ``recipe``)."""
+    prefix = str(config.get("name", "compare")).split("_", 1)[0]
+    return prefix if prefix in PREFIXES else "compare"
+
+
+def _run_command(meta: dict, folder: Path) -> str:
+    """The command that trains the run as its study's benchmark runs it from the project root (the run's
+    ``train_command.txt`` keeps the exact one it ran, paths as given)."""
     config = yaml.safe_load((folder / "config.yaml").read_text()) if (folder / "config.yaml").exists() else {}
-    prefix = str(config.get("name", "compare_")).rsplit("_", 1)[0] or "compare"
-    prefix = prefix if prefix in PREFIXES else "compare"
-    return train_command(meta["algorithm"], int(meta["seed"]), study_paths(prefix)[0], prefix=prefix)
+    prefix = _study_prefix(config)
+    args = train_command(meta["algorithm"], int(meta["seed"]), study_paths(prefix)[0], prefix=prefix)
+    return "hwround " + " ".join(args)
 
 
 def load_runs(data: Path) -> list[ComparisonRun]:
@@ -238,10 +245,18 @@ def evaluation_rows(runs: list[ComparisonRun]) -> list[list[str]]:
         mean = r.level("mean")
         cells += [
             f"{mean['share_permitted']:.3f} / {mean['share_not_permitted']:.3f} / {mean['share_caution']:.3f}",
-            f"`{r.command}` then `hwround {' '.join(evaluate_command(r.name, r.evaluation['episodes_per_level']))}`",
+            f"`{r.command}` then `{_evaluation_command(r)}`",
         ]
         rows.append(cells)
     return rows
+
+
+def _evaluation_command(run: ComparisonRun) -> str:
+    """The command of the run's protocol evaluation as its study's benchmark runs it (the evaluation's JSON keeps
+    the exact one)."""
+    runs, data = study_paths(_study_prefix(run.config))
+    args = evaluate_command(run.name, run.evaluation["episodes_per_level"], runs, f"{data}/evals")
+    return "hwround " + " ".join(args)
 
 
 def ranking_rows(runs: list[ComparisonRun]) -> list[list[str]]:

@@ -263,3 +263,18 @@ def test_the_reports_setting_is_read_from_the_runs_configs():
     assert "pre-training on simulator targets before RL (24,000 decisions)" in text
     assert "held exploration (a sampled output state kept 1 to 8 decisions)" in text
     assert text.endswith("the auxiliary loss during RL for D-A3C")
+
+
+def test_a_recipe_runs_commands_name_its_own_configs_and_folders(tmp_path):
+    from comparison_report import _evaluation_command, _run_command
+
+    (tmp_path / "config.yaml").write_text("name: recipe_a2c_seed1\n")
+    command = _run_command({"algorithm": "a2c", "seed": 1}, tmp_path)
+    assert command == "hwround train --config recipe_a2c --seed 1 --out runs/algorithm_comparison_recipe --no-progress"
+    run = SimpleNamespace(
+        name="recipe_a2c_seed1", config={"name": "recipe_a2c_seed1"}, evaluation={"episodes_per_level": 150}
+    )
+    assert _evaluation_command(run) == (
+        "hwround evaluate --policy runs/algorithm_comparison_recipe/recipe_a2c_seed1/model.zip --scenario train "
+        "--episodes 150 --out results/algorithm_comparison_recipe/evals --name recipe_a2c_seed1"
+    )
