@@ -183,13 +183,17 @@ def load_runs(data: Path) -> list[ComparisonRun]:
     return sorted(runs, key=lambda r: (order.get(r.algorithm, len(order)), r.seed))
 
 
-def constant_references(table1_csv: Path, level: str = "high") -> dict[str, float]:
-    """Reach of the blind constant policies (always Permitted / Caution) at ``level`` from Table 1's CSV."""
-    if not table1_csv.exists():
+def constant_references(table1: Path, level: str = "high") -> dict[str, float]:
+    """Reach of the blind constant policies (always Permitted / Caution) at ``level`` from Table 1's summary
+    (``table1_train.json``, as ``hwround evaluate`` writes it)."""
+    if not table1.exists():
         return {}
-    with table1_csv.open() as fh:
-        rows = [r for r in csv.DictReader(fh) if r["level"] == level and r["policy"] in ("permitted", "caution")]
-    return {r["policy"]: float(r["reaches"]) for r in rows}
+    rows = json.loads(table1.read_text())["summary"]
+    return {
+        r["policy"]: float(r["reaches"])
+        for r in rows
+        if r["level"] == level and r["policy"] in ("permitted", "caution")
+    }
 
 
 # ------------------------------------------------------------------------------------------------ the report
@@ -419,11 +423,11 @@ def write_report(
     out: Path,
     command: str,
     target: float = TARGET,
-    table1_csv: Path | None = None,
+    table1: Path | None = None,
 ) -> list[Path]:
     """Write ``<out>.md`` and ``<out>.png`` (``out`` without suffix) from ``runs``; returns their paths."""
-    table1_csv = table1_csv or out.parent / "table1_train.csv"
-    references = constant_references(table1_csv)
+    table1 = table1 or out.parent / "table1_train.json"
+    references = constant_references(table1)
     reference = max(references.values()) if references else None
     png = plot(runs, out.with_suffix(".png"), references)
     lines = [

@@ -165,7 +165,7 @@ def test_the_committed_comparison_regenerates_from_its_run_data(tmp_path):
     runs = load_runs(data)
     assert runs, "results/algorithm_comparison holds the comparison's run data"
     shutil.copytree(data, tmp_path / "algorithm_comparison")
-    shutil.copyfile(root / "results" / "table1_train.csv", tmp_path / "table1_train.csv")
+    shutil.copyfile(root / "results" / "table1_train.json", tmp_path / "table1_train.json")
     spec = importlib.util.spec_from_file_location(
         "algorithm_comparison", root / "benchmarks" / "algorithm_comparison.py"
     )
