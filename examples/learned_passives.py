@@ -69,7 +69,7 @@ def train_and_ship_run(config: str, model: str, note: str) -> Path:
 
 
 #: A run's small files kept in results/runs/ (its curve and the data the curve is drawn from).
-KEPT = ("config.yaml", "meta.json", "evals.csv", "episodes.csv", "curve.png", "progress.csv")
+KEPT = ("config.yaml", "meta.json", "evals.csv", "episodes.csv", "curve.png")
 
 
 def keep_run_files(run_dir: Path) -> None:
