@@ -14,6 +14,7 @@ from hwround.baselines.policies import SPECS, STOP_DISTANCE, STOP_SPEED
 from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
 from hwround.config.loader import MAP_DEFAULTS
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig, TrainConfig
+from hwround.config.shipped import resolve_model
 from hwround.config.validation import deep_merge, from_mapping, parse_override
 from hwround.evaluation.protocol import MAX_BATCH, MAX_EPISODES
 from hwround.outputs import FORCE_FLAG, refuse_overwrite
@@ -469,7 +470,7 @@ def _replay(args: argparse.Namespace) -> int:
     refuse_overwrite([out / "replay.md", out / "replay.json"], args.command_line, args.force, "choose another --out")
     for spec in args.policy:
         if spec.endswith(".zip"):
-            inspect_model_file(spec)  # no file, or no model: named before any sequence is replayed
+            inspect_model_file(str(resolve_model(spec)))  # no file, or no model: named before any sequence is replayed
     config, recorded, sequences, counts = _replay_inputs(args)
     print(census_markdown(counts))
     env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})

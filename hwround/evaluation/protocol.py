@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from hwround.config.shipped import find_model
+from hwround.config.shipped import find_model, resolve_model
 from hwround.config.validation import config_differences
 from hwround.outputs import json_safe, provenance, provenance_line, strict_json
 from hwround.reporting import table
@@ -358,7 +358,8 @@ def check_policies(policies: list[str], task: dict, level: str) -> None:
     if models:
         env = RoundaboutInsertionEnv(config={"task": {**task, "level": level}})
         for spec in models:
-            check_observation_space(inspect_model_file(spec), env.observation_space, "the insertion task")
+            saved = inspect_model_file(str(resolve_model(spec)))  # a path, or a shipped model's name
+            check_observation_space(saved, env.observation_space, "the insertion task")
         env.close()
 
 
