@@ -164,8 +164,8 @@ def _batch_of_one(obs: Any) -> Any:
 
 # Images (an observation of 3 axes, C x H x W) go through the network in channels-last memory (N, C, H, W
 # tensors whose memory is N, H, W, C), as the learner's copies of the network hold their convolutions' weights:
-# on CPU, oneDNN's convolutions run the batched gradient pass about twice as fast so
-# (results/benchmarks/learner_breakdown.md), with the same numbers to float precision. An image batch is
+# on CPU, oneDNN's convolutions run the batched gradient pass about 1.7x as fast so (D-A3C's frames/s: +13-16 %,
+# docs/measured.md), with the same numbers to float precision. An image batch is
 # stacked into that layout directly (one copy, as np.stack makes anyway), and torch keeps numpy's strides.
 IMAGE_AXES = 3
 
