@@ -237,20 +237,25 @@ def learning_rows(runs: list[ComparisonRun], target: float, reference: float | N
     return rows
 
 
+def outcome_cell(summary: dict) -> str:
+    """One protocol summary row (a level, or the mean) as ``reach / crash / time-over``."""
+    return f"{summary['reaches']:.3f} / {summary['crashes']:.3f} / {summary['time_overs']:.3f}"
+
+
+def shares_cell(summary: dict, digits: int = 3) -> str:
+    """One protocol summary row's greedy output-state shares as ``P / NP / C``."""
+    shares = (summary["share_permitted"], summary["share_not_permitted"], summary["share_caution"])
+    return " / ".join(f"{share:.{digits}f}" for share in shares)
+
+
 def evaluation_rows(runs: list[ComparisonRun]) -> list[list[str]]:
     rows = []
     for r in runs:
         if r.evaluation is None:
             continue
         cells = [LABELS.get(r.algorithm, r.algorithm), r.seed]
-        for level in (*LEVELS, "mean"):
-            s = r.level(level)
-            cells.append(f"{s['reaches']:.3f} / {s['crashes']:.3f} / {s['time_overs']:.3f}")
-        mean = r.level("mean")
-        cells += [
-            f"{mean['share_permitted']:.3f} / {mean['share_not_permitted']:.3f} / {mean['share_caution']:.3f}",
-            f"`{r.command}` then `{_evaluation_command(r)}`",
-        ]
+        cells += [outcome_cell(r.level(level)) for level in (*LEVELS, "mean")]
+        cells += [shares_cell(r.level("mean")), f"`{r.command}` then `{_evaluation_command(r)}`"]
         rows.append(cells)
     return rows
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from comparison_report import LEVELS, moving_average
+from comparison_report import LEVELS, moving_average, outcome_cell, shares_cell
 
 from hwround.outputs import made_by, open_text
 from hwround.reporting import table
@@ -251,12 +251,8 @@ def policy_rows(runs: list[ScratchRun]) -> list[list[str]]:
         if r.evaluation is None:
             continue
         cells: list[object] = [r.recipe, r.seed]
-        for level in (*LEVELS, "mean"):
-            s = r.level(level)
-            cells.append(f"{s['reaches']:.3f} / {s['crashes']:.3f} / {s['time_overs']:.3f}")
-        for level in LEVELS:
-            s = r.level(level)
-            cells.append(f"{s['share_permitted']:.2f} / {s['share_not_permitted']:.2f} / {s['share_caution']:.2f}")
+        cells += [outcome_cell(r.level(level)) for level in (*LEVELS, "mean")]
+        cells += [shares_cell(r.level(level), digits=2) for level in LEVELS]
         cells.append("yes" if r.reads_traffic() else "no")
         rows.append(cells)
     return rows
