@@ -101,6 +101,8 @@ def deviations(config: dict) -> list[str]:
         out.append(f"critic warm-up ({a['policy_warmup']:,} frames)")
     if a.get("gae_lambda", 1.0) < 1.0:
         out.append(f"GAE lambda {a['gae_lambda']:g}")
+    if a.get("linear_decay", False):
+        out.append("learning rate decaying linearly to 0")
     return out or ["none (the paper's D-A3C)"]
 
 

@@ -127,6 +127,37 @@ def test_checkpoints_and_resume(tmp_path):
         model.learn(10, checkpoint_every=5)
 
 
+class FirstProgress(BaseCallback):
+    """The share of the budget left when the first step of a learn() call arrives."""
+
+    def __init__(self):
+        super().__init__()
+        self.first: float | None = None
+
+    def _on_step(self) -> bool:
+        if self.first is None:
+            self.first = self.model._current_progress_remaining
+        return True
+
+
+def _linear(progress_remaining: float) -> float:
+    return 1e-3 * progress_remaining
+
+
+def test_a_resumed_schedule_goes_on_where_it_stopped(tmp_path):
+    # SB3's rule: learn(n, reset_num_timesteps=False) counts the budget on top of the frames already done, and
+    # the schedule reads num_timesteps / total; a resumed linear decay must not start again from the top.
+    model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, learning_rate=_linear)
+    model.learn(1000)
+    model.save(tmp_path / "half.zip")
+    resumed = DA3C.load(tmp_path / "half.zip", env="CartPole-v1")
+    done = resumed.num_timesteps
+    first = FirstProgress()
+    resumed.learn(1000, callback=first, reset_num_timesteps=False)
+    assert first.first == pytest.approx(1.0 - done / (done + 1000), abs=0.05)
+    assert resumed._current_progress_remaining <= 0.0 + 1e-9
+
+
 class _DiesAfter(gym.Wrapper):
     """CartPole whose process exits (as a segfault or an OOM kill would end it) after a few steps."""
 

@@ -76,6 +76,7 @@ def test_the_report_reads_runs_and_judges_their_policies(tmp_path):
 def test_deviations_of_the_papers_d_a3c_are_none():
     assert deviations({"algorithm": {"hold": [1, 1]}}) == ["none (the paper's D-A3C)"]
     assert deviations({"algorithm": {"policy_warmup": 5000}}) == ["critic warm-up (5,000 frames)"]
+    assert deviations({"algorithm": {"linear_decay": True}}) == ["learning rate decaying linearly to 0"]
 
 
 def test_the_report_shows_the_indecision_penalty_of_each_measured_mode(tmp_path):

@@ -396,11 +396,17 @@ class AsyncActorCritic(BaseAlgorithm):
             n_workers=self.n_workers,
         )
 
-    def _make_backend(self) -> Backend:
+    def _make_backend(self, progress: float) -> Backend:
         spec = self._learner_spec()
         if self.backend == "ray":
-            return RayBackend(spec, self.policy, self.n_workers, POLL_SECONDS, **self.backend_kwargs)
-        return LocalBackend(spec, self.policy, self.n_workers, POLL_SECONDS)
+            return RayBackend(spec, self.policy, self.n_workers, POLL_SECONDS, progress=progress, **self.backend_kwargs)
+        return LocalBackend(spec, self.policy, self.n_workers, POLL_SECONDS, progress=progress)
+
+    def _progress(self, total_timesteps: int) -> float:
+        """The share of the budget done, as SB3 counts it: ``total_timesteps`` includes the frames of earlier
+        ``learn()`` calls when ``reset_num_timesteps`` is False, so a resumed run's schedule goes on where it
+        stopped instead of starting again."""
+        return min(1.0, self.num_timesteps / max(1, total_timesteps))
 
     def learn(
         self,
@@ -442,11 +448,12 @@ class AsyncActorCritic(BaseAlgorithm):
             self.policy.optimizer.share_state()  # after load() or set_parameters(): state comes back unshared
         if self.anchor_policy is not None and not self.anchor_set:
             self.set_anchor()
-        backend = self._make_backend()
+        self._current_progress_remaining = 1.0 - self._progress(total_timesteps)
+        backend = self._make_backend(self._progress(total_timesteps))
         backend.start()
         self._backend = backend  # only once started: save() pauses a running backend, not one that failed to start
         callback.on_training_start(locals(), globals())
-        start_steps, start_updates = self.num_timesteps, self.updates.copy()
+        start_updates = self.updates.copy()
         start_episodes = self.worker_episodes.copy()
         # Per learner, from the reports: what checkpoints record (the backend's exact counts come at the end).
         seen_updates = np.zeros(self.n_workers, dtype=np.int64)
@@ -465,9 +472,8 @@ class AsyncActorCritic(BaseAlgorithm):
                 updates_seen += report.updates
                 seen_updates[report.worker] += report.updates
                 seen_episodes[report.worker] += sum(report.dones)
-                done = (self.num_timesteps - start_steps) / max(1, total_timesteps - start_steps)
-                self._current_progress_remaining = 1.0 - min(1.0, done)
-                backend.set_progress(min(1.0, done))
+                self._current_progress_remaining = 1.0 - self._progress(total_timesteps)
+                backend.set_progress(self._progress(total_timesteps))
                 if next_checkpoint is not None and updates_seen >= next_checkpoint:
                     backend.refresh(self.policy, with_optimizer=True)
                     self.updates = start_updates + seen_updates

@@ -22,10 +22,13 @@ class Backend(ABC):
     """Learners of one ``learn()`` call, seen from the main process.
 
     :param poll_seconds: how often the learners' liveness is checked while reports keep coming.
+    :param progress: training progress in [0, 1] when the learners start (a resumed run's share of its budget
+        already done), so that their first updates already use the learning rate of that point.
     """
 
-    def __init__(self, poll_seconds: float) -> None:
+    def __init__(self, poll_seconds: float, progress: float = 0.0) -> None:
         self.poll_seconds = poll_seconds
+        self.start_progress = progress
         self._last_check = time.monotonic()
 
     @abstractmethod

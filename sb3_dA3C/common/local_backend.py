@@ -139,10 +139,13 @@ class LocalBackend(Backend):
     :param policy: the global network (already in shared memory), with a shared optimizer.
     :param n_workers: number of learner processes.
     :param poll_seconds: how often the learners' liveness is checked.
+    :param progress: training progress in [0, 1] when the learners start.
     """
 
-    def __init__(self, spec: LearnerSpec, policy: BasePolicy, n_workers: int, poll_seconds: float) -> None:
-        super().__init__(poll_seconds)
+    def __init__(
+        self, spec: LearnerSpec, policy: BasePolicy, n_workers: int, poll_seconds: float, progress: float = 0.0
+    ) -> None:
+        super().__init__(poll_seconds, progress)
         self.spec, self.policy, self.n_workers = spec, policy, n_workers
 
     def start(self) -> None:
@@ -156,7 +159,7 @@ class LocalBackend(Backend):
             lr_schedule=self.spec.lr_schedule,
             lock=ctx.Lock(),
             stop_event=ctx.Event(),
-            progress=ctx.Value("d", 0.0),
+            progress=ctx.Value("d", self.start_progress),
             reports=ctx.Queue(),
             updates=ctx.Array("l", self.n_workers),
             episodes=ctx.Array("l", self.n_workers),

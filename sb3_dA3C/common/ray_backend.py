@@ -42,16 +42,19 @@ class ParameterServer:
     :param policy_state: the initial parameters (the main process's policy).
     :param optimizer_state: the initial optimizer state (so a loaded model goes on with its moments).
     :param n_workers: number of learners (for the counts).
+    :param progress: training progress in [0, 1] at the start, for the learning-rate schedule.
     """
 
-    def __init__(self, spec: LearnerSpec, policy_state: dict, optimizer_state: dict, n_workers: int) -> None:
+    def __init__(
+        self, spec: LearnerSpec, policy_state: dict, optimizer_state: dict, n_workers: int, progress: float = 0.0
+    ) -> None:
         torch.set_num_threads(1)
         self.spec = spec
         self.policy = spec.make_policy()
         self.policy.load_state_dict(policy_state)
         self.optimizer = SharedAdam(self.policy.parameters(), lr=spec.lr_schedule(1.0))
         self.optimizer.load_state_dict(optimizer_state)
-        self.progress = 0.0
+        self.progress = progress
         self.stopped = False
         self.updates = np.zeros(n_workers, dtype=np.int64)
         self.episodes = np.zeros(n_workers, dtype=np.int64)
@@ -126,12 +129,19 @@ class RayBackend(Backend):
     :param n_workers: number of learner actors.
     :param poll_seconds: how often the learners' liveness is checked.
     :param cpus_per_learner: Ray CPUs each learner actor asks for.
+    :param progress: training progress in [0, 1] when the learners start.
     """
 
     def __init__(
-        self, spec: LearnerSpec, policy: BasePolicy, n_workers: int, poll_seconds: float, cpus_per_learner: float = 1.0
+        self,
+        spec: LearnerSpec,
+        policy: BasePolicy,
+        n_workers: int,
+        poll_seconds: float,
+        cpus_per_learner: float = 1.0,
+        progress: float = 0.0,
     ) -> None:
-        super().__init__(poll_seconds)
+        super().__init__(poll_seconds, progress)
         self.spec, self.policy, self.n_workers = spec, policy, n_workers
         self.cpus_per_learner = cpus_per_learner
         self._last_refresh = time.monotonic()
@@ -151,7 +161,7 @@ class RayBackend(Backend):
                 f"{self.n_workers} x {self.cpus_per_learner:g}: the learners would wait forever"
             )
         self.server = ray.remote(num_cpus=0)(ParameterServer).remote(
-            self.spec, self.policy.state_dict(), self.policy.optimizer.state_dict(), self.n_workers
+            self.spec, self.policy.state_dict(), self.policy.optimizer.state_dict(), self.n_workers, self.start_progress
         )
         self.reports = Queue(actor_options={"num_cpus": 0})
         learner_class = ray.remote(num_cpus=self.cpus_per_learner)(RayLearner)
