@@ -246,6 +246,33 @@ def run_rows(runs: list[ScratchRun]) -> list[list[str]]:
     return rows
 
 
+def recipe_rows(recipes: dict[str, list[ScratchRun]]) -> list[list[str]]:
+    """Per recipe, over its evaluated seeds: the mean of their protocol outcomes (mean of the 3 levels, and
+    medium alone), the largest fall of their periodic evaluations, and how many read traffic."""
+    rows = []
+    for name, runs in recipes.items():
+        evaluated = [r for r in runs if r.evaluation is not None]
+        if not evaluated:
+            continue
+        keys = ("reaches", "crashes", "time_overs")
+        mean = {k: float(np.mean([r.level("mean")[k] for r in evaluated])) for k in keys}
+        medium = float(np.mean([r.level("medium")["reaches"] for r in evaluated]))
+        falls = [r.fall_after_best() for r in evaluated]
+        reading = sum(bool(r.reads_traffic()) for r in evaluated)
+        rows.append(
+            [
+                name,
+                len(evaluated),
+                outcome_cell(mean),
+                f"{medium:.3f}",
+                f"{min(r.level('medium')['reaches'] for r in evaluated):.3f}",
+                f"{max(falls):.3f}",
+                f"{reading} of {len(evaluated)}",
+            ]
+        )
+    return rows
+
+
 def policy_rows(runs: list[ScratchRun]) -> list[list[str]]:
     """Per evaluated run: reach / crash / time-over and the greedy output-state shares at each level."""
     rows = []
@@ -340,6 +367,24 @@ def write_report(
                 [name, "; ".join(deviations(rs[0].config)), len(rs), f"`{rs[0].command}`"]
                 for name, rs in recipes.items()
             ],
+        ),
+        "",
+        "## Recipes compared (protocol on train at each run's end, mean over its seeds)",
+        "",
+        "Each cell of 'mean' is the seeds' mean of the 3 levels' mean; 'largest fall': of any seed's periodic "
+        "evaluations below its best (see Runs); 'read traffic': seeds whose end policy does (see The end policies).",
+        "",
+        table(
+            [
+                "recipe",
+                "seeds",
+                "mean (reach / crash / time-over)",
+                "medium reach",
+                "worst seed at medium",
+                "largest fall",
+                "read traffic",
+            ],
+            recipe_rows(recipes),
         ),
         "",
         "## Runs",

@@ -11,7 +11,7 @@ import yaml
 # The study's report lives beside its benchmark.
 sys.path.append(str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
-from from_scratch_report import chance_of_fall, deviations, load_runs, write_report  # noqa: E402
+from from_scratch_report import chance_of_fall, deviations, load_runs, recipe_rows, write_report  # noqa: E402
 
 
 def _level(level, reach, shares):
@@ -62,6 +62,10 @@ def test_the_report_reads_runs_and_judges_their_policies(tmp_path):
     assert first.first_skilled()["frames"] == 1000 and second.first_skilled() is None
     assert abs(first.fall_after_best() - 0.06) < 1e-9 and second.fall_after_best() == 0.0
     assert first.reads_traffic() and not second.reads_traffic()
+    # One row per recipe: its seeds' mean outcome, mean and worst medium reach, largest fall, seeds reading traffic.
+    assert recipe_rows({"scratch_x": runs}) == [
+        ["scratch_x", 2, "0.900 / 0.100 / 0.000", "0.900", "0.900", "0.060", "1 of 2"]
+    ]
     md, png = write_report(runs, tmp_path / "training_from_scratch", command="the command")
     text = md.read_text()
     assert "feature pre-training (100 decisions, 5 steps)" in text and "GAE lambda 0.95" in text
