@@ -72,13 +72,15 @@ def test_the_trained_model_is_evaluated_by_the_protocol_and_loads(run, tmp_path,
 
 def test_resume_goes_on_to_a_larger_budget(run):
     before = json.loads((run / "meta.json").read_text())["frames"]
+    first_log = (run / "progress.csv").read_text()
+    assert first_log.count("\n") > 1  # a header and rows: something to lose
     assert (
         main(["train", "--config", "smoke", "--out", str(run.parent), "--resume", "--frames", "3000", "--no-progress"])
         == 0
     )
     meta = json.loads((run / "meta.json").read_text())
     assert meta["frames"] >= 3000 > before and len(meta["sessions"]) == 2
-    assert (run / "progress.1.csv").exists()  # the first session's log is kept
+    assert (run / "progress.1.csv").read_text() == first_log  # the first session's log is kept whole
     # The episode log goes on from the checkpoint: consecutive numbers, no episode counted twice.
     episodes = _episodes(run)
     assert [int(e["episode"]) for e in episodes] == list(range(1, len(episodes) + 1))

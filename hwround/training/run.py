@@ -312,11 +312,11 @@ def train(
         if cfg.algorithm.anchor_coef > 0:
             model.set_anchor()  # pi_0 of the anchor: the warm start (a resumed run loads its own)
     sessions = len(run.meta["sessions"])
-    # One CSV per session (SB3's CSV writer starts its file anew); tensorboard appends.
-    model.set_logger(configure(str(folder), ["csv", "tensorboard"]))
+    # One CSV per session: SB3's CSV writer truncates progress.csv when it opens it, so the earlier session's
+    # file moves aside first. Tensorboard appends.
     if sessions > 1 and (folder / "progress.csv").exists():
         os.replace(folder / "progress.csv", folder / f"progress.{sessions - 1}.csv")
-        model.set_logger(configure(str(folder), ["csv", "tensorboard"]))
+    model.set_logger(configure(str(folder), ["csv", "tensorboard"]))
 
     evaluation = cfg.evaluation
     evals = _previous_evals(folder)
