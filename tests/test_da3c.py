@@ -158,6 +158,53 @@ def test_a_resumed_schedule_goes_on_where_it_stopped(tmp_path):
     assert resumed._current_progress_remaining <= 0.0 + 1e-9
 
 
+class _Starts(gym.Wrapper):
+    """CartPole that says in each step's info where its episode started (its first observation)."""
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self.start = tuple(np.round(obs, 6))
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info["start"] = self.start
+        return obs, reward, terminated, truncated, info
+
+
+def _cartpole_with_starts():
+    return _Starts(gym.make("CartPole-v1"))
+
+
+class EpisodeStarts(BaseCallback):
+    def __init__(self):
+        super().__init__()
+        self.starts: list[tuple] = []
+
+    def _on_step(self) -> bool:
+        for info in self.locals["infos"]:
+            if not self.starts or self.starts[-1] != info["start"]:
+                self.starts.append(info["start"])
+        return True
+
+
+def _starts(model, frames, **learn_kwargs) -> list[tuple]:
+    starts = EpisodeStarts()
+    model.learn(frames, callback=starts, **learn_kwargs)
+    return starts.starts
+
+
+def test_a_resumed_run_draws_new_episodes(tmp_path):
+    # A fresh model of a seed starts from the same episodes every time; a learn() that goes on from earlier
+    # frames (a resume) must not replay the traffic its first session began with.
+    first = DA3C("MlpPolicy", _cartpole_with_starts, n_workers=1, seed=3)
+    began = _starts(first, 300)
+    assert _starts(DA3C("MlpPolicy", _cartpole_with_starts, n_workers=1, seed=3), 300)[:3] == began[:3]
+    first.save(tmp_path / "first.zip")
+    resumed = DA3C.load(tmp_path / "first.zip", env=_cartpole_with_starts)
+    assert not set(_starts(resumed, 300, reset_num_timesteps=False)[:3]) & set(began)
+
+
 class _DiesAfter(gym.Wrapper):
     """CartPole whose process exits (as a segfault or an OOM kill would end it) after a few steps."""
 

@@ -386,7 +386,7 @@ class AsyncActorCritic(BaseAlgorithm):
             ent_coef=self.ent_coef,
             vf_coef=self.vf_coef,
             max_grad_norm=self.max_grad_norm,
-            seed=self.seed,
+            seed=self._session_seed(),
             anchor_coef=self.anchor_coef,
             anchor_state=None if self.anchor_policy is None else self.anchor_policy.state_dict(),
             aux_coef=self.aux_coef,
@@ -395,6 +395,14 @@ class AsyncActorCritic(BaseAlgorithm):
             frames_at_start=int(self.num_timesteps),
             n_workers=self.n_workers,
         )
+
+    def _session_seed(self) -> int | None:
+        """The seed the learners of this ``learn()`` call start from: the model's seed for a model that has
+        taken no step, a new one derived from it and the frames done for a call that goes on (a resumed run),
+        so a resumed run draws new episodes instead of replaying the traffic its first session began with."""
+        if self.seed is None or self.num_timesteps == 0:
+            return self.seed
+        return int(np.random.SeedSequence([self.seed, int(self.num_timesteps)]).generate_state(1)[0] % 2**31)
 
     def _make_backend(self, progress: float) -> Backend:
         spec = self._learner_spec()
