@@ -32,9 +32,6 @@ sb3_dA3C's two (SB3's policies have no auxiliary head during RL); its runs go to
 from __future__ import annotations
 
 import argparse
-import shlex
-import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -53,14 +50,7 @@ from comparison_report import (  # noqa: E402
     train_command,
     write_report,
 )
-from run_folders import (  # noqa: E402
-    finished,
-    hwround_command,
-    keep_evaluation_summary,
-    keep_small_files,
-    kept_from_earlier,
-    relative,
-)
+from run_folders import relative, train_evaluate_keep  # noqa: E402
 
 #: Episodes per traffic level of the protocol evaluation at the end of each run.
 EVALUATION_EPISODES = 150
@@ -70,26 +60,10 @@ def run_one(
     algorithm: str, seed: int, runs: Path, results: Path, frames: int | None, episodes: int, prefix: str = "compare"
 ) -> None:
     """Train (or resume, or skip) one run, evaluate it (unless done), and copy its small files to ``results``."""
-    run = runs / f"{prefix}_{algorithm}_seed{seed}"
+    name = f"{prefix}_{algorithm}_seed{seed}"
     args = train_command(algorithm, seed, relative(runs), frames, prefix)
-    evals = results / "evals"
-    if not run.exists() and kept_from_earlier(results / "runs" / run.name, evals / f"{run.name}.json", frames):
-        print(f"{run.name}: done in an earlier session (its kept data), not trained again", flush=True)
-        return
-    if not finished(run, frames):
-        resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
-        if not resume and run.exists():
-            shutil.rmtree(run)  # killed before its first checkpoint: nothing to keep
-        print(f"training {run.name}: hwround {shlex.join(args + resume)}", flush=True)
-        subprocess.run(hwround_command(args + resume), check=True, cwd=ROOT)
-        for old in evals.glob(f"{run.name}*"):
-            old.unlink()  # the evaluation of a shorter run (a larger --frames goes on from it)
-    if not (evals / f"{run.name}.json").exists():
-        command = evaluate_command(run.name, episodes, relative(runs), relative(evals))
-        print(f"evaluating {run.name}: hwround {shlex.join(command)}", flush=True)
-        subprocess.run(hwround_command(command), check=True, cwd=ROOT)
-    keep_evaluation_summary(evals, run.name)
-    keep_small_files(run, results / "runs" / run.name, KEPT_FILES, args)
+    evaluate = evaluate_command(name, episodes, relative(runs), relative(results / "evals"))
+    train_evaluate_keep(runs / name, args, evaluate, results, frames, KEPT_FILES)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,11 +1,13 @@
 """What the benchmarks that train runs share: the ``hwround`` command line, paths as commands name them, whether
-a run folder is finished, and keeping a run's small files beside its report."""
+a run folder is finished, keeping a run's small files beside its report, and the life of one run (train or
+resume or skip, evaluate, keep: :func:`train_evaluate_keep`)."""
 
 from __future__ import annotations
 
 import json
 import shlex
 import shutil
+import subprocess
 import sys
 from collections.abc import Iterable
 from pathlib import Path
@@ -74,3 +76,41 @@ def keep_evaluation_summary(evals: Path, name: str) -> None:
     that made it, which the reports read): the command writes them again."""
     for suffix in EVALUATION_EXTRAS:
         (evals / f"{name}{suffix}").unlink(missing_ok=True)
+
+
+def train_evaluate_keep(
+    run: Path,
+    train_args: list[str],
+    evaluate_args: list[str],
+    data: Path,
+    frames: int | None,
+    kept_files: Iterable[str],
+) -> None:
+    """Make one run of a study and keep it: train it (or resume it from its checkpoint, or skip it when finished
+    here or in the study's kept data ``data``), evaluate its end (unless done), and keep its evaluation summary
+    in ``data/evals`` and its small files (``kept_files``) in ``data/runs/<run>``.
+
+    :param run: the run folder ``hwround train`` writes (its name names the run everywhere)
+    :param train_args: the ``hwround train`` arguments that make the run (``--resume`` is added to go on)
+    :param evaluate_args: the ``hwround evaluate`` arguments that write ``data/evals/<run>.json``
+    :param data: the study's kept data beside its report
+    :param frames: the frame budget asked for (None: the config's); a run trained on less goes on to it
+    :param kept_files: the run's files kept in ``data/runs/<run>``
+    """
+    evals, name = data / "evals", run.name
+    if not run.exists() and kept_from_earlier(data / "runs" / name, evals / f"{name}.json", frames):
+        print(f"{name}: done in an earlier session (its kept data), not trained again", flush=True)
+        return
+    if not finished(run, frames):
+        resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
+        if not resume and run.exists():
+            shutil.rmtree(run)  # killed before its first checkpoint: nothing to keep
+        print(f"training {name}: hwround {shlex.join(train_args + resume)}", flush=True)
+        subprocess.run(hwround_command(train_args + resume), check=True, cwd=ROOT)
+        for suffix in (".json", *EVALUATION_EXTRAS):
+            (evals / f"{name}{suffix}").unlink(missing_ok=True)  # a shorter run's (a larger --frames goes on from it)
+    if not (evals / f"{name}.json").exists():
+        print(f"evaluating {name}: hwround {shlex.join(evaluate_args)}", flush=True)
+        subprocess.run(hwround_command(evaluate_args), check=True, cwd=ROOT)
+    keep_evaluation_summary(evals, name)
+    keep_small_files(run, data / "runs" / name, kept_files, train_args)

@@ -17,9 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shlex
-import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -29,14 +26,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from from_scratch_report import load_probes, load_runs, write_report  # noqa: E402
-from run_folders import (  # noqa: E402
-    finished,
-    hwround_command,
-    keep_evaluation_summary,
-    keep_small_files,
-    kept_from_earlier,
-    relative,
-)
+from run_folders import relative, train_evaluate_keep  # noqa: E402
 
 #: Episodes per traffic level of the protocol evaluation of each run's end.
 EVALUATION_EPISODES = 200
@@ -47,28 +37,11 @@ KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "pretrain
 def run_one(recipe: str, seed: int, runs: Path, data: Path, frames: int | None, episodes: int) -> None:
     """Train (or resume, or skip) one run, evaluate its end (unless done), and keep its small files."""
     name = f"{Path(recipe).stem}_seed{seed}"
-    run = runs / name
     args = ["train", "--config", recipe, "--seed", str(seed), "--out", relative(runs), "--no-progress"]
     args += ["--frames", str(frames)] if frames is not None else []
-    evals = data / "evals"
-    if not run.exists() and kept_from_earlier(data / "runs" / name, evals / f"{name}.json", frames):
-        print(f"{name}: done in an earlier session (its kept data), not trained again", flush=True)
-        return
-    if not finished(run, frames):
-        resume = ["--resume"] if (run / "checkpoint.zip").exists() else []
-        if not resume and run.exists():
-            shutil.rmtree(run)  # killed before its first checkpoint: nothing to keep
-        print(f"training {name}: hwround {shlex.join(args + resume)}", flush=True)
-        subprocess.run(hwround_command(args + resume), check=True, cwd=ROOT)
-        for old in evals.glob(f"{name}.*"):
-            old.unlink()  # the evaluation of a shorter run (a larger --frames goes on from it)
-    if not (evals / f"{name}.json").exists():
-        command = ["evaluate", "--policy", f"{relative(runs)}/{name}/model.zip", "--scenario", "train"]
-        command += ["--episodes", str(episodes), "--out", relative(evals), "--name", name, "--force"]
-        print(f"evaluating {name}: hwround {shlex.join(command)}", flush=True)
-        subprocess.run(hwround_command(command), check=True, cwd=ROOT)
-    keep_evaluation_summary(evals, name)
-    keep_small_files(run, data / "runs" / name, KEPT_FILES, args)
+    evaluate = ["evaluate", "--policy", f"{relative(runs)}/{name}/model.zip", "--scenario", "train"]
+    evaluate += ["--episodes", str(episodes), "--out", relative(data / "evals"), "--name", name, "--force"]
+    train_evaluate_keep(runs / name, args, evaluate, data, frames, KEPT_FILES)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -198,6 +198,7 @@ def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monke
     """Run folders stay on the machine that trained them; the kept small files and evaluation are committed, so a
     study grown over several sessions skips what they show finished, and trains what they do not."""
     import algorithm_comparison as bench
+    import run_folders
     from run_folders import kept_from_earlier
 
     kept, evaluation = tmp_path / "results" / "runs" / "recipe_da3c_seed0", tmp_path / "results" / "evals"
@@ -209,7 +210,7 @@ def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monke
     assert kept_from_earlier(kept, evaluation / "recipe_da3c_seed0.json", 500_000)
     assert not kept_from_earlier(kept, evaluation / "recipe_da3c_seed0.json", 600_000)  # a larger budget
     trained = []
-    monkeypatch.setattr(bench.subprocess, "run", lambda *a, **k: trained.append(a))
+    monkeypatch.setattr(run_folders.subprocess, "run", lambda *a, **k: trained.append(a))
     bench.run_one("da3c", 0, tmp_path / "runs", tmp_path / "results", 500_000, 10, "recipe")
     assert trained == []
     with pytest.raises(FileNotFoundError):  # a larger budget trains (here: a stub that makes nothing)

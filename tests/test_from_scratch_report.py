@@ -112,3 +112,42 @@ def test_the_chance_of_a_fall_is_what_evaluation_noise_alone_gives():
     assert abs(chance_of_fall(0.5, 1, 2, 1.0) - 0.25) < 0.01
     # More evaluations of a noisy policy: a fall of 0.08 on 50-episode evaluations is common at reach 0.97.
     assert chance_of_fall(0.97, 50, 15, 0.08) > chance_of_fall(0.97, 50, 3, 0.08) > 0.0
+
+
+def test_a_run_is_trained_then_evaluated_then_kept_and_a_resumed_one_goes_on(tmp_path, monkeypatch):
+    """The study's life of one run (run_folders.train_evaluate_keep): a new run is trained, then evaluated, and
+    its small files kept beside the report; one killed after a checkpoint is resumed, not started again."""
+    import run_folders
+    import training_from_scratch as bench
+
+    runs, data = tmp_path / "runs", tmp_path / "data"
+    calls = []
+
+    def fake_hwround(command, cwd, **_):
+        calls.append(command[3:])  # past "<python> -m hwround"
+        if command[3] == "train":
+            run = runs / "scratch_da3c_seed3"
+            run.mkdir(parents=True, exist_ok=True)
+            (run / "model.zip").write_bytes(b"m")
+            (run / "meta.json").write_text(json.dumps({"frames": 1000, "finished": "x"}))
+            (run / "episodes.csv").write_text("episode,outcome\n1,reach\n")
+        else:
+            evals = cwd / command[command.index("--out") + 1]
+            evals.mkdir(parents=True, exist_ok=True)
+            (evals / "scratch_da3c_seed3.json").write_text("{}")
+            (evals / "scratch_da3c_seed3.md").write_text("table")
+
+    monkeypatch.setattr(run_folders.subprocess, "run", fake_hwround)
+    monkeypatch.setattr(run_folders, "ROOT", tmp_path)
+    bench.run_one("scratch_da3c", 3, runs, data, None, 7)
+    assert [c[0] for c in calls] == ["train", "evaluate"]
+    assert "--resume" not in calls[0] and calls[1][calls[1].index("--episodes") + 1] == "7"
+    kept = data / "runs" / "scratch_da3c_seed3"
+    assert sorted(p.name for p in kept.iterdir()) == ["episodes.csv.gz", "meta.json", "train_command.txt"]
+    assert sorted(p.name for p in (data / "evals").iterdir()) == ["scratch_da3c_seed3.json"]
+    # killed midway through a larger budget, after a checkpoint: it goes on, and its old evaluation goes
+    calls.clear()
+    (runs / "scratch_da3c_seed3" / "checkpoint.zip").write_bytes(b"c")
+    (runs / "scratch_da3c_seed3" / "meta.json").write_text(json.dumps({"frames": 1000}))
+    bench.run_one("scratch_da3c", 3, runs, data, 2000, 7)
+    assert [c[0] for c in calls] == ["train", "evaluate"] and calls[0][-1] == "--resume"
