@@ -259,10 +259,12 @@ def recipe_rows(recipes: dict[str, list[ScratchRun]]) -> list[list[str]]:
         medium = float(np.mean([r.level("medium")["reaches"] for r in evaluated]))
         falls = [r.fall_after_best() for r in evaluated]
         reading = sum(bool(r.reads_traffic()) for r in evaluated)
+        budgets = sorted({int(r.config["frames"]) for r in evaluated})  # the budgets, not the frames overrun
         rows.append(
             [
                 name,
                 len(evaluated),
+                " / ".join(f"{b:,}" for b in budgets),
                 outcome_cell(mean),
                 f"{medium:.3f}",
                 f"{min(r.level('medium')['reaches'] for r in evaluated):.3f}",
@@ -270,6 +272,35 @@ def recipe_rows(recipes: dict[str, list[ScratchRun]]) -> list[list[str]]:
                 f"{reading} of {len(evaluated)}",
             ]
         )
+    return rows
+
+
+def shared_frames(runs: list[ScratchRun]) -> list[int]:
+    """The frame counts at which every run was evaluated (periodic evaluations), so that recipes of different
+    budgets compare at equal frames."""
+    common = set.intersection(*({int(e["frames"]) for e in r.evals} for r in runs)) if runs else set()
+    return sorted(common)
+
+
+def equal_frames_rows(recipes: dict[str, list[ScratchRun]], frames: list[int]) -> list[list[str]]:
+    """Per recipe, at each of ``frames``: the mean reach of its seeds' periodic evaluations (with their range
+    when it has several); the frames of each seed's first skilled evaluation within ``frames``; and the seeds'
+    mean greedy shares on the probe observations at the last of ``frames``."""
+    rows = []
+    for name, runs in recipes.items():
+        at = [{int(e["frames"]): e for e in r.evals} for r in runs]
+        cells: list[object] = [name, len(runs)]
+        for f in frames:
+            reach = [a[f]["reach"] for a in at]
+            spread = f" ({min(reach):.2f}-{max(reach):.2f})" if len(reach) > 1 else ""
+            cells.append(f"{np.mean(reach):.3f}{spread}")
+        first = [next((f for f in frames if a[f]["reach"] >= SKILL), None) for a in at]
+        cells.append(", ".join("never" if f is None else f"{f:,}" for f in first))
+        last = [a[frames[-1]] for a in at]
+        keys = ("probe_greedy_permitted", "probe_greedy_not_permitted", "probe_greedy_caution")
+        shares = [float(np.mean([e.get(k, np.nan) for e in last])) for k in keys]
+        cells.append("-" if np.isnan(shares).any() else " / ".join(f"{v:.2f}" for v in shares))
+        rows.append(cells)
     return rows
 
 
@@ -337,6 +368,29 @@ def indecision_rows(measurements: list[dict]) -> list[list[str]]:
     ]
 
 
+def _equal_frames_section(recipes: dict[str, list[ScratchRun]]) -> list[str]:
+    """The recipes' periodic evaluations at the frames every run shares (none when there is one recipe: the
+    Runs table says it all)."""
+    frames = shared_frames([r for rs in recipes.values() for r in rs])
+    frames = [f for f in frames if f > 0]
+    if len(recipes) < 2 or not frames:
+        return []
+    return [
+        "## Recipes at equal frames (periodic evaluations at medium; the ablations' budget)",
+        "",
+        "Reach of the deterministic policy at the frames every run was evaluated at (mean of the recipe's seeds, "
+        "their range in brackets); 'first >= skill': each seed's first of these evaluations at reach >= "
+        f"{SKILL}; the greedy output-state shares (P / NP / C) on the run's probe observations at "
+        f"{frames[-1]:,} frames (seeds' mean). An ablation (scratch_da3c_no_*) is the recipe less one option.",
+        "",
+        table(
+            ["recipe", "seeds", *(f"reach at {f:,}" for f in frames), "first >= skill", "greedy on probes"],
+            equal_frames_rows(recipes, frames),
+        ),
+        "",
+    ]
+
+
 def write_report(
     runs: list[ScratchRun],
     out: Path,
@@ -378,6 +432,7 @@ def write_report(
             [
                 "recipe",
                 "seeds",
+                "frames",
                 "mean (reach / crash / time-over)",
                 "medium reach",
                 "worst seed at medium",
@@ -387,6 +442,7 @@ def write_report(
             recipe_rows(recipes),
         ),
         "",
+        *_equal_frames_section(recipes),
         "## Runs",
         "",
         f"Wall clock on 2 cores, pre-training included. 'to skill': the first periodic evaluation at reach >= "

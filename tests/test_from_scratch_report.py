@@ -11,7 +11,15 @@ import yaml
 # The study's report lives beside its benchmark.
 sys.path.append(str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
-from from_scratch_report import chance_of_fall, deviations, load_runs, recipe_rows, write_report  # noqa: E402
+from from_scratch_report import (  # noqa: E402
+    chance_of_fall,
+    deviations,
+    equal_frames_rows,
+    load_runs,
+    recipe_rows,
+    shared_frames,
+    write_report,
+)
 
 
 def _level(level, reach, shares):
@@ -33,7 +41,7 @@ def _write_run(root, name, seed, evals, shares_by_level, config):
     (folder / "meta.json").write_text(
         json.dumps({"seed": seed, "frames": 2000, "wall_s": 120.0, "finished": "x", "command": "hwround train"})
     )
-    (folder / "config.yaml").write_text(yaml.safe_dump({"name": name, **config}))
+    (folder / "config.yaml").write_text(yaml.safe_dump({"name": name, "frames": 2000, **config}))
     (folder / "evals.csv").write_text(
         "frames,wall_s,reach,crash,time_over\n" + "".join(f"{f},{w},{r},{1 - r},0\n" for f, w, r in evals)
     )
@@ -64,7 +72,7 @@ def test_the_report_reads_runs_and_judges_their_policies(tmp_path):
     assert first.reads_traffic() and not second.reads_traffic()
     # One row per recipe: its seeds' mean outcome, mean and worst medium reach, largest fall, seeds reading traffic.
     assert recipe_rows({"scratch_x": runs}) == [
-        ["scratch_x", 2, "0.900 / 0.100 / 0.000", "0.900", "0.900", "0.060", "1 of 2"]
+        ["scratch_x", 2, "2,000", "0.900 / 0.100 / 0.000", "0.900", "0.900", "0.060", "1 of 2"]
     ]
     md, png = write_report(runs, tmp_path / "training_from_scratch", command="the command")
     text = md.read_text()
@@ -75,6 +83,32 @@ def test_the_report_reads_runs_and_judges_their_policies(tmp_path):
     assert [row.rstrip(" |").split()[-1] for row in policy_rows] == ["yes", "no"]
     assert "0.960 at 1,000" in text  # the best periodic evaluation and its frames
     assert png.stat().st_size > 0 and "Made by `the command`" in text
+
+
+def test_recipes_of_different_budgets_compare_at_the_frames_all_their_runs_share(tmp_path):
+    """An ablation of a shorter budget is set beside the full recipe at the frames every run was evaluated at:
+    the seeds' mean reach (and range) there, each seed's first skilled one, the probe shares at the last."""
+    full = {"algorithm": {"hold": [1, 8]}}
+    shares = {level: (0.8, 0.1, 0.1) for level in ("low", "medium", "high", "mean")}
+    _write_run(
+        tmp_path, "scratch_x_seed0", 0, [(0, 1, 0.1), (1000, 2, 0.96), (2000, 3, 0.98), (3000, 4, 0.9)], shares, full
+    )
+    _write_run(
+        tmp_path, "scratch_x_seed1", 1, [(0, 1, 0.3), (1000, 2, 0.90), (2000, 3, 0.94), (3000, 4, 1.0)], shares, full
+    )
+    _write_run(tmp_path, "scratch_x_no_hold_seed0", 0, [(0, 1, 0.2), (1000, 2, 0.5), (2000, 3, 0.7)], shares, {})
+    runs = load_runs(tmp_path / "training_from_scratch")
+    assert shared_frames(runs) == [0, 1000, 2000]
+    recipes = {}
+    for r in runs:
+        recipes.setdefault(r.recipe, []).append(r)
+    # _write_run's evals.csv has no probe columns: no shares
+    assert equal_frames_rows(recipes, [1000, 2000]) == [
+        ["scratch_x", 2, "0.930 (0.90-0.96)", "0.960 (0.94-0.98)", "1,000, never", "-"],
+        ["scratch_x_no_hold", 1, "0.500", "0.700", "never", "-"],
+    ]
+    md, _ = write_report(runs, tmp_path / "training_from_scratch", command="c")
+    assert "## Recipes at equal frames" in md.read_text() and "reach at 2,000" in md.read_text()
 
 
 def test_deviations_of_the_papers_d_a3c_are_none():
