@@ -304,6 +304,54 @@ def equal_frames_rows(recipes: dict[str, list[ScratchRun]], frames: list[int]) -
     return rows
 
 
+def _mean_reach(run: ScratchRun, frames: list[int]) -> float:
+    at = {int(e["frames"]): e["reach"] for e in run.evals}
+    return float(np.mean([at[f] for f in frames]))
+
+
+def ablation_findings(recipes: dict[str, list[ScratchRun]], frames: list[int]) -> list[str]:
+    """One line per ablation (a recipe ``<recipe>_no_<option>`` beside ``<recipe>``): the options it lacks, the
+    mean reach of its periodic evaluations at ``frames`` against the range of the recipe's seeds' means there,
+    how many of its seeds reached skill there, whether its end policy reads traffic or is one constant, and what
+    that says. The comparison uses every evaluation at ``frames`` (not the last alone: one evaluation of 50
+    episodes is noisy)."""
+    lines = []
+    for name, runs in recipes.items():
+        base = next((b for b in recipes if name.startswith(f"{b}_no_")), None)
+        if base is None:
+            continue
+        removed = [d for d in deviations(recipes[base][0].config) if d not in deviations(runs[0].config)]
+        ours = float(np.mean([_mean_reach(r, frames) for r in runs]))
+        theirs = [_mean_reach(r, frames) for r in recipes[base]]
+        if ours < min(theirs):
+            verdict = "worse than every seed with it: the option helps"
+        elif ours > max(theirs):
+            verdict = "better than every seed with it: the option hurts at this budget"
+        else:
+            verdict = "within the seeds' range with it: no effect these seeds can tell"
+        skilled = sum(any(e["reach"] >= SKILL for e in r.evals if int(e["frames"]) in frames) for r in runs)
+        policy = ""
+        evaluated = [r for r in runs if r.evaluation is not None]
+        if evaluated:
+            mean = [r.level("mean") for r in evaluated]
+            largest = max(
+                (float(np.mean([m[f"share_{k}"] for m in mean])), k.replace("_", " ").title())
+                for k in ("permitted", "not_permitted", "caution")
+            )
+            reading = sum(bool(r.reads_traffic()) for r in evaluated)
+            policy = (
+                f"; its end policy reads traffic in {reading} of {len(evaluated)} seeds, its largest output state "
+                f"{largest[1]} ({largest[0]:.2f} of the protocol's decisions)"
+            )
+        lines.append(
+            f"- **without {'; '.join(removed) or '(no option)'}** (`{name}`, {len(runs)} seed"
+            f"{'s' if len(runs) > 1 else ''}): mean reach {ours:.3f} over the evaluations at "
+            f"{frames[0]:,}-{frames[-1]:,} frames, against {min(theirs):.3f}-{max(theirs):.3f} for `{base}`'s "
+            f"{len(theirs)} seeds, {verdict}; skilled (>= {SKILL}) there in {skilled} of {len(runs)}{policy}."
+        )
+    return lines
+
+
 def policy_rows(runs: list[ScratchRun]) -> list[list[str]]:
     """Per evaluated run: reach / crash / time-over and the greedy output-state shares at each level."""
     rows = []
@@ -375,7 +423,7 @@ def _equal_frames_section(recipes: dict[str, list[ScratchRun]]) -> list[str]:
     frames = [f for f in frames if f > 0]
     if len(recipes) < 2 or not frames:
         return []
-    return [
+    lines = [
         "## Recipes at equal frames (periodic evaluations at medium; the ablations' budget)",
         "",
         "Reach of the deterministic policy at the frames every run was evaluated at (mean of the recipe's seeds, "
@@ -389,6 +437,10 @@ def _equal_frames_section(recipes: dict[str, list[ScratchRun]]) -> list[str]:
         ),
         "",
     ]
+    findings = ablation_findings(recipes, frames)
+    if findings:
+        lines += ["What each option does (its ablation against the recipe at these frames):", "", *findings, ""]
+    return lines
 
 
 def write_report(

@@ -12,6 +12,7 @@ import yaml
 sys.path.append(str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 from from_scratch_report import (  # noqa: E402
+    ablation_findings,
     chance_of_fall,
     deviations,
     equal_frames_rows,
@@ -107,8 +108,31 @@ def test_recipes_of_different_budgets_compare_at_the_frames_all_their_runs_share
         ["scratch_x", 2, "0.930 (0.90-0.96)", "0.960 (0.94-0.98)", "1,000, never", "-"],
         ["scratch_x_no_hold", 1, "0.500", "0.700", "never", "-"],
     ]
+    # The ablation against its recipe: the option it lacks, its mean reach over those evaluations against the
+    # range of the recipe's seeds' means (0.92 and 0.97), and what its end policy is.
+    assert ablation_findings(recipes, [1000, 2000]) == [
+        "- **without held exploration [1, 8]** (`scratch_x_no_hold`, 1 seed): mean reach 0.600 over the "
+        "evaluations at 1,000-2,000 frames, against 0.920-0.970 for `scratch_x`'s 2 seeds, worse than every seed "
+        "with it: the option helps; skilled (>= 0.95) there in 0 of 1; its end policy reads traffic in 0 of 1 "
+        "seeds, its largest output state Permitted (0.80 of the protocol's decisions)."
+    ]
     md, _ = write_report(runs, tmp_path / "training_from_scratch", command="c")
     assert "## Recipes at equal frames" in md.read_text() and "reach at 2,000" in md.read_text()
+    assert "without held exploration [1, 8]" in md.read_text()
+
+
+def test_an_ablation_within_its_recipes_seed_range_is_called_no_measurable_effect(tmp_path):
+    full = {"algorithm": {"hold": [1, 8], "aux_coef": 1.0}}
+    shares = {level: (0.8, 0.1, 0.1) for level in ("low", "medium", "high", "mean")}
+    _write_run(tmp_path, "scratch_x_seed0", 0, [(1000, 2, 0.90)], shares, full)
+    _write_run(tmp_path, "scratch_x_seed1", 1, [(1000, 2, 0.98)], shares, full)
+    _write_run(tmp_path, "scratch_x_no_aux_seed0", 0, [(1000, 2, 0.96)], shares, {"algorithm": {"hold": [1, 8]}})
+    recipes = {}
+    for r in load_runs(tmp_path / "training_from_scratch"):
+        recipes.setdefault(r.recipe, []).append(r)
+    (line,) = ablation_findings(recipes, [1000])
+    assert line.startswith("- **without auxiliary targets (aux_coef 1)** (`scratch_x_no_aux`, 1 seed)")
+    assert "within the seeds' range with it: no effect these seeds can tell; skilled (>= 0.95) there in 1 of 1" in line
 
 
 def test_deviations_of_the_papers_d_a3c_are_none():
