@@ -113,8 +113,9 @@ def test_recipes_of_different_budgets_compare_at_the_frames_all_their_runs_share
     assert ablation_findings(recipes, [1000, 2000]) == [
         "- **without held exploration [1, 8]** (`scratch_x_no_hold`, 1 seed): mean reach 0.600 over the "
         "evaluations at 1,000-2,000 frames, against 0.920-0.970 for `scratch_x`'s 2 seeds, worse than every seed "
-        "with it: the option helps; skilled (>= 0.95) there in 0 of 1; its end policy reads traffic in 0 of 1 "
-        "seeds, its largest output state Permitted (0.80 of the protocol's decisions)."
+        "with it: a sign the option helps; skilled (>= 0.95) there in 0 of 1; 2,000 frames after 0.1 min against "
+        "0.1; its end policy reads traffic in 0 of 1 seeds, its largest output state Permitted (0.80 of the "
+        "protocol's decisions)."
     ]
     md, _ = write_report(runs, tmp_path / "training_from_scratch", command="c")
     assert "## Recipes at equal frames" in md.read_text() and "reach at 2,000" in md.read_text()
