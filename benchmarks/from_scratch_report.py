@@ -452,7 +452,13 @@ def _equal_frames_section(recipes: dict[str, list[ScratchRun]]) -> list[str]:
     ]
     findings = ablation_findings(recipes, frames)
     if findings:
-        lines += ["What each option does (its ablation against the recipe at these frames):", "", *findings, ""]
+        lines += [
+            "What each option does (its ablation against the recipe at these frames; wall clocks of runs made on "
+            "different days differ by up to +-50 % on these machines, so frames are the measure):",
+            "",
+            *findings,
+            "",
+        ]
     return lines
 
 
