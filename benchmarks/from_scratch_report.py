@@ -319,27 +319,32 @@ def _span(values: list[float]) -> str:
     return f"{min(values):.1f}" if max(values) - min(values) < 0.05 else f"{min(values):.1f}-{max(values):.1f}"
 
 
+def _span_of(values: list[float]) -> str:
+    """One seed's value, or the seeds' range."""
+    return f"{values[0]:.3f}" if len(values) == 1 else f"{min(values):.3f}-{max(values):.3f}"
+
+
 def ablation_findings(recipes: dict[str, list[ScratchRun]], frames: list[int]) -> list[str]:
     """One line per ablation (a recipe ``<recipe>_no_<option>`` beside ``<recipe>``): the options it lacks, the
-    mean reach of its periodic evaluations at ``frames`` against the range of the recipe's seeds' means there,
-    how many of its seeds reached skill there, the wall clock of both at the last of ``frames`` (pre-training
-    included), whether its end policy reads traffic or is one constant, and what that says. The comparison uses
-    every evaluation at ``frames`` (not the last alone: one evaluation of 50 episodes is noisy)."""
+    mean reach of each seed's periodic evaluations at ``frames`` against the recipe's seeds' (an effect is named
+    only where the two ranges do not overlap), how many of its seeds reached skill there, the wall clock of both
+    at the last of ``frames`` (pre-training included), whether its end policy reads traffic or is one constant,
+    and what that says. Every evaluation at ``frames`` counts (not the last alone: one of 50 episodes is noisy)."""
     lines = []
     for name, runs in recipes.items():
         base = next((b for b in recipes if name.startswith(f"{b}_no_")), None)
         if base is None:
             continue
         removed = [d for d in deviations(recipes[base][0].config) if d not in deviations(runs[0].config)]
-        ours = float(np.mean([_mean_reach(r, frames) for r in runs]))
+        ours = [_mean_reach(r, frames) for r in runs]
         theirs = [_mean_reach(r, frames) for r in recipes[base]]
         sure = len(runs) >= MEASURED_SEEDS  # fewer seeds of the ablation give a sign, not a measurement
-        if ours < min(theirs):
+        if max(ours) < min(theirs):
             verdict = "worse than every seed with it: " + ("the option helps" if sure else "a sign the option helps")
-        elif ours > max(theirs):
+        elif min(ours) > max(theirs):
             verdict = "better than every seed with it: " + ("it hurts" if sure else "a sign it hurts") + " here"
         else:
-            verdict = "within the seeds' range with it: no effect these seeds can tell"
+            verdict = "overlapping the seeds with it: no effect these seeds can tell"
         wall = [_wall_min(r, frames[-1]) for r in runs], [_wall_min(r, frames[-1]) for r in recipes[base]]
         skilled = sum(any(e["reach"] >= SKILL for e in r.evals if int(e["frames"]) in frames) for r in runs)
         policy = ""
@@ -357,7 +362,7 @@ def ablation_findings(recipes: dict[str, list[ScratchRun]], frames: list[int]) -
             )
         lines.append(
             f"- **without {'; '.join(removed) or '(no option)'}** (`{name}`, {len(runs)} seed"
-            f"{'s' if len(runs) > 1 else ''}): mean reach {ours:.3f} over the evaluations at "
+            f"{'s' if len(runs) > 1 else ''}): mean reach {_span_of(ours)} over the evaluations at "
             f"{frames[0]:,}-{frames[-1]:,} frames, against {min(theirs):.3f}-{max(theirs):.3f} for `{base}`'s "
             f"{len(theirs)} seeds, {verdict}; skilled (>= {SKILL}) there in {skilled} of {len(runs)}; "
             f"{frames[-1]:,} frames after {_span(wall[0])} min against {_span(wall[1])}{policy}."

@@ -122,18 +122,24 @@ def test_recipes_of_different_budgets_compare_at_the_frames_all_their_runs_share
     assert "without held exploration [1, 8]" in md.read_text()
 
 
-def test_an_ablation_within_its_recipes_seed_range_is_called_no_measurable_effect(tmp_path):
+def test_an_ablation_whose_seeds_overlap_its_recipes_is_called_no_measurable_effect(tmp_path):
     full = {"algorithm": {"hold": [1, 8], "aux_coef": 1.0}}
     shares = {level: (0.8, 0.1, 0.1) for level in ("low", "medium", "high", "mean")}
     _write_run(tmp_path, "scratch_x_seed0", 0, [(1000, 2, 0.90)], shares, full)
     _write_run(tmp_path, "scratch_x_seed1", 1, [(1000, 2, 0.98)], shares, full)
-    _write_run(tmp_path, "scratch_x_no_aux_seed0", 0, [(1000, 2, 0.96)], shares, {"algorithm": {"hold": [1, 8]}})
+    # The ablation's mean (0.885) is below both seeds with it, but one of its seeds is not: the ranges overlap.
+    without = {"algorithm": {"hold": [1, 8]}}
+    _write_run(tmp_path, "scratch_x_no_aux_seed0", 0, [(1000, 2, 0.85)], shares, without)
+    _write_run(tmp_path, "scratch_x_no_aux_seed1", 1, [(1000, 2, 0.96)], shares, without)
     recipes = {}
     for r in load_runs(tmp_path / "training_from_scratch"):
         recipes.setdefault(r.recipe, []).append(r)
     (line,) = ablation_findings(recipes, [1000])
-    assert line.startswith("- **without auxiliary targets (aux_coef 1)** (`scratch_x_no_aux`, 1 seed)")
-    assert "within the seeds' range with it: no effect these seeds can tell; skilled (>= 0.95) there in 1 of 1" in line
+    assert line.startswith(
+        "- **without auxiliary targets (aux_coef 1)** (`scratch_x_no_aux`, 2 seeds): mean reach 0.850-0.960 over "
+        "the evaluations at 1,000-1,000 frames, against 0.900-0.980"
+    )
+    assert "overlapping the seeds with it: no effect these seeds can tell; skilled (>= 0.95) there in 1 of 2" in line
 
 
 def test_deviations_of_the_papers_d_a3c_are_none():
