@@ -315,13 +315,10 @@ def _wall_min(run: ScratchRun, frames: int) -> float:
     return next(e["wall_s"] for e in run.evals if int(e["frames"]) == frames) / 60
 
 
-def _span(values: list[float]) -> str:
-    return f"{min(values):.1f}" if max(values) - min(values) < 0.05 else f"{min(values):.1f}-{max(values):.1f}"
-
-
-def _span_of(values: list[float]) -> str:
-    """One seed's value, or the seeds' range."""
-    return f"{values[0]:.3f}" if len(values) == 1 else f"{min(values):.3f}-{max(values):.3f}"
+def _span(values: list[float], digits: int) -> str:
+    """The values' range, or one value where they agree to ``digits`` decimals (or there is one)."""
+    low, high = f"{min(values):.{digits}f}", f"{max(values):.{digits}f}"
+    return low if low == high else f"{low}-{high}"
 
 
 def ablation_findings(recipes: dict[str, list[ScratchRun]], frames: list[int]) -> list[str]:
@@ -362,10 +359,10 @@ def ablation_findings(recipes: dict[str, list[ScratchRun]], frames: list[int]) -
             )
         lines.append(
             f"- **without {'; '.join(removed) or '(no option)'}** (`{name}`, {len(runs)} seed"
-            f"{'s' if len(runs) > 1 else ''}): mean reach {_span_of(ours)} over the evaluations at "
+            f"{'s' if len(runs) > 1 else ''}): mean reach {_span(ours, 3)} over the evaluations at "
             f"{frames[0]:,}-{frames[-1]:,} frames, against {min(theirs):.3f}-{max(theirs):.3f} for `{base}`'s "
             f"{len(theirs)} seeds, {verdict}; skilled (>= {SKILL}) there in {skilled} of {len(runs)}; "
-            f"{frames[-1]:,} frames after {_span(wall[0])} min against {_span(wall[1])}{policy}."
+            f"{frames[-1]:,} frames after {_span(wall[0], 1)} min against {_span(wall[1], 1)}{policy}."
         )
     return lines
 
