@@ -456,8 +456,9 @@ class AsyncActorCritic(BaseAlgorithm):
             self.policy.optimizer.share_state()  # after load() or set_parameters(): state comes back unshared
         if self.anchor_policy is not None and not self.anchor_set:
             self.set_anchor()
-        self._current_progress_remaining = 1.0 - self._progress(total_timesteps)
-        backend = self._make_backend(self._progress(total_timesteps))
+        progress = self._progress(total_timesteps)
+        self._current_progress_remaining = 1.0 - progress
+        backend = self._make_backend(progress)
         backend.start()
         self._backend = backend  # only once started: save() pauses a running backend, not one that failed to start
         callback.on_training_start(locals(), globals())
@@ -480,8 +481,9 @@ class AsyncActorCritic(BaseAlgorithm):
                 updates_seen += report.updates
                 seen_updates[report.worker] += report.updates
                 seen_episodes[report.worker] += sum(report.dones)
-                self._current_progress_remaining = 1.0 - self._progress(total_timesteps)
-                backend.set_progress(self._progress(total_timesteps))
+                progress = self._progress(total_timesteps)
+                self._current_progress_remaining = 1.0 - progress
+                backend.set_progress(progress)
                 if next_checkpoint is not None and updates_seen >= next_checkpoint:
                     backend.refresh(self.policy, with_optimizer=True)
                     self.updates = start_updates + seen_updates
