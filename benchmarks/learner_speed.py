@@ -6,8 +6,10 @@ through ``"MultiInputPolicy"``):
   - SB3 A2C with 2 envs (``n_steps=5``);  SB3 PPO with 2 envs (``n_steps=128``, batch 64, 4 epochs);
   - the compute ceiling of each: the network's forward + backward (+ optimizer step) alone, at the batch sizes
     that algorithm uses, on the same 2 cores (two 1-thread processes for the asynchronous learners, one
-    2-thread process for SB3's, as each runs; images in channels-last memory for the asynchronous learners, as
-    they run them). For D-A3C the update batch is the mean episode length of its run.
+    2-thread process for SB3's, as each runs; for the asynchronous learners, images in channels-last memory and
+    their own gradient pass, ``sb3_dA3C.common.learner.evaluate_discrete``, whose features extractor runs in
+    chunks of ``FEATURE_CHUNK`` observations, as they run them). For D-A3C the update batch is the mean episode
+    length of its run.
 
 Frames per second are counted from each run's first env step to its end, so process and env start-up is
 left out for every algorithm alike. Targets: DA3C >= 1.5x SB3 A2C's frames per second, and
@@ -33,6 +35,7 @@ from stable_baselines3.common.env_util import make_vec_env
 
 from hwround.envs import ENV_IDS
 from sb3_dA3C import A3C, DA3C, InsertionExtractor
+from sb3_dA3C.common.learner import evaluate_discrete
 
 ENV_ID = ENV_IDS["train"]
 POLICY_KWARGS = {"features_extractor_class": InsertionExtractor}
@@ -78,13 +81,14 @@ def _batch(obs: dict, n: int) -> dict:
     return {k: np.repeat(v[None], n, axis=0) for k, v in obs.items()}
 
 
-def _compute(plan: list[tuple[str, int, int]], seconds: float, channels_last: bool = False) -> float:
+def _compute(plan: list[tuple[str, int, int]], seconds: float, as_learners: bool = False) -> float:
     """Frames per second of a plan of (kind, batch, frames it serves): 'act' = forward, 'train' = fwd + bwd + Adam.
-    ``channels_last``: images and convolutions in channels-last memory, as sb3_dA3C's learners run them."""
+    ``as_learners``: as sb3_dA3C's learners run it (images and convolutions in channels-last memory, their
+    gradient pass); else as SB3's algorithms do (``evaluate_actions``)."""
     policy, obs = _policy()
     policy.set_training_mode(False)
     tensors = {batch: policy.obs_to_tensor(_batch(obs, batch))[0] for _, batch, _ in plan}
-    if channels_last:
+    if as_learners:
         policy.to(memory_format=torch.channels_last)
         for batch in tensors.values():
             batch["image"] = batch["image"].contiguous(memory_format=torch.channels_last)
@@ -96,9 +100,11 @@ def _compute(plan: list[tuple[str, int, int]], seconds: float, channels_last: bo
                 with torch.no_grad():
                     policy.get_distribution(tensors[batch]).get_actions()
             else:
-                values, log_prob, entropy = policy.evaluate_actions(
-                    tensors[batch], torch.zeros(batch, dtype=torch.long)
-                )
+                actions = torch.zeros(batch, dtype=torch.long)
+                if as_learners:
+                    values, log_prob, entropy, _, _ = evaluate_discrete(policy, tensors[batch], actions)
+                else:
+                    values, log_prob, entropy = policy.evaluate_actions(tensors[batch], actions)
                 loss = -log_prob.mean() + 0.5 * values.pow(2).mean() - 0.01 * entropy.mean()
                 optimizer.zero_grad()
                 loss.backward()
@@ -108,18 +114,18 @@ def _compute(plan: list[tuple[str, int, int]], seconds: float, channels_last: bo
 
 
 def _compute_in_process(args) -> float:
-    plan, seconds, threads, channels_last = args
+    plan, seconds, threads, as_learners = args
     torch.set_num_threads(threads)
-    return _compute(plan, seconds, channels_last)
+    return _compute(plan, seconds, as_learners)
 
 
 def ceiling(
-    plan: list[tuple[str, int, int]], processes: int, threads: int, seconds: float, channels_last: bool = False
+    plan: list[tuple[str, int, int]], processes: int, threads: int, seconds: float, as_learners: bool = False
 ) -> float:
     """The plan's frames per second on ``processes`` concurrent processes of ``threads`` threads each, summed
-    (``channels_last``: in the memory layout of sb3_dA3C's learners)."""
+    (``as_learners``: as sb3_dA3C's learners run it)."""
     with mp.get_context("forkserver").Pool(processes) as pool:
-        jobs = [(plan, seconds, threads, channels_last)] * processes
+        jobs = [(plan, seconds, threads, as_learners)] * processes
         return float(sum(pool.map(_compute_in_process, jobs)))
 
 

@@ -243,10 +243,16 @@ def test_an_anchor_needs_a_reference_and_a_weight():
     assert all(not p.requires_grad for p in anchor.parameters())
 
 
-def test_images_go_through_the_learner_in_channels_last_memory_with_the_same_numbers():
+@pytest.mark.parametrize("chunk", [16, 5])
+def test_images_go_through_the_learner_in_channels_last_memory_with_the_same_numbers(chunk, monkeypatch):
     """A learner stacks image observations into channels-last memory and holds its copy's convolutions so (the
-    fast layout for oneDNN's CPU convolutions): its gradient is the one of the plain layout to float precision."""
+    fast layout for oneDNN's CPU convolutions), and runs the features extractor over the episode in chunks
+    (here one chunk of 12 steps, and chunks of 5, 5, 2): its gradient is the one of the plain layout, in one
+    batch, to float precision."""
+    from sb3_dA3C.common import learner
     from sb3_dA3C.common.learner import _stack, _to_tensor
+
+    monkeypatch.setattr(learner, "FEATURE_CHUNK", chunk)
     from sb3_dA3C.extractors import InsertionExtractor
 
     space = gym.spaces.Dict(
@@ -289,3 +295,27 @@ def test_images_go_through_the_learner_in_channels_last_memory_with_the_same_num
     for got, param in zip(grads, plain.parameters()):
         assert got.is_contiguous()  # pushed in the global network's layout
         torch.testing.assert_close(got, param.grad, rtol=1e-4, atol=1e-6)
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_chunked_features_are_the_batch_features_chunk_by_chunk(shared):
+    """The gradient pass's features extractor runs 5, 5, 2 observations at a time (12, chunks of 5), and the
+    features are those of the whole batch at once; with separate actor and critic extractors, both of them."""
+    from sb3_dA3C.common.learner import chunked_features
+
+    spec = dataclasses.replace(cartpole_spec(), policy_kwargs={"share_features_extractor": shared})
+    policy = spec.make_policy()
+    obs = torch.as_tensor(np.random.default_rng(0).normal(size=(12, 4)), dtype=torch.float32)
+    sizes = []
+    extract = policy.extract_features
+
+    def counted(batch, *args):
+        sizes.append(len(batch))
+        return extract(batch, *args)
+
+    policy.extract_features = counted
+    got = chunked_features(policy, obs, chunk=5)
+    assert sizes == [5, 5, 2]
+    want = extract(obs)
+    for part_got, part_want in zip(got if not shared else [got], want if not shared else [want]):
+        torch.testing.assert_close(part_got, part_want)

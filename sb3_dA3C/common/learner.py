@@ -170,6 +170,14 @@ def _batch_of_one(obs: Any) -> Any:
 IMAGE_AXES = 3
 
 
+# The gradient pass runs the features extractor over an episode in chunks of this many observations, then the
+# heads and the loss over the whole episode at once (one backward, the same gradient to float precision). An
+# episode's images in one batch (~100 x 16 x 84 x 84) become a float tensor of ~45 MB, whose conversion and
+# first convolution run out of cache and take most of the pass; chunks of 12-32 observations took the pass from
+# ~1.5 to ~0.9 ms a frame on one core (docs/measured.md).
+FEATURE_CHUNK = 16
+
+
 def _image_batch(images: list[np.ndarray]) -> np.ndarray:
     """Images (C, H, W each) stacked as an (N, C, H, W) array whose memory is channels-last (N, H, W, C)."""
     channels, height, width = images[0].shape
@@ -281,7 +289,7 @@ class Slot:
 
         R_T is V(``bootstrap_obs``) when the segment was cut (time limit, or A3C's n_steps), 0 when it
         terminated. Log-probs and values are recomputed with gradients by the same frozen parameters that
-        acted, in one batched pass.
+        acted, in one pass over the segment (:func:`evaluate_discrete` for Discrete actions).
         """
         policy = self.policy
         bootstrap = 0.0
@@ -293,10 +301,10 @@ class Slot:
         actions = torch.as_tensor(np.array(self.actions))
         anchor_kl = None
         aux = None
-        if self.anchor is None and spec.aux_coef == 0.0:
+        if not self.discrete:
             values, log_prob, entropy = policy.evaluate_actions(batch, actions)
         else:
-            values, log_prob, entropy, all_log_probs, features = _evaluate_discrete(policy, batch, actions)
+            values, log_prob, entropy, all_log_probs, features = evaluate_discrete(policy, batch, actions)
             if self.anchor is not None:
                 with torch.no_grad():
                     reference = torch.log_softmax(_logits(self.anchor, batch), dim=-1)
@@ -355,13 +363,35 @@ def _logits(policy: ActorCriticPolicy, obs: Any) -> torch.Tensor:
     return policy.action_net(policy.mlp_extractor.forward_actor(features))
 
 
-def _evaluate_discrete(
+def _chunk(obs: Any, start: int, stop: int) -> Any:
+    if isinstance(obs, dict):
+        return {key: value[start:stop] for key, value in obs.items()}
+    return obs[start:stop]
+
+
+def _cat(parts: list) -> Any:
+    # extract_features returns one tensor, or (pi, vf) features when the extractors are not shared.
+    if isinstance(parts[0], tuple):
+        return tuple(torch.cat(group) for group in zip(*parts))
+    return torch.cat(parts)
+
+
+def chunked_features(policy: ActorCriticPolicy, obs: Any, chunk: int | None = None) -> Any:
+    """``policy.extract_features(obs)`` of a batch, computed ``chunk`` observations at a time (default:
+    FEATURE_CHUNK)."""
+    chunk = chunk or FEATURE_CHUNK
+    size = len(next(iter(obs.values())) if isinstance(obs, dict) else obs)
+    return _cat([policy.extract_features(_chunk(obs, k, k + chunk)) for k in range(0, size, chunk)])
+
+
+def evaluate_discrete(
     policy: ActorCriticPolicy, obs: Any, actions: torch.Tensor
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, Any]:
     """``evaluate_actions`` of a Discrete ActorCriticPolicy (values, log pi(a_t | s_t), entropy), plus the
     log-probabilities of every action, which the anchor's KL needs, and the shared features, which the
-    auxiliary head reads, from one pass through the network."""
-    features = policy.extract_features(obs)
+    auxiliary head reads, from one pass through the network (its features extractor in chunks,
+    :func:`chunked_features`). A learner's gradient pass, and what ``benchmarks/learner_speed.py`` times."""
+    features = chunked_features(policy, obs)
     if policy.share_features_extractor:
         latent_pi, latent_vf = policy.mlp_extractor(features)
     else:
