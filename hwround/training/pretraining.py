@@ -34,6 +34,7 @@ from tqdm import tqdm
 from hwround.config.schema import PretrainingConfig
 from hwround.task.actions import OutputState
 from hwround.task.auxiliary import TARGETS
+from sb3_dA3C.common.learner import chunked_features
 from sb3_dA3C.common.losses import auxiliary_loss, discounted_returns
 
 
@@ -139,8 +140,9 @@ def _obs(experience: Experience, idx: np.ndarray) -> dict[str, torch.Tensor]:
 
 
 def _forward(policy, obs: dict, head) -> tuple[torch.Tensor, torch.Tensor]:
-    """The auxiliary head's predictions and the values of an observation batch."""
-    features = policy.extract_features(obs)
+    """The auxiliary head's predictions and the values of an observation batch (its features extracted in the
+    learners' chunks, which keep a batch's float images in cache)."""
+    features = chunked_features(policy, obs)
     _, latent_vf = policy.mlp_extractor(features)
     return head(features), policy.value_net(latent_vf).flatten()
 

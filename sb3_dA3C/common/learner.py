@@ -309,7 +309,7 @@ class Slot:
                 with torch.no_grad():
                     reference = torch.log_softmax(_logits(self.anchor, batch), dim=-1)
                 anchor_kl = categorical_kl(reference, all_log_probs)
-            aux = self._auxiliary(policy, features)
+            aux = self._auxiliary(policy, features) if spec.aux_coef else None
         rewards = np.array(self.rewards)
         if spec.gae_lambda == 1.0:
             returns = discounted_returns(rewards, spec.gamma, bootstrap)
