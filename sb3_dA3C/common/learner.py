@@ -174,7 +174,7 @@ IMAGE_AXES = 3
 # heads and the loss over the whole episode at once (one backward, the same gradient to float precision). An
 # episode's images in one batch (~100 x 16 x 84 x 84) become a float tensor of ~45 MB, whose conversion and
 # first convolution run out of cache and take most of the pass; chunks of 12-32 observations took the pass from
-# ~1.5 to ~0.9 ms a frame on one core (docs/measured.md).
+# ~1.5 to ~0.9 ms a frame, timed alone on one core (docs/measured.md).
 FEATURE_CHUNK = 16
 
 
