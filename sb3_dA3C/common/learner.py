@@ -359,7 +359,7 @@ class Slot:
 
 def _logits(policy: ActorCriticPolicy, obs: Any) -> torch.Tensor:
     """The action head's logits of a Discrete ActorCriticPolicy (what acting and the anchor's reference need)."""
-    features = policy.extract_features(obs, policy.pi_features_extractor)
+    features = chunked_features(policy, obs, policy.pi_features_extractor)
     return policy.action_net(policy.mlp_extractor.forward_actor(features))
 
 
@@ -376,12 +376,15 @@ def _cat(parts: list) -> Any:
     return torch.cat(parts)
 
 
-def chunked_features(policy: ActorCriticPolicy, obs: Any, chunk: int | None = None) -> Any:
-    """``policy.extract_features(obs)`` of a batch, computed ``chunk`` observations at a time (default:
-    FEATURE_CHUNK)."""
+def chunked_features(
+    policy: ActorCriticPolicy, obs: Any, features_extractor: torch.nn.Module | None = None, chunk: int | None = None
+) -> Any:
+    """``policy.extract_features(obs, features_extractor)`` of a batch, computed ``chunk`` observations at a time
+    (default: FEATURE_CHUNK)."""
     chunk = chunk or FEATURE_CHUNK
     size = len(next(iter(obs.values())) if isinstance(obs, dict) else obs)
-    return _cat([policy.extract_features(_chunk(obs, k, k + chunk)) for k in range(0, size, chunk)])
+    parts = [policy.extract_features(_chunk(obs, k, k + chunk), features_extractor) for k in range(0, size, chunk)]
+    return _cat(parts)
 
 
 def evaluate_discrete(
