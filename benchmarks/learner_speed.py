@@ -15,7 +15,8 @@ Frames per second are counted from each run's first env step to its end, so proc
 left out for every algorithm alike. Targets: DA3C >= 1.5x SB3 A2C's frames per second, and
 >= 70% of its compute ceiling.
 
-    .venv/bin/python benchmarks/learner_speed.py [--steps 6000] [--out results/benchmarks/learner_speed.md]
+    .venv/bin/python benchmarks/learner_speed.py [--steps 6000] [--learners da3c a2c ...]
+        [--out results/benchmarks/learner_speed.md]
 """
 
 from __future__ import annotations
@@ -129,69 +130,76 @@ def ceiling(
         return float(sum(pool.map(_compute_in_process, jobs)))
 
 
+def _da3c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, int]:
+    torch.set_num_threads(1)  # the main process of the asynchronous algorithms only relays reports
+    fps, lengths = measure(DA3C("MultiInputPolicy", ENV_ID, n_workers=2, **COMMON), steps)
+    episode = max(1, int(round(np.mean(lengths)))) if lengths else 200
+    plan = [("act", 1, 1)] * episode + [("train", episode, 0)]
+    return "DA3C (2 learners)", fps, ceiling(plan, 2, 1, seconds, True), episode
+
+
+def _a3c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
+    torch.set_num_threads(1)
+    fps, _ = measure(A3C("MultiInputPolicy", ENV_ID, n_workers=2, n_steps=5, **COMMON), steps)
+    plan = [("act", 1, 1)] * 5 + [("train", 5, 0)]
+    return "A3C (2 learners, n_steps 5)", fps, ceiling(plan, 2, 1, seconds, True), None
+
+
+def _a2c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
+    torch.set_num_threads(cores)  # SB3's algorithms run in one process: give it every core
+    fps, _ = measure(A2C("MultiInputPolicy", make_vec_env(ENV_ID, n_envs=2), n_steps=5, **COMMON), steps)
+    plan = [("act", 2, 2)] * 5 + [("train", 10, 0)]
+    return "SB3 A2C (2 envs, n_steps 5)", fps, ceiling(plan, 1, cores, seconds), None
+
+
+def _ppo(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
+    torch.set_num_threads(cores)
+    env = make_vec_env(ENV_ID, n_envs=2)
+    fps, _ = measure(PPO("MultiInputPolicy", env, n_steps=128, batch_size=64, n_epochs=4, **COMMON), steps)
+    plan = [("act", 2, 2)] * 128 + [("train", 64, 0)] * 16
+    return "SB3 PPO (2 envs, n_steps 128, 4 epochs)", fps, ceiling(plan, 1, cores, seconds), None
+
+
+#: Each learner's row of the table: (name, frames/s, compute ceiling, D-A3C's mean episode or None).
+LEARNERS = {"da3c": _da3c, "a3c": _a3c, "a2c": _a2c, "ppo": _ppo}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=6000, help="env steps of each run (all workers together)")
     parser.add_argument("--ceiling-seconds", type=float, default=8.0, help="seconds of each ceiling measurement")
+    parser.add_argument(
+        "--learners", nargs="+", choices=list(LEARNERS), default=list(LEARNERS), help="rows to measure (default: all)"
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the table (markdown) here")
     args = parser.parse_args()
     cores = mp.cpu_count()
 
-    rows: list[tuple[str, float, float]] = []
-    torch.set_num_threads(1)  # the main process of the asynchronous algorithms only relays reports
-    fps, lengths = measure(DA3C("MultiInputPolicy", ENV_ID, n_workers=2, **COMMON), args.steps)
-    episode = max(1, int(round(np.mean(lengths)))) if lengths else 200
-    rows.append(
-        (
-            "DA3C (2 learners)",
-            fps,
-            ceiling([("act", 1, 1)] * episode + [("train", episode, 0)], 2, 1, args.ceiling_seconds, True),
-        )
-    )
-    fps, _ = measure(A3C("MultiInputPolicy", ENV_ID, n_workers=2, n_steps=5, **COMMON), args.steps)
-    rows.append(
-        (
-            "A3C (2 learners, n_steps 5)",
-            fps,
-            ceiling([("act", 1, 1)] * 5 + [("train", 5, 0)], 2, 1, args.ceiling_seconds, True),
-        )
-    )
-    torch.set_num_threads(cores)  # SB3's algorithms run in one process: give it every core
-    a2c = A2C("MultiInputPolicy", make_vec_env(ENV_ID, n_envs=2), n_steps=5, **COMMON)
-    fps, _ = measure(a2c, args.steps)
-    rows.append(
-        (
-            "SB3 A2C (2 envs, n_steps 5)",
-            fps,
-            ceiling([("act", 2, 2)] * 5 + [("train", 10, 0)], 1, cores, args.ceiling_seconds),
-        )
-    )
-    ppo = PPO("MultiInputPolicy", make_vec_env(ENV_ID, n_envs=2), n_steps=128, batch_size=64, n_epochs=4, **COMMON)
-    fps, _ = measure(ppo, args.steps)
-    rows.append(
-        (
-            "SB3 PPO (2 envs, n_steps 128, 4 epochs)",
-            fps,
-            ceiling([("act", 2, 2)] * 128 + [("train", 64, 0)] * 16, 1, cores, args.ceiling_seconds),
-        )
-    )
-
+    measured = [LEARNERS[name](args.steps, args.ceiling_seconds, cores) for name in args.learners]
+    rows = [(name, fps, ceil) for name, fps, ceil, _ in measured]
+    episode = next((e for *_, e in measured if e is not None), None)
+    command = ".venv/bin/python benchmarks/learner_speed.py --steps " + str(args.steps)
+    if args.learners != list(LEARNERS):
+        command += " --learners " + " ".join(args.learners)
     fps_of = {name: fps for name, fps, _ in rows}
-    da3c, a2c_fps = fps_of["DA3C (2 learners)"], fps_of["SB3 A2C (2 envs, n_steps 5)"]
+    ceiling_of = {name: ceil for name, _, ceil in rows}
     lines = [
         f"# Learner speed on {ENV_ID} (high traffic), {cores} cores, torch {torch.__version__}, "
         f"Python {platform.python_version()}",
         "",
-        f"Command: `.venv/bin/python benchmarks/learner_speed.py --steps {args.steps}`; D-A3C's mean episode: "
-        f"{episode} decisions.",
+        f"Command: `{command}`" + (f"; D-A3C's mean episode: {episode} decisions." if episode else "."),
         "",
         "| learner | frames/s | compute ceiling (frames/s) | share of ceiling |",
         "|---|---:|---:|---:|",
         *(f"| {name} | {fps:.1f} | {ceil:.1f} | {fps / ceil:.0%} |" for name, fps, ceil in rows),
-        "",
-        f"DA3C / SB3 A2C: **{da3c / a2c_fps:.2f}x** (target >= 1.5x); DA3C / its ceiling: "
-        f"**{da3c / rows[0][2]:.0%}** (target >= 70%).",
     ]
+    if "da3c" in args.learners and "a2c" in args.learners:
+        da3c, a2c_fps = fps_of["DA3C (2 learners)"], fps_of["SB3 A2C (2 envs, n_steps 5)"]
+        lines += [
+            "",
+            f"DA3C / SB3 A2C: **{da3c / a2c_fps:.2f}x** (target >= 1.5x); DA3C / its ceiling: "
+            f"**{da3c / ceiling_of['DA3C (2 learners)']:.0%}** (target >= 70%).",
+        ]
     write_report(lines, args.out)
 
 
