@@ -291,14 +291,20 @@ def ranking_rows(runs: list[ComparisonRun]) -> list[list[str]]:
     return rows
 
 
+def traffic_of(runs: list[ComparisonRun]) -> str:
+    """The study's training traffic, from the first run's config: one level, or the levels it mixes."""
+    cfg = runs[0].config
+    mix = cfg.get("level_mix") or [cfg.get("task", {}).get("level", "high")]
+    return f"{mix[0]} traffic" if len(mix) == 1 else f"traffic levels mixed ({', '.join(mix)})"
+
+
 def setting(runs: list[ComparisonRun]) -> str:
     """What every run of the study shares, read from the first run's config (the configs differ only in what is
     an algorithm's own, as tests/test_comparison.py checks): scenario, traffic, aggressiveness, and the
     from-scratch recipe's learner options where the configs set them."""
     cfg = runs[0].config
     task = cfg.get("task", {})
-    mix = cfg.get("level_mix") or [task.get("level", "high")]
-    traffic = f"{mix[0]} traffic" if len(mix) == 1 else f"traffic levels mixed ({', '.join(mix)})"
+    traffic = traffic_of(runs)
     low, high = task.get("aggressiveness", [0.0, 1.0])
     parts = [
         f"{task.get('scenario', 'train')}, {traffic}, aggressiveness U[{low:g}, {high:g}], from scratch, the "
@@ -411,7 +417,10 @@ def plot(runs: list[ComparisonRun], path: Path, references: dict[str, float], wi
     axes[0].set(xlabel="training episodes", ylabel=f"positive-episode ratio (moving average of {window})")
     axes[1].set(xlabel="wall clock (min, 2 cores)")
     axes[0].legend(loc="lower right", fontsize=8)
-    fig.suptitle("Algorithm comparison on train, high traffic, from scratch: mean over seeds, band = min-max")
+    scenario = runs[0].config.get("task", {}).get("scenario", "train")
+    fig.suptitle(
+        f"Algorithm comparison on {scenario}, {traffic_of(runs)}, from scratch: mean over seeds, band = min-max"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
