@@ -383,6 +383,8 @@ def chunked_features(
     (default: FEATURE_CHUNK)."""
     chunk = chunk or FEATURE_CHUNK
     size = len(next(iter(obs.values())) if isinstance(obs, dict) else obs)
+    if size <= chunk:  # acting's batch of one, A3C's segments: no slices, no copy by torch.cat
+        return policy.extract_features(obs, features_extractor)
     parts = [policy.extract_features(_chunk(obs, k, k + chunk), features_extractor) for k in range(0, size, chunk)]
     return _cat(parts)
 
