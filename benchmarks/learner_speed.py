@@ -22,11 +22,13 @@ left out for every algorithm alike. Targets: DA3C >= 1.5x SB3 A2C's frames per s
 from __future__ import annotations
 
 import argparse
+import functools
 import multiprocessing as mp
 import platform
 import time
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import torch
 from report import write_report
@@ -34,13 +36,15 @@ from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 
-from hwround.envs import ENV_IDS
+from hwround.envs import ENV_IDS, MultiActiveVecEnv
 from sb3_dA3C import A3C, DA3C, InsertionExtractor
 from sb3_dA3C.common.learner import evaluate_discrete
 
 ENV_ID = ENV_IDS["train"]
 POLICY_KWARGS = {"features_extractor_class": InsertionExtractor}
 COMMON = {"policy_kwargs": POLICY_KWARGS, "seed": 0, "device": "cpu"}
+#: Actives of one roundabout that each D-A3C learner drives in the ``da3c_actives`` row.
+ACTIVES = 3
 
 
 class Clock(BaseCallback):
@@ -138,6 +142,21 @@ def _da3c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, in
     return "DA3C (2 learners)", fps, ceiling(plan, 2, 1, seconds, True), episode
 
 
+def _one_roundabout(actives: int) -> MultiActiveVecEnv:
+    # ENV_ID's env (its scenario and defaults), with ``actives`` actives in it.
+    return MultiActiveVecEnv(gym.make(ENV_ID, config={"task": {"actives": actives}}).unwrapped)
+
+
+def _da3c_actives(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
+    torch.set_num_threads(1)
+    env = functools.partial(_one_roundabout, ACTIVES)
+    fps, lengths = measure(DA3C("MultiInputPolicy", env, n_workers=2, **COMMON), steps)
+    episode = max(1, int(round(np.mean(lengths)))) if lengths else 200
+    plan = [("act", 1, 1)] * episode + [("train", episode, 0)]
+    name = f"DA3C (2 learners x {ACTIVES} actives of one roundabout)"
+    return name, fps, ceiling(plan, 2, 1, seconds, True), None
+
+
 def _a3c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
     torch.set_num_threads(1)
     fps, _ = measure(A3C("MultiInputPolicy", ENV_ID, n_workers=2, n_steps=5, **COMMON), steps)
@@ -152,6 +171,13 @@ def _a2c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, Non
     return "SB3 A2C (2 envs, n_steps 5)", fps, ceiling(plan, 1, cores, seconds), None
 
 
+def _a2c_actives(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
+    torch.set_num_threads(cores)
+    fps, _ = measure(A2C("MultiInputPolicy", _one_roundabout(2), n_steps=5, **COMMON), steps)
+    plan = [("act", 2, 2)] * 5 + [("train", 10, 0)]
+    return "SB3 A2C (2 actives of one roundabout, n_steps 5)", fps, ceiling(plan, 1, cores, seconds), None
+
+
 def _ppo(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
     torch.set_num_threads(cores)
     env = make_vec_env(ENV_ID, n_envs=2)
@@ -161,7 +187,16 @@ def _ppo(steps: int, seconds: float, cores: int) -> tuple[str, float, float, Non
 
 
 #: Each learner's row of the table: (name, frames/s, compute ceiling, D-A3C's mean episode or None).
-LEARNERS = {"da3c": _da3c, "a3c": _a3c, "a2c": _a2c, "ppo": _ppo}
+LEARNERS = {
+    "da3c": _da3c,
+    "a3c": _a3c,
+    "a2c": _a2c,
+    "ppo": _ppo,
+    "da3c_actives": _da3c_actives,
+    "a2c_actives": _a2c_actives,
+}
+#: The rows measured when ``--learners`` is not given (the multi-active rows only on request).
+DEFAULT_LEARNERS = ["da3c", "a3c", "a2c", "ppo"]
 
 
 def main() -> None:
@@ -169,7 +204,11 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=6000, help="env steps of each run (all workers together)")
     parser.add_argument("--ceiling-seconds", type=float, default=8.0, help="seconds of each ceiling measurement")
     parser.add_argument(
-        "--learners", nargs="+", choices=list(LEARNERS), default=list(LEARNERS), help="rows to measure (default: all)"
+        "--learners",
+        nargs="+",
+        choices=list(LEARNERS),
+        default=DEFAULT_LEARNERS,
+        help="rows to measure (default: " + " ".join(DEFAULT_LEARNERS) + ")",
     )
     parser.add_argument("--out", type=Path, default=None, help="also write the table (markdown) here")
     args = parser.parse_args()
@@ -179,7 +218,7 @@ def main() -> None:
     rows = [(name, fps, ceil) for name, fps, ceil, _ in measured]
     episode = next((e for *_, e in measured if e is not None), None)
     command = ".venv/bin/python benchmarks/learner_speed.py --steps " + str(args.steps)
-    if args.learners != list(LEARNERS):
+    if args.learners != DEFAULT_LEARNERS:
         command += " --learners " + " ".join(args.learners)
     fps_of = {name: fps for name, fps, _ in rows}
     ceiling_of = {name: ceil for name, _, ceil in rows}
@@ -200,6 +239,10 @@ def main() -> None:
             f"DA3C / SB3 A2C: **{da3c / a2c_fps:.2f}x** (target >= 1.5x); DA3C / its ceiling: "
             f"**{da3c / ceiling_of['DA3C (2 learners)']:.0%}** (target >= 70%).",
         ]
+    multi = f"DA3C (2 learners x {ACTIVES} actives of one roundabout)"
+    for a2c_name in ("SB3 A2C (2 envs, n_steps 5)", "SB3 A2C (2 actives of one roundabout, n_steps 5)"):
+        if multi in fps_of and a2c_name in fps_of:
+            lines += ["", f"{multi} / {a2c_name}: **{fps_of[multi] / fps_of[a2c_name]:.2f}x**."]
     write_report(lines, args.out)
 
 
