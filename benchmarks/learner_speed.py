@@ -134,12 +134,18 @@ def ceiling(
         return float(sum(pool.map(_compute_in_process, jobs)))
 
 
-def _da3c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, int]:
+def _da3c_run(env, steps: int, seconds: float) -> tuple[float, float, int]:
+    """D-A3C's frames/s on ``env`` (an env id or a factory) and its compute ceiling; also its mean episode, which
+    is the ceiling's update batch."""
     torch.set_num_threads(1)  # the main process of the asynchronous algorithms only relays reports
-    fps, lengths = measure(DA3C("MultiInputPolicy", ENV_ID, n_workers=2, **COMMON), steps)
+    fps, lengths = measure(DA3C("MultiInputPolicy", env, n_workers=2, **COMMON), steps)
     episode = max(1, int(round(np.mean(lengths)))) if lengths else 200
     plan = [("act", 1, 1)] * episode + [("train", episode, 0)]
-    return "DA3C (2 learners)", fps, ceiling(plan, 2, 1, seconds, True), episode
+    return fps, ceiling(plan, 2, 1, seconds, True), episode
+
+
+def _da3c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, int]:
+    return "DA3C (2 learners)", *_da3c_run(ENV_ID, steps, seconds)
 
 
 def _one_roundabout(actives: int) -> MultiActiveVecEnv:
@@ -148,13 +154,8 @@ def _one_roundabout(actives: int) -> MultiActiveVecEnv:
 
 
 def _da3c_actives(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
-    torch.set_num_threads(1)
-    env = functools.partial(_one_roundabout, ACTIVES)
-    fps, lengths = measure(DA3C("MultiInputPolicy", env, n_workers=2, **COMMON), steps)
-    episode = max(1, int(round(np.mean(lengths)))) if lengths else 200
-    plan = [("act", 1, 1)] * episode + [("train", episode, 0)]
-    name = f"DA3C (2 learners x {ACTIVES} actives of one roundabout)"
-    return name, fps, ceiling(plan, 2, 1, seconds, True), None
+    fps, ceil, _ = _da3c_run(functools.partial(_one_roundabout, ACTIVES), steps, seconds)
+    return f"DA3C (2 learners x {ACTIVES} actives of one roundabout)", fps, ceil, None
 
 
 def _a3c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
