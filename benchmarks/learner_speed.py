@@ -165,18 +165,21 @@ def _a3c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, Non
     return "A3C (2 learners, n_steps 5)", fps, ceiling(plan, 2, 1, seconds, True), None
 
 
-def _a2c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
+def _a2c_run(env, steps: int, seconds: float, cores: int) -> tuple[float, float]:
+    """SB3 A2C's frames/s on ``env`` (a VecEnv of 2 slots) and its compute ceiling."""
     torch.set_num_threads(cores)  # SB3's algorithms run in one process: give it every core
-    fps, _ = measure(A2C("MultiInputPolicy", make_vec_env(ENV_ID, n_envs=2), n_steps=5, **COMMON), steps)
+    fps, _ = measure(A2C("MultiInputPolicy", env, n_steps=5, **COMMON), steps)
     plan = [("act", 2, 2)] * 5 + [("train", 10, 0)]
-    return "SB3 A2C (2 envs, n_steps 5)", fps, ceiling(plan, 1, cores, seconds), None
+    return fps, ceiling(plan, 1, cores, seconds)
+
+
+def _a2c(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
+    return "SB3 A2C (2 envs, n_steps 5)", *_a2c_run(make_vec_env(ENV_ID, n_envs=2), steps, seconds, cores), None
 
 
 def _a2c_actives(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
-    torch.set_num_threads(cores)
-    fps, _ = measure(A2C("MultiInputPolicy", _one_roundabout(2), n_steps=5, **COMMON), steps)
-    plan = [("act", 2, 2)] * 5 + [("train", 10, 0)]
-    return "SB3 A2C (2 actives of one roundabout, n_steps 5)", fps, ceiling(plan, 1, cores, seconds), None
+    fps, ceil = _a2c_run(_one_roundabout(2), steps, seconds, cores)
+    return "SB3 A2C (2 actives of one roundabout, n_steps 5)", fps, ceil, None
 
 
 def _ppo(steps: int, seconds: float, cores: int) -> tuple[str, float, float, None]:
@@ -215,14 +218,11 @@ def main() -> None:
     args = parser.parse_args()
     cores = mp.cpu_count()
 
-    measured = [LEARNERS[name](args.steps, args.ceiling_seconds, cores) for name in args.learners]
-    rows = [(name, fps, ceil) for name, fps, ceil, _ in measured]
-    episode = next((e for *_, e in measured if e is not None), None)
+    measured = {key: LEARNERS[key](args.steps, args.ceiling_seconds, cores) for key in args.learners}
+    episode = next((e for *_, e in measured.values() if e is not None), None)
     command = ".venv/bin/python benchmarks/learner_speed.py --steps " + str(args.steps)
     if args.learners != DEFAULT_LEARNERS:
         command += " --learners " + " ".join(args.learners)
-    fps_of = {name: fps for name, fps, _ in rows}
-    ceiling_of = {name: ceil for name, _, ceil in rows}
     lines = [
         f"# Learner speed on {ENV_ID} (high traffic), {cores} cores, torch {torch.__version__}, "
         f"Python {platform.python_version()}",
@@ -231,19 +231,19 @@ def main() -> None:
         "",
         "| learner | frames/s | compute ceiling (frames/s) | share of ceiling |",
         "|---|---:|---:|---:|",
-        *(f"| {name} | {fps:.1f} | {ceil:.1f} | {fps / ceil:.0%} |" for name, fps, ceil in rows),
+        *(f"| {name} | {fps:.1f} | {ceil:.1f} | {fps / ceil:.0%} |" for name, fps, ceil, _ in measured.values()),
     ]
-    if "da3c" in args.learners and "a2c" in args.learners:
-        da3c, a2c_fps = fps_of["DA3C (2 learners)"], fps_of["SB3 A2C (2 envs, n_steps 5)"]
+    if "da3c" in measured and "a2c" in measured:
+        _, da3c, da3c_ceiling, _ = measured["da3c"]
         lines += [
             "",
-            f"DA3C / SB3 A2C: **{da3c / a2c_fps:.2f}x** (target >= 1.5x); DA3C / its ceiling: "
-            f"**{da3c / ceiling_of['DA3C (2 learners)']:.0%}** (target >= 70%).",
+            f"DA3C / SB3 A2C: **{da3c / measured['a2c'][1]:.2f}x** (target >= 1.5x); DA3C / its ceiling: "
+            f"**{da3c / da3c_ceiling:.0%}** (target >= 70%).",
         ]
-    multi = f"DA3C (2 learners x {ACTIVES} actives of one roundabout)"
-    for a2c_name in ("SB3 A2C (2 envs, n_steps 5)", "SB3 A2C (2 actives of one roundabout, n_steps 5)"):
-        if multi in fps_of and a2c_name in fps_of:
-            lines += ["", f"{multi} / {a2c_name}: **{fps_of[multi] / fps_of[a2c_name]:.2f}x**."]
+    for a2c_key in ("a2c", "a2c_actives"):
+        if "da3c_actives" in measured and a2c_key in measured:
+            (multi, multi_fps, *_), (a2c_name, a2c_fps, *_) = measured["da3c_actives"], measured[a2c_key]
+            lines += ["", f"{multi} / {a2c_name}: **{multi_fps / a2c_fps:.2f}x**."]
     write_report(lines, args.out)
 
 
