@@ -613,15 +613,23 @@ def _train(args: argparse.Namespace) -> int:
             force=args.force,
         )
     except KeyboardInterrupt:
-        seed = "" if args.seed is None else f" --seed {args.seed}"
-        overrides = "" if not args.set else " --set " + " ".join(shlex.quote(o) for o in args.set)
-        print(
-            f"interrupted: the run goes on with `hwround train --config {args.config}{seed}{overrides} --out "
-            f"{args.out} --resume`"
-        )
+        print(f"interrupted: the run goes on with `{resume_command(args)}`")
         return 130
     print(f"wrote {folder}: model.zip, best.zip, evals.csv, curve.png, meta.json")
     return 0
+
+
+def resume_command(args: argparse.Namespace) -> str:
+    """The ``hwround train`` command that resumes the run ``args`` started: every option that shapes the run
+    (``--config``, ``--seed``, ``--frames``, ``--set``), then ``--out`` and ``--resume``."""
+    words = ["hwround", "train", "--config", args.config]
+    if args.seed is not None:
+        words += ["--seed", str(args.seed)]
+    if args.frames is not None:
+        words += ["--frames", str(args.frames)]
+    if args.set:
+        words += ["--set", *args.set]
+    return shlex.join([*words, "--out", str(args.out), "--resume"])
 
 
 def _ship(args: argparse.Namespace) -> int:

@@ -9,16 +9,24 @@ labels file) is refused whenever it exists.
 
 from __future__ import annotations
 
+import contextlib
 import gzip
+import hashlib
 import json
 import math
+import os
 import re
 import shlex
 import shutil
 import subprocess
-from collections.abc import Iterable
+import tempfile
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
+
+from hwround.config.validation import plain_name, shown
+
+__all__ = ["plain_name", "shown"]
 
 #: The flag that lets a command replace what another command made.
 FORCE_FLAG = "--force"
@@ -27,6 +35,89 @@ _MADE_BY = re.compile(r"Made by `(?P<command>[^`]+)`")
 
 class OverwriteRefused(FileExistsError):
     """A command would replace files another command made; the message names them and the way out."""
+
+
+def inside(folder: str | Path, path: str | Path) -> Path:
+    """``path`` when it lies inside ``folder`` once both are resolved (links followed); raises ValueError."""
+    root, target = Path(folder).resolve(), Path(path).resolve()
+    if target != root and root not in target.parents:
+        raise ValueError(f"{path} is not allowed: it lies outside {folder}")
+    return Path(path)
+
+
+def default_file_mode() -> int:
+    """The mode a plain ``open(path, "w")`` gives a new file (0666 less the umask): what an atomic write, whose
+    temporary file :func:`tempfile.mkstemp` makes 0600, gives its target."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+@contextlib.contextmanager
+def atomic_target(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` for a writer that wants a file name (``savefig``, a zip writer, a model's
+    ``save``); renamed onto ``path``, with the mode a plain write gives, when the block ends without an error,
+    deleted otherwise (see :func:`atomic_file`)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp" + path.suffix)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, default_file_mode())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+@contextlib.contextmanager
+def atomic_file(path: str | Path, mode: str = "w", **open_kwargs: Any) -> Iterator[IO[Any]]:
+    """Write ``path`` through a temporary file in its folder, renamed onto it when the block ends without an
+    error: a full disk, a crash or a kill leaves the old file (or none), never a half-written one. The file
+    gets the mode a plain write would give it (:func:`default_file_mode`). A symbolic link at ``path`` is
+    replaced by the file, never written through.
+
+    :param mode: ``"w"`` (text; ``open_kwargs`` such as ``newline`` apply) or ``"wb"``.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, mode, **open_kwargs) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, default_file_mode())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """``path`` written with ``text`` (UTF-8) by :func:`atomic_file`; returns ``path``."""
+    with atomic_file(path, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    return Path(path)
+
+
+def atomic_copy(source: str | Path, target: str | Path) -> Path:
+    """``source`` copied to ``target`` by :func:`atomic_file`; returns ``target``."""
+    with Path(source).open("rb") as src, atomic_file(target, "wb") as out:
+        shutil.copyfileobj(src, out)
+    return Path(target)
+
+
+def sha256(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes, in hex (what a result records of the model file that ran)."""
+    digest = hashlib.sha256()
+    with Path(path).open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def recorded_command(path: str | Path) -> str | None:
@@ -70,7 +161,14 @@ def refuse_overwrite(
     :param records: the files that record who made the targets (default: each target records itself);
         a target is this command's own when every existing record names this command.
     """
-    existing = [Path(t) for t in targets if Path(t).exists()]
+    targets = [Path(t) for t in targets]
+    dangling = [t for t in targets if t.is_symlink() and not t.exists()]
+    if dangling:  # a link planted where a result goes would send the write elsewhere
+        raise OverwriteRefused(
+            f"refusing to write {dangling[0]}: it is a symbolic link to {os.readlink(dangling[0])}, which does not "
+            f"exist; remove the link, or {instead}"
+        )
+    existing = [t for t in targets if t.exists()]
     if force or not existing:
         return
     makers = {recorded_command(r) for r in (records or existing) if Path(r).exists()}

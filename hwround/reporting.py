@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hwround.outputs import provenance_line
+from hwround.outputs import atomic_file, atomic_write_text, provenance_line
 from hwround.traffic.metrics import CapacityPoint, TrafficFigures
 
 
@@ -81,9 +81,9 @@ def write_rows(rows: Sequence[object], out: Path, name: str, command: str, text:
     """``<name>.md`` (a title, the command that made it, ``text``) and ``<name>.csv`` (the dataclass ``rows``)."""
     out.mkdir(parents=True, exist_ok=True)
     md = out / f"{name}.md"
-    md.write_text(f"# {name}\n\nMade by `{command}` ({provenance_line()}).\n\n{text}\n\nPlot: `{name}.png`.\n")
+    atomic_write_text(md, f"# {name}\n\nMade by `{command}` ({provenance_line()}).\n\n{text}\n\nPlot: `{name}.png`.\n")
     path = out / f"{name}.csv"
-    with path.open("w", newline="") as fh:
+    with atomic_file(path, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))
         writer.writeheader()
         writer.writerows(asdict(r) for r in rows)

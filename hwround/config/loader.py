@@ -11,40 +11,19 @@ import yaml
 
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig
 from hwround.config.validation import ConfigError, from_mapping
+from hwround.config.yaml_text import DuplicateKey, TooLarge, load_yaml_text
 
 #: The shipped configs (package data, so an installed wheel has them too); ``HWROUND_CONFIG_DIR`` points elsewhere.
 PACKAGE_CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 CONFIG_DIR = Path(os.environ.get("HWROUND_CONFIG_DIR", PACKAGE_CONFIG_DIR))
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, except that a key given twice in one mapping is an error (PyYAML keeps the last)."""
-
-
-class _DuplicateKey(yaml.YAMLError):
-    def __init__(self, key: Any, first_line: int, line: int) -> None:
-        super().__init__(f"key {key!r} on lines {first_line} and {line}")
-        self.key, self.first_line, self.line = key, first_line, line
-
-
-def _mapping_without_duplicates(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    seen: dict[Any, int] = {}
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise _DuplicateKey(key, seen[key] + 1, key_node.start_mark.line + 1)
-        seen[key] = key_node.start_mark.line
-    return loader.construct_mapping(node, deep=deep)
-
-
-_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
-
-
 def load_yaml(path: str | Path) -> dict[str, Any]:
     """Parse a YAML file into a mapping, with errors that name the file.
 
-    Refused: a missing file, a file that is not UTF-8 text, invalid YAML, a key given twice, a file with no
-    settings (empty, or only comments), and a top level that is not a mapping.
+    Refused: a missing file, a file that is not UTF-8 text, invalid YAML, a key given twice, a document whose
+    aliases expand it beyond :data:`~hwround.config.yaml_text.MAX_VALUES` values, a file with no settings
+    (empty, or only comments), and a top level that is not a mapping. Merge keys (``<<: *base``) are taken.
     """
     path = Path(path)
     if not path.is_file():
@@ -59,11 +38,18 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
             "a UTF-8 YAML text file",
         ) from err
     try:
-        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
-    except _DuplicateKey as err:
+        data = load_yaml_text(text.removeprefix("\ufeff"))
+    except DuplicateKey as err:
         raise ConfigError(
             str(path), str(err.key), f"given twice (lines {err.first_line} and {err.line})", "each key once"
         ) from err
+    except TooLarge as err:
+        raise ConfigError(
+            str(path),
+            "<file>",
+            f"a document whose aliases expand it to more than {err.limit:,} values",
+            "a config without alias chains (refused before it is expanded)",
+        ) from None
     except yaml.YAMLError as err:
         raise ConfigError(str(path), "<file>", "invalid YAML", f"valid YAML ({err})") from err
     if data is None:

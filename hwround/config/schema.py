@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from hwround.config.validation import param
+from hwround.config.validation import param, plain_name
 
 Pair = tuple[float, ...]
 
@@ -730,8 +730,9 @@ class TaskConfig:
     actives: int = param(1, doc="actives driving at once in one roundabout (each its own episode)", ge=1, le=12)
     policy_frequency: float = param(
         5.0,
-        doc="decisions per second (a 0.2 s perception-action cycle, as highway-env's roundabout)",
-        gt=0.0,
+        doc="decisions per second (a 0.2 s perception-action cycle, as highway-env's roundabout); at least 0.1 "
+        "(one decision in 10 s: fewer would let one decision outlast the episode's time limit)",
+        ge=0.1,
         le=60.0,
         unit="Hz",
     )
@@ -1012,3 +1013,12 @@ class TrainConfig:
     )
     evaluation: TrainEvaluationConfig = param(TrainEvaluationConfig(), doc="periodic evaluation")
     curriculum: CurriculumConfig = param(CurriculumConfig(), doc="noise curriculum (off by default)")
+
+    def check(self) -> tuple[str, object, str] | None:
+        # The run folder is <out>/<name>, and --force deletes it first: a name that is a path ('..', '/x',
+        # '') would delete and write outside --out.
+        try:
+            plain_name(self.name, "name")
+        except ValueError:
+            return "name", self.name, "a plain folder name (no '/', not '.' or '..', not empty)"
+        return None

@@ -8,6 +8,7 @@ one-line meaning. :func:`from_mapping` rejects unknown keys, wrong types and out
 from __future__ import annotations
 
 import dataclasses
+import reprlib
 import types
 import typing
 from collections.abc import Mapping
@@ -19,12 +20,59 @@ T = TypeVar("T")
 _MISSING = dataclasses.MISSING
 
 
+#: The most characters of a value an error message shows.
+SHOWN_CHARACTERS = 200
+
+
+#: Names a user may not give as a plain file name: they mean a folder, not a file in it.
+_NOT_NAMES = ("", ".", "..")
+
+
+def plain_name(value: Any, what: str) -> str:
+    """``value`` when it is one plain file name (no folder part, not ``.``/``..``, not empty, no NUL): a run
+    name, ``--name``, a labeller's name. Such a name is joined to the folder the user chose, so a name that is
+    a path would write (or, with ``--force``, delete) outside it.
+
+    :param what: how the value is named in the message (``"--name"``, ``"the run's name"``).
+    :raises ValueError: naming the value and what is allowed.
+    """
+    text = value if isinstance(value, str) else None
+    if text is None or text.strip() in _NOT_NAMES or any(c in text for c in "/\\\0") or text != text.strip():
+        raise ValueError(
+            f"{what} = {shown(value)} is not allowed; allowed: a plain file name (letters, digits, '_', '-', '.'; "
+            "no '/', not '.' or '..', not empty, no leading or trailing spaces)"
+        )
+    return text
+
+
+def _bounded_repr() -> reprlib.Repr:
+    short = reprlib.Repr()
+    short.maxlevel, short.maxstring, short.maxother = 4, SHOWN_CHARACTERS, SHOWN_CHARACTERS
+    short.maxlist = short.maxtuple = short.maxdict = short.maxset = short.maxfrozenset = 10
+    return short
+
+
+_SHORT_REPR = _bounded_repr()
+
+
+def cut(text: str, limit: int = SHOWN_CHARACTERS) -> str:
+    """``text`` cut to ``limit`` characters, saying so."""
+    return text if len(text) <= limit else f"{text[: limit - 5]} ..."
+
+
+def shown(value: Any, limit: int = SHOWN_CHARACTERS) -> str:
+    """``repr(value)``, bounded: at most ``limit`` characters however large or deep the value (an error
+    message never grows with the value it shows; nested containers are elided with ``...``)."""
+    return cut(_SHORT_REPR.repr(value), limit)
+
+
 class ConfigError(ValueError):
-    """A config file or mapping holds a key, type or value that is not allowed."""
+    """A config file or mapping holds a key, type or value that is not allowed (the value shown is cut to
+    :data:`SHOWN_CHARACTERS`: a message never grows with the value)."""
 
     def __init__(self, source: str, key: str, value: Any, allowed: str) -> None:
         self.source, self.key, self.value, self.allowed = source, key, value, allowed
-        super().__init__(f"{source}: '{key}' = {value!r} is not allowed; allowed: {allowed}")
+        super().__init__(f"{cut(str(source))}: '{cut(str(key))}' = {shown(value)} is not allowed; allowed: {allowed}")
 
 
 def param(
@@ -115,7 +163,7 @@ def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(source, key, value, _with_bounds("an integer", meta) + _text_number_hint(value))
+            raise ConfigError(source, key, value, _with_bounds("an integer", meta) + _text_number_hint(value, int))
         _check_bounds(value, source, key, meta, "an integer")
         return value
     if tp is float:
@@ -133,13 +181,18 @@ def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]
     raise TypeError(f"unsupported config type {tp!r} for '{key}'")
 
 
-def _text_number_hint(value: Any) -> str:
-    """Why a number written in a YAML file can arrive as text: YAML 1.1 reads ``1e3`` (no dot) as a string."""
+def _text_number_hint(value: Any, kind: type = float) -> str:
+    """Why a number written in a YAML file can arrive as text: YAML 1.1 reads ``1e3`` (no dot) as a string. The
+    spelling it suggests is one the field takes (``1000`` for an integer, ``1000.0`` for a number)."""
     if isinstance(value, str):
         try:
             number = float(value)
         except ValueError:
             return ""
+        if kind is int:
+            if not number.is_integer():
+                return f" (YAML reads {value!r} as text; it is not a whole number either)"
+            return f" (YAML reads {value!r} as text, not a number: write it as {int(number)})"
         return f" (YAML reads {value!r} as text, not a number: write it as {number!r})"
     return ""
 
@@ -217,14 +270,20 @@ def parse_override(text: str) -> dict[str, Any]:
     """
     import yaml
 
+    from hwround.config.yaml_text import TooLarge, load_yaml_text
+
     key, sep, raw = text.partition("=")
     parts = key.strip().split(".")
     if not sep or not all(parts):
-        raise ValueError(f"{text!r} is not allowed; allowed: KEY=VALUE with a dotted KEY, e.g. algorithm.ent_coef=0.03")
+        raise ValueError(
+            f"{shown(text)} is not allowed; allowed: KEY=VALUE with a dotted KEY, e.g. algorithm.ent_coef=0.03"
+        )
     try:
-        value = yaml.safe_load(raw)
+        value = load_yaml_text(raw)
+    except TooLarge as err:
+        raise ValueError(f"{shown(text)}: its value is refused: {err}") from None
     except yaml.YAMLError as err:
-        raise ValueError(f"{text!r}: its value is not YAML ({err.problem})") from None
+        raise ValueError(f"{shown(text)}: its value is not YAML ({getattr(err, 'problem', err)})") from None
     for part in reversed(parts):
         value = {part: value}
     return value

@@ -15,6 +15,7 @@ import numpy as np
 from tqdm import tqdm
 
 from hwround.evaluation.protocol import evaluate
+from hwround.outputs import atomic_target
 from hwround.reporting import table, write_rows
 
 #: The paper's sweep: -1 ... 2 in steps of 0.25.
@@ -102,7 +103,8 @@ def plot(rows: list[AggressivenessRow], path: Path, title: str) -> Path:
     right.legend()
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    with atomic_target(path) as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
     plt.close(fig)
     return path
 

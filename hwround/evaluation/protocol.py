@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from hwround.config.shipped import find_model, resolve_model
 from hwround.config.validation import config_differences
-from hwround.outputs import json_safe, provenance, provenance_line, strict_json
+from hwround.outputs import atomic_file, atomic_write_text, json_safe, provenance, provenance_line, strict_json
 from hwround.reporting import table
 
 #: Episodes per chunk of continuous traffic (a protocol constant: changing it changes the table).
@@ -520,18 +520,19 @@ def markdown(summaries: list[LevelSummary]) -> str:
 
 
 def write_results(summaries, records, out: Path, name: str, command: str, meta: dict) -> list[Path]:
-    """Write ``<name>.md``, ``<name>.json``, ``<name>.csv`` (summary) and ``<name>_episodes.csv``."""
+    """Write ``<name>.md``, ``<name>.json``, ``<name>.csv`` (summary) and ``<name>_episodes.csv``, each whole or
+    not at all (:func:`~hwround.outputs.atomic_file`)."""
     out.mkdir(parents=True, exist_ok=True)
     md = out / f"{name}.md"
     stamp = provenance()
-    md.write_text(f"# {name}\n\nMade by `{command}` ({provenance_line(stamp)}).\n\n{markdown(summaries)}\n")
+    atomic_write_text(md, f"# {name}\n\nMade by `{command}` ({provenance_line(stamp)}).\n\n{markdown(summaries)}\n")
     js = out / f"{name}.json"
-    js.write_text(
-        strict_json({"command": command, "made_by": stamp, **meta, "summary": [asdict(s) for s in summaries]})
+    atomic_write_text(
+        js, strict_json({"command": command, "made_by": stamp, **meta, "summary": [asdict(s) for s in summaries]})
     )
     paths = [md, js]
     for path, rows in ((out / f"{name}.csv", summaries), (out / f"{name}_episodes.csv", records)):
-        with path.open("w", newline="") as fh:
+        with atomic_file(path, "w", newline="") as fh:
             writer = csv.writer(fh)
             fields = list(asdict(rows[0]).keys())
             writer.writerow(fields)

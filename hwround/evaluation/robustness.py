@@ -14,6 +14,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from hwround.evaluation.protocol import evaluate
+from hwround.outputs import atomic_target
 from hwround.reporting import table, write_rows
 from hwround.task.noise import noise_preset, noise_task
 
@@ -112,7 +113,8 @@ def plot(rows: list[RobustnessRow], path: Path, title: str, preset: str) -> Path
         ax.legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    with atomic_target(path) as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
     plt.close(fig)
     return path
 

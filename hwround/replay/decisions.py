@@ -30,7 +30,7 @@ from tqdm import tqdm
 
 # A stop at the line (speed at most STOP_SPEED, front within STOP_DISTANCE of it): one definition with the clock's.
 from hwround.baselines.policies import STOP_DISTANCE, STOP_SPEED
-from hwround.outputs import made_by, strict_json
+from hwround.outputs import atomic_write_text, made_by, strict_json
 from hwround.replay import agreement
 from hwround.replay.agreement import Confusion
 from hwround.replay.replay import RecordedVehicle, ReplayInsertionEnv
@@ -383,7 +383,8 @@ def write_replay(
     if pairs:
         rows = [[" / ".join(r["labellers"]), r["frames"], f"{r['agreement']:.3f}", f"{r['kappa']:.3f}"] for r in pairs]
         census_text += f"Agreement between labellers:\n\n{table(['labellers', 'frames', 'agree', 'kappa'], rows)}\n\n"
-    md.write_text(
+    atomic_write_text(
+        md,
         f"# Recorded drivers' entry decisions against the policy's\n\n{made_by(command)}.\n\n{census_text}"
         f"{markdown(results)}\n\nFrames every 0.2 s from a head-of-queue vehicle's stop within "
         f"{meta.get('stop_distance', STOP_DISTANCE):g} m of its yield line until it crosses; Caution counts as stay "
@@ -391,12 +392,13 @@ def write_replay(
         "class; a constant policy scores 0.5, 0, 0. The interval resamples whole vehicles (1,000 bootstrap "
         f"samples). Premature enter: of the frames at which a circulating vehicle reaches the merge point within "
         f"{agreement.PREMATURE_LAG:g} s, the share said enter (hwround.replay.agreement). The paper's Table 4 pairs "
-        "the profiles >=75 %, >=50 %, >0 % with the agent at aggressiveness -1, 0.5, 1 (hwround.replay.labels).\n"
+        "the profiles >=75 %, >=50 %, >0 % with the agent at aggressiveness -1, 0.5, 1 (hwround.replay.labels).\n",
     )
     js = out / "replay.json"
     rows = [{**asdict(r), "match": r.match, "scores": r.scores()} for r in results]
     data = {"command": command, **meta, "census": [asdict(c) for c in counts], "results": rows}
-    js.write_text(strict_json(data, indent=None))  # every frame of every row: one line keeps it a third the size
+    # Every frame of every row: one line keeps it a third the size.
+    atomic_write_text(js, strict_json(data, indent=None))
     return [md, js]
 
 

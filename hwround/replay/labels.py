@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hwround.outputs import strict_json
+from hwround.outputs import atomic_write_text, strict_json
 from hwround.replay.decisions import DecisionSequence
 from hwround.replay.replay import ReplayInsertionEnv
 
@@ -119,7 +119,7 @@ def write_labels(labels: dict, path: str | Path, meta: dict | None = None) -> Pa
     "enter"}], ...}`` (a sequence is named by its recording's file name and its track id)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(strict_json({**(meta or {}), **labels}))
+    atomic_write_text(path, strict_json({**(meta or {}), **labels}))
     return path
 
 

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hwround.outputs import atomic_target
+
 #: The active's output states, as the learners log their shares (``rollout/share_<state>``).
 STATES = ("permitted", "not_permitted", "caution")
 SHARES = "output-state share"
@@ -87,6 +89,7 @@ def plot_run(folder: str | Path, out: str | Path | None = None) -> Path:
     if bottom.lines:
         bottom.legend(loc="center right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
+    with atomic_target(out) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     return out

@@ -32,7 +32,17 @@ from hwround.config import CONFIG_DIR, ConfigError, load_scenario_config, load_y
 from hwround.config.schema import TrainConfig
 from hwround.config.shipped import find_model, resolve_model
 from hwround.config.validation import check_scalar, config_differences, from_mapping, to_mapping, with_overrides
-from hwround.outputs import git_commit, strict_json
+from hwround.outputs import (
+    OverwriteRefused,
+    atomic_target,
+    atomic_write_text,
+    default_file_mode,
+    git_commit,
+    inside,
+    plain_name,
+    sha256,
+    strict_json,
+)
 from hwround.training.algorithms import (
     ALGORITHMS,
     algorithm_problem,
@@ -54,7 +64,7 @@ PROBES = 256
 def resolve_config_path(name_or_path: str | Path) -> Path:
     """A training config by path, or by name in the shipped ``configs/train`` folder."""
     path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml") or path.exists():
+    if path.suffix in (".yaml", ".yml") or path.is_file():  # a folder of that name (a run) is not a config
         return path
     shipped = CONFIG_DIR / "train" / f"{name_or_path}.yaml"
     if shipped.is_file():
@@ -179,12 +189,15 @@ class Checkpoints(BaseCallback):
 
 
 def atomic_save(model, path: Path) -> None:
-    """Save ``model`` to ``path`` through a temporary file in the same folder (a crash keeps the old file)."""
+    """Save ``model`` to ``path`` through a temporary file in the same folder (a crash keeps the old file), with
+    the mode a plain write gives a file."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
     try:
         model.save(tmp)
-        os.replace(tmp if Path(tmp).exists() else f"{tmp}.zip", path)
+        written = tmp if Path(tmp).exists() else f"{tmp}.zip"
+        os.chmod(written, default_file_mode())
+        os.replace(written, path)
     finally:
         for leftover in (tmp, f"{tmp}.zip"):
             if Path(leftover).exists():
@@ -210,7 +223,7 @@ class Run:
 
     def start(self, command: str) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
-        (self.folder / "config.yaml").write_text(yaml.safe_dump(to_mapping(self.cfg), sort_keys=False))
+        atomic_write_text(self.folder / "config.yaml", yaml.safe_dump(to_mapping(self.cfg), sort_keys=False))
         sessions = self.meta.get("sessions", [])
         sessions.append({"command": command, "started": time.strftime("%Y-%m-%d %H:%M:%S"), **git_commit()})
         self.meta.update(
@@ -229,7 +242,7 @@ class Run:
         self.write_meta()
 
     def write_meta(self) -> None:
-        self.meta_path.write_text(strict_json(self.meta))
+        atomic_write_text(self.meta_path, strict_json(self.meta))
 
     def checkpoint(self, model) -> None:
         atomic_save(model, self.checkpoint_path)
@@ -245,6 +258,9 @@ def prepare_run_folder(cfg: TrainConfig, folder: Path, resume: bool, force: bool
     keys that differ are named), except ``frames``, the run's total budget, which a resume may raise. A run is
     finished when it wrote its ``model.zip`` and has trained ``cfg.frames`` or more.
     """
+    plain_name(cfg.name, "the run's name")  # the folder is <out>/<name>: never a path that leaves --out
+    if folder.name != cfg.name:
+        raise ValueError(f"run folder {folder} is not named after the run {cfg.name!r}")
     if not resume:
         if folder.exists() and any(folder.iterdir()):
             if not force:
@@ -290,7 +306,7 @@ def train(
     resuming a finished run trains nothing. ``command`` is what the run's metadata names as the command that
     trains it (default: this process's). ``force`` deletes an existing run folder before a new run.
     """
-    folder = Path(out) / cfg.name
+    folder = inside(out, Path(out) / plain_name(cfg.name, "the run's name"))
     if not resume and cfg.init_from is not None and find_model(cfg.init_from) is None:
         raise FileNotFoundError(f"init_from: no model file at {cfg.init_from}")  # before --force deletes anything
     if prepare_run_folder(cfg, folder, resume, force):
@@ -363,6 +379,9 @@ def train(
             run.checkpoint(model)  # a Ctrl-C or a failing learner keeps what was learned
     done = _previous_evals(folder)
     if not done or done[-1]["frames"] < model.num_timesteps - evaluation.every // 10:
+        if getattr(evaluator, "model", None) is None:  # learn() did not run: the checkpoint held the budget
+            evaluator.init_callback(model)
+            evaluator.num_timesteps = int(model.num_timesteps)
         evaluator.evaluate_now()  # the end of the run, unless an evaluation was just made
     atomic_save(model, folder / "model.zip")
     best = max(_previous_evals(folder), key=lambda e: e["reach"])
@@ -414,7 +433,7 @@ def _pretrain(cfg: TrainConfig, model, run: Run, progress: bool) -> None:
         **metrics,
     }
     del experience
-    (run.folder / "pretraining.json").write_text(strict_json(summary))
+    atomic_write_text(run.folder / "pretraining.json", strict_json(summary))
     after = metrics["r2_after"]
     print(
         f"feature pre-training: {summary['decisions']} decisions of the untrained agent, {p.steps} steps, held-out "
@@ -448,7 +467,7 @@ def _warm_start(cfg: TrainConfig, model, run: Run, progress: bool) -> None:
         "wall_s": round(time.time() - t0, 1),
         "rounds": rounds,
     }
-    (run.folder / "imitation.json").write_text(strict_json(summary))
+    atomic_write_text(run.folder / "imitation.json", strict_json(summary))
     last = rounds[-1]["epochs"][-1]
     print(
         f"imitation of {im.teacher}: {len(demos)} decisions, {im.dagger_rounds} DAgger rounds, held-out accuracy "
@@ -516,7 +535,6 @@ def ship(
     model ships slim (the policy only, no optimizer or anchor copy); the run's ``checkpoint.zip`` keeps the rest."""
     import shutil
 
-    from hwround.outputs import refuse_overwrite
     from sb3_dA3C.common.model_file import inspect_model_file, write_slim_model
 
     if which not in SHIPPABLE:
@@ -529,8 +547,9 @@ def ship(
     target = Path(target)
     if target.suffix != ".zip":
         raise ValueError(f"target {target} is not allowed; allowed: a path ending in .zip")
+    plain_name(target.stem, "--to's file name")
     card_path = target.with_suffix(".json")
-    refuse_overwrite([target, card_path], None, force, "choose another --to")  # a shipped model is what users keep
+    _refuse_replacing_shipped(target, card_path, force)
     meta = json.loads((folder / "meta.json").read_text())
     evals = _previous_evals(folder)
     if which == "best":
@@ -562,11 +581,35 @@ def ship(
         "evaluations_of_the_run": evals,
         "config": config,
     }
-    target.parent.mkdir(parents=True, exist_ok=True)
-    if inspect_model_file(source).algorithm in ("DA3C", "A3C"):
-        write_slim_model(source, target)  # inference only: the run's checkpoint.zip keeps the training state
-        card["slim"] = True
-    else:
-        shutil.copyfile(source, target)
-    card_path.write_text(strict_json(card) + "\n")
+    # Both files are written beside their targets and renamed onto them only when complete: a full disk or a
+    # kill leaves the shipped model and card as they were.
+    with atomic_target(target) as model_tmp:
+        if inspect_model_file(source).algorithm in ("DA3C", "A3C"):
+            write_slim_model(source, model_tmp)  # inference only: the run's checkpoint.zip keeps the training state
+            card["slim"] = True
+        else:
+            shutil.copyfile(source, model_tmp)
+        card["sha256"] = sha256(model_tmp)
+        with atomic_target(card_path) as card_tmp:
+            card_tmp.write_text(strict_json(card) + "\n")
     return target, card_path
+
+
+def _refuse_replacing_shipped(target: Path, card_path: Path, force: bool) -> None:
+    """A shipped model and its card are what users keep: an existing one is replaced only with ``force``; the
+    refusal says what is there (a model with its card, a card alone, or a damaged file an interrupted write
+    left)."""
+    from sb3_dA3C.common.model_file import ModelFileError, inspect_model_file
+
+    existing = [p for p in (target, card_path) if p.exists() or p.is_symlink()]
+    if force or not existing:
+        return
+    if target.exists():
+        try:
+            inspect_model_file(target)
+            what = f"the shipped model {target}" + (f" and its card {card_path.name}" if card_path.exists() else "")
+        except ModelFileError:
+            what = f"{target}, a damaged or truncated model file (an interrupted write?)"
+    else:
+        what = f"the card {card_path} (its model {target.name} is missing)"
+    raise OverwriteRefused(f"refusing to replace {what}: pass --force to replace it, or choose another --to")

@@ -159,6 +159,17 @@ def saved_algorithm(path: str | os.PathLike) -> str | None:
     return algorithm if algorithm in ("DA3C", "A3C") else None
 
 
+def _plain_file_mode() -> int:
+    """The mode ``open(path, "w")`` gives a new file: 0666 less the umask."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+#: The largest budget ``learn()`` takes (ten billion frames: months at ~1,000 frames/s; more is a typo).
+MAX_TIMESTEPS = 10**10
+
+
 class AsyncActorCritic(BaseAlgorithm):
     """Asynchronous advantage actor-critic on ``n_workers`` processes (see :class:`DA3C` and :class:`A3C`).
 
@@ -364,6 +375,7 @@ class AsyncActorCritic(BaseAlgorithm):
         try:
             with os.fdopen(fd, "wb") as fh, paused:
                 super().save(fh, exclude=exclude, include=include)
+            os.chmod(tmp, _plain_file_mode())  # mkstemp's 0600: give the mode open() would
             os.replace(tmp, target)
         except BaseException:
             with contextlib.suppress(OSError):
@@ -440,8 +452,11 @@ class AsyncActorCritic(BaseAlgorithm):
             reset_num_timesteps=False)`` resumes, losing at most the work since that checkpoint.
         :param checkpoint_path: where checkpoints go.
         """
-        if not _is_int(total_timesteps) or total_timesteps < 1:
-            raise ValueError(f"total_timesteps = {total_timesteps!r} is not allowed; allowed: an integer >= 1")
+        if not _is_int(total_timesteps) or not 1 <= total_timesteps <= MAX_TIMESTEPS:
+            raise ValueError(
+                f"total_timesteps = {total_timesteps!r} is not allowed; allowed: an integer from 1 to "
+                f"{MAX_TIMESTEPS:,} (more would run for years: a typo, not a budget)"
+            )
         if checkpoint_every is not None and (checkpoint_every < 1 or not checkpoint_path):
             raise ValueError("checkpoint_every needs a positive number of updates and a checkpoint_path")
         if self.env_factory is None:
