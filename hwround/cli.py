@@ -13,11 +13,12 @@ from pathlib import Path
 from hwround.baselines.policies import SPECS, STOP_DISTANCE, STOP_SPEED
 from hwround.config import CONFIG_DIR, ConfigError, load_experiment, load_scenario_config, load_yaml, scenario_names
 from hwround.config.loader import MAP_DEFAULTS
+from hwround.config.overrides import task_overrides
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig, TrainConfig
-from hwround.config.shipped import resolve_model
+from hwround.config.shipped import TRUST_VARIABLE, resolve_model
 from hwround.config.validation import deep_merge, from_mapping, parse_override
 from hwround.evaluation.protocol import MAX_BATCH, MAX_EPISODES
-from hwround.outputs import FORCE_FLAG, refuse_overwrite
+from hwround.outputs import FORCE_FLAG, plain_name, refuse_overwrite
 from sb3_dA3C.common.model_file import inspect_model_file
 
 # Keys only a training config has (a traffic experiment and a scenario have none of them).
@@ -239,6 +240,61 @@ def add_traffic_options(
         )
 
 
+TRUST_HELP = (
+    "let model files run code when loaded (a model file's pickled attributes can; by default they are read by a "
+    "restricted unpickler and a file naming anything a model does not need is refused): only for files whose "
+    "maker you trust"
+)
+
+
+def _trust_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--trust-model", action="store_true", help=TRUST_HELP)
+
+
+def refuse_flag_keys(overrides: list[str] | None, flags: dict[str, str]) -> None:
+    """Refuse a ``--set`` of a task key that the command sets by a flag of its own (``task.scenario`` by
+    ``--scenario``): one precedence, the flag's, and never a ``--set`` silently ignored.
+
+    :param flags: dotted key -> the flag to use instead.
+    """
+    from hwround.config.validation import parse_override
+
+    for text in overrides or ():
+        key = text.partition("=")[0].strip()
+        if key in flags:
+            raise ValueError(f"--set {text}: this command sets {key} with {flags[key]}; use {flags[key]} instead")
+        parse_override(text)
+
+
+def refuse_repeats(values: list[str] | None, flag: str) -> None:
+    """Refuse a value given twice to ``flag`` (``--levels low low`` would count the level twice in the mean)."""
+    seen: set[str] = set()
+    for value in values or ():
+        if value in seen:
+            raise ValueError(f"{flag} names {value!r} twice; allowed: each once")
+        seen.add(value)
+
+
+def model_files(specs: list[str]) -> list[dict[str, str]]:
+    """The model file each spec that names one resolves to, with its SHA-256: what a result records of the
+    files that ran (a baseline names no file)."""
+    from hwround.outputs import sha256
+
+    out = []
+    for spec in specs:
+        if spec.endswith(".zip"):
+            path = resolve_model(spec)
+            out.append({"spec": spec, "path": str(path.resolve()), "sha256": sha256(path)})
+    return out
+
+
+def model_files_markdown(files: list[dict[str, str]]) -> str:
+    """:func:`model_files` as a Markdown paragraph ("" when no model file ran)."""
+    if not files:
+        return ""
+    return "Model files: " + "; ".join(f"`{f['spec']}` = `{f['path']}` (SHA-256 `{f['sha256']}`)" for f in files)
+
+
 def traffic_overrides(args: argparse.Namespace) -> dict:
     """The task override of :func:`add_traffic_options`' ``--passives`` and ``--set`` (``--set`` wins).
 
@@ -350,17 +406,15 @@ def _evaluate(args: argparse.Namespace) -> int:
     from hwround.task.noise import noise_task
 
     writable_dir(args.out)
+    refuse_flag_keys(args.set, {"task.scenario": "--scenario", "task.level": "--levels"})
+    refuse_repeats(args.levels, "--levels")
+    refuse_repeats(args.policy, "--policy")
     # Bad options are named before any refusal; --set goes last, over --noise and --passives.
     task = deep_merge(noise_task(args.noise), traffic_overrides(args))
-    name = args.name or f"evaluate_{args.scenario}"
+    name = plain_name(args.name or f"evaluate_{args.scenario}", "--name")
     out = Path(args.out)
-    refuse_overwrite(
-        [out / f"{name}{suffix}" for suffix in (".md", ".json", ".csv", "_episodes.csv")],
-        args.command_line,
-        args.force,
-        "choose another --out or --name",
-        records=[out / f"{name}.json", out / f"{name}.md"],
-    )
+    files = model_files(args.policy)  # a typo'd model path fails here, before any episode
+    _refuse_evaluation_overwrite(args, out, name)
     # Finished chunks are kept here until the results are written: a killed run resumes from them.
     checkpoint = out / f"{name}.partial.jsonl"
     summaries, records = evaluate(
@@ -386,25 +440,52 @@ def _evaluate(args: argparse.Namespace) -> int:
         "passives": args.passives or "rule",
         "set": list(args.set or []),
         "batch": args.batch,
+        "model_files": files,
     }
+    _refuse_evaluation_overwrite(args, out, name)  # again: another command may have written them meanwhile
     for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
         print(f"wrote {path}")
     checkpoint.unlink(missing_ok=True)
     return 0
 
 
+def _refuse_evaluation_overwrite(args: argparse.Namespace, out: Path, name: str) -> None:
+    """An evaluation writes ``<name>.md`` / ``.json`` (which name its command), ``.csv`` and ``_episodes.csv``."""
+    refuse_overwrite(
+        [out / f"{name}{suffix}" for suffix in (".md", ".json", ".csv", "_episodes.csv")],
+        args.command_line,
+        args.force,
+        f"choose another --out or --name (the finished episodes are kept in {out / name}.partial.jsonl)",
+        records=[out / f"{name}.json", out / f"{name}.md"],
+    )
+
+
 def _aggressiveness(args: argparse.Namespace) -> int:
     from hwround.evaluation.aggressiveness import PAPER_VALUES, markdown, sweep, write_sweep
 
     writable_dir(args.out)
-    name = args.name or f"aggressiveness_{args.scenario}"
+    refuse_flag_keys(args.set, {"task.scenario": "--scenario", "task.level": "--levels"})
+    refuse_repeats(args.levels, "--levels")
+    refuse_repeats([f"{v:g}" for v in args.values or ()], "--values")
+    task = traffic_overrides(args)
+    name = plain_name(args.name or f"aggressiveness_{args.scenario}", "--name")
+    files = model_files([args.policy])
     _refuse_sweep_overwrite(args, name)
     values = tuple(args.values) if args.values else PAPER_VALUES
     rows = sweep(
-        args.policy, args.scenario, values, args.episodes, args.levels, args.workers, args.seed, batch=args.batch
+        args.policy,
+        args.scenario,
+        values,
+        args.episodes,
+        args.levels,
+        args.workers,
+        args.seed,
+        batch=args.batch,
+        task=task,
     )
     print(markdown(rows))
-    for path in write_sweep(rows, Path(args.out), name, args.command_line):
+    _refuse_sweep_overwrite(args, name)  # again: another command may have written them meanwhile
+    for path in write_sweep(rows, Path(args.out), name, args.command_line, model_files_markdown(files)):
         print(f"wrote {path}")
     return 0
 
@@ -425,7 +506,13 @@ def _robustness(args: argparse.Namespace) -> int:
     from hwround.evaluation.robustness import DEFAULT_SCALES, markdown, sweep, write_sweep
 
     writable_dir(args.out)
-    name = args.name or f"robustness_{args.scenario}"
+    refuse_flag_keys(args.set, {"task.scenario": "--scenario", "task.level": "--levels"})
+    refuse_repeats(args.levels, "--levels")
+    refuse_repeats(args.policy, "--policy")
+    refuse_repeats([f"{v:g}" for v in args.scales or ()], "--scales")
+    task = traffic_overrides(args)
+    name = plain_name(args.name or f"robustness_{args.scenario}", "--name")
+    files = model_files(args.policy)
     _refuse_sweep_overwrite(args, name)
     scales = tuple(args.scales) if args.scales else DEFAULT_SCALES
     rows = sweep(
@@ -438,9 +525,11 @@ def _robustness(args: argparse.Namespace) -> int:
         args.workers,
         args.seed,
         batch=args.batch,
+        task=task,
     )
     print(markdown(rows))
-    for path in write_sweep(rows, Path(args.out), name, args.command_line, args.preset):
+    _refuse_sweep_overwrite(args, name)  # again: another command may have written them meanwhile
+    for path in write_sweep(rows, Path(args.out), name, args.command_line, args.preset, model_files_markdown(files)):
         print(f"wrote {path}")
     return 0
 
@@ -467,20 +556,38 @@ def _replay(args: argparse.Namespace) -> int:
 
     writable_dir(args.out)
     out = Path(args.out)
-    refuse_overwrite([out / "replay.md", out / "replay.json"], args.command_line, args.force, "choose another --out")
+    refuse_flag_keys(args.set, {"task.scenario": "--map", "task.level": "the map's scenario YAML"})
+    refuse_repeats(args.policy, "--policy")
+    refuse_repeats([f"{a:g}" for a in args.aggressiveness], "--aggressiveness")
+    task = task_overrides(args.set)
+    replay_targets = [out / "replay.md", out / "replay.json"]
+    refuse_overwrite(replay_targets, args.command_line, args.force, "choose another --out")
     for spec in args.policy:
         if spec.endswith(".zip"):
             inspect_model_file(str(resolve_model(spec)))  # no file, or no model: named before any sequence is replayed
-    config, recorded, sequences, counts = _replay_inputs(args)
-    print(census_markdown(counts))
-    env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
-    references = {"recorded drivers": sequences}
+    files = model_files(args.policy)
+    labels = None
     if args.labels:
-        from hwround.replay.labels import labeller_agreement, load_labels, profiles, with_profile
+        from hwround.replay.labels import check_labels_match, load_labels
 
         labels = load_labels(args.labels)
+        check_labels_match(labels, args.labels, args.map, [Path(t).name for t in args.tracks])
+    config, recorded, sequences, counts = _replay_inputs(args)
+    print(census_markdown(counts))
+    env = ReplayInsertionEnv(
+        recorded, {"task": deep_merge(task, {"scenario": args.map, "level": next(iter(config.levels))})}
+    )
+    references = {"recorded drivers": sequences}
+    if labels is not None:
+        from hwround.replay.labels import labeller_agreement, profiles, with_profile
+
         for name, profile in profiles(labels).items():
             references[f"profile {name}"] = with_profile(sequences, profile)
+            if not references[f"profile {name}"]:
+                raise ValueError(
+                    f"--labels {' '.join(args.labels)} label none of the {len(sequences)} sequences of --tracks "
+                    f"{' '.join(args.tracks)} (another recording, or other stop settings?)"
+                )
         agreement_rows = labeller_agreement(labels)
     results = [
         replay_decisions(env, spec, seqs, a, progress=not args.no_progress, reference=reference)
@@ -489,7 +596,8 @@ def _replay(args: argparse.Namespace) -> int:
         for a in args.aggressiveness
     ]
     meta = {"map": args.map, "tracks": args.tracks, "labels": args.labels, "stop_speed": args.stop_speed}
-    meta |= {"stop_distance": args.stop_distance, "sequences": len(sequences)}
+    meta |= {"stop_distance": args.stop_distance, "sequences": len(sequences), "set": list(args.set or [])}
+    meta["model_files"] = files
     if args.labels:
         meta["labeller_agreement"] = agreement_rows
     if args.baselines:
@@ -509,6 +617,7 @@ def _replay(args: argparse.Namespace) -> int:
                 folder = Path(args.out) / "videos" / f"{Path(r.policy).stem.replace(':', '')}_a{r.aggressiveness:g}"
                 for path in disagreement_videos(env, r, sequences, folder, args.video):
                     print(f"wrote {path}")
+    refuse_overwrite(replay_targets, args.command_line, args.force, "choose another --out")  # again, at writing
     for path in write_replay(results, Path(args.out), args.command_line, meta, counts):
         print(f"wrote {path}")
     return 0
@@ -555,12 +664,21 @@ def _label(args: argparse.Namespace) -> int:
     from hwround.replay.labels import label_sequences, write_labels
 
     writable_file(args.out)
+    plain_name(args.labeller, "--labeller")
     refuse_overwrite([args.out], None, args.force, "choose another --out (a labels file holds a person's work)")
     config, recorded, sequences, _ = _replay_inputs(args)
     env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
-    labels = label_sequences(env, sequences[: args.max_sequences], args.labeller, speed=args.speed)
     meta = {"map": args.map, "tracks": args.tracks, "stop_speed": args.stop_speed, "stop_distance": args.stop_distance}
-    print(f"wrote {write_labels(labels, args.out, meta)}: {sum(len(s['enter']) for s in labels['sequences'])} frames")
+    # Each finished sequence is written at once (atomically): a kill or a crash keeps every one before it.
+    labels = label_sequences(
+        env,
+        sequences[: args.max_sequences],
+        args.labeller,
+        speed=args.speed,
+        on_sequence=lambda so_far: write_labels(so_far, args.out, meta),
+    )
+    path = write_labels(labels, args.out, meta)
+    print(f"wrote {path}: {sum(len(s['enter']) for s in labels['sequences'])} frames")
     return 0
 
 
@@ -568,6 +686,7 @@ def _render(args: argparse.Namespace) -> int:
     from hwround.evaluation.videos import record_episodes, video_paths
 
     writable_dir(args.out)
+    refuse_flag_keys(args.set, {"task.scenario": "--scenario", "task.level": "--level"})
     task = traffic_overrides(args)  # bad options are named before any refusal
     targets = video_paths(args.policy, args.scenario, args.level, args.episodes, args.seed, args.out, args.gif)
     refuse_overwrite(targets, None, args.force, "choose another --out or --seed")
@@ -721,6 +840,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--noise", type=_noise_spec, help=NOISE_HELP)
     add_traffic_options(ev)
+    _trust_argument(ev)
     ev.set_defaults(func=_evaluate)
 
     ag = sub.add_parser(
@@ -734,6 +854,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=_aggressiveness_value,
         help=f"aggressiveness values, {AGGRESSIVENESS_RANGE} (default: the paper's -1 ... 2 in steps of 0.25)",
     )
+    add_traffic_options(ag)
+    _trust_argument(ag)
     ag.set_defaults(func=_aggressiveness)
 
     rb = sub.add_parser("robustness", help="policies at a range of noise scales: reach and crash against the noise")
@@ -748,6 +870,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="noise scales, 0 = clean (default: 0 0.5 1 1.5 2)",
     )
     _protocol_arguments(rb, 300, "traffic level and scale", "robustness_<scenario>")
+    add_traffic_options(rb)
+    _trust_argument(rb)
     rb.set_defaults(func=_robustness)
 
     rp = sub.add_parser(
@@ -780,6 +904,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", default="results/replay")
     _force_argument(rp)
     rp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rp.add_argument("--set", nargs="+", action="extend", type=_task_override, metavar="task.KEY=VALUE", help=SET_HELP)
+    _trust_argument(rp)
     rp.set_defaults(func=_replay)
 
     lb = sub.add_parser("label", help="the paper's labelling interface: hold SPACE while you would enter")
@@ -814,6 +940,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"{NOISE_HELP}; --noise alone: the evaluation preset",
     )
     add_traffic_options(rd, f"{PASSIVES_HELP}; learned passives show their chosen actions")
+    _trust_argument(rd)
     rd.set_defaults(func=_render)
 
     tr = sub.add_parser("train", help="train an agent: a run folder with model, config, curve; resumable")
@@ -858,6 +985,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupted_note(args: argparse.Namespace) -> str:
+    """What a Ctrl-C leaves and how to go on, per command."""
+    if args.command == "evaluate":
+        name = args.name or f"evaluate_{args.scenario}"
+        return (
+            f"the finished episodes are kept in {Path(args.out) / name}.partial.jsonl; the same command resumes "
+            "from them, with the same table as an uninterrupted run"
+        )
+    return "nothing was written beyond what the command printed"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -865,8 +1003,13 @@ def main(argv: list[str] | None = None) -> int:
     args.command_line = "hwround " + shlex.join(sys.argv[1:] if argv is None else argv)
     if args.command is None:
         parser.error(f"a command is required: one of {', '.join(parser.commands)}")
+    if getattr(args, "trust_model", False):
+        os.environ[TRUST_VARIABLE] = "1"  # before any worker starts: they inherit it
     try:
         return args.func(args)
+    except KeyboardInterrupt:
+        print(f"interrupted: {_interrupted_note(args)}", file=sys.stderr)
+        return 130
     except (ConfigError, OSError, ValueError) as err:
         # OSError: a missing file, a refused overwrite, a folder that cannot be written after all.
         print(f"error: {err}", file=sys.stderr)

@@ -150,7 +150,8 @@ def test_a_resumed_schedule_goes_on_where_it_stopped(tmp_path):
     model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, learning_rate=_linear)
     model.learn(1000)
     model.save(tmp_path / "half.zip")
-    resumed = DA3C.load(tmp_path / "half.zip", env="CartPole-v1")
+    # A schedule given as a function is pickled as code: only a trusted file may bring it back.
+    resumed = DA3C.load(tmp_path / "half.zip", env="CartPole-v1", trust=True)
     done = resumed.num_timesteps
     first = FirstProgress()
     resumed.learn(1000, callback=first, reset_num_timesteps=False)

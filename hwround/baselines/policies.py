@@ -36,7 +36,7 @@ import numpy as np
 
 from hwround.baselines.base import NP, BaselinePolicy, P
 from hwround.config.registry import Registry
-from hwround.config.shipped import resolve_model
+from hwround.config.shipped import resolve_model, trusted_models
 from hwround.task.actions import OutputState
 from hwround.traffic.style import interpolate
 
@@ -373,9 +373,12 @@ def make_policy(spec: str, env=None, seed: int = 0):
         raise ValueError(f"bad policy {spec!r}: {err}; allowed: {BASELINES.spec(kind)}") from err
 
 
-def load_model(path: str, env=None):
+def load_model(path: str, env=None, trust: bool | None = None):
     """Load a saved model with the class that saved it (read from the file: sb3_dA3C's DA3C / A3C, SB3's PPO /
     A2C). Given ``env``, a model trained on another observation space is refused, naming both spaces.
+
+    A model file is read without running code (:mod:`sb3_dA3C.common.model_file`): one whose attributes name
+    anything a model does not need is refused, naming it, unless ``trust`` (default: :func:`trusted_models`).
 
     ``path``: a file, or a shipped model's path or name (:func:`hwround.config.shipped.resolve_model`).
 
@@ -388,7 +391,7 @@ def load_model(path: str, env=None):
     from stable_baselines3 import A2C, PPO
 
     from sb3_dA3C import A3C, DA3C
-    from sb3_dA3C.common.model_file import check_observation_space, inspect_model_file
+    from sb3_dA3C.common.model_file import check_observation_space, inspect_model_file, load_custom_objects
 
     path = str(resolve_model(path))
     saved = inspect_model_file(path)
@@ -397,7 +400,11 @@ def load_model(path: str, env=None):
         raise ValueError(f"{path} holds a model of an algorithm hwround does not load; allowed: {sorted(classes)}")
     if env is not None:
         check_observation_space(saved, env.observation_space, f"{type(env.unwrapped).__name__}")
-    model = classes[saved.algorithm].load(path, device="cpu")
+    trust = trusted_models() if trust is None else trust
+    if saved.algorithm in ("DA3C", "A3C"):
+        model = classes[saved.algorithm].load(path, device="cpu", trust=trust)
+    else:
+        model = classes[saved.algorithm].load(path, device="cpu", custom_objects=load_custom_objects(path, trust=trust))
     model.uses_observation = True
     model.name = Path(path).name
     return model

@@ -1,7 +1,8 @@
 """Where a shipped model is found: one function, from a checkout and from an installed wheel alike.
 
 A model is named by a path (``models/train_da3c_scratch.zip``, as the docs and reports spell it) or by a shipped
-model's name (``passives_learned``). A file at the path, as given, wins; otherwise its file name is looked up, in
+model's name (``passives_learned``). A file at the path, as given, wins; otherwise a bare name or a path in
+``models/`` is looked up by its file name (a path into any other folder is that folder's file or nothing), in
 order, in the folders of :func:`model_dirs`: ``$HWROUND_MODELS``, the checkout's ``models/`` (when this package
 lies in one) and the models the package itself carries (``hwround/models/``: those its defaults name, so that
 they work from a wheel; the learned passives' shared policy). Nothing is downloaded.
@@ -16,6 +17,17 @@ from pathlib import Path
 PACKAGE_MODELS = Path(__file__).resolve().parents[1] / "models"
 #: A folder of further models, looked up first (e.g. a copy of the repository's ``models/`` beside a wheel).
 MODELS_VARIABLE = "HWROUND_MODELS"
+
+
+#: The environment variable that lets model files run code when loaded: ``1`` (what ``--trust-model`` sets, so
+#: that the evaluation workers a command starts inherit it).
+TRUST_VARIABLE = "HWROUND_TRUST_MODELS"
+
+
+def trusted_models() -> bool:
+    """Whether model files may run code when loaded (``$HWROUND_TRUST_MODELS`` is ``1``). By default they may not:
+    a file's pickled attributes are read by a restricted unpickler (:mod:`sb3_dA3C.common.model_file`)."""
+    return os.environ.get(TRUST_VARIABLE, "") == "1"
 
 
 def checkout_models() -> Path | None:
@@ -43,8 +55,8 @@ def find_model(path: str | Path) -> Path | None:
     given = Path(path)
     if given.is_file():
         return given
-    if given.is_absolute():
-        return None
+    if given.is_absolute() or given.parent not in (Path("."), Path("models")):
+        return None  # a path into another folder means that folder: a typo there is not a shipped model
     name = given.name if given.suffix == ".zip" else f"{given.name}.zip"
     return next((d / name for d in model_dirs() if (d / name).is_file()), None)
 

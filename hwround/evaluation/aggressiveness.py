@@ -45,12 +45,16 @@ def sweep(
     seed: int = 0,
     progress: bool = True,
     batch: int = 1,
+    task: dict | None = None,
 ) -> list[AggressivenessRow]:
     """Evaluate ``policy`` at each aggressiveness of ``values``; one row each (the mean over ``levels``;
-    ``batch``: chunks side by side, see :func:`~hwround.evaluation.protocol.evaluate`)."""
+    ``batch``: chunks side by side, see :func:`~hwround.evaluation.protocol.evaluate`; ``task``: task keys
+    merged over the scenario's, as ``--set``)."""
     rows = []
     for value in tqdm(values, desc=f"aggressiveness of {Path(policy).name}", disable=not progress, unit="value"):
-        summaries, _ = evaluate([policy], scenario, episodes, levels, workers, seed, value, progress=False, batch=batch)
+        summaries, _ = evaluate(
+            [policy], scenario, episodes, levels, workers, seed, value, progress=False, task=task, batch=batch
+        )
         m = next(s for s in summaries if s.level == "mean")
         rows.append(
             AggressivenessRow(
@@ -109,6 +113,8 @@ def plot(rows: list[AggressivenessRow], path: Path, title: str) -> Path:
     return path
 
 
-def write_sweep(rows: list[AggressivenessRow], out: Path, name: str, command: str) -> list[Path]:
-    """Write ``<name>.md`` (the command and the table), ``<name>.csv`` and ``<name>.png``."""
-    return [*write_rows(rows, out, name, command, markdown(rows)), plot(rows, out / f"{name}.png", name)]
+def write_sweep(rows: list[AggressivenessRow], out: Path, name: str, command: str, note: str = "") -> list[Path]:
+    """Write ``<name>.md`` (the command, the table and ``note``, e.g. the model file that ran), ``<name>.csv``
+    and ``<name>.png``."""
+    text = markdown(rows) + (f"\n\n{note}" if note else "")
+    return [*write_rows(rows, out, name, command, text), plot(rows, out / f"{name}.png", name)]

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from hwround.config.validation import deep_merge
 from hwround.evaluation.protocol import evaluate
 from hwround.outputs import atomic_target
 from hwround.reporting import table, write_rows
@@ -45,15 +46,17 @@ def sweep(
     seed: int = 0,
     progress: bool = True,
     batch: int = 1,
+    task: dict | None = None,
 ) -> list[RobustnessRow]:
     """Evaluate each policy at each noise scale of ``preset``; one row each (the mean over ``levels``;
-    ``batch``: chunks side by side, see :func:`~hwround.evaluation.protocol.evaluate`)."""
+    ``batch``: chunks side by side, see :func:`~hwround.evaluation.protocol.evaluate`; ``task``: task keys
+    merged over each scale's noise, as ``--set``)."""
     level = noise_preset(preset)
     rows = []
     for scale in tqdm(scales, desc=f"noise {preset}", disable=not progress, unit="scale"):
-        task = noise_task(preset, scale)
+        scaled = deep_merge(noise_task(preset, scale), task or {})
         summaries, _ = evaluate(
-            policies, scenario, episodes, levels, workers, seed, progress=False, task=task, batch=batch
+            policies, scenario, episodes, levels, workers, seed, progress=False, task=scaled, batch=batch
         )
         for s in summaries:
             if s.level == "mean":
@@ -119,6 +122,10 @@ def plot(rows: list[RobustnessRow], path: Path, title: str, preset: str) -> Path
     return path
 
 
-def write_sweep(rows: list[RobustnessRow], out: Path, name: str, command: str, preset: str) -> list[Path]:
-    """Write ``<name>.md`` (the command and the table), ``<name>.csv`` and ``<name>.png``."""
-    return [*write_rows(rows, out, name, command, markdown(rows)), plot(rows, out / f"{name}.png", name, preset)]
+def write_sweep(
+    rows: list[RobustnessRow], out: Path, name: str, command: str, preset: str, note: str = ""
+) -> list[Path]:
+    """Write ``<name>.md`` (the command, the table and ``note``, e.g. the model files that ran), ``<name>.csv``
+    and ``<name>.png``."""
+    text = markdown(rows) + (f"\n\n{note}" if note else "")
+    return [*write_rows(rows, out, name, command, text), plot(rows, out / f"{name}.png", name, preset)]

@@ -45,14 +45,35 @@ def label_sequences(
     speed: float = 1.0,
     size: tuple[int, int] = (720, 720),
     show: bool = True,
+    on_sequence: Callable[[dict], None] | None = None,
 ) -> dict:
     """Play ``sequences`` and record the held key per frame; returns the labels (see :func:`write_labels`).
+
+    Ctrl-C stops as ESC does (what was labelled is kept, nothing is printed as a traceback).
 
     :param events: returns the pygame events since the last call (default ``pygame.event.get``); a test passes
         scripted ``KEYDOWN`` / ``KEYUP`` events.
     :param speed: playback speed (1: real time; 0: as fast as it draws, for tests).
     :param show: draw into a window (False: draw offscreen only).
+    :param on_sequence: called with the labels so far each time a sequence ends (finished or stopped): the
+        command writes its file there, so a kill loses at most the sequence being labelled.
     """
+    import signal
+    import threading
+
+    interrupted = threading.Event()
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, lambda *_: interrupted.set())
+    try:
+        return _label_loop(env, sequences, labeller, events, speed, size, show, on_sequence, interrupted)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _label_loop(env, sequences, labeller, events, speed, size, show, on_sequence, interrupted) -> dict:
+    """:func:`label_sequences`' loop; ``interrupted`` is set by Ctrl-C."""
     import pygame
 
     from hwround.rendering import TrafficRenderer
@@ -93,6 +114,8 @@ def label_sequences(
                     held = False
                 elif (event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE) or event.type == pygame.QUIT:
                     stop = True
+            if interrupted.is_set():
+                stop = True
             if stop:
                 break
             choices.append(held)
@@ -107,7 +130,9 @@ def label_sequences(
             }
         )
         held = False
-        if stop:
+        if on_sequence is not None:
+            on_sequence(out)
+        if stop or interrupted.is_set():
             break
     if show:
         pygame.display.quit()
@@ -121,6 +146,27 @@ def write_labels(labels: dict, path: str | Path, meta: dict | None = None) -> Pa
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, strict_json({**(meta or {}), **labels}))
     return path
+
+
+def check_labels_match(
+    labels: Sequence[dict], paths: Sequence[str | Path], map_path: str, recordings: Sequence[str]
+) -> None:
+    """Refuse labels made on another map or other recordings than the replay's: a labels file records its
+    ``map`` and its sequences' ``recording`` (track file names); labels that match nothing would compare with
+    nothing, silently.
+
+    :raises ValueError: naming the file and what differs.
+    """
+    for data, path in zip(labels, paths):
+        made_on = data.get("map")
+        if made_on is not None and Path(str(made_on)).name != Path(map_path).name:
+            raise ValueError(f"{path} labels recordings of the map {made_on}, not of --map {map_path}")
+        named = {str(seq.get("recording", "")) for seq in data["sequences"]} - {""}
+        if named and not named & set(recordings):
+            raise ValueError(
+                f"{path} labels the recordings {sorted(named)}, none of which is among --tracks "
+                f"({', '.join(recordings)})"
+            )
 
 
 def load_labels(paths: Sequence[str | Path]) -> list[dict]:

@@ -36,7 +36,7 @@ from sb3_dA3C.common.backend import Backend
 from sb3_dA3C.common.held import check_hold
 from sb3_dA3C.common.learner import LearnerSpec, WorkerReport
 from sb3_dA3C.common.local_backend import LocalBackend
-from sb3_dA3C.common.model_file import inspect_model_file
+from sb3_dA3C.common.model_file import inspect_model_file, load_custom_objects
 from sb3_dA3C.common.policies import AUXILIARY_POLICIES, AuxiliaryHeadMixin
 from sb3_dA3C.common.ray_backend import RayBackend, require_ray
 from sb3_dA3C.common.shared_adam import SharedAdam
@@ -583,10 +583,23 @@ class AsyncActorCritic(BaseAlgorithm):
 
     @classmethod
     def load(
-        cls, path, env=None, device="cpu", custom_objects=None, print_system_info=False, force_reset=True, **kwargs
+        cls,
+        path,
+        env=None,
+        device="cpu",
+        custom_objects=None,
+        print_system_info=False,
+        force_reset=True,
+        trust: bool = False,
+        **kwargs,
     ):
         """SB3's ``load``, refusing files of another algorithm: a D-A3C file loads only with :class:`DA3C`, an
-        A3C file only with :class:`A3C`, an SB3 file (PPO, A2C, ...) with neither."""
+        A3C file only with :class:`A3C`, an SB3 file (PPO, A2C, ...) with neither.
+
+        Nothing in the file is unpickled with pickle's defaults (a pickle can run code): its serialized attributes
+        are read by :func:`~sb3_dA3C.common.model_file.safe_objects` and handed to SB3 as ``custom_objects``. A
+        file whose attributes name anything else raises :class:`~sb3_dA3C.common.model_file.UntrustedModelError`
+        unless ``trust=True`` (for a file whose maker you trust)."""
         if isinstance(path, (str, os.PathLike)):
             path = Path(path)
             if not path.is_file() and path.suffix == "" and path.with_suffix(".zip").is_file():
@@ -600,7 +613,13 @@ class AsyncActorCritic(BaseAlgorithm):
                 what = f"a {saved} model" if ours else f"a model of another library ({saved}, not sb3_dA3C)"
                 how = f"{saved}.load" if saved in ("DA3C", "A3C", "PPO", "A2C") else "the class that saved it"
                 raise ValueError(f"{path} holds {what}; {cls.__name__}.load cannot load it: use {how}")
+            custom_objects = load_custom_objects(path, custom_objects, trust)
             path = str(path)
+        elif not trust:
+            raise ValueError(
+                f"{cls.__name__}.load reads a model from a path (an open file cannot be checked for code before it "
+                "is unpickled); pass trust=True to read this one anyway"
+            )
         factory = env_factory_of(env) if env is not None else None
         instance = factory() if factory is not None and not isinstance(env, gym.Env) else env
         model = super().load(

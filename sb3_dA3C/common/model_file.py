@@ -1,15 +1,29 @@
-"""What a model file is, read from the file itself before anything loads it.
+"""What a model file is, read from the file itself before anything loads it, and read without running code.
 
 A Stable-Baselines3 model file is a zip archive whose ``data`` member is JSON: the algorithm's attributes,
-spaces serialized by cloudpickle. :func:`inspect_model_file` opens only that member, so a text file, a
-truncated download, an archive of something else and a model of another algorithm are each named as what
-they are (SB3's own ``load`` reports most of them as unrelated tracebacks).
+some of them (spaces, the policy class, schedules) serialized by cloudpickle. :func:`inspect_model_file` opens
+only that member, so a text file, a truncated download, an archive of something else and a model of another
+algorithm are each named as what they are (SB3's own ``load`` reports most of them as unrelated tracebacks).
+
+**A pickle can run any code when it is read**, and SB3's ``load`` unpickles those attributes. So nothing here
+unpickles with pickle's defaults: :func:`safe_objects` reads every serialized attribute with
+:class:`RestrictedUnpickler`, which admits only what SB3 models hold (gymnasium spaces, numpy arrays, dtypes
+and random generators, SB3's schedules, and classes of policies, features extractors, torch layers and
+optimizers), and refuses anything else with the class named (:class:`UntrustedModelError`). The algorithms'
+``load`` passes what it read to SB3 as ``custom_objects``, so SB3 unpickles nothing; the tensors
+(``policy.pth``) are read by ``torch.load(weights_only=True)``. A model that needs more loads only with
+``trust=True``, for a file whose maker the user trusts.
 """
 
 from __future__ import annotations
 
+import base64
+import binascii
+import importlib
+import io
 import json
 import os
+import pickle
 import struct
 import zipfile
 from dataclasses import dataclass
@@ -22,6 +36,163 @@ _SB3_KEYS = ("policy_class", "observation_space", "action_space")
 
 class ModelFileError(ValueError):
     """A file that is not a model the caller can use; the message names the file and what it is."""
+
+
+class UntrustedModelError(ModelFileError):
+    """A model file whose serialized attributes name something a model does not need (it could run code when
+    read); the message names the attribute and the class, and how to load it anyway."""
+
+
+#: Functions and classes a pickled space, array or generator is rebuilt with (numpy moved ``core`` to ``_core``).
+SAFE_NAMES = frozenset(
+    f"{core}.{name}"
+    for core in ("numpy.core", "numpy._core")
+    for name in ("multiarray._reconstruct", "multiarray.scalar", "numeric._frombuffer")
+) | frozenset(
+    {
+        "numpy.dtype",
+        "numpy.ndarray",
+        "numpy.random._pickle.__bit_generator_ctor",
+        "numpy.random._pickle.__generator_ctor",
+        "numpy.random._pickle.__randomstate_ctor",
+        "numpy.random._pcg64.PCG64",
+        "numpy.random._pcg64.PCG64DXSM",
+        "numpy.random._mt19937.MT19937",
+        "numpy.random._philox.Philox",
+        "numpy.random._sfc64.SFC64",
+        "numpy.random._generator.Generator",
+        "numpy.random.mtrand.RandomState",
+        "numpy.random.bit_generator.SeedSequence",
+        "numpy.random.bit_generator.__pyx_unpickle_SeedSequence",
+        "collections.deque",
+        "collections.OrderedDict",
+        "builtins.set",
+        "builtins.frozenset",
+        "builtins.slice",
+        "builtins.range",
+        "builtins.complex",
+        "stable_baselines3.common.utils.ConstantSchedule",
+        "stable_baselines3.common.utils.FloatSchedule",
+        "stable_baselines3.common.utils.LinearSchedule",
+    }
+)
+#: Packages whose classes of the kinds in :func:`_safe_class` a model file may name (``allow_package`` adds one).
+SAFE_PACKAGES = {"gymnasium", "numpy", "stable_baselines3", "sb3_dA3C", "torch"}
+
+
+def allow_package(name: str) -> None:
+    """Let model files name classes of the package ``name`` (its policies, extractors, spaces, layers): a
+    project whose models use its own features extractor registers its package once, as hwround does."""
+    SAFE_PACKAGES.add(name.split(".")[0])
+
+
+def _safe_class(obj: Any) -> bool:
+    """Whether ``obj`` is a class a model's attributes may hold: a space, a policy, a features extractor, a rollout
+    buffer (``rollout_buffer_class``), a torch layer (``activation_fn``) or optimizer (``optimizer_class``), a
+    numpy dtype class."""
+    if not isinstance(obj, type):
+        return False
+    import gymnasium as gym
+    import numpy as np
+    import torch
+    from stable_baselines3.common.buffers import BaseBuffer
+    from stable_baselines3.common.policies import BasePolicy
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    kinds = (gym.spaces.Space, BasePolicy, BaseFeaturesExtractor, BaseBuffer, torch.nn.Module, torch.optim.Optimizer)
+    kinds += (np.dtype,)
+    return issubclass(obj, kinds)
+
+
+class RestrictedUnpickler(pickle.Unpickler):
+    """An unpickler that rebuilds only what SB3 model attributes hold (see the module's docstring); any other
+    global raises :class:`pickle.UnpicklingError` naming it, before it is called."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        qualified = f"{module}.{name}"
+        if qualified in SAFE_NAMES:
+            return super().find_class(module, name)
+        if module.split(".")[0] in SAFE_PACKAGES and "." not in name:
+            try:
+                obj = getattr(importlib.import_module(module), name)
+            except (ImportError, AttributeError):
+                obj = None
+            if _safe_class(obj):
+                return obj
+        raise pickle.UnpicklingError(f"{qualified} is not allowed in a model file")
+
+
+def restricted_loads(raw: bytes) -> Any:
+    """``raw`` unpickled by :class:`RestrictedUnpickler`."""
+    return RestrictedUnpickler(io.BytesIO(raw)).load()
+
+
+def safe_objects(path: str | os.PathLike, data: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Every serialized attribute of the model file at ``path`` (its ``data`` member, or ``data`` when given),
+    read by :class:`RestrictedUnpickler`: pass it as SB3's ``custom_objects`` and SB3 unpickles nothing.
+
+    :raises UntrustedModelError: an attribute names a class or function a model does not need, naming both.
+    :raises ModelFileError: an attribute that is not a readable pickle.
+    """
+    if data is None:
+        data = inspect_model_file(path).data
+    out: dict[str, Any] = {}
+    for key, entry in data.items():
+        if not isinstance(entry, dict) or ":serialized:" not in entry:
+            continue
+        try:
+            raw = base64.b64decode(str(entry[":serialized:"]).encode(), validate=False)
+            out[key] = restricted_loads(raw)
+        except pickle.UnpicklingError as err:
+            if "is not allowed in a model file" not in str(err):
+                raise ModelFileError(f"{path}: its attribute {key!r} is not a readable pickle ({err})") from None
+            raise UntrustedModelError(
+                f"{path}: its attribute {key!r} needs {str(err).split(' is not allowed')[0]}, which is not a class a "
+                "model needs (a pickle may run code when it is read): load it with trust=True (hwround: "
+                "--trust-model) only if you trust who made the file"
+            ) from None
+        except (binascii.Error, EOFError, ValueError, TypeError, AttributeError, IndexError, KeyError) as err:
+            raise ModelFileError(f"{path}: its attribute {key!r} is not a readable pickle ({err})") from None
+    return out
+
+
+def load_custom_objects(
+    path: str | os.PathLike, custom_objects: dict[str, Any] | None = None, trust: bool = False
+) -> dict[str, Any] | None:
+    """The ``custom_objects`` to give SB3's ``load`` / ``load_from_zip_file`` for the file at ``path``: every
+    serialized attribute read safely (:func:`safe_objects`), the caller's ``custom_objects`` over them, after the
+    tensor members are checked (:func:`check_tensor_members`). With ``trust``, the caller's alone: SB3 then
+    unpickles the rest with cloudpickle, which runs whatever the file says.
+
+    :raises UntrustedModelError: without ``trust``, an attribute that names what a model does not need.
+    :raises ModelFileError: the file is no model, or a damaged one.
+    """
+    if trust:
+        return custom_objects
+    check_tensor_members(path)
+    return {**safe_objects(path), **(custom_objects or {})}
+
+
+def check_tensor_members(path: str | os.PathLike) -> None:
+    """Refuse a model whose ``.pth`` members are not tensor files ``torch.load(weights_only=True)`` reads, naming
+    the member (SB3 would raise a bare ``UnpicklingError``).
+
+    :raises ModelFileError: a member that is not a tensor file.
+    """
+    import torch
+
+    with zipfile.ZipFile(path) as archive:
+        for name in archive.namelist():
+            if not name.endswith(".pth"):
+                continue
+            try:
+                torch.load(io.BytesIO(archive.read(name)), map_location="cpu", weights_only=True)
+            except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, zipfile.BadZipFile) as err:
+                first = str(err).splitlines()[0][:200] if str(err) else type(err).__name__
+                raise ModelFileError(
+                    f"{path} is a damaged model file: its member {name!r} is not a tensor file torch reads with "
+                    f"weights_only ({first})"
+                ) from None
 
 
 @dataclass(frozen=True)
@@ -49,12 +220,19 @@ class ModelFile:
 
 
 def _space(entry: Any):
+    """A serialized space, read by :class:`RestrictedUnpickler` (None: not recorded, or pickled by other library
+    versions; a space that names what a space does not need raises)."""
     if not isinstance(entry, dict) or ":serialized:" not in entry:
         return None
-    from stable_baselines3.common.save_util import json_to_data
-
     try:
-        return json_to_data(json.dumps({"space": entry}))["space"]
+        return restricted_loads(base64.b64decode(str(entry[":serialized:"]).encode()))
+    except pickle.UnpicklingError as err:
+        if "is not allowed in a model file" in str(err):
+            raise UntrustedModelError(
+                f"a model file's space needs {str(err).split(' is not allowed')[0]}, which is not part of a space "
+                "(a pickle may run code when it is read)"
+            ) from None
+        return None
     except Exception:  # noqa: BLE001 - a space pickled by other library versions: not recorded for us
         return None
 
@@ -70,6 +248,10 @@ def inspect_model_file(path: str | os.PathLike) -> ModelFile:
     if not path.is_file():
         raise FileNotFoundError(f"no model file at {path}")
     if not zipfile.is_zipfile(path):
+        if _first_member(path) is not None:  # a zip's first bytes without its end: cut short while written
+            raise ModelFileError(
+                f"{path} is a damaged or truncated model file: it starts as a zip archive, its end is missing"
+            )
         raise ModelFileError(f"{path} is not a model file: not a zip archive (a model is the .zip SB3's save() writes)")
     try:
         with zipfile.ZipFile(path) as archive:

@@ -46,7 +46,7 @@ from hwround.config.schema import (
     ShieldConfig,
     SimulationConfig,
 )
-from hwround.config.shipped import find_model, resolve_model, shipped_names
+from hwround.config.shipped import find_model, resolve_model, shipped_names, trusted_models
 from hwround.traffic.drivers.base import DriverDecision
 from hwround.traffic.view import DriverView, arrival_times
 
@@ -407,7 +407,10 @@ class NumpyPolicy:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"no learned-driver model at {path}: train one (docs/learned_passives.md)")
-        data, params, _ = load_from_zip_file(path, device="cpu", print_system_info=False)
+        from sb3_dA3C.common.model_file import load_custom_objects
+
+        objects = load_custom_objects(path, trust=trusted_models())  # nothing unpickled that could run code
+        data, params, _ = load_from_zip_file(path, device="cpu", custom_objects=objects, print_system_info=False)
         activation = (data or {}).get("policy_kwargs", {}).get("activation_fn")
         state = {k: v.numpy() for k, v in params["policy"].items()}
         return cls(_policy_layers(state), activation.__name__ if activation is not None else "Tanh")
