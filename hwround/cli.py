@@ -21,8 +21,18 @@ from hwround.evaluation.protocol import MAX_BATCH, MAX_EPISODES
 from hwround.outputs import FORCE_FLAG, plain_name, refuse_overwrite
 from sb3_dA3C.common.model_file import inspect_model_file
 
-# Keys only a training config has (a traffic experiment and a scenario have none of them).
-TRAIN_KEYS = frozenset({"algorithm", "frames", "network", "level_mix", "init_from"})
+
+def _train_keys() -> frozenset[str]:
+    """Keys only a training config has (a traffic experiment and a scenario have none of them), from the schema."""
+    from dataclasses import fields
+
+    def names(cls) -> set[str]:
+        return {f.name for f in fields(cls)}
+
+    return frozenset(names(TrainConfig) - names(TrafficExperimentConfig) - names(ScenarioConfig))
+
+
+TRAIN_KEYS = _train_keys()
 
 # ------------------------------------------------------------------------------------------ argument checks
 
@@ -318,8 +328,10 @@ def _simulate(args: argparse.Namespace) -> int:
     from hwround.scenarios import describe_roundabout, make_scenario
     from hwround.traffic.metrics import capacity_curve, simulate_experiment
 
+    refuse_flag_keys(args.set, {"scenario": "--scenario", "level": "--level", "seed": "--seed"})
     cfg = load_experiment(
         args.config,
+        sets=args.set or (),
         scenario=args.scenario,
         level=args.level,
         seed=args.seed,
@@ -810,6 +822,15 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--png", help="write a picture of the final state here")
     sim.add_argument("--capacity", action="store_true", help="also measure the entry-capacity curve of leg 0")
     sim.add_argument(FORCE_FLAG, action="store_true", help="replace an existing --png")
+    sim.add_argument(
+        "--set",
+        nargs="+",
+        action="extend",
+        type=_override,
+        metavar="KEY=VALUE",
+        help="override keys of the traffic experiment, dotted as in its YAML (e.g. drivers.aggressiveness='[0, 1]' "
+        "simulation.frequency=20; docs/config_reference.md, TrafficExperimentConfig); checked by the schema",
+    )
     sim.set_defaults(func=_simulate)
 
     sc = sub.add_parser("scenarios", help="list the shipped scenarios")

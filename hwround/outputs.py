@@ -111,6 +111,21 @@ def atomic_copy(source: str | Path, target: str | Path) -> Path:
     return Path(target)
 
 
+def read_json(path: str | Path, what: str = "a JSON file") -> Any:
+    """The JSON value in ``path``; a file that is not JSON (truncated by a kill, edited by hand) raises a
+    ValueError naming the file and what it should be, not a bare decoder error.
+
+    :param what: what the file is, for the message (``"a run's meta.json"``).
+    """
+    path = Path(path)
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path} is not {what}: not UTF-8 text (byte {err.start})") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not {what}: damaged or truncated JSON ({err.msg} at line {err.lineno})") from None
+
+
 def sha256(path: str | Path) -> str:
     """The SHA-256 of a file's bytes, in hex (what a result records of the model file that ran)."""
     digest = hashlib.sha256()

@@ -40,8 +40,18 @@ def test_make_merges_the_given_config_over_the_registered_scenario():
     assert (env.task.scenario, env.task.level) == ("campus", "low")
     env.configure({"task": {"time_limit": 30.0}})  # a later configure merges too
     assert (env.task.scenario, env.task.level, env.task.time_limit) == ("campus", "low", 30.0)
-    explicit = gym.make("hwround/RoundaboutInsertion-campus-v0", config={"task": {"scenario": "train"}}).unwrapped
-    assert explicit.task.scenario == "train"
+    same = gym.make("hwround/RoundaboutInsertion-campus-v0", config={"task": {"scenario": "campus"}}).unwrapped
+    assert same.task.scenario == "campus"
+    # One precedence with the command line's: a config naming another scenario than the id's is refused, not
+    # silently preferred to it.
+    with pytest.raises(ValueError, match="contradicts the id's scenario 'campus'"):
+        gym.make("hwround/RoundaboutInsertion-campus-v0", config={"task": {"scenario": "train"}})
+
+
+@pytest.mark.parametrize("config", [[1, 2], "task", 3])
+def test_make_refuses_a_config_that_is_not_a_mapping(config):
+    with pytest.raises(ValueError, match="is not allowed; allowed: a mapping of config keys"):
+        gym.make("hwround/RoundaboutInsertion-train-v0", config=config)
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from typing import Any
 import yaml
 
 from hwround.config.schema import ScenarioConfig, TrafficExperimentConfig
-from hwround.config.validation import ConfigError, from_mapping
+from hwround.config.validation import ConfigError, from_mapping, with_overrides
 from hwround.config.yaml_text import DuplicateKey, TooLarge, load_yaml_text
 
 #: The shipped configs (package data, so an installed wheel has them too); ``HWROUND_CONFIG_DIR`` points elsewhere.
@@ -102,11 +102,16 @@ def load_scenario_config(name_or_path: str | Path) -> ScenarioConfig:
     return config
 
 
-def load_experiment(path: str | Path | None = None, **overrides: Any) -> TrafficExperimentConfig:
-    """Load a traffic experiment config (defaults when ``path`` is None); ``overrides`` replace top-level keys."""
+def load_experiment(
+    path: str | Path | None = None, sets: tuple[str, ...] | list[str] = (), **overrides: Any
+) -> TrafficExperimentConfig:
+    """Load a traffic experiment config (defaults when ``path`` is None); ``overrides`` replace top-level keys
+    (None: keep), then ``sets`` (``KEY=VALUE``, dotted: ``drivers.aggressiveness=[0, 1]``) are merged in order,
+    all checked by the schema."""
     data: dict[str, Any] = load_yaml(path) if path is not None else {}
     data.update({k: v for k, v in overrides.items() if v is not None})
-    source = str(path) if path else "<arguments>"
+    data = with_overrides(data, list(sets))
+    source = (str(path) if path else "<arguments>") + (f" with --set {' '.join(sets)}" if sets else "")
     config = from_mapping(TrafficExperimentConfig, data, source=source)
     try:
         scenario = load_scenario_config(config.scenario)

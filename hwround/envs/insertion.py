@@ -36,7 +36,7 @@ from highway_env.envs.common.abstract import AbstractEnv
 from highway_env.road.road import Road
 
 from hwround.config.schema import StartConfig, TaskConfig
-from hwround.config.validation import check_scalar, deep_merge, from_mapping, to_mapping
+from hwround.config.validation import check_scalar, deep_merge, from_mapping, shown, to_mapping
 from hwround.scenarios import Roundabout, make_scenario
 from hwround.task import judging
 from hwround.task.actions import OutputState, command_acceleration, curve_speed
@@ -131,14 +131,27 @@ class RoundaboutInsertionEnv(AbstractEnv):
     def __init__(self, config: dict | None = None, render_mode: str | None = None, scenario: str | None = None) -> None:
         """:param config: highway-env config; its ``task`` (a mapping) is merged over the defaults.
         :param render_mode: ``"rgb_array"`` or None.
-        :param scenario: the default scenario (the registered ids set it); ``config["task"]["scenario"]`` wins.
+        :param scenario: the scenario a registered id names; a ``config["task"]["scenario"]`` that names another
+            is refused (one precedence, as the command line's: the id's scenario is the id's, never overridden).
         """
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode {render_mode!r} is not supported; allowed: None, 'rgb_array'")
+        if config is not None and not isinstance(config, Mapping):
+            raise ValueError(
+                f"config = {shown(config)} is not allowed; allowed: a mapping of config keys, e.g. "
+                "{'task': {'level': 'low'}}"
+            )
         if scenario is not None:
             config = dict(config or {})
             task = config.get("task", {})
             if isinstance(task, Mapping):
+                given = task.get("scenario", scenario)
+                if given != scenario:
+                    raise ValueError(
+                        f"config task.scenario = {shown(given)} contradicts the id's scenario {scenario!r}: make the "
+                        f"id of that scenario (hwround.registration.ENV_IDS), or build RoundaboutInsertionEnv("
+                        "config=...) with no scenario of its own"
+                    )
                 config["task"] = {"scenario": scenario, **task}
         self.sim: TrafficSimulator | None = None
         #: What the actives see (built with the road: the scenario's raster and each route's static layers).

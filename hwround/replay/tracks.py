@@ -21,10 +21,15 @@ from pathlib import Path
 
 import numpy as np
 
+from hwround.outputs import atomic_file
+
 #: The columns of an INTERACTION track file, in order.
 COLUMNS = ("track_id", "frame_id", "timestamp_ms", "agent_type", "x", "y", "vx", "vy", "psi_rad", "length", "width")
 #: Agent types replayed as vehicles.
 VEHICLE_TYPES = ("car", "truck")
+#: Fastest a recorded vehicle may move between two of its samples (m/s, ~200 km/h): faster is two vehicles
+#: given one track id, not one vehicle.
+MAX_JUMP_SPEED = 55.0
 _MIRROR = np.array([1.0, -1.0])
 
 
@@ -76,14 +81,30 @@ class Track:
 
 def load_tracks(path: str | Path, agent_types: Iterable[str] = VEHICLE_TYPES) -> list[Track]:
     """The vehicles of an INTERACTION-format track CSV, by track id, each with ``recording`` set to the file's name;
-    errors name the file, line and column."""
+    errors name the file, line and column.
+
+    Refused, as a file that would replay something else than what was recorded: a file that is not UTF-8 text
+    (a byte-order mark is read past), missing columns, values that are not finite numbers, one track id with two
+    agent types or sizes, or two samples at one time, timestamps that do not increase with ``frame_id``, and a
+    track that moves faster than :data:`MAX_JUMP_SPEED` between two samples (two vehicles under one id).
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"track file not found: {path}")
-    keep = set(agent_types)
+    try:
+        return _read_tracks(path, set(agent_types))
+    except UnicodeDecodeError as err:
+        raise ValueError(
+            f"{path} is not a UTF-8 text file (byte {err.start}: {err.reason}); a track file is an "
+            "INTERACTION-format CSV"
+        ) from None
+
+
+def _read_tracks(path: Path, keep: set[str]) -> list[Track]:
     rows: dict[int, list[tuple]] = {}
     kinds: dict[int, tuple[str, float, float]] = {}
-    with path.open(newline="") as fh:
+    first_line: dict[int, int] = {}
+    with path.open(newline="", encoding="utf-8-sig") as fh:
         reader = csv.DictReader(fh)
         missing = [c for c in COLUMNS if c not in (reader.fieldnames or ())]
         if missing:
@@ -94,34 +115,65 @@ def load_tracks(path: str | Path, agent_types: Iterable[str] = VEHICLE_TYPES) ->
             try:
                 tid = int(row["track_id"])
                 sample = (
+                    int(row["frame_id"]),
                     float(row["timestamp_ms"]) / 1000.0,
                     float(row["x"]),
                     float(row["y"]),
                     float(row["vx"]),
                     float(row["vy"]),
                     float(row["psi_rad"]),
+                    line,
                 )
                 size = (float(row["length"]), float(row["width"]))
             except (TypeError, ValueError):
                 raise ValueError(f"{path}, line {line}: a value is not a number: {row}") from None
-            if not np.isfinite(sample).all() or min(size) <= 0:
+            if not np.isfinite(sample[1:7]).all() or min(size) <= 0:
                 raise ValueError(f"{path}, line {line}: values must be finite, length and width > 0: {row}")
+            kind = (row["agent_type"], *size)
+            if tid in kinds and kinds[tid] != kind:
+                raise ValueError(
+                    f"{path}, line {line}: track {tid} is a {kinds[tid][0]} of {kinds[tid][1]:g} x {kinds[tid][2]:g} m "
+                    f"on line {first_line[tid]} and a {kind[0]} of {size[0]:g} x {size[1]:g} m here: one track id, "
+                    "one vehicle"
+                )
             rows.setdefault(tid, []).append(sample)
-            kinds[tid] = (row["agent_type"], *size)
+            kinds[tid] = kind
+            first_line.setdefault(tid, line)
     tracks = []
     for tid, samples in sorted(rows.items()):
         a = np.array(sorted(samples))
+        _check_track(path, tid, a)
         kind, length, width = kinds[tid]
-        xy, velocity = a[:, 1:3] * _MIRROR, a[:, 3:5] * _MIRROR
-        tracks.append(Track(tid, kind, a[:, 0], xy, velocity, -a[:, 5], length, width, path.name))
+        xy, velocity = a[:, 2:4] * _MIRROR, a[:, 4:6] * _MIRROR
+        tracks.append(Track(tid, kind, a[:, 1], xy, velocity, -a[:, 6], length, width, path.name))
     return tracks
+
+
+def _check_track(path: Path, tid: int, a: np.ndarray) -> None:
+    """One track's samples (rows ``frame, t, x, y, vx, vy, psi, line``, sorted by frame) as one vehicle's: one
+    sample a frame and a time, time increasing with the frame, no jump faster than :data:`MAX_JUMP_SPEED`."""
+    frames, t, lines = a[:, 0], a[:, 1], a[:, 7].astype(int)
+    for k in range(1, len(a)):
+        where = f"{path}, lines {lines[k - 1]} and {lines[k]}: track {tid}"
+        if frames[k] == frames[k - 1] or t[k] == t[k - 1]:
+            raise ValueError(f"{where} has two samples at frame {int(frames[k])} (t = {t[k]:g} s): one sample each")
+        if t[k] < t[k - 1]:
+            raise ValueError(
+                f"{where}: timestamps run against frame_id (frame {int(frames[k - 1])} at {t[k - 1]:g} s, frame "
+                f"{int(frames[k])} at {t[k]:g} s); they must increase together"
+            )
+        speed = float(np.hypot(*(a[k, 2:4] - a[k - 1, 2:4]))) / (t[k] - t[k - 1])
+        if speed > MAX_JUMP_SPEED:
+            raise ValueError(
+                f"{where} jumps {np.hypot(*(a[k, 2:4] - a[k - 1, 2:4])):.1f} m in {t[k] - t[k - 1]:g} s "
+                f"({speed:.0f} m/s, more than {MAX_JUMP_SPEED:g}): two vehicles given one track id?"
+            )
 
 
 def write_tracks(tracks: Iterable[Track], path: str | Path, frame_dt: float = 0.1) -> Path:
     """Write ``tracks`` (world frame) as an INTERACTION-format CSV (map frame); frame ids count ``frame_dt``."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as fh:
+    with atomic_file(path, "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(COLUMNS)
         for tr in tracks:

@@ -297,7 +297,11 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
         raise FileNotFoundError(f"map file not found: {path}")
     check_osm_document(path)
     ll2 = _lanelet2()
-    lanelet_map = ll2.io.load(str(path), map_projector())
+    try:
+        lanelet_map = ll2.io.load(str(path), map_projector())
+    except RuntimeError as err:  # lanelet2's parser: a relation naming members the map lacks, a broken element
+        first = str(err).strip().splitlines()[0][:300] if str(err).strip() else type(err).__name__
+        raise GeometryError(f"{path} is not a map lanelet2 can read: {first}") from None
     g = _MapGraph(lanelet_map)
     ring_order = g.ring()
     ring = set(ring_order)

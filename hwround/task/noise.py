@@ -36,15 +36,17 @@ def noise_preset(name: str) -> NoiseLevel:
 
 def parse_noise(spec: str) -> tuple[str, float]:
     """``"camera@0.5"`` -> ``("camera", 0.5)``; ``"camera"`` -> ``("camera", 1.0)``."""
-    name, _, scale_text = spec.partition(SCALE_MARK)
+    name, mark, scale_text = spec.partition(SCALE_MARK)
     noise_preset(name)
-    if not scale_text:
+    if not mark:
         return name, 1.0
+    if not scale_text.strip():  # "camera@": a scale was meant and left out
+        raise ValueError(f"noise {spec!r} is not allowed; allowed: {name} or {name}{SCALE_MARK}SCALE, SCALE in [0, 10]")
     try:
         scale = float(scale_text)
     except ValueError:
         scale = -1.0
-    if not 0.0 <= scale <= 10.0:
+    if not (0.0 <= scale <= 10.0):  # NaN fails too
         raise ValueError(f"noise scale {scale_text!r} in {spec!r} is not allowed; allowed: a number in [0, 10]")
     return name, scale
 

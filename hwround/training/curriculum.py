@@ -22,7 +22,6 @@ goes on from it, a stage killed before its first checkpoint starts again.
 from __future__ import annotations
 
 import csv
-import json
 import shutil
 import time
 from dataclasses import replace
@@ -32,6 +31,7 @@ import yaml
 
 from hwround.config.schema import CurriculumConfig, TaskConfig, TrainConfig
 from hwround.config.validation import from_mapping, to_mapping
+from hwround.outputs import read_json
 from hwround.task.noise import noise_task
 from hwround.training.run import Run, prepare_run_folder, train
 
@@ -81,7 +81,7 @@ def _last_eval(folder: Path) -> dict[str, float]:
 
 def _finished(folder: Path) -> bool:
     meta = folder / "meta.json"
-    return meta.exists() and "finished" in json.loads(meta.read_text())
+    return meta.exists() and "finished" in read_json(meta, "a run's meta.json")
 
 
 def run_stage(stage: TrainConfig, out: Path, progress: bool, command: str) -> Path:
@@ -131,8 +131,8 @@ def train_curriculum(
                     "repeat": repeat,
                     "scale": scale,
                     "folder": folder.name,
-                    "frames": int(json.loads((folder / "meta.json").read_text())["frames"]),
-                    "wall_s": float(json.loads((folder / "meta.json").read_text())["wall_s"]),
+                    "frames": int(read_json(folder / "meta.json", "a run's meta.json")["frames"]),
+                    "wall_s": float(read_json(folder / "meta.json", "a run's meta.json")["wall_s"]),
                     "reach": last["reach"],
                     "crash": last["crash"],
                     "time_over": last["time_over"],

@@ -13,7 +13,6 @@ A run folder holds everything needed to trust and repeat it:
 
 from __future__ import annotations
 
-import json
 import os
 import shlex
 import sys
@@ -40,6 +39,7 @@ from hwround.outputs import (
     git_commit,
     inside,
     plain_name,
+    read_json,
     sha256,
     strict_json,
 )
@@ -210,7 +210,7 @@ class Run:
     def __init__(self, cfg: TrainConfig, folder: Path) -> None:
         self.cfg, self.folder = cfg, folder
         self.meta_path = folder / "meta.json"
-        self.meta: dict[str, Any] = json.loads(self.meta_path.read_text()) if self.meta_path.exists() else {}
+        self.meta: dict[str, Any] = _meta(self.meta_path) if self.meta_path.exists() else {}
         self.session_start = time.time()
         self.wall_before = float(self.meta.get("wall_s", 0.0))
 
@@ -250,6 +250,15 @@ class Run:
         self.write_meta()
 
 
+def _meta(path: Path) -> dict[str, Any]:
+    """A run's ``meta.json``, named in the error when it is damaged (e.g. written by a version without atomic
+    writes and cut short by a kill)."""
+    meta = read_json(path, "a run's meta.json")
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path} is not a run's meta.json: not a JSON object")
+    return meta
+
+
 def prepare_run_folder(cfg: TrainConfig, folder: Path, resume: bool, force: bool = False) -> bool:
     """Check the run folder before anything is written; True when ``resume`` finds the run already finished.
 
@@ -282,7 +291,7 @@ def prepare_run_folder(cfg: TrainConfig, folder: Path, resume: bool, force: bool
             f"differs in: {', '.join(differ)} (resume with the same config and options, or start another run)"
         )
     meta_path = folder / "meta.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    meta = _meta(meta_path) if meta_path.exists() else {}
     # A curriculum's budget is its stages' (curriculum.stage_frames each), not ``frames``.
     spent = cfg.curriculum.noise is not None or int(meta.get("frames", 0)) >= cfg.frames
     if "finished" in meta and (folder / "model.zip").is_file() and spent:
@@ -310,7 +319,7 @@ def train(
     if not resume and cfg.init_from is not None and find_model(cfg.init_from) is None:
         raise FileNotFoundError(f"init_from: no model file at {cfg.init_from}")  # before --force deletes anything
     if prepare_run_folder(cfg, folder, resume, force):
-        meta = json.loads((folder / "meta.json").read_text())
+        meta = _meta(folder / "meta.json")
         print(f"{folder}: already finished ({meta['frames']} of {cfg.frames} frames); nothing to train")
         return folder
     run = Run(cfg, folder)
@@ -550,7 +559,7 @@ def ship(
     plain_name(target.stem, "--to's file name")
     card_path = target.with_suffix(".json")
     _refuse_replacing_shipped(target, card_path, force)
-    meta = json.loads((folder / "meta.json").read_text())
+    meta = _meta(folder / "meta.json")
     evals = _previous_evals(folder)
     if which == "best":
         best = meta.get("best") or max(evals, key=lambda e: e["reach"])
@@ -574,9 +583,9 @@ def ship(
         "run_finished": "finished" in meta,
         "run_frames_budget": meta.get("frames_budget"),
         "git_commits": [{"commit": s["git_commit"], "dirty": s["git_dirty"]} for s in meta["sessions"]],
-        "imitation": json.loads(imitation.read_text()) if imitation.exists() else None,
+        "imitation": read_json(imitation, "a run's imitation.json") if imitation.exists() else None,
         # Feature pre-training on simulator targets (no teacher, no action labels), when the run had one.
-        "pretraining": json.loads(pretraining.read_text()) if pretraining.exists() else None,
+        "pretraining": read_json(pretraining, "a run's pretraining.json") if pretraining.exists() else None,
         "from_scratch": _from_scratch(config),
         "evaluations_of_the_run": evals,
         "config": config,
