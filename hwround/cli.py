@@ -423,7 +423,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     refuse_repeats(args.policy, "--policy")
     # Bad options are named before any refusal; --set goes last, over --noise and --passives.
     task = deep_merge(noise_task(args.noise), traffic_overrides(args))
-    name = plain_name(args.name or f"evaluate_{args.scenario}", "--name")
+    name = plain_name(f"evaluate_{args.scenario}" if args.name is None else args.name, "--name")
     out = Path(args.out)
     files = model_files(args.policy)  # a typo'd model path fails here, before any episode
     _refuse_evaluation_overwrite(args, out, name)
@@ -480,7 +480,7 @@ def _aggressiveness(args: argparse.Namespace) -> int:
     refuse_repeats(args.levels, "--levels")
     refuse_repeats([f"{v:g}" for v in args.values or ()], "--values")
     task = traffic_overrides(args)
-    name = plain_name(args.name or f"aggressiveness_{args.scenario}", "--name")
+    name = plain_name(f"aggressiveness_{args.scenario}" if args.name is None else args.name, "--name")
     files = model_files([args.policy])
     _refuse_sweep_overwrite(args, name)
     values = tuple(args.values) if args.values else PAPER_VALUES
@@ -523,7 +523,7 @@ def _robustness(args: argparse.Namespace) -> int:
     refuse_repeats(args.policy, "--policy")
     refuse_repeats([f"{v:g}" for v in args.scales or ()], "--scales")
     task = traffic_overrides(args)
-    name = plain_name(args.name or f"robustness_{args.scenario}", "--name")
+    name = plain_name(f"robustness_{args.scenario}" if args.name is None else args.name, "--name")
     files = model_files(args.policy)
     _refuse_sweep_overwrite(args, name)
     scales = tuple(args.scales) if args.scales else DEFAULT_SCALES

@@ -346,6 +346,20 @@ def test_a_resume_checkpoint_that_is_no_model_is_named(killed_run, tmp_path, cap
     assert meta == json.loads((folder / "meta.json").read_bytes())  # no session added by the failed resume
 
 
+def test_a_resume_whose_checkpoint_holds_the_budget_evaluates_and_finishes(killed_run, tmp_path):
+    """The natural path: Ctrl-C of ``--frames 3000`` after a checkpoint, resumed with a budget the checkpoint
+    already holds and no evaluation of it yet: the run is evaluated and finished (it raised AttributeError)."""
+    folder, at_kill = killed_run
+    copy = tmp_path / "smoke"
+    copy.mkdir()
+    for name in ("config.yaml", "meta.json", "checkpoint.zip"):
+        (copy / name).write_bytes((folder / name).read_bytes())
+    argv = ["train", "--config", "smoke", "--out", str(tmp_path), "--frames", str(at_kill), "--resume", "--no-progress"]
+    assert main(argv) == 0
+    assert (copy / "model.zip").exists() and (copy / "evals.csv").read_text().count("\n") == 2
+    assert "finished" in json.loads((copy / "meta.json").read_text())
+
+
 @pytest.mark.parametrize("total", [-5, 0, 1.5, "100"])
 def test_learn_refuses_a_budget_that_is_no_positive_integer(total):
     with pytest.raises(ValueError, match=f"total_timesteps = {total!r} is not allowed"):

@@ -303,6 +303,40 @@ def test_the_labelling_interface_records_the_held_key_per_frame(osm, own_episode
     assert (bc["frames"], bc["agreement"], bc["kappa"]) == (n, 0.0, 0.0)
 
 
+def test_labels_are_written_sequence_by_sequence_and_ctrl_c_stops_as_escape(osm, own_episodes, monkeypatch, tmp_path):
+    """A kill loses at most the sequence being labelled; Ctrl-C keeps what was labelled, with no traceback."""
+    import os
+    import signal
+
+    from hwround.replay.labels import label_sequences, load_labels, write_labels
+
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    roundabout = make_scenario(osm)
+    recorded = match_tracks(roundabout, load_tracks(own_episodes[0]))
+    sequences = decision_sequences(roundabout, recorded)[:3]
+    env = ReplayInsertionEnv(recorded, {"task": {"scenario": osm, "level": "high"}})
+    n0 = len(sequences[0].times)
+    calls = iter(range(10**6))
+    written = []
+
+    def events():
+        if next(calls) == n0 + 1:  # the second frame of the second sequence: the person presses Ctrl-C
+            os.kill(os.getpid(), signal.SIGINT)
+        return []
+
+    def on_sequence(so_far):
+        written.append(len(so_far["sequences"]))
+        write_labels(so_far, tmp_path / "labels.json", {"map": osm})
+
+    labels = label_sequences(
+        env, sequences, "tester", events=events, speed=0.0, size=(160, 160), on_sequence=on_sequence
+    )
+    assert written == [1, 2]  # the first sequence was on disk before the second began
+    kept = load_labels([tmp_path / "labels.json"])[0]["sequences"]
+    assert [len(q["enter"]) for q in kept] == [n0, 1] == [len(q["enter"]) for q in labels["sequences"]]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is given back
+
+
 def test_bad_labels_files_are_refused(tmp_path):
     from hwround.replay.labels import load_labels
 
