@@ -318,6 +318,7 @@ def test_labels_are_written_sequence_by_sequence_and_ctrl_c_stops_as_escape(osm,
     n0 = len(sequences[0].times)
     calls = iter(range(10**6))
     written = []
+    before = signal.getsignal(signal.SIGINT)  # pytest-xdist's workers ignore SIGINT; a plain run has Python's
 
     def events():
         if next(calls) == n0 + 1:  # the second frame of the second sequence: the person presses Ctrl-C
@@ -334,7 +335,7 @@ def test_labels_are_written_sequence_by_sequence_and_ctrl_c_stops_as_escape(osm,
     assert written == [1, 2]  # the first sequence was on disk before the second began
     kept = load_labels([tmp_path / "labels.json"])[0]["sequences"]
     assert [len(q["enter"]) for q in kept] == [n0, 1] == [len(q["enter"]) for q in labels["sequences"]]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is given back
+    assert signal.getsignal(signal.SIGINT) == before  # the handler is given back
 
 
 def test_bad_labels_files_are_refused(tmp_path):
