@@ -19,6 +19,7 @@ from hwround.config.shipped import TRUST_VARIABLE, resolve_model
 from hwround.config.validation import deep_merge, from_mapping, parse_override
 from hwround.evaluation.protocol import MAX_BATCH, MAX_EPISODES
 from hwround.outputs import FORCE_FLAG, plain_name, refuse_overwrite
+from hwround.replay.decisions import FREE_HORIZON, UNEXPLAINED_WAIT
 from sb3_dA3C.common.model_file import inspect_model_file
 
 
@@ -555,6 +556,14 @@ def _stop_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"highest speed (m/s) that counts as stopping or nearly stopping at the line (default {STOP_SPEED:g})",
     )
     parser.add_argument(
+        "--unexplained-wait",
+        type=_bounded(float, 0.0),
+        default=UNEXPLAINED_WAIT,
+        help=f"leave out (and count) drivers who stay this long (s) while no recorded vehicle is in their conflict "
+        f"zone or due there within {FREE_HORIZON:g} s: they wait for what the recording lacks (pedestrians, "
+        f"cyclists); 0 keeps every one (default {UNEXPLAINED_WAIT:g})",
+    )
+    parser.add_argument(
         "--stop-distance",
         type=_bounded(float, 0.0, strict=True),
         default=STOP_DISTANCE,
@@ -563,7 +572,7 @@ def _stop_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from hwround.replay import ReplayInsertionEnv, replay_decisions
+    from hwround.replay import replay_decisions
     from hwround.replay.decisions import census_markdown, markdown, reference_baselines, write_replay
 
     writable_dir(args.out)
@@ -584,11 +593,8 @@ def _replay(args: argparse.Namespace) -> int:
 
         labels = load_labels(args.labels)
         check_labels_match(labels, args.labels, args.map, [Path(t).name for t in args.tracks])
-    config, recorded, sequences, counts = _replay_inputs(args)
+    env, sequences, counts = _replay_inputs(args, task)
     print(census_markdown(counts))
-    env = ReplayInsertionEnv(
-        recorded, {"task": deep_merge(task, {"scenario": args.map, "level": next(iter(config.levels))})}
-    )
     references = {"recorded drivers": sequences}
     if labels is not None:
         from hwround.replay.labels import labeller_agreement, profiles, with_profile
@@ -635,12 +641,19 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
-def _replay_inputs(args: argparse.Namespace):
-    """The roundabout, recorded vehicles, decision sequences and census of ``--map`` and ``--tracks``; each track
-    file is one recording, with its own clock and track ids, named by its file name."""
+def _replay_inputs(args: argparse.Namespace, task: dict | None = None):
+    """The replay env, decision sequences and census of ``--map`` and ``--tracks`` (``task``: ``--set`` keys);
+    each track file is one recording, with its own clock and track ids, named by its file name. Sequences whose
+    wait no recorded vehicle explains (``--unexplained-wait``) are left out and counted."""
     from hwround.config import load_scenario_config
-    from hwround.replay import load_tracks, match_tracks
-    from hwround.replay.decisions import census, census_markdown, find_sequences
+    from hwround.replay import ReplayInsertionEnv, load_tracks, match_tracks
+    from hwround.replay.decisions import (
+        WAITS_FOR_UNRECORDED,
+        census,
+        census_markdown,
+        find_sequences,
+        unexplained_waits,
+    )
     from hwround.scenarios import make_scenario
 
     names: dict[str, str] = {}
@@ -655,12 +668,18 @@ def _replay_inputs(args: argparse.Namespace):
     sequences, left_out = find_sequences(
         roundabout, recorded, stop_speed=args.stop_speed, stop_distance=args.stop_distance
     )
+    env = ReplayInsertionEnv(
+        recorded, {"task": deep_merge(task or {}, {"scenario": args.map, "level": next(iter(config.levels))})}
+    )
+    dropped = set(unexplained_waits(env, sequences, args.unexplained_wait))
+    left_out |= {sequences[k].vehicle: WAITS_FOR_UNRECORDED for k in dropped}
+    sequences = [q for k, q in enumerate(sequences) if k not in dropped]
     counts = census(roundabout, {name: len(tracks) for name, tracks in read.items()}, recorded, sequences, left_out)
     total = counts[-1]
     print(
         f"{total.vehicles} recorded vehicles in {len(read)} recording(s), {total.on_routes} on the roundabout's "
         f"routes, {total.sequences} stop at the head of a queue at a yield line ({total.stay_frames} stay and "
-        f"{total.enter_frames} enter frames)"
+        f"{total.enter_frames} enter frames; {total.waits_for_unrecorded} more wait for no recorded vehicle)"
     )
     if not sequences:
         print(census_markdown(counts))  # why: how many vehicles were left out, and for what
@@ -668,18 +687,16 @@ def _replay_inputs(args: argparse.Namespace):
             f"no recorded vehicle stops (speed <= {args.stop_speed} m/s within {args.stop_distance} m) at the head of "
             f"a queue at a yield line of {args.map}; the census above counts the vehicles left out"
         )
-    return config, recorded, sequences, counts
+    return env, sequences, counts
 
 
 def _label(args: argparse.Namespace) -> int:
-    from hwround.replay import ReplayInsertionEnv
     from hwround.replay.labels import label_sequences, write_labels
 
     writable_file(args.out)
     plain_name(args.labeller, "--labeller")
     refuse_overwrite([args.out], None, args.force, "choose another --out (a labels file holds a person's work)")
-    config, recorded, sequences, _ = _replay_inputs(args)
-    env = ReplayInsertionEnv(recorded, {"task": {"scenario": args.map, "level": next(iter(config.levels))}})
+    env, sequences, _ = _replay_inputs(args)
     meta = {"map": args.map, "tracks": args.tracks, "stop_speed": args.stop_speed, "stop_distance": args.stop_distance}
     # Each finished sequence is written at once (atomically): a kill or a crash keeps every one before it.
     labels = label_sequences(

@@ -338,6 +338,30 @@ def test_labels_are_written_sequence_by_sequence_and_ctrl_c_stops_as_escape(osm,
     assert signal.getsignal(signal.SIGINT) == before  # the handler is given back
 
 
+def test_a_wait_that_no_recorded_vehicle_explains_is_left_out_and_counted(osm, own_episodes, tmp_path):
+    """A recorded car that stands at its line for 5 s with the ring empty waits for what the recording lacks (a
+    pedestrian): the test leaves it out and the census counts it; ``--unexplained-wait 0`` keeps it."""
+    roundabout = make_scenario(osm)
+    route = roundabout.route(0, 1)
+    stop = route.stop_s - 3.0 - 2.25  # front 3 m before the line
+    t = np.round(np.arange(0.0, 24.0, 0.1), 1)
+    # 30 m braking to a stop by 8 s, 5 s standing, then away at 1.5 m/s^2.
+    approach, away = (
+        stop - 30.0 * np.clip(1.0 - t / 8.0, 0.0, 1.0) ** 2,
+        stop + 0.75 * np.clip(t - 13.0, 0.0, None) ** 2,
+    )
+    s = np.where(t < 13.0, approach, away)
+    xy, heading = route.path.points(s), route.path.headings(s)
+    v = np.gradient(s, t)
+    track = Track(1, "car", t, xy, np.stack([v * np.cos(heading), v * np.sin(heading)], axis=1), heading, 4.5, 1.8)
+    path = write_tracks([track], tmp_path / "alone.csv")
+    argv = ["replay", "--map", osm, "--tracks", str(path), "--policy", "wait", "--no-progress"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 2  # nothing left to test: refused after the census
+    assert main([*argv, "--out", str(tmp_path / "b"), "--unexplained-wait", "0"]) == 0
+    census_all = json.loads((tmp_path / "b" / "replay.json").read_text())["census"][-1]
+    assert (census_all["sequences"], census_all["waits_for_unrecorded"]) == (1, 0)
+
+
 def test_bad_labels_files_are_refused(tmp_path):
     from hwround.replay.labels import load_labels
 
@@ -443,6 +467,7 @@ def test_cli_replay_with_the_baselines(osm, own_episodes, tmp_path):
         f"random:{base:.3f}",
         "clock (median wait of the other recordings)",
         "gap (critical gap fitted on the other recordings)",
+        "clearance (gap and clearance fitted on the other recordings)",
     }
     for name in ("permitted", "caution", "wait"):
         assert rows[name]["scores"]["balanced_accuracy"] == 0.5 and rows[name]["scores"]["kappa"] == 0.0
@@ -451,6 +476,8 @@ def test_cli_replay_with_the_baselines(osm, own_episodes, tmp_path):
     assert mine and Confusion.of(*(sum((r[k] for r in mine), []) for k in ("agent_enters", "human_enters"))).kappa > 0.8
     fits = data["baselines"]["fits"]
     assert set(fits) == {path.name, other.name} and fits[path.name]["fitted_on"] == [other.name]
+    assert fits[path.name]["clearance"]["balanced_accuracy"] > 0.5
+    assert all(len(r["arrivals"]) == len(r["clearings"]) == r["frames"] for r in rows["gap:3"]["per_sequence"])
     assert [c["recording"] for c in data["census"]] == [path.name, other.name, "all"]
     report = (tmp_path / "out" / "replay.md").read_text()
     assert report.index("What the recordings hold") < report.index("balanced accuracy")

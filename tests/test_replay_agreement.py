@@ -106,3 +106,16 @@ def test_the_likelihood_fit_finds_a_known_critical_gap():
     assert fit.drivers == len(drivers) and fit.left_out == 1
     with pytest.raises(ValueError, match="cannot be fitted"):
         fit_critical_gap([(1.0, 2.0)])
+
+
+def test_gap_and_clearance_are_fitted_to_the_rule_that_tells_the_frames_apart():
+    from hwround.replay.agreement import fit_gap_and_clearance
+
+    # Drivers enter when the next car is >= 4 s away and the one inside leaves within 1.5 s.
+    frames = [(a, c, a >= 4.0 and c <= 1.5) for a in (1.0, 3.0, 4.0, 6.0, np.inf) for c in (0.0, 1.0, 1.5, 3.0)]
+    fit = fit_gap_and_clearance(frames)
+    assert (fit.gap, fit.clearance, fit.balanced_accuracy, fit.frames) == (3.25, 1.5, 1.0, 20)
+    with pytest.raises(ValueError, match="one decision only"):
+        fit_gap_and_clearance([(1.0, 0.0, True), (2.0, 0.0, True)])
+    with pytest.raises(ValueError, match="no frames"):
+        fit_gap_and_clearance([])

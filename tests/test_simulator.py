@@ -293,6 +293,23 @@ def test_the_capacity_setup_saturates_the_subject_leg_and_sends_the_upstream_leg
     assert (entries == 0).sum() >= 3  # a queue waits at the saturated leg
 
 
+def test_conflict_timing_reads_the_next_arrival_and_the_occupants_clearing(train):
+    """Hand values: a crossing car 20 m before its zone at 10 m/s arrives in 2 s; one inside whose rear is 6 m
+    before the zone's end at 3 m/s clears it in 2 s; one standing inside never does."""
+    sim = quiet_sim(train)
+    assert sim.conflict_timing(0) == (np.inf, 0.0)
+    route = crossing_route(sim, 0)
+    start, end = sim.table.span_start[route, 0], sim.table.span_end[route, 0]
+    sim.add_vehicle(route, start - 20.0 - 2.25, 10.0, length=4.5, external=True)
+    inside = sim.add_vehicle(route, end - 6.0 + 2.25, 3.0, length=4.5, external=True)
+    sim.refresh_view()
+    arrival, clearing = sim.conflict_timing(0)
+    assert arrival == pytest.approx(2.0) and clearing == pytest.approx(2.0)
+    assert sim.conflict_timing(0, inside)[1] == 0.0  # the vehicle left out does not count
+    sim.set_progress(inside, end - 6.0 + 2.25, 0.0)
+    assert sim.conflict_timing(0)[1] == np.inf
+
+
 def test_the_query_api_answers_about_one_vehicle_by_id(train):
     """What the layers above read, by vehicle id, on hand-placed vehicles: speed, front, pose, leaders, the merge
     lag at an entry, an entry's approach."""

@@ -47,6 +47,12 @@ HEADWAY = 1.0
 #: within STOP_DISTANCE (m) before the yield line (drivers in INTERACTION's roundabouts stop ~5 m before it).
 STOP_SPEED = 1.5
 STOP_DISTANCE = 6.0
+#: The human decision test leaves out a driver who stays this long (s, in all) while no recorded vehicle is in
+#: its conflict zone or due there within FREE_HORIZON (s; twice the largest critical gap reported, HCM's 5 s):
+#: INTERACTION's vehicle track files hold no pedestrian or cyclist, and no policy that sees only vehicles can
+#: tell such a wait from a free entry (:func:`hwround.replay.decisions.unexplained_waits`).
+UNEXPLAINED_WAIT = 2.0
+FREE_HORIZON = 10.0
 #: A front this close past the yield line is still at it (m): a car stopped at its line, replayed from a recording,
 #: stands there to the last millimetre either side.
 LINE_TOLERANCE = 0.01
@@ -194,6 +200,37 @@ class CriticalGapPolicy(BaselinePolicy):
         return P if lag > self.critical_gap_for(active.aggressiveness) else NP
 
 
+class ClearancePolicy(CriticalGapPolicy):
+    """Gap acceptance as a driver waiting a few metres before the line does it: before its yield line the active
+    enters when the next vehicle that crosses its entry's conflict zone needs at least ``gap`` seconds to reach
+    the zone and the vehicles inside it will have left it within ``clearance`` seconds (a driver who starts from
+    a stop reaches the zone some 2-3 s later, so the one passing in front need not have left yet). Braking for
+    the vehicle ahead and going on past the line are :class:`CriticalGapPolicy`'s.
+
+    Read from the simulator (:meth:`~hwround.traffic.TrafficSimulator.conflict_timing`): privileged, as gap
+    acceptance is. The human decision test fits both thresholds on recorded drivers
+    (:func:`hwround.replay.decisions.reference_baselines`)."""
+
+    def __init__(self, gap: float, clearance: float, env=None, seed: int = 0) -> None:
+        super().__init__(gap, env, seed)
+        if not np.isfinite(clearance) or clearance < 0:
+            raise ValueError(f"clearance {clearance} is not allowed; allowed: a finite number >= 0 (seconds)")
+        self.clearance = float(clearance)
+        self.name = f"clearance:{gap:g},{clearance:g}"
+
+    def act(self, active: int = 0) -> int:
+        env = self.env
+        sim, active = env.sim, env.actives[active]
+        leader, gap = env.active_leader(active)
+        speed = sim.speed_of(active.vehicle_id)
+        if leader >= 0 and gap < self._following_gap(speed, float(sim.live().v[leader])):
+            return NP
+        if sim.front_of(active.vehicle_id) > sim.table.stop_s[active.route] + LINE_TOLERANCE:
+            return P
+        arrival, clearing = env.conflict_timing(active)
+        return P if arrival >= self.critical_gap and clearing <= self.clearance else NP
+
+
 class RandomPolicy(BaselinePolicy):
     """Uniformly random output states (seeded); with ``permitted`` given, Permitted with that probability and Not
     Permitted otherwise."""
@@ -325,6 +362,13 @@ def _gap_policy(arg: str | None, env, seed: int):
     return CriticalGapPolicy(float(arg), env, seed)
 
 
+def _clearance_policy(arg: str | None, env, seed: int):
+    values = [float(x) for x in (arg or "").split(",") if x.strip()]
+    if len(values) != 2:
+        raise ValueError("it needs two numbers after ':': <gap seconds>,<clearance seconds>")
+    return ClearancePolicy(values[0], values[1], env, seed)
+
+
 def _no_argument(cls: type) -> Callable[[str | None, Any, int], Any]:
     def build(arg: str | None, env, seed: int):
         if arg is not None:
@@ -347,6 +391,9 @@ def _oracle(arg: str | None, env, seed: int):
 register_baseline("rule", _number_policy(RuleBasedPolicy), "rule:<metres>")
 register_baseline("conflict", _number_policy(ConflictRulePolicy), "conflict:<metres>")
 register_baseline("gap", _gap_policy, "gap:<seconds>[,<seconds at aggressiveness 1>]")
+register_baseline(
+    "clearance", _clearance_policy, "clearance:<gap seconds to the zone>,<seconds until the zone is clear>"
+)
 register_baseline("random", _random_policy, "random[:<probability of Permitted>]")
 register_baseline("clock", _number_policy(ClockPolicy), "clock:<seconds standing at the line>")
 for _name, _cls in CONSTANT_POLICIES.items():

@@ -488,6 +488,11 @@ class RoundaboutInsertionEnv(AbstractEnv):
         Gap acceptance (:class:`~hwround.baselines.CriticalGapPolicy`) and the auxiliary targets read it."""
         return self.sim.merge_lag(active.entry, active.vehicle_id, after_inside)
 
+    def conflict_timing(self, active: Active) -> tuple[float, float]:
+        """The active's conflict zone as a driver at its line judges it: seconds until the next crossing vehicle
+        reaches the zone, and until those inside have left it (:meth:`TrafficSimulator.conflict_timing`)."""
+        return self.sim.conflict_timing(active.entry, active.vehicle_id)
+
     def distance_to_stop_line(self, active: Active) -> float:
         """Metres from the active's front bumper to its yield line (negative once past it)."""
         return float(self.sim.table.stop_s[active.route] - self.sim.front_of(active.vehicle_id))

@@ -229,3 +229,43 @@ def fit_critical_gap(
     loglik = np.log(np.maximum(p, 1e-300)).sum(axis=2)
     i, j = np.unravel_index(int(np.argmax(loglik)), loglik.shape)
     return GapFit(float(means[i]), float(sigmas[j]), len(usable), len(drivers) - len(usable))
+
+
+#: The grids :func:`fit_gap_and_clearance` searches (seconds).
+CLEARANCE_GAPS = np.round(np.arange(0.0, 10.01, 0.25), 2)
+CLEARANCES = np.round(np.arange(0.0, 6.01, 0.25), 2)
+
+
+@dataclass(frozen=True)
+class ClearanceFit:
+    """The two thresholds of gap acceptance with clearance, fitted to drivers' frames."""
+
+    gap: float  # seconds the next crossing vehicle needs at least to reach the zone
+    clearance: float  # seconds within which those inside must have left it
+    balanced_accuracy: float  # on the frames it was fitted on
+    frames: int
+
+
+def fit_gap_and_clearance(
+    frames: Sequence[tuple[float, float, bool]], gaps: np.ndarray = CLEARANCE_GAPS, clearances: np.ndarray = CLEARANCES
+) -> ClearanceFit:
+    """The (gap, clearance) of the grid whose rule "enter iff arrival >= gap and clearing <= clearance" has the
+    highest balanced accuracy on ``frames`` (arrival, clearing, the driver entered) — the measure the test
+    scores, so a rule that enters at every frame scores 0.5, not the base rate. Ties go to the smallest gap,
+    then the smallest clearance (the most cautious of the equally good).
+
+    :raises ValueError: no frames, or frames of one class only (nothing to tell apart).
+    """
+    if not frames:
+        raise ValueError("no frames to fit gap acceptance with clearance on")
+    arrival = np.array([f[0] for f in frames], dtype=float)
+    clearing = np.array([f[1] for f in frames], dtype=float)
+    enter = np.array([bool(f[2]) for f in frames])
+    if enter.all() or not enter.any():
+        raise ValueError("the frames hold one decision only: gap acceptance with clearance cannot be fitted")
+    go = (arrival[None, None, :] >= gaps[:, None, None]) & (clearing[None, None, :] <= clearances[None, :, None])
+    tpr = (go & enter).sum(axis=2) / enter.sum()
+    tnr = (~go & ~enter).sum(axis=2) / (~enter).sum()
+    score = 0.5 * (tpr + tnr)
+    i, j = np.unravel_index(int(np.argmax(score)), score.shape)
+    return ClearanceFit(float(gaps[i]), float(clearances[j]), float(score[i, j]), len(frames))

@@ -29,7 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 # A stop at the line (speed at most STOP_SPEED, front within STOP_DISTANCE of it): one definition with the clock's.
-from hwround.baselines.policies import STOP_DISTANCE, STOP_SPEED
+from hwround.baselines.policies import FREE_HORIZON, STOP_DISTANCE, STOP_SPEED, UNEXPLAINED_WAIT
 from hwround.outputs import atomic_write_text, made_by, strict_json
 from hwround.replay import agreement
 from hwround.replay.agreement import Confusion
@@ -48,6 +48,7 @@ SPEED_TOLERANCE = 0.05
 FIRST_SEEN_AT_LINE = "first seen at or past its line"
 ROLLS_THROUGH = "rolls through"
 NOT_SEEN_CROSSING = "not seen crossing"
+WAITS_FOR_UNRECORDED = "waits for no recorded vehicle"
 
 
 @dataclass(frozen=True)
@@ -133,6 +134,7 @@ class Census:
     first_seen_at_line: int
     rolls_through: int
     not_seen_crossing: int
+    waits_for_unrecorded: int  # stopping head-of-queue vehicles whose wait no recorded vehicle explains
     stay_frames: int
     enter_frames: int
 
@@ -166,6 +168,7 @@ def census(
                 reasons.count(FIRST_SEEN_AT_LINE),
                 reasons.count(ROLLS_THROUGH),
                 reasons.count(NOT_SEEN_CROSSING),
+                reasons.count(WAITS_FOR_UNRECORDED),
                 sum(len(s.times) for s in seqs) - enter,
                 enter,
             )
@@ -176,7 +179,7 @@ def census(
 
 def census_markdown(rows: Sequence[Census]) -> str:
     head = ["recording", "vehicles", "on routes", f"covered >= {COVERED_DISTANCE:g} m", "stopping at the head"]
-    head += [FIRST_SEEN_AT_LINE, ROLLS_THROUGH, NOT_SEEN_CROSSING, "stay frames", "enter frames"]
+    head += [FIRST_SEEN_AT_LINE, ROLLS_THROUGH, NOT_SEEN_CROSSING, WAITS_FOR_UNRECORDED, "stay frames", "enter frames"]
     return table(
         head, [[Path(r.recording).name if r.recording != "all" else "all", *list(asdict(r).values())[1:]] for r in rows]
     )
@@ -303,6 +306,8 @@ def replay_decisions(
         decisions: list[bool] = []
         lags: list[float] = []
         gaps: list[float] = []
+        arrivals: list[float] = []
+        clearings: list[float] = []
         time = first
         while len(decisions) < len(seq.times):
             action = int(np.asarray(policy.predict(obs, deterministic=True)[0]).ravel()[0])  # baselines too
@@ -311,6 +316,9 @@ def replay_decisions(
                 lag, gap = merge_lag_now(env)
                 lags.append(lag)
                 gaps.append(gap)
+                arrival, clearing = env.conflict_timing(env.actives[0])
+                arrivals.append(arrival)
+                clearings.append(clearing)
             obs, _, terminated, _, _ = env.step(action)
             time += period
             if terminated:
@@ -330,9 +338,37 @@ def replay_decisions(
                 "human_enters": human,
                 "lags": lags,
                 "gaps": gaps,
+                "arrivals": arrivals,
+                "clearings": clearings,
             }
         )
     return result
+
+
+def unexplained_waits(
+    env: ReplayInsertionEnv,
+    sequences: Sequence[DecisionSequence],
+    wait: float = UNEXPLAINED_WAIT,
+    horizon: float = FREE_HORIZON,
+    progress: bool = False,
+) -> list[int]:
+    """The indices of ``sequences`` whose driver stays ``wait`` seconds or more (in all) while no recorded vehicle
+    is in the entry's conflict zone or due there within ``horizon`` seconds (:meth:`conflict_timing
+    <hwround.traffic.TrafficSimulator.conflict_timing>`, at the recorded poses): waits for something the
+    recording does not hold (a pedestrian, a cyclist). ``wait`` 0 keeps every sequence."""
+    if wait <= 0 or not sequences:
+        return []
+    period = 1.0 / env.task.policy_frequency
+    rows = replay_decisions(env, "wait", sequences, 0.5, progress=progress).per_sequence
+    out = []
+    for k, row in enumerate(rows):
+        free = sum(
+            not enter and clearing == 0.0 and arrival >= horizon
+            for enter, arrival, clearing in zip(row["human_enters"], row["arrivals"], row["clearings"])
+        )
+        if free * period >= wait - 1e-9:
+            out.append(k)
+    return out
 
 
 def _interval(low: float, high: float) -> str:
@@ -413,7 +449,10 @@ def reference_baselines(
     * ``permitted``, ``caution``, ``wait`` (constants) and ``random:<p>`` (enter at the frames' base rate p);
     * the clock (``clock:<s>``): enter after the median wait of the recorded drivers;
     * gap acceptance (``gap:<s>``) with its critical gap fitted by maximum likelihood
-      (:func:`~hwround.replay.agreement.fit_critical_gap`) from the drivers' accepted and rejected gaps.
+      (:func:`~hwround.replay.agreement.fit_critical_gap`) from the drivers' accepted and rejected gaps;
+    * gap acceptance with clearance (``clearance:<gap>,<clearance>``): the next crossing vehicle's arrival at
+      the zone and the time those inside need to leave it, both thresholds fitted on the drivers' frames
+      (:func:`~hwround.replay.agreement.fit_gap_and_clearance`).
 
     The clock and the gap are fitted per recording on the *other* recordings and scored on it (with one
     recording, on that one: the row's name says which); their rows pool every recording's sequences."""
@@ -425,7 +464,7 @@ def reference_baselines(
     results.append(run(f"random:{base_rate:.3f}", sequences))
     frames_of = {row["vehicle"]: row for row in wait.per_sequence}  # the ego is held: any policy's lags and gaps
     recordings = sorted({s.recording for s in sequences})
-    clock_parts, gap_parts, fits = [], [], {}
+    clock_parts, gap_parts, clearance_parts, fits = [], [], [], {}
     for name in recordings:
         held_out = [s for s in sequences if s.recording == name]
         fitted_on = [s for s in sequences if s.recording != name] or held_out
@@ -436,10 +475,27 @@ def reference_baselines(
             blocked = [lag == 0.0 for lag in row["lags"]]
             pairs.append(agreement.accepted_and_rejected(row["gaps"], row["human_enters"], blocked))
         gap = agreement.fit_critical_gap([p for p in pairs if p is not None])
-        fits[name] = {"clock_wait": wait_s, "gap": asdict(gap), "fitted_on": sorted({s.recording for s in fitted_on})}
+        timing = [
+            frame
+            for seq in fitted_on
+            for frame in zip(
+                frames_of[seq.vehicle]["arrivals"],
+                frames_of[seq.vehicle]["clearings"],
+                frames_of[seq.vehicle]["human_enters"],
+            )
+        ]
+        clear = agreement.fit_gap_and_clearance(timing)
+        fits[name] = {
+            "clock_wait": wait_s,
+            "gap": asdict(gap),
+            "clearance": asdict(clear),
+            "fitted_on": sorted({s.recording for s in fitted_on}),
+        }
         clock_parts.append(run(f"clock:{wait_s:.2f}", held_out))
         gap_parts.append(run(f"gap:{gap.mean:.2f}", held_out))
+        clearance_parts.append(run(f"clearance:{clear.gap:g},{clear.clearance:g}", held_out))
     where = "the other recordings" if len(recordings) > 1 else "the same recording"
     results.append(ReplayResult.merged(clock_parts, f"clock (median wait of {where})"))
     results.append(ReplayResult.merged(gap_parts, f"gap (critical gap fitted on {where})"))
+    results.append(ReplayResult.merged(clearance_parts, f"clearance (gap and clearance fitted on {where})"))
     return results, {"base_rate": base_rate, "fits": fits}

@@ -364,6 +364,28 @@ class TrafficSimulator:
         lag = np.where(coming, arrival_times(distance, veh.v[:n]), np.inf).min(initial=np.inf)
         return float(lag), bool(inside.any())
 
+    def conflict_timing(self, entry: int, vehicle_id: int | None = None) -> tuple[float, float]:
+        """The entry's conflict zone as a driver waiting at its line judges it, at current speeds: the seconds
+        until the next vehicle that crosses the zone reaches it (its front at the zone's start; inf: none coming),
+        and the seconds until every vehicle now inside has left it (its rear past the zone's end; 0: none inside,
+        inf: one stands in it). A driver who needs a few seconds to reach the zone from a stop goes when the one
+        inside will have left by then, not only once it has (what :meth:`merge_lag`'s ``inside`` reads).
+
+        :param vehicle_id: a vehicle left out (the one that would merge).
+        """
+        t, n, veh = self.table, self.n, self.vehicles
+        routes = veh.route[:n]
+        start, end = t.span_start[routes, entry], t.span_end[routes, entry]
+        crosses = np.isfinite(start) & ~t.span_entering[routes, entry]
+        if vehicle_id is not None:
+            crosses[self.row_of(vehicle_id)] = False
+        front, rear = self.view.front, veh.s[:n] - veh.length[:n] / 2
+        inside = crosses & (front > start) & (rear < end)
+        coming = crosses & (front <= start)
+        arrival = np.where(coming, arrival_times(start - front, veh.v[:n]), np.inf).min(initial=np.inf)
+        clearing = np.where(inside, arrival_times(end - rear, veh.v[:n]), 0.0).max(initial=0.0)
+        return float(arrival), float(clearing)
+
     def boxes(self) -> np.ndarray:
         """Every vehicle as a box (n, 5): centre x, y, heading (rad), length, width (m), as of the last step."""
         n = self.n
