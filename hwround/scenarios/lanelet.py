@@ -369,6 +369,15 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
             seq = tuple(head) + tuple(tail[1:])
             routes_lanelets[i, j] = seq
             lane_graph_ids += [k for k in seq if k not in lane_graph_ids]
+    off_ring = sorted(key for key, seq in routes_lanelets.items() if not ring & set(seq))
+    if off_ring:  # e.g. a spiral ring: its roads drive lanelets of no cycle, the driven lane is a cycle none uses
+        i, j = off_ring[0]
+        raise GeometryError(
+            f"{path}: {len(off_ring)} of {len(routes_lanelets)} routes (the first: entry {i} to exit {j}, lanelets "
+            f"{', '.join(map(str, routes_lanelets[i, j][:8]))}, ...) drive no lanelet of the ring lane read as the "
+            f"driven one (lanelets {', '.join(map(str, sorted(ring)[:8]))}, ...): a ring whose roads join lanes that "
+            "are not closed cycles (e.g. a spiral design) is not supported yet"
+        )
     if config.map_road_length is not None or config.map_min_road is not None:
         routes_lanelets, cuts = _cut_roads(
             g, routes_lanelets, entries, ring, config.map_road_length, config.map_min_road

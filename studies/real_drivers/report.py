@@ -1,0 +1,224 @@
+"""The human decision test on the INTERACTION roundabouts' *development* recordings, per map and pooled.
+
+    python -m studies.real_drivers --interaction DIR [--work out/real_drivers] [--out studies/real_drivers]
+
+``DIR`` is a copy of the dataset in its own layout (``maps/<map>.osm``, ``recorded_trackfiles/<map>/
+vehicle_tracks_NNN.csv``; ``$HWROUND_INTERACTION`` when ``--interaction`` is not given). Only the development
+files are read (:data:`DEVELOPMENT`); the others are held out, and no command of this study opens them. Each map
+runs ``hwround replay`` (its census, the policies, the baselines fitted on the other recordings of the map) into
+``--work`` (per-vehicle frames: never committed, the dataset's licence forbids redistribution); the report
+(``--out``/README.md) holds aggregate figures only: the census per map, and each policy's scores per map and
+pooled over the maps (every sequence of every map, one bootstrap over vehicles). A map that does not load is
+named with its error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+from pathlib import Path
+
+from hwround.cli import main as hwround
+from hwround.outputs import atomic_write_text, made_by
+from hwround.replay.decisions import ReplayResult
+from hwround.reporting import table
+
+#: The development recordings (file numbers) of each public roundabout; the rest are held out.
+DEVELOPMENT = {
+    "DR_USA_Roundabout_SR": range(0, 5),
+    "DR_USA_Roundabout_FT": range(0, 20),
+    "DR_USA_Roundabout_EP": range(0, 4),
+    "DR_CHN_Roundabout_LN": range(0, 3),
+}
+#: The policies beside the test's baselines.
+POLICIES = ("gap:3", "models/train_da3c_scratch.zip")
+#: The aggressiveness the agent is asked at (the paper's middle pairing, profile >= 50 %).
+AGGRESSIVENESS = 0.5
+DATA_VARIABLE = "HWROUND_INTERACTION"
+
+
+def development_files(root: Path, name: str, numbers: range) -> list[Path]:
+    """The development track files of map ``name`` under ``root`` (only those: a held-out file is never listed)."""
+    folder = root / "recorded_trackfiles" / name
+    return [
+        folder / f"vehicle_tracks_{k:03d}.csv" for k in numbers if (folder / f"vehicle_tracks_{k:03d}.csv").is_file()
+    ]
+
+
+def replay_map(root: Path, name: str, numbers: range, work: Path, policies=POLICIES) -> dict:
+    """Run the test on one map's development files into ``work/<name>``; returns its replay.json, or
+    ``{"error": ...}`` when the map does not load or holds no sequence."""
+    tracks = development_files(root, name, numbers)
+    osm = root / "maps" / f"{name}.osm"
+    if not osm.is_file() or not tracks:
+        return {"error": f"no map {osm.name} or no development track file of it in the dataset"}
+    out = work / name
+    argv = ["replay", "--map", str(osm), "--tracks", *map(str, tracks), "--policy", *policies]
+    argv += ["--aggressiveness", f"{AGGRESSIVENESS:g}", "--baselines", "--out", str(out), "--no-progress", "--force"]
+    print("hwround " + shlex.join(argv))
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc = hwround(argv)
+    if rc != 0:  # the command's own error line, without the dataset's path
+        last = err.getvalue().strip().splitlines()[-1] if err.getvalue().strip() else f"exit {rc}"
+        return {"error": last.replace(str(root), "$HWROUND_INTERACTION")}
+    return json.loads((out / "replay.json").read_text())
+
+
+def _rows(data: dict) -> dict[str, ReplayResult]:
+    """The results of one map's replay.json by policy name, rebuilt to be pooled."""
+    out = {}
+    for r in data["results"]:
+        if r["reference"] != "recorded drivers":
+            continue
+        result = ReplayResult(r["policy"], r["aggressiveness"], r["reference"])
+        for row in r["per_sequence"]:
+            result.add(row)
+        out[r["policy"]] = result
+    return out
+
+
+def _score_row(label: str, result: ReplayResult) -> list:
+    s = result.scores()
+    low, high = s["balanced_accuracy_interval"]
+    return [
+        label,
+        result.sequences,
+        result.frames,
+        f"{s['balanced_accuracy']:.3f} [{low:.2f}, {high:.2f}]",
+        f"{s['kappa']:.3f}",
+        f"{s['go_time_median_abs_error']:.1f}",
+        f"{s['premature']:.3f}",
+        f"{s['reference_premature']:.3f}",
+    ]
+
+
+SCORE_HEAD = [
+    "policy",
+    "sequences",
+    "frames",
+    "balanced accuracy [95 % CI]",
+    "kappa",
+    "go-time median error (s)",
+    "premature enter",
+    "recorded drivers' premature enter",
+]
+CENSUS_KEYS = ("vehicles", "on_routes", "sequences", "rolls_through", "waits_for_unrecorded", "stay_frames")
+
+
+def report(results: dict[str, dict], command: str) -> str:
+    """The study's Markdown: census and scores per map, then pooled (aggregate figures only)."""
+    lines = [f"# Real drivers: the human decision test on INTERACTION's roundabouts\n\n{made_by(command)}.\n"]
+    lines.append(
+        "Development recordings only (SR 000–004, FT 000–019, EP 000–003, LN 000–002); the others are held out. "
+        f"Policies at aggressiveness {AGGRESSIVENESS:g}; the clock, gap and clearance baselines are fitted per "
+        "recording on the map's other recordings. A driver who stays >= 2 s while no recorded vehicle is in or "
+        "due at its conflict zone within 10 s waits for what the track files lack (pedestrians, cyclists) and is "
+        "left out (census: waits for no recorded vehicle). `docs/maps_and_replay.md` says what each figure "
+        "means.\n"
+    )
+    census_rows, pooled = [], {}
+    for name, data in results.items():
+        if "error" in data:
+            census_rows.append([name, *(["—"] * (len(CENSUS_KEYS) + 1)), data["error"]])
+            continue
+        total = data["census"][-1]
+        census_rows.append([name, *(total[k] for k in CENSUS_KEYS), total["enter_frames"], ""])
+        for policy, result in _rows(data).items():
+            pooled.setdefault(_pooled_label(policy), []).append(result)
+    head = ["map", *(k.replace("_", " ") for k in CENSUS_KEYS), "enter_frames".replace("_", " "), "not loaded"]
+    lines.append("## What the recordings hold\n\n" + table(head, census_rows) + "\n")
+    for name, data in results.items():
+        if "error" in data:
+            continue
+        rows = [_score_row(p, r) for p, r in _rows(data).items()]
+        lines.append(f"## {name}\n\n" + table(SCORE_HEAD, rows) + "\n")
+    loaded = [n for n, d in results.items() if "error" not in d]
+    merged = {label: ReplayResult.merged(parts, label) for label, parts in pooled.items()}
+    rows = [_score_row(label, result) for label, result in merged.items()]
+    lines.append(f"## Pooled over {', '.join(loaded)}\n\n" + table(SCORE_HEAD, rows) + "\n")
+    if AGENT in merged:
+        lines.append("## Targets (issue: an agent that enters as people do), pooled\n\n" + verdicts(merged) + "\n")
+    return "\n".join(lines)
+
+
+#: The policy the targets are read for (the shipped agent), and the targets.
+AGENT = "models/train_da3c_scratch.zip"
+TARGET_BALANCED_ACCURACY, TARGET_GO_ERROR, TARGET_PREMATURE = 0.80, 0.5, 0.05
+#: The fitted baselines the agent has to beat (constants and random score 0.5 by construction).
+FITTED = ("clock", "gap", "clearance")
+
+
+def _pooled_label(policy: str) -> str:
+    """A row's name pooled over maps: the fitted baselines' names say what they were fitted on, and random's its
+    map's base rate; pooled, each is one row."""
+    if policy.startswith("random:"):
+        return "random (at each map's base rate)"
+    return policy.split(" (")[0]
+
+
+def verdicts(merged: dict[str, ReplayResult]) -> str:
+    """Each target's figure for :data:`AGENT` and whether it is met, computed from the pooled scores."""
+    agent = merged[AGENT].scores()
+    low, high = agent["balanced_accuracy_interval"]
+    half = (high - low) / 2
+    best_name, best = max(
+        ((n, merged[n].scores()["balanced_accuracy"]) for n in FITTED if n in merged), key=lambda item: item[1]
+    )
+    premature_gap = abs(agent["premature"] - agent["reference_premature"])
+    rows = [
+        [
+            "balanced accuracy",
+            f">= {TARGET_BALANCED_ACCURACY:.2f}",
+            f"{agent['balanced_accuracy']:.3f}",
+            _met(agent["balanced_accuracy"] >= TARGET_BALANCED_ACCURACY),
+        ],
+        [
+            "above every fitted baseline by more than the half-width",
+            f"> {best:.3f} + {half:.3f} ({best_name})",
+            f"{agent['balanced_accuracy']:.3f}",
+            _met(agent["balanced_accuracy"] > best + half),
+        ],
+        [
+            "go-time median error",
+            f"<= {TARGET_GO_ERROR:g} s",
+            f"{agent['go_time_median_abs_error']:.1f} s",
+            _met(agent["go_time_median_abs_error"] <= TARGET_GO_ERROR),
+        ],
+        [
+            "premature enter within the recorded drivers' +-0.05",
+            f"{agent['reference_premature']:.3f} +- 0.05",
+            f"{agent['premature']:.3f}",
+            _met(premature_gap <= TARGET_PREMATURE),
+        ],
+    ]
+    return table(["target", "wanted", f"{AGENT}", "verdict"], rows)
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "missed"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m studies.real_drivers", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--interaction", default=os.environ.get(DATA_VARIABLE), help=f"the dataset (${DATA_VARIABLE})")
+    parser.add_argument("--work", default="out/real_drivers", help="per-vehicle outputs (never commit them)")
+    parser.add_argument("--out", default="studies/real_drivers", help="where README.md (the report) goes")
+    parser.add_argument("--maps", nargs="+", choices=sorted(DEVELOPMENT), default=list(DEVELOPMENT))
+    args = parser.parse_args(argv)
+    if not args.interaction or not Path(args.interaction).is_dir():
+        parser.error(f"--interaction DIR (or ${DATA_VARIABLE}): a copy of the INTERACTION dataset is needed")
+    root, work = Path(args.interaction), Path(args.work)
+    results = {name: replay_map(root, name, DEVELOPMENT[name], work) for name in args.maps}
+    # The command names the dataset by its variable: the report holds no path of the user's machine.
+    command = "python -m studies.real_drivers --interaction $HWROUND_INTERACTION" + (
+        "" if args.maps == list(DEVELOPMENT) else " --maps " + " ".join(args.maps)
+    )
+    path = atomic_write_text(Path(args.out) / "README.md", report(results, command))
+    print(f"wrote {path}")
+    return 0

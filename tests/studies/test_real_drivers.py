@@ -1,0 +1,62 @@
+"""The real-drivers study on a folder in INTERACTION's layout: the project's own map and recordings stand in for
+the dataset (which may not be redistributed), so the pipeline is tested in CI; with ``$HWROUND_INTERACTION`` set,
+its map list and development files are checked on the real one."""
+
+import os
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("lanelet2")
+
+from hwround.replay import record_tracks, write_tracks  # noqa: E402
+from hwround.scenarios import make_scenario  # noqa: E402
+from hwround.scenarios.lanelet import export_lanelet_map  # noqa: E402
+from hwround.traffic import TrafficSimulator  # noqa: E402
+from studies.real_drivers.report import DEVELOPMENT, development_files, main  # noqa: E402
+
+pytestmark = pytest.mark.maps
+NAME = "DR_USA_Roundabout_SR"
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    """``maps/DR_USA_Roundabout_SR.osm`` (the train roundabout, exported) and two recordings of rule traffic, plus a
+    held-out file number that the study must not read (it is not a track file: reading it would fail)."""
+    root = tmp_path_factory.mktemp("interaction")
+    osm = export_lanelet_map(make_scenario("train"), root / "maps" / f"{NAME}.osm")
+    folder = root / "recorded_trackfiles" / NAME
+    for n in range(2):
+        sim = TrafficSimulator(make_scenario(str(osm)), "high", seed=n)
+        sim.run(30.0)
+        write_tracks(record_tracks(sim, 180.0), folder / f"vehicle_tracks_{n:03d}.csv")
+    (folder / "vehicle_tracks_005.csv").write_text("held out: never read\n")
+    return root
+
+
+def test_the_study_reports_aggregates_per_map_and_pooled(dataset, tmp_path):
+    out, work = tmp_path / "report", tmp_path / "work"
+    argv = ["--interaction", str(dataset), "--maps", NAME, "DR_CHN_Roundabout_LN", "--work", str(work)]
+    assert main([*argv, "--out", str(out)]) == 0
+    text = (out / "README.md").read_text()
+    assert "python -m studies.real_drivers --interaction $HWROUND_INTERACTION --maps" in text
+    assert f"## {NAME}" in text and "## Pooled over DR_USA_Roundabout_SR" in text
+    assert "clearance" in text and "models/train_da3c_scratch.zip" in text
+    targets = text[text.index("## Targets") :]
+    assert targets.count("| met") + targets.count("| missed") == 4  # each verdict computed, none hard-coded
+    assert "no map DR_CHN_Roundabout_LN.osm" in text  # a map that is not there is named, not skipped
+    assert str(dataset) not in text  # no path of the user's machine
+    assert "vehicle_tracks_000.csv" not in text  # aggregates only: no recording's rows
+    assert (work / NAME / "replay.json").is_file()
+
+
+def test_only_development_files_are_listed(dataset):
+    files = development_files(dataset, NAME, DEVELOPMENT[NAME])
+    assert [f.name for f in files] == ["vehicle_tracks_000.csv", "vehicle_tracks_001.csv"]
+
+
+@pytest.mark.skipif(not os.environ.get("HWROUND_INTERACTION"), reason="$HWROUND_INTERACTION: no copy of the dataset")
+def test_the_development_files_of_the_real_dataset_are_there():
+    root = Path(os.environ["HWROUND_INTERACTION"])
+    counts = {name: len(development_files(root, name, numbers)) for name, numbers in DEVELOPMENT.items()}
+    assert counts == {name: len(numbers) for name, numbers in DEVELOPMENT.items()}
