@@ -3,6 +3,7 @@ the dataset (which may not be redistributed), so the pipeline is tested in CI; w
 its map list and development files are checked on the real one."""
 
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -43,7 +44,7 @@ def test_the_study_reports_aggregates_per_map_and_pooled(dataset, tmp_path):
     assert f"## {NAME}" in text and "## Pooled over DR_USA_Roundabout_SR" in text
     assert "clearance" in text and "models/train_da3c_scratch.zip" in text
     targets = text[text.index("## Targets") :]
-    assert targets.count("| met") + targets.count("| missed") == 4  # each verdict computed, none hard-coded
+    assert len(re.findall(r"\|\s+(met|missed) \|", targets)) == 4  # each verdict computed, none hard-coded
     assert "no map DR_CHN_Roundabout_LN.osm" in text  # a map that is not there is named, not skipped
     assert str(dataset) not in text  # no path of the user's machine
     assert "vehicle_tracks_000.csv" not in text  # aggregates only: no recording's rows
