@@ -363,26 +363,37 @@ def claims(runs: list[ComparisonRun], target: float) -> list[str]:
         out.append("**What each greedy policy is at the end** (protocol decisions): " + "; ".join(converged) + ".")
     by = {a: [r for r in runs if r.algorithm == a] for a in ALGORITHMS}
     if by["da3c"] and by["a3c"]:
-        parts = []
+        parts, needed = [], {}
         for a in ("da3c", "a3c"):
             hits = [first_reaching(r.curve(), np.arange(WINDOW, r.episodes + 1), target) for r in by[a]]
             reached = [int(h) for h in hits if h is not None]
             finals = [float(r.curve()[-1]) for r in by[a] if r.curve().size]
+            # A seed that never reaches the target needs more than it trained: counted as infinitely many.
+            needed[a] = float(np.mean([np.inf if h is None else h for h in hits]))
             parts.append(
                 f"{LABELS[a]}: {len(reached)} of {len(hits)} seeds reach a moving average of {target} "
                 f"(episodes: {reached or 'none'}); final moving average {_mean_sd(finals)} after "
                 f"{int(np.mean([r.episodes for r in by[a]])):,} episodes on average"
             )
-        out.append("**A3C needs more episodes than D-A3C to learn the task.** " + "; ".join(parts) + ".")
+        if np.isinf(needed["a3c"]) and np.isinf(needed["da3c"]):
+            verdict = "none: neither reaches the target in every seed"
+        else:
+            verdict = "seen" if needed["a3c"] > needed["da3c"] else "not seen"
+        out.append(
+            "**Paper: A3C needs more episodes than D-A3C to learn the task.** Here: " + "; ".join(parts) + f". "
+            f"Verdict (mean episodes to the target, a seed that never reaches it counted as infinite): {verdict}."
+        )
     if by["a2c"]:
         evaluated = [r for r in by["a2c"] if r.evaluation is not None]
         shares = [r.level("mean")["share_permitted"] for r in evaluated]
         stuck = sum(s >= ALWAYS_SHARE for s in shares)
+        verdict = "seen" if shares and stuck == len(shares) else "not seen" if stuck == 0 else "seen in some seeds"
         out.append(
-            f"**A2C converges on always Permitted.** A2C's greedy policy chooses Permitted in "
+            f"**Paper: A2C converges on always Permitted.** Here: A2C's greedy policy chooses Permitted in "
             f"{', '.join(f'{s:.3f}' for s in shares)} of its decisions at the end ({stuck} of {len(shares)} seeds "
             f"at or above {ALWAYS_SHARE}: always Permitted); sampled in the last 10 % of training: "
-            f"{', '.join(f'{r.training_permitted_share():.3f}' for r in by['a2c'])}."
+            f"{', '.join(f'{r.training_permitted_share():.3f}' for r in by['a2c'])}. Verdict: {verdict} "
+            f"({stuck} of {len(shares)} seeds)."
         )
     return out
 

@@ -216,7 +216,7 @@ def json_safe(value: Any) -> Any:
 
 
 #: What counts as the code that runs, for a stamp's "uncommitted changes" (results being written do not).
-CODE_PATHS = ("hwround", "sb3_dA3C", "benchmarks", "examples", "pyproject.toml")
+CODE_PATHS = ("hwround", "sb3_dA3C", "benchmarks", "examples", "studies", "pyproject.toml")
 
 
 def git_commit() -> dict[str, Any]:
