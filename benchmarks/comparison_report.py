@@ -376,7 +376,7 @@ def claims(runs: list[ComparisonRun], target: float) -> list[str]:
                 f"{int(np.mean([r.episodes for r in by[a]])):,} episodes on average"
             )
         if np.isinf(needed["a3c"]) and np.isinf(needed["da3c"]):
-            verdict = "none: neither reaches the target in every seed"
+            verdict = "none (a seed of each never reaches the target)"
         else:
             verdict = "seen" if needed["a3c"] > needed["da3c"] else "not seen"
         out.append(
