@@ -111,6 +111,33 @@ SCORE_HEAD = [
 CENSUS_KEYS = ("vehicles", "on_routes", "sequences", "rolls_through", "waits_for_unrecorded", "stay_frames")
 
 
+SITUATIONS = ("occupied", "arrival < 3 s", "arrival 3-10 s", "free")
+SITUATION_HEAD = ["map", *(f"stay: {k}" for k in SITUATIONS), *(f"enter: {k}" for k in SITUATIONS)]
+
+
+def situation(arrival: float | None, clearing: float | None) -> str:
+    """The conflict zone at one frame (JSON's null: inf): occupied, a vehicle due within 3 s, 3-10 s, free."""
+    arrival = float("inf") if arrival is None else arrival
+    if clearing is None or clearing > 0.0:
+        return SITUATIONS[0]
+    return SITUATIONS[1] if arrival < 3.0 else SITUATIONS[2] if arrival < 10.0 else SITUATIONS[3]
+
+
+def situations(data: dict) -> list[str]:
+    """Of one map's stay frames and of its enter frames, the share in each :data:`SITUATIONS` (read from the
+    ``wait`` row: the ego is held at its recorded poses whatever the policy, so every row saw the same)."""
+    row = next(r for r in data["results"] if r["policy"] == "wait" and r["reference"] == "recorded drivers")
+    counts = {(enter, k): 0 for enter in (False, True) for k in SITUATIONS}
+    for seq in row["per_sequence"]:
+        for enter, a, c in zip(seq["human_enters"], seq["arrivals"], seq["clearings"]):
+            counts[enter, situation(a, c)] += 1
+    out = []
+    for enter in (False, True):
+        total = sum(counts[enter, k] for k in SITUATIONS) or 1
+        out += [f"{counts[enter, k] / total:.2f}" for k in SITUATIONS]
+    return out
+
+
 def report(results: dict[str, dict], command: str) -> str:
     """The study's Markdown: census and scores per map, then pooled (aggregate figures only)."""
     lines = [f"# Real drivers: the human decision test on INTERACTION's roundabouts\n\n{made_by(command)}.\n"]
@@ -133,6 +160,15 @@ def report(results: dict[str, dict], command: str) -> str:
             pooled.setdefault(_pooled_label(policy), []).append(result)
     head = ["map", *(k.replace("_", " ") for k in CENSUS_KEYS), "enter_frames".replace("_", " "), "not loaded"]
     lines.append("## What the recordings hold\n\n" + table(head, census_rows) + "\n")
+    situation_rows = [[name, *situations(data)] for name, data in results.items() if "error" not in data]
+    lines.append(
+        "## What the drivers saw when they stayed and when they entered\n\nShares of each decision's frames by "
+        "the entry's conflict zone at that frame (at the recorded poses, current speeds; "
+        "`TrafficSimulator.conflict_timing`): *occupied* — a crossing vehicle inside the zone; *arrival < 3 s* — "
+        "none inside, the next due within 3 s; *3–10 s*; *free* — none inside, none due within 10 s. A gap rule "
+        "that sees what drivers see stays in the first two and enters in the last two; the shares say where the "
+        "recorded drivers do otherwise.\n\n" + table(SITUATION_HEAD, situation_rows) + "\n"
+    )
     for name, data in results.items():
         if "error" in data:
             continue

@@ -49,6 +49,7 @@ def test_the_study_reports_aggregates_per_map_and_pooled(dataset, tmp_path):
     assert str(dataset) not in text  # no path of the user's machine
     assert "vehicle_tracks_000.csv" not in text  # aggregates only: no recording's rows
     assert (work / NAME / "replay.json").is_file()
+    assert "## What the drivers saw when they stayed and when they entered" in text
 
 
 def test_only_development_files_are_listed(dataset):
@@ -61,3 +62,13 @@ def test_the_development_files_of_the_real_dataset_are_there():
     root = Path(os.environ["HWROUND_INTERACTION"])
     counts = {name: len(development_files(root, name, numbers)) for name, numbers in DEVELOPMENT.items()}
     assert counts == {name: len(numbers) for name, numbers in DEVELOPMENT.items()}
+
+
+def test_a_frame_is_classed_by_its_conflict_zone():
+    from studies.real_drivers.report import situation
+
+    assert situation(1.0, 0.5) == "occupied"  # one inside, whatever comes next
+    assert situation(None, None) == "occupied"  # JSON's null clearing: one stands in the zone (inf)
+    assert situation(2.9, 0.0) == "arrival < 3 s"
+    assert situation(3.0, 0.0) == "arrival 3-10 s"
+    assert situation(None, 0.0) == "free"  # none coming
