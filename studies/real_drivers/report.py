@@ -52,9 +52,9 @@ def replay_map(root: Path, name: str, numbers: range, work: Path, policies=POLIC
     ``{"error": ...}`` when the map does not load or holds no sequence."""
     tracks = development_files(root, name, numbers)
     osm = root / "maps" / f"{name}.osm"
-    if not osm.is_file() or not tracks:
-        return {"error": f"no map {osm.name} or no development track file of it in the dataset"}
     out = work / name
+    if not osm.is_file() or not tracks:
+        return _failed(out, f"no map {osm.name} or no development track file of it in the dataset")
     argv = ["replay", "--map", str(osm), "--tracks", *map(str, tracks), "--policy", *policies]
     argv += ["--aggressiveness", f"{AGGRESSIVENESS:g}", "--baselines", "--out", str(out), "--no-progress", "--force"]
     print("hwround " + shlex.join(argv))
@@ -66,8 +66,27 @@ def replay_map(root: Path, name: str, numbers: range, work: Path, policies=POLIC
         rc = hwround(argv)
     if rc != 0:  # the command's own error line, without the dataset's path
         last = err.getvalue().strip().splitlines()[-1] if err.getvalue().strip() else f"exit {rc}"
-        return {"error": last.replace(str(root), "$HWROUND_INTERACTION")}
+        return _failed(out, last.replace(str(root), "$HWROUND_INTERACTION"))
+    (out / ERROR_FILE).unlink(missing_ok=True)
     return json.loads((out / "replay.json").read_text())
+
+
+#: Where a map's failure is kept in ``--work`` (so ``--report-only`` rebuilds the report from it).
+ERROR_FILE = "error.json"
+
+
+def _failed(out: Path, error: str) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / ERROR_FILE, json.dumps({"error": error}))
+    return {"error": error}
+
+
+def kept_result(work: Path, name: str) -> dict:
+    """A map's result as the last run left it in ``work`` (its replay.json, or its error)."""
+    for file in (ERROR_FILE, "replay.json"):
+        if (work / name / file).is_file():
+            return json.loads((work / name / file).read_text())
+    raise FileNotFoundError(f"{work / name} holds no result of the study: run it without --report-only")
 
 
 def _rows(data: dict) -> dict[str, ReplayResult]:
@@ -152,14 +171,15 @@ def report(results: dict[str, dict], command: str) -> str:
     census_rows, pooled = [], {}
     for name, data in results.items():
         if "error" in data:
-            census_rows.append([name, *(["—"] * (len(CENSUS_KEYS) + 1)), data["error"]])
+            census_rows.append([name, *(["—"] * (len(CENSUS_KEYS) + 1)), "yes (below)"])
             continue
         total = data["census"][-1]
         census_rows.append([name, *(total[k] for k in CENSUS_KEYS), total["enter_frames"], ""])
         for policy, result in _rows(data).items():
             pooled.setdefault(_pooled_label(policy), []).append(result)
     head = ["map", *(k.replace("_", " ") for k in CENSUS_KEYS), "enter_frames".replace("_", " "), "not loaded"]
-    lines.append("## What the recordings hold\n\n" + table(head, census_rows) + "\n")
+    errors = "".join(f"- {name} does not load: {d['error']}\n" for name, d in results.items() if "error" in d)
+    lines.append("## What the recordings hold\n\n" + table(head, census_rows) + "\n\n" + errors)
     situation_rows = [[name, *situations(data)] for name, data in results.items() if "error" not in data]
     lines.append(
         "## What the drivers saw when they stayed and when they entered\n\nShares of each decision's frames by "
@@ -246,11 +266,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--work", default="out/real_drivers", help="per-vehicle outputs (never commit them)")
     parser.add_argument("--out", default="studies/real_drivers", help="where README.md (the report) goes")
     parser.add_argument("--maps", nargs="+", choices=sorted(DEVELOPMENT), default=list(DEVELOPMENT))
+    parser.add_argument(
+        "--report-only", action="store_true", help="rebuild the report from what the last run left in --work"
+    )
     args = parser.parse_args(argv)
-    if not args.interaction or not Path(args.interaction).is_dir():
-        parser.error(f"--interaction DIR (or ${DATA_VARIABLE}): a copy of the INTERACTION dataset is needed")
-    root, work = Path(args.interaction), Path(args.work)
-    results = {name: replay_map(root, name, DEVELOPMENT[name], work) for name in args.maps}
+    work = Path(args.work)
+    if args.report_only:
+        results = {name: kept_result(work, name) for name in args.maps}
+    else:
+        if not args.interaction or not Path(args.interaction).is_dir():
+            parser.error(f"--interaction DIR (or ${DATA_VARIABLE}): a copy of the INTERACTION dataset is needed")
+        root = Path(args.interaction)
+        results = {name: replay_map(root, name, DEVELOPMENT[name], work) for name in args.maps}
     # The command names the dataset by its variable: the report holds no path of the user's machine.
     command = "python -m studies.real_drivers --interaction $HWROUND_INTERACTION" + (
         "" if args.maps == list(DEVELOPMENT) else " --maps " + " ".join(args.maps)

@@ -45,11 +45,14 @@ def test_the_study_reports_aggregates_per_map_and_pooled(dataset, tmp_path):
     assert "clearance" in text and "models/train_da3c_scratch.zip" in text
     targets = text[text.index("## Targets") :]
     assert len(re.findall(r"\|\s+(met|missed) \|", targets)) == 4  # each verdict computed, none hard-coded
-    assert "no map DR_CHN_Roundabout_LN.osm" in text  # a map that is not there is named, not skipped
+    assert "DR_CHN_Roundabout_LN does not load: no map DR_CHN_Roundabout_LN.osm" in text  # named, not skipped
     assert str(dataset) not in text  # no path of the user's machine
     assert "vehicle_tracks_000.csv" not in text  # aggregates only: no recording's rows
     assert (work / NAME / "replay.json").is_file()
     assert "## What the drivers saw when they stayed and when they entered" in text
+    # The report again from what the run left in --work, with no dataset: the same figures.
+    assert main(["--report-only", "--maps", NAME, "DR_CHN_Roundabout_LN", "--work", str(work), "--out", str(out)]) == 0
+    assert (out / "README.md").read_text() == text
 
 
 def test_only_development_files_are_listed(dataset):
