@@ -43,7 +43,7 @@ test: lint
 	$(PYTEST) -m "not ray"
 	$(BIN)/python -m pytest -m ray
 
-# The edit loop: every test but the tiers that take minutes or start processes (tests/conftest.py, TIERS).
+# The edit loop: every test but the tiers that take minutes or start processes (each test file marks its own: pytestmark).
 test-fast: lint
 	$(PYTEST) -m "not slow and not processes and not ray and not wheel"
 

@@ -122,6 +122,7 @@ def _script(tmp_path, body: str) -> str:
     return str(path)
 
 
+@pytest.mark.processes
 def test_ctrl_c_stops_learn_with_one_message(tmp_path):
     marker = tmp_path / "started"
     script = _script(

@@ -12,6 +12,8 @@ import pytest
 
 from hwround.evaluation import evaluate
 
+pytestmark = pytest.mark.slow
+
 #: The first episodes of each level's protocol seeds.
 EPISODES = 300
 

@@ -2,11 +2,14 @@
 
 from pathlib import Path
 
+import pytest
+
 from hwround.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_demo_writes_a_picture_and_prints_figures(tmp_path, capsys):
     cfg = tmp_path / "demo.yaml"
     cfg.write_text("scenario: train\nlevel: high\nseed: 0\nduration: 30.0\n")

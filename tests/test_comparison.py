@@ -26,6 +26,8 @@ from comparison_report import (  # noqa: E402
     write_report,
 )
 
+pytestmark = pytest.mark.processes
+
 #: What each algorithm may set for itself; everything else must be the same in every compare_* config.
 OWN = {"name", "n_steps", "batch_size", "n_epochs", "clip_range", "gae_lambda"}
 

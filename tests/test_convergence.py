@@ -12,6 +12,8 @@ from test_learner import cartpole_spec
 
 from sb3_dA3C.common.learner import LearnerSpec, run_learner
 
+pytestmark = pytest.mark.slow
+
 
 class LearningExchange:
     """One learner's global network and Adam in-process, with a deterministic 10-episode evaluation of the

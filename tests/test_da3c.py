@@ -12,6 +12,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_dA3C import A3C, DA3C
 
+pytestmark = pytest.mark.processes
+
 
 class CountSteps(BaseCallback):
     def __init__(self):

@@ -15,6 +15,8 @@ from hwround.training.algorithms import env_factory
 from hwround.training.imitation import Demonstrations, clone, collect_demonstrations, discounted_returns
 from hwround.training.run import train
 
+pytestmark = pytest.mark.processes
+
 NP = int(OutputState.NOT_PERMITTED)
 
 

@@ -17,6 +17,8 @@ from hwround.scenarios.lanelet import export_lanelet_map, map_projector, ring_la
 from hwround.scenarios.roundabout import GeometryError  # noqa: E402
 from hwround.traffic.simulator import TrafficSimulator  # noqa: E402
 
+pytestmark = pytest.mark.maps
+
 
 @pytest.fixture(scope="module")
 def maps(tmp_path_factory):

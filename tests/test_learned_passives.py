@@ -201,6 +201,7 @@ def test_a_trip_that_runs_out_of_time_ends_as_a_time_over():
     assert outcomes and set(outcomes) == {"time_over"}
 
 
+@pytest.mark.processes
 def test_hwround_train_trains_the_passives_and_the_result_drives(tmp_path, capsys):
     out = tmp_path / "runs"
     assert main(["train", "--config", "passives_train", "--frames", "4000", "--out", str(out), "--no-progress"]) == 0

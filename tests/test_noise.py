@@ -209,6 +209,7 @@ def test_a_stage_below_the_bar_is_repeated_once_then_the_curriculum_moves_on(mon
     assert (root / "model.zip").read_text() == "stage2_x1" and (root / "curve.png").is_file()
 
 
+@pytest.mark.processes
 def test_a_curriculum_trains_end_to_end_and_resumes_without_training_again(tmp_path):
     smoke = load_train_config("smoke")
     cfg = replace(

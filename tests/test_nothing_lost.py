@@ -44,6 +44,7 @@ def killed_run(tmp_path_factory):
     return folder, meta["frames"]
 
 
+@pytest.mark.processes  # trains a run (killed_run)
 def test_a_resumed_run_trains_only_what_its_budget_lacks(killed_run):
     folder, at_kill = killed_run
     argv = ["train", "--config", "smoke", "--out", str(folder.parent), "--frames", "1500", "--resume", "--no-progress"]
@@ -54,6 +55,7 @@ def test_a_resumed_run_trains_only_what_its_budget_lacks(killed_run):
     assert DA3C.load(folder / "model.zip").num_timesteps == meta["frames"]
 
 
+@pytest.mark.processes  # trains a run (killed_run)
 def test_resuming_a_finished_run_trains_nothing(killed_run, capsys):
     folder, _ = killed_run
     argv = ["train", "--config", "smoke", "--out", str(folder.parent), "--frames", "1500", "--resume", "--no-progress"]
@@ -66,6 +68,7 @@ def test_resuming_a_finished_run_trains_nothing(killed_run, capsys):
     assert (folder / "model.zip").read_bytes() == model and (folder / "meta.json").read_text() == meta
 
 
+@pytest.mark.processes  # trains a run (killed_run)
 def test_a_resume_with_another_config_is_refused_before_anything_is_written(killed_run, tmp_path, capsys):
     folder, _ = killed_run
     edited = yaml.safe_load((folder / "config.yaml").read_text())
@@ -95,6 +98,7 @@ def test_a_new_run_refuses_a_used_folder_unless_forced(tmp_path):
 # ------------------------------------------------------------------------------------------ ship
 
 
+@pytest.mark.processes  # trains a run (killed_run)
 def test_ship_refuses_to_replace_a_model_and_says_when_a_run_is_unfinished(killed_run, tmp_path, capsys):
     folder, _ = killed_run
     runs = {}
@@ -332,6 +336,7 @@ def test_a_model_of_another_observation_space_is_refused_by_name(files, tmp_path
     assert "was trained on observations Box(" in capsys.readouterr().err
 
 
+@pytest.mark.processes  # trains a run (killed_run)
 def test_a_resume_checkpoint_that_is_no_model_is_named(killed_run, tmp_path, capsys):
     folder, _ = killed_run
     copy = tmp_path / "smoke"
@@ -346,6 +351,7 @@ def test_a_resume_checkpoint_that_is_no_model_is_named(killed_run, tmp_path, cap
     assert meta == json.loads((folder / "meta.json").read_bytes())  # no session added by the failed resume
 
 
+@pytest.mark.processes  # trains a run (killed_run)
 def test_a_resume_whose_checkpoint_holds_the_budget_evaluates_and_finishes(killed_run, tmp_path):
     """The natural path: Ctrl-C of ``--frames 3000`` after a checkpoint, resumed with a budget the checkpoint
     already holds and no evaluation of it yet: the run is evaluated and finished (it raised AttributeError)."""

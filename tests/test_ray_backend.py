@@ -11,6 +11,8 @@ from test_da3c import CountSteps, _dying_cartpole  # the learner actors import i
 
 from sb3_dA3C import A3C, DA3C
 
+pytestmark = [pytest.mark.ray, pytest.mark.processes]
+
 ray = pytest.importorskip("ray")
 
 

@@ -10,6 +10,8 @@ import pytest
 from hwround.config import SimulationConfig
 from hwround.traffic.metrics import SOAK_JOBS, soak_run
 
+pytestmark = pytest.mark.slow
+
 BOUND = SimulationConfig().max_lifetime
 
 

@@ -14,6 +14,8 @@ from hwround.training import load_train_config
 from hwround.training.run import CONFIG_DIR
 from sb3_dA3C import DA3C
 
+pytestmark = pytest.mark.processes
+
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
