@@ -1,5 +1,5 @@
 # `pre-commit install` runs these before each commit: no file over 4 MB (models are slim, datasets are never
-# committed), ruff's lint and format as `make test` runs them.
+# committed), ruff's lint (as `make test` runs it) and its format check.
 repos:
   - repo: https://github.com/pre-commit/pre-commit-hooks
     rev: v5.0.0
