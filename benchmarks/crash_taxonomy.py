@@ -179,7 +179,7 @@ def _run(job: tuple) -> tuple[list[Failure], Counter]:
     return watcher.failures, watcher.outcomes
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policy", default="models/train_da3c_scratch.zip")
     parser.add_argument("--scenario", default="train")
@@ -188,7 +188,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="the protocol's seed (hwround evaluate --seed)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
 
     levels = args.levels or list(load_scenario_config(args.scenario).levels)
     task = {"scenario": args.scenario}
@@ -202,10 +202,11 @@ def main() -> None:
         for found, counted in pool.imap(_run, jobs):
             failures += found
             outcomes += counted
-    print(markdown(failures, outcomes, levels))
-    if args.out:
-        text = f"# Crash and time-over taxonomy\n\n{made_by(command_line())}.\n\n{markdown(failures, outcomes, levels)}"
-        write_report(args.out, text)
+    title = f"# Crash and time-over taxonomy: {args.policy} on {args.scenario}"
+    write_report(
+        [title, "", f"{made_by(command_line('crash_taxonomy.py', args))}.", "", markdown(failures, outcomes, levels)],
+        args.out,
+    )
 
 
 def markdown(failures: list[Failure], outcomes: Counter, levels: list[str]) -> str:

@@ -6,7 +6,7 @@ import argparse
 import shlex
 from pathlib import Path
 
-from hwround.outputs import stamp_markdown
+from hwround.outputs import atomic_write_text, stamp_markdown
 
 
 def write_report(lines: list[str], out: Path | None) -> None:
@@ -15,8 +15,7 @@ def write_report(lines: list[str], out: Path | None) -> None:
     text = "\n".join(lines)
     print(text)
     if out:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(stamp_markdown(text + "\n"))
+        atomic_write_text(out, stamp_markdown(text + "\n"))
 
 
 def command_line(script: str, args: argparse.Namespace, skip: tuple[str, ...] = ()) -> str:

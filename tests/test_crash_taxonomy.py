@@ -62,3 +62,13 @@ def test_the_watcher_counts_the_protocols_outcomes_and_classes_every_failure():
     assert any(r.outcome == "crash" for r in failed)  # always Permitted crashes at high traffic
     assert sum(watcher.outcomes.values()) == 6 and len(watcher.failures) == len(failed)
     assert all(f.kind in CRASH_CLASSES + TIME_OVER_CLASSES for f in watcher.failures)
+
+
+def test_the_report_names_its_command_and_counts_every_episode(tmp_path):
+    from crash_taxonomy import main
+
+    out = tmp_path / "taxonomy.md"
+    main(["--policy", "permitted", "--episodes", "3", "--levels", "high", "--workers", "1", "--out", str(out)])
+    text = out.read_text()
+    assert "Made by `python benchmarks/crash_taxonomy.py --policy permitted" in text
+    assert "|   all |        3 |" in text  # both tables count the 3 episodes
