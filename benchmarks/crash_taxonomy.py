@@ -9,8 +9,8 @@ keeps, for each crash, the step before the collision and who the active collided
 the active was. Each failure gets one class (:func:`crash_class`, :func:`time_over_class`), first match wins:
 
 Crashes
-  * ``rear-ended its leader``: the partner was the vehicle ahead of the active on its own lane (a queue before the
-    line, or the vehicle it merged behind);
+  * ``rear-ended its leader before the line`` / ``past the line``: the partner was the vehicle ahead of the active
+    on its own lane (a queue before the line; past it, the vehicle it merged behind or follows in the ring);
   * ``hit while stopped past the line``: the active stood (< 0.5 m/s) with its front past its yield line;
   * ``stuck, then forced``: it crossed its line after more than half of the available time;
   * ``a passive's fault``: the partner was a circulating vehicle that was >= ``--fault-lag`` s from the merge point
@@ -22,7 +22,8 @@ Crashes
 Time-overs
   * ``never reached its line, behind a queue``: a vehicle was ahead of it on its approach at the end;
   * ``waited at the line``: it stood before its line at the end (within 10 m) with nothing ahead;
-  * ``entered, too slow to reach the end``: it crossed its line but did not reach its route's end in time.
+  * ``entered, standing at the end`` / ``moving at the end``: it crossed its line but did not reach its route's
+    end in time, and stood (< 0.5 m/s) or moved at the last step.
 """
 
 from __future__ import annotations
@@ -42,7 +43,8 @@ from hwround.outputs import made_by
 from hwround.reporting import table
 
 CRASH_CLASSES = (
-    "rear-ended its leader",
+    "rear-ended its leader before the line",
+    "rear-ended its leader past the line",
     "hit while stopped past the line",
     "stuck, then forced",
     "a passive's fault",
@@ -52,7 +54,8 @@ CRASH_CLASSES = (
 TIME_OVER_CLASSES = (
     "never reached its line, behind a queue",
     "waited at the line",
-    "entered, too slow to reach the end",
+    "entered, standing at the end",
+    "entered, moving at the end",
     "other",
 )
 #: A circulating vehicle this far (s) from the merge point when the active crossed its line: its fault, not the
@@ -87,16 +90,16 @@ def crash_class(
 ) -> str:
     """The class of a crash (see the module's docstring) from the step before it and what was kept of it."""
     if partner >= 0 and partner == before.leader_id:
-        return CRASH_CLASSES[0]
+        return CRASH_CLASSES[0] if before.to_line > 0 else CRASH_CLASSES[1]
     if before.speed < STOPPED and before.to_line < 0:
-        return CRASH_CLASSES[1]
-    if crossed_at is not None and crossed_at > 0.5 * limit:
         return CRASH_CLASSES[2]
-    if partner_crosses and lag is not None and lag >= FAULT_LAG:
+    if crossed_at is not None and crossed_at > 0.5 * limit:
         return CRASH_CLASSES[3]
-    if partner_crosses:
+    if partner_crosses and lag is not None and lag >= FAULT_LAG:
         return CRASH_CLASSES[4]
-    return CRASH_CLASSES[5]
+    if partner_crosses:
+        return CRASH_CLASSES[5]
+    return CRASH_CLASSES[6]
 
 
 def time_over_class(last: StepState, queued: bool) -> str:
@@ -106,8 +109,8 @@ def time_over_class(last: StepState, queued: bool) -> str:
     if 0 < last.to_line <= 10.0 and last.speed < STOPPED:
         return TIME_OVER_CLASSES[1]
     if last.to_line <= 0:
-        return TIME_OVER_CLASSES[2]
-    return TIME_OVER_CLASSES[3]
+        return TIME_OVER_CLASSES[2] if last.speed < STOPPED else TIME_OVER_CLASSES[3]
+    return TIME_OVER_CLASSES[4]
 
 
 class FailureWatcher(EpisodeWatcher):

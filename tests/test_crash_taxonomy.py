@@ -25,7 +25,8 @@ MOVING_PAST = StepState(time=10.0, speed=4.0, to_line=-3.0, leader_id=7)
 @pytest.mark.parametrize(
     "before, partner, crossed_at, lag, crosses, expected",
     [
-        (MOVING_PAST, 7, 9.0, 5.0, True, "rear-ended its leader"),  # its leader, whatever else holds
+        (MOVING_PAST, 7, 9.0, 5.0, True, "rear-ended its leader past the line"),  # its leader, whatever else holds
+        (StepState(5.0, 3.0, 4.0, 7), 7, None, None, False, "rear-ended its leader before the line"),
         (StepState(10.0, 0.2, -1.0, -1), 3, 9.0, 5.0, True, "hit while stopped past the line"),
         (MOVING_PAST, 3, 20.0, 1.0, True, "stuck, then forced"),  # crossed after half of the 28 s
         (MOVING_PAST, 3, 9.0, 3.5, True, "a passive's fault"),  # the circulating car was 3.5 s away
@@ -43,7 +44,8 @@ def test_a_crash_is_classed_first_match_first(before, partner, crossed_at, lag, 
     [
         (StepState(28.0, 0.0, 12.0, 4), True, "never reached its line, behind a queue"),
         (StepState(28.0, 0.0, 2.0, -1), False, "waited at the line"),
-        (StepState(28.0, 6.0, -40.0, -1), False, "entered, too slow to reach the end"),
+        (StepState(28.0, 6.0, -40.0, -1), False, "entered, moving at the end"),
+        (StepState(28.0, 0.1, -20.0, 5), False, "entered, standing at the end"),
         (StepState(28.0, 6.0, 30.0, -1), False, "other"),
     ],
 )
