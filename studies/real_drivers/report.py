@@ -20,6 +20,8 @@ import os
 import shlex
 from pathlib import Path
 
+import numpy as np
+
 from hwround.cli import main as hwround
 from hwround.outputs import atomic_write_text, made_by
 from hwround.replay.decisions import ReplayResult
@@ -71,6 +73,68 @@ def replay_map(root: Path, name: str, numbers: range, work: Path, policies=POLIC
     return json.loads((out / "replay.json").read_text())
 
 
+#: The simulated side of the traffic comparison: the map's level, its minutes (after a warm-up of WARMUP s), seed.
+SIM_LEVEL, SIM_MINUTES, SIM_WARMUP, SIM_SEED = "high", 30.0, 60.0, 0
+CALIBRATION_FILE = "calibration.json"
+
+
+def traffic_map(root: Path, name: str, numbers: range, work: Path) -> dict:
+    """What drivers do on one map (:mod:`hwround.replay.calibration`), recorded (the development files) against
+    simulated (the project's passives on the same map, :data:`SIM_LEVEL`, :data:`SIM_MINUTES`): per measure the
+    samples' sizes, medians and KS distance. Kept in ``work/<name>/calibration.json``."""
+    from hwround.config import load_scenario_config
+    from hwround.replay import load_tracks, match_tracks, record_tracks
+    from hwround.replay.calibration import ks_two_sample, measure
+    from hwround.scenarios import make_scenario
+    from hwround.traffic import TrafficSimulator
+
+    osm = root / "maps" / f"{name}.osm"
+    roundabout = make_scenario(load_scenario_config(str(osm)))
+    recorded = match_tracks(roundabout, [t for f in development_files(root, name, numbers) for t in load_tracks(f)])
+    sim = TrafficSimulator(roundabout, SIM_LEVEL, seed=SIM_SEED)
+    sim.run(SIM_WARMUP)
+    simulated = match_tracks(roundabout, record_tracks(sim, SIM_MINUTES * 60.0))
+    real, ours = measure(roundabout, recorded), measure(roundabout, simulated)
+    rows = {}
+    for key in real:
+        a, b = real[key], ours[key]
+        ks = ks_two_sample(a, b) if len(a) and len(b) else None
+        rows[key] = {
+            "recorded": {"n": len(a), "median": float(np.median(a)) if len(a) else None},
+            "simulated": {"n": len(b), "median": float(np.median(b)) if len(b) else None},
+            "ks_distance": None if ks is None else ks.distance,
+            "ks_p": None if ks is None else ks.p_value,
+        }
+    out = {"level": SIM_LEVEL, "minutes": SIM_MINUTES, "measures": rows}
+    atomic_write_text(work / name / CALIBRATION_FILE, json.dumps(out))
+    return out
+
+
+def _median(side: dict) -> str:
+    return "—" if side["median"] is None else f"{side['median']:.2f}"
+
+
+def traffic_table(calibrations: dict[str, dict]) -> str:
+    """The traffic comparison of every map as one table."""
+    rows = []
+    for name, cal in calibrations.items():
+        for key, r in cal["measures"].items():
+            ks = "—" if r["ks_distance"] is None else f"{r['ks_distance']:.2f} (p {r['ks_p']:.2g})"
+            rows.append(
+                [
+                    name,
+                    key,
+                    r["recorded"]["n"],
+                    _median(r["recorded"]),
+                    r["simulated"]["n"],
+                    _median(r["simulated"]),
+                    ks,
+                ]
+            )
+    head = ["map", "measure", "recorded n", "recorded median", "simulated n", "simulated median", "KS distance"]
+    return table(head, rows)
+
+
 #: Where a map's failure is kept in ``--work`` (so ``--report-only`` rebuilds the report from it).
 ERROR_FILE = "error.json"
 
@@ -79,6 +143,11 @@ def _failed(out: Path, error: str) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / ERROR_FILE, json.dumps({"error": error}))
     return {"error": error}
+
+
+def kept_calibration(work: Path, name: str) -> dict | None:
+    path = work / name / CALIBRATION_FILE
+    return json.loads(path.read_text()) if path.is_file() else None
 
 
 def kept_result(work: Path, name: str) -> dict:
@@ -157,7 +226,7 @@ def situations(data: dict) -> list[str]:
     return out
 
 
-def report(results: dict[str, dict], command: str) -> str:
+def report(results: dict[str, dict], command: str, calibrations: dict[str, dict] | None = None) -> str:
     """The study's Markdown: census and scores per map, then pooled (aggregate figures only)."""
     lines = [f"# Real drivers: the human decision test on INTERACTION's roundabouts\n\n{made_by(command)}.\n"]
     lines.append(
@@ -189,6 +258,17 @@ def report(results: dict[str, dict], command: str) -> str:
         "that sees what drivers see stays in the first two and enters in the last two; the shares say where the "
         "recorded drivers do otherwise.\n\n" + table(SITUATION_HEAD, situation_rows) + "\n"
     )
+    if calibrations:
+        lines.append(
+            "## Traffic: the recorded drivers against the project's passives on the same map\n\nThe measures of "
+            "`hwround.replay.calibration` on the development recordings and on "
+            f"{SIM_MINUTES:g} simulated minutes of the rule drivers at each map's `{SIM_LEVEL}` level (seed "
+            f"{SIM_SEED}; at most as many vehicles at once as that level allows), the distance between the two "
+            "distributions by the two-sample Kolmogorov-Smirnov statistic (0: the same; 1: apart). The passives "
+            "are not calibrated to these maps yet: this is what a calibration has to close.\n\n"
+            + traffic_table(calibrations)
+            + "\n"
+        )
     for name, data in results.items():
         if "error" in data:
             continue
@@ -273,15 +353,20 @@ def main(argv: list[str] | None = None) -> int:
     work = Path(args.work)
     if args.report_only:
         results = {name: kept_result(work, name) for name in args.maps}
+        calibrations = {name: kept_calibration(work, name) for name in args.maps}
     else:
         if not args.interaction or not Path(args.interaction).is_dir():
             parser.error(f"--interaction DIR (or ${DATA_VARIABLE}): a copy of the INTERACTION dataset is needed")
         root = Path(args.interaction)
         results = {name: replay_map(root, name, DEVELOPMENT[name], work) for name in args.maps}
+        calibrations = {
+            name: traffic_map(root, name, DEVELOPMENT[name], work) for name in args.maps if "error" not in results[name]
+        }
+    calibrations = {name: c for name, c in calibrations.items() if c is not None}
     # The command names the dataset by its variable: the report holds no path of the user's machine.
     command = "python -m studies.real_drivers --interaction $HWROUND_INTERACTION" + (
         "" if args.maps == list(DEVELOPMENT) else " --maps " + " ".join(args.maps)
     )
-    path = atomic_write_text(Path(args.out) / "README.md", report(results, command))
+    path = atomic_write_text(Path(args.out) / "README.md", report(results, command, calibrations))
     print(f"wrote {path}")
     return 0

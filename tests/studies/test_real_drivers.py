@@ -50,6 +50,8 @@ def test_the_study_reports_aggregates_per_map_and_pooled(dataset, tmp_path):
     assert "vehicle_tracks_000.csv" not in text  # aggregates only: no recording's rows
     assert (work / NAME / "replay.json").is_file()
     assert "## What the drivers saw when they stayed and when they entered" in text
+    assert "## Traffic: the recorded drivers against the project's passives" in text
+    assert "follow-up headway (s)" in text and "KS distance" in text
     # The report again from what the run left in --work, with no dataset: the same figures.
     assert main(["--report-only", "--maps", NAME, "DR_CHN_Roundabout_LN", "--work", str(work), "--out", str(out)]) == 0
     assert (out / "README.md").read_text() == text
