@@ -215,17 +215,31 @@ def main(argv: list[str] | None = None) -> None:
 def markdown(failures: list[Failure], outcomes: Counter, levels: list[str]) -> str:
     """Per level and in all: episodes, crashes and time-overs, and each class's count."""
     out = []
-    for outcome, classes in (("crash", CRASH_CLASSES), ("time_over", TIME_OVER_CLASSES)):
+    for outcome, title, classes in (
+        ("crash", "Crashes", CRASH_CLASSES),
+        ("time_over", "Time-overs", TIME_OVER_CLASSES),
+    ):
         rows = []
         for level in [*levels, "all"]:
             mine = [f for f in failures if f.outcome == outcome and level in (f.level, "all")]
             episodes = sum(n for (lv, _), n in outcomes.items() if level in (lv, "all"))
             counts = Counter(f.kind for f in mine)
             rows.append([level, episodes, len(mine), *(counts.get(k, 0) for k in classes)])
-        out.append(
-            f"{outcome.replace('_', '-')}s by class:\n\n" + table(["level", "episodes", outcome, *classes], rows)
-        )
+        out.append(f"{title} by class:\n\n" + table(["level", "episodes", outcome, *classes], rows))
+        timing = []
+        for kind in classes:
+            mine = [f for f in failures if f.outcome == outcome and f.kind == kind]
+            crossed = [f.crossed_at for f in mine if f.crossed_at is not None]
+            lags = [f.lag_at_crossing for f in mine if f.lag_at_crossing is not None and np.isfinite(f.lag_at_crossing)]
+            if mine:
+                timing.append([kind, len(mine), len(crossed), _median(crossed), _median(lags)])
+        head = ["class", outcome, "crossed its line", "median s from start to line", "median lag at the line (s)"]
+        out.append(f"{title}: when the active crossed its line, and the merge lag then:\n\n" + table(head, timing))
     return "\n\n".join(out) + "\n"
+
+
+def _median(values: list[float]) -> str:
+    return f"{np.median(values):.1f}" if values else "—"
 
 
 if __name__ == "__main__":
