@@ -194,10 +194,12 @@ class CriticalGapPolicy(BaselinePolicy):
             return NP
         if sim.front_of(active.vehicle_id) > sim.table.stop_s[active.route] + LINE_TOLERANCE:
             return P
-        lag, inside = env.merge_lag(active)
-        if inside:
-            return NP
-        return P if lag > self.critical_gap_for(active.aggressiveness) else NP
+        return P if self._accepts(active) else NP
+
+    def _accepts(self, active) -> bool:
+        """Before the line, with room behind the vehicle ahead: whether the gap now is one to enter."""
+        lag, inside = self.env.merge_lag(active)
+        return not inside and lag > self.critical_gap_for(active.aggressiveness)
 
 
 class ClearancePolicy(CriticalGapPolicy):
@@ -218,17 +220,9 @@ class ClearancePolicy(CriticalGapPolicy):
         self.clearance = float(clearance)
         self.name = f"clearance:{gap:g},{clearance:g}"
 
-    def act(self, active: int = 0) -> int:
-        env = self.env
-        sim, active = env.sim, env.actives[active]
-        leader, gap = env.active_leader(active)
-        speed = sim.speed_of(active.vehicle_id)
-        if leader >= 0 and gap < self._following_gap(speed, float(sim.live().v[leader])):
-            return NP
-        if sim.front_of(active.vehicle_id) > sim.table.stop_s[active.route] + LINE_TOLERANCE:
-            return P
-        arrival, clearing = env.conflict_timing(active)
-        return P if arrival >= self.critical_gap and clearing <= self.clearance else NP
+    def _accepts(self, active) -> bool:
+        arrival, clearing = self.env.conflict_timing(active)
+        return arrival >= self.critical_gap and clearing <= self.clearance
 
 
 class RandomPolicy(BaselinePolicy):

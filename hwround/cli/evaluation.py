@@ -90,14 +90,7 @@ def _refuse_evaluation_overwrite(args: argparse.Namespace, out: Path, name: str)
 def _aggressiveness(args: argparse.Namespace) -> int:
     from hwround.evaluation.aggressiveness import PAPER_VALUES, markdown, sweep, write_sweep
 
-    writable_dir(args.out)
-    refuse_flag_keys(args.set, {"task.scenario": "--scenario", "task.level": "--levels"})
-    refuse_repeats(args.levels, "--levels")
-    refuse_repeats([f"{v:g}" for v in args.values or ()], "--values")
-    task = traffic_overrides(args)
-    name = plain_name(f"aggressiveness_{args.scenario}" if args.name is None else args.name, "--name")
-    files = model_files([args.policy])
-    _refuse_sweep_overwrite(args, name)
+    task, name, files = _sweep_inputs(args, "aggressiveness", [args.policy], "--values", args.values)
     values = tuple(args.values) if args.values else PAPER_VALUES
     rows = sweep(
         args.policy,
@@ -117,6 +110,24 @@ def _aggressiveness(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep_inputs(
+    args: argparse.Namespace, kind: str, policies: list[str], flag: str, values: list[float] | None
+) -> tuple[dict, str, list[dict[str, str]]]:
+    """What a sweep checks before any episode: where it writes, its ``--set`` (not of what its flags set), no
+    level, policy or value of ``flag`` given twice, its name, its model files, nothing of another command's to
+    replace. Returns the task override, the results' name and the model files."""
+    writable_dir(args.out)
+    refuse_flag_keys(args.set, {"task.scenario": "--scenario", "task.level": "--levels"})
+    refuse_repeats(args.levels, "--levels")
+    refuse_repeats(policies, "--policy")
+    refuse_repeats([f"{v:g}" for v in values or ()], flag)
+    task = traffic_overrides(args)
+    name = plain_name(f"{kind}_{args.scenario}" if args.name is None else args.name, "--name")
+    files = model_files(policies)
+    _refuse_sweep_overwrite(args, name)
+    return task, name, files
+
+
 def _refuse_sweep_overwrite(args: argparse.Namespace, name: str) -> None:
     """A sweep writes ``<name>.md`` (which names its command), ``.csv`` and ``.png``."""
     out = Path(args.out)
@@ -132,15 +143,7 @@ def _refuse_sweep_overwrite(args: argparse.Namespace, name: str) -> None:
 def _robustness(args: argparse.Namespace) -> int:
     from hwround.evaluation.robustness import DEFAULT_SCALES, markdown, sweep, write_sweep
 
-    writable_dir(args.out)
-    refuse_flag_keys(args.set, {"task.scenario": "--scenario", "task.level": "--levels"})
-    refuse_repeats(args.levels, "--levels")
-    refuse_repeats(args.policy, "--policy")
-    refuse_repeats([f"{v:g}" for v in args.scales or ()], "--scales")
-    task = traffic_overrides(args)
-    name = plain_name(f"robustness_{args.scenario}" if args.name is None else args.name, "--name")
-    files = model_files(args.policy)
-    _refuse_sweep_overwrite(args, name)
+    task, name, files = _sweep_inputs(args, "robustness", args.policy, "--scales", args.scales)
     scales = tuple(args.scales) if args.scales else DEFAULT_SCALES
     rows = sweep(
         args.policy,
