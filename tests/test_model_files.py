@@ -149,3 +149,16 @@ def test_learn_refuses_a_runaway_budget():
     model = DA3C("MlpPolicy", "CartPole-v1", n_workers=1, seed=0)
     with pytest.raises(ValueError, match="total_timesteps = 100000000000 is not allowed"):
         model.learn(total_timesteps=10**11)
+
+
+def test_a_run_with_a_decaying_learning_rate_saves_a_file_that_reads_safely(tmp_path):
+    """linear_decay is SB3's LinearSchedule, a class a model file may hold (a function would be refused)."""
+    from dataclasses import replace
+
+    from hwround.training import load_train_config
+    from hwround.training.algorithms import build_model
+
+    cfg = load_train_config("smoke")
+    cfg = replace(cfg, algorithm=replace(cfg.algorithm, linear_decay=True))
+    build_model(cfg).save(tmp_path / "decay.zip")
+    assert DA3C.load(tmp_path / "decay.zip").learning_rate(0.5) == pytest.approx(cfg.algorithm.learning_rate / 2)

@@ -140,12 +140,12 @@ def env_factory(cfg: TrainConfig) -> Callable:
 
 
 def learning_rate(cfg: TrainConfig) -> float | Callable[[float], float]:
+    """The learning rate, or with ``linear_decay`` SB3's own linear schedule to 0 over the budget (a class SB3
+    model files may hold: a function would be code the restricted unpickler refuses to read back)."""
+    from stable_baselines3.common.utils import LinearSchedule
+
     lr = cfg.algorithm.learning_rate
-    return functools.partial(_linear, lr) if cfg.algorithm.linear_decay else lr
-
-
-def _linear(start: float, progress_remaining: float) -> float:
-    return start * progress_remaining
+    return LinearSchedule(lr, 0.0, 1.0) if cfg.algorithm.linear_decay else lr
 
 
 def build_model(cfg: TrainConfig, tensorboard_log: str | None = None):
@@ -178,11 +178,16 @@ def build_model(cfg: TrainConfig, tensorboard_log: str | None = None):
 
 
 def load_for_resume(cfg: TrainConfig, path: str):
-    """The model of a checkpoint, ready to learn on (its env rebuilt from ``cfg``)."""
+    """The model of a checkpoint, ready to learn on (its env rebuilt from ``cfg``); read without running code, as
+    every model file (:mod:`sb3_dA3C.common.model_file`), unless ``$HWROUND_TRUST_MODELS`` says otherwise."""
+    from hwround.config.shipped import trusted_models
+    from sb3_dA3C.common.model_file import load_custom_objects
+
     algorithm = ALGORITHMS[cfg.algorithm.name]
     if algorithm.learner_processes:
-        return algorithm.cls.load(path, env=env_factory(cfg))
-    return algorithm.cls.load(path, env=_sb3_env(cfg), device="cpu")
+        return algorithm.cls.load(path, env=env_factory(cfg), trust=trusted_models())
+    objects = load_custom_objects(path, trust=trusted_models())
+    return algorithm.cls.load(path, env=_sb3_env(cfg), device="cpu", custom_objects=objects)
 
 
 def _sb3_env(cfg: TrainConfig):
