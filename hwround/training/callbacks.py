@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import csv
 import math
-import shutil
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -18,6 +17,7 @@ import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
 from hwround.evaluation import evaluate
+from hwround.outputs import atomic_copy
 from hwround.task.actions import OutputState
 
 STATE_NAMES = {int(s): s.name.lower() for s in OutputState}
@@ -149,7 +149,7 @@ class ProtocolEvaluation(BaseCallback):
             self.logger.record(f"eval/probe_greedy_{name}", row[f"probe_greedy_{name}"])
         if row["reach"] > self.best_reach:
             self.best_reach = row["reach"]
-            shutil.copyfile(snapshot, self.run_dir / "best.zip")
+            atomic_copy(snapshot, self.run_dir / "best.zip")  # the best so far is kept whole through a kill
         snapshot.unlink()
         return row
 

@@ -31,7 +31,7 @@ import yaml
 
 from hwround.config.schema import CurriculumConfig, TaskConfig, TrainConfig
 from hwround.config.validation import from_mapping, to_mapping
-from hwround.outputs import read_json
+from hwround.outputs import atomic_copy, read_json
 from hwround.task.noise import noise_task
 from hwround.training.run import Run, prepare_run_folder, train
 
@@ -145,7 +145,7 @@ def train_curriculum(
                 break
     final = root / stages[-1]["folder"]
     for name in ("model.zip", "best.zip"):
-        shutil.copyfile(final / name, root / name)
+        atomic_copy(final / name, root / name)
     # best.zip is the last stage's best: its frames on the curriculum's axis (evals.csv of the folder).
     last_stage = [r for r in _read_rows(root / "evals.csv") if int(r["stage"]) == stages[-1]["stage"]]
     top = max(last_stage, key=lambda r: float(r["reach"]))
