@@ -93,13 +93,13 @@ def _aggressiveness(args: argparse.Namespace) -> int:
     task, name, files = _sweep_inputs(args, "aggressiveness", [args.policy], "--values", args.values)
     values = tuple(args.values) if args.values else PAPER_VALUES
     rows = sweep(
-        args.policy,
-        args.scenario,
-        values,
-        args.episodes,
-        args.levels,
-        args.workers,
-        args.seed,
+        policy=args.policy,
+        scenario=args.scenario,
+        values=values,
+        episodes=args.episodes,
+        levels=args.levels,
+        workers=args.workers,
+        seed=args.seed,
         batch=args.batch,
         task=task,
     )
@@ -146,14 +146,14 @@ def _robustness(args: argparse.Namespace) -> int:
     task, name, files = _sweep_inputs(args, "robustness", args.policy, "--scales", args.scales)
     scales = tuple(args.scales) if args.scales else DEFAULT_SCALES
     rows = sweep(
-        args.policy,
-        args.preset,
-        scales,
-        args.scenario,
-        args.episodes,
-        args.levels,
-        args.workers,
-        args.seed,
+        policies=args.policy,
+        preset=args.preset,
+        scales=scales,
+        scenario=args.scenario,
+        episodes=args.episodes,
+        levels=args.levels,
+        workers=args.workers,
+        seed=args.seed,
         batch=args.batch,
         task=task,
     )
