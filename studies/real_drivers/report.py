@@ -211,6 +211,25 @@ def situation(arrival: float | None, clearing: float | None) -> str:
     return SITUATIONS[1] if arrival < 3.0 else SITUATIONS[2] if arrival < 10.0 else SITUATIONS[3]
 
 
+#: A go-to-line time longer than this (s) is a creep, not an entry from a stop.
+CREEP_SECONDS = 4.0
+
+
+def go_to_line(data: dict) -> list:
+    """One map's sequences, the median and 90th percentile of the time from the recorded go instant to the line
+    (its enter frames), and the share longer than :data:`CREEP_SECONDS`."""
+    row = next(r for r in data["results"] if r["policy"] == "wait" and r["reference"] == "recorded drivers")
+    seconds = []
+    for seq in row["per_sequence"]:
+        times = [t for t, enter in zip(seq["times"], seq["human_enters"]) if enter]
+        if times:
+            seconds.append(times[-1] - times[0] + (times[1] - times[0] if len(times) > 1 else 0.0))
+    if not seconds:
+        return [0, "—", "—", "—"]
+    share = float(np.mean(np.array(seconds) > CREEP_SECONDS))
+    return [len(seconds), f"{np.median(seconds):.1f}", f"{np.percentile(seconds, 90):.1f}", f"{share:.2f}"]
+
+
 def situations(data: dict) -> list[str]:
     """Of one map's stay frames and of its enter frames, the share in each :data:`SITUATIONS` (read from the
     ``wait`` row: the ego is held at its recorded poses whatever the policy, so every row saw the same)."""
@@ -249,6 +268,18 @@ def report(results: dict[str, dict], command: str, calibrations: dict[str, dict]
     head = ["map", *(k.replace("_", " ") for k in CENSUS_KEYS), "enter_frames".replace("_", " "), "not loaded"]
     errors = "".join(f"- {name} does not load: {d['error']}\n" for name, d in results.items() if "error" in d)
     lines.append("## What the recordings hold\n\n" + table(head, census_rows) + "\n\n" + errors)
+    go_rows = [[name, *go_to_line(data)] for name, data in results.items() if "error" not in data]
+    lines.append(
+        "## From the recorded go instant to the line\n\nThe recorded decision turns to *enter* at the go instant "
+        "(the last frame of the driver's lowest speed); its enter frames then last until the front is past the "
+        f"line. A driver who accelerates from a stop a few metres before the line takes 2–3 s; one who creeps "
+        f"takes longer, and its early enter frames are a crawl, not yet an entry. Sequences whose enter frames "
+        f"last more than {CREEP_SECONDS:g} s:\n\n"
+        + table(
+            ["map", "sequences", "median go to line (s)", "90th percentile (s)", f"over {CREEP_SECONDS:g} s"], go_rows
+        )
+        + "\n"
+    )
     situation_rows = [[name, *situations(data)] for name, data in results.items() if "error" not in data]
     lines.append(
         "## What the drivers saw when they stayed and when they entered\n\nShares of each decision's frames by "

@@ -51,6 +51,7 @@ def test_the_study_reports_aggregates_per_map_and_pooled(dataset, tmp_path):
     assert (work / NAME / "replay.json").is_file()
     assert "## What the drivers saw when they stayed and when they entered" in text
     assert "## Traffic: the recorded drivers against the project's passives" in text
+    assert "## From the recorded go instant to the line" in text
     assert "follow-up headway (s)" in text and "KS distance" in text
     # The report again from what the run left in --work, with no dataset: the same figures.
     assert main(["--report-only", "--maps", NAME, "DR_CHN_Roundabout_LN", "--work", str(work), "--out", str(out)]) == 0
@@ -77,3 +78,14 @@ def test_a_frame_is_classed_by_its_conflict_zone():
     assert situation(2.9, 0.0) == "arrival < 3 s"
     assert situation(3.0, 0.0) == "arrival 3-10 s"
     assert situation(None, 0.0) == "free"  # none coming
+
+
+def test_the_go_to_line_time_counts_the_enter_frames():
+    from studies.real_drivers.report import go_to_line
+
+    seq = lambda n_stay, n_enter: {  # noqa: E731 - frames every 0.2 s
+        "times": [0.2 * k for k in range(n_stay + n_enter)],
+        "human_enters": [False] * n_stay + [True] * n_enter,
+    }
+    wait = {"policy": "wait", "reference": "recorded drivers", "per_sequence": [seq(2, 4), seq(0, 25), seq(3, 0)]}
+    assert go_to_line({"results": [wait]}) == [2, "2.9", "4.6", "0.50"]  # 0.8 s and 5.0 s; the last never went
