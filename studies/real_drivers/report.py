@@ -272,9 +272,9 @@ def report(results: dict[str, dict], command: str, calibrations: dict[str, dict]
     lines.append(
         "## From the recorded go instant to the line\n\nThe recorded decision turns to *enter* at the go instant "
         "(the last frame of the driver's lowest speed); its enter frames then last until the front is past the "
-        f"line. A driver who accelerates from a stop a few metres before the line takes 2–3 s; one who creeps "
-        f"takes longer, and its early enter frames are a crawl, not yet an entry. Per map, and the share whose enter frames "
-        f"last more than {CREEP_SECONDS:g} s:\n\n"
+        "line. A driver who accelerates from a stop a few metres before the line takes 2–3 s; one who creeps "
+        "takes longer, and its early enter frames are a crawl, not yet an entry. Per map, and the share whose enter "
+        f"frames last more than {CREEP_SECONDS:g} s:\n\n"
         + table(
             ["map", "sequences", "median go to line (s)", "90th percentile (s)", f"over {CREEP_SECONDS:g} s"], go_rows
         )
