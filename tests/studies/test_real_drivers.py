@@ -89,3 +89,13 @@ def test_the_go_to_line_time_counts_the_enter_frames():
     }
     wait = {"policy": "wait", "reference": "recorded drivers", "per_sequence": [seq(2, 4), seq(0, 25), seq(3, 0)]}
     assert go_to_line({"results": [wait]}) == [2, "2.9", "4.6", "0.50"]  # 0.8 s and 5.0 s; the last never went
+
+
+def test_the_arrivals_of_crossing_vehicles_are_read_per_entry(dataset, capsys):
+    from studies.real_drivers.arrivals import main as arrivals
+
+    assert arrivals(["--interaction", str(dataset), "--map", NAME, "--files", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "predicted arrival (s)" in out and "recorded arrival (s)" in out
+    with pytest.raises(SystemExit):  # a held-out file number is refused, never read
+        arrivals(["--interaction", str(dataset), "--map", NAME, "--files", "5"])
