@@ -92,22 +92,11 @@ def _aggressiveness(args: argparse.Namespace) -> int:
 
     task, name, files = _sweep_inputs(args, "aggressiveness", [args.policy], "--values", args.values)
     values = tuple(args.values) if args.values else PAPER_VALUES
-    rows = sweep(
-        policy=args.policy,
-        scenario=args.scenario,
-        values=values,
-        episodes=args.episodes,
-        levels=args.levels,
-        workers=args.workers,
-        seed=args.seed,
-        batch=args.batch,
-        task=task,
+    rows = sweep(policy=args.policy, values=values, task=task, **_protocol_options(args))
+    note = model_files_markdown(files)
+    return _finish_sweep(
+        args, name, markdown(rows), lambda: write_sweep(rows, Path(args.out), name, args.command_line, note)
     )
-    print(markdown(rows))
-    _refuse_sweep_overwrite(args, name)  # again: another command may have written them meanwhile
-    for path in write_sweep(rows, Path(args.out), name, args.command_line, model_files_markdown(files)):
-        print(f"wrote {path}")
-    return 0
 
 
 def _sweep_inputs(
@@ -128,6 +117,22 @@ def _sweep_inputs(
     return task, name, files
 
 
+def _protocol_options(args: argparse.Namespace) -> dict:
+    """The protocol's options of a sweep's command line, as the sweeps' keyword arguments."""
+    keys = ("scenario", "episodes", "levels", "workers", "seed", "batch")
+    return {key: getattr(args, key) for key in keys}
+
+
+def _finish_sweep(args: argparse.Namespace, name: str, text: str, write) -> int:
+    """Print a sweep's table, check again that nothing of another command's is to be replaced (it may have written
+    them meanwhile), then ``write()`` its files."""
+    print(text)
+    _refuse_sweep_overwrite(args, name)
+    for path in write():
+        print(f"wrote {path}")
+    return 0
+
+
 def _refuse_sweep_overwrite(args: argparse.Namespace, name: str) -> None:
     """A sweep writes ``<name>.md`` (which names its command), ``.csv`` and ``.png``."""
     out = Path(args.out)
@@ -145,23 +150,14 @@ def _robustness(args: argparse.Namespace) -> int:
 
     task, name, files = _sweep_inputs(args, "robustness", args.policy, "--scales", args.scales)
     scales = tuple(args.scales) if args.scales else DEFAULT_SCALES
-    rows = sweep(
-        policies=args.policy,
-        preset=args.preset,
-        scales=scales,
-        scenario=args.scenario,
-        episodes=args.episodes,
-        levels=args.levels,
-        workers=args.workers,
-        seed=args.seed,
-        batch=args.batch,
-        task=task,
+    rows = sweep(policies=args.policy, preset=args.preset, scales=scales, task=task, **_protocol_options(args))
+    note = model_files_markdown(files)
+    return _finish_sweep(
+        args,
+        name,
+        markdown(rows),
+        lambda: write_sweep(rows, Path(args.out), name, args.command_line, args.preset, note),
     )
-    print(markdown(rows))
-    _refuse_sweep_overwrite(args, name)  # again: another command may have written them meanwhile
-    for path in write_sweep(rows, Path(args.out), name, args.command_line, args.preset, model_files_markdown(files)):
-        print(f"wrote {path}")
-    return 0
 
 
 def register(sub) -> None:
