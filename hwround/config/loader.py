@@ -72,23 +72,55 @@ MAP_SUFFIX = ".osm"
 MAP_DEFAULTS = "map_defaults.yaml"
 
 
+#: A scenario named ``interaction:<map>`` is that INTERACTION map in the dataset folder this variable names.
+DATA_VARIABLE = "HWROUND_INTERACTION"
+#: The prefix of such names; ``<map>`` is a map's file stem (``DR_USA_Roundabout_SR``) or its last part (``SR``).
+INTERACTION_PREFIX = "interaction:"
+
+
+def interaction_map(name: str, root: str | Path | None = None) -> Path:
+    """The map file of ``interaction:<map>`` in the dataset folder ``root`` (default ``$HWROUND_INTERACTION``),
+    in INTERACTION's own layout (``maps/<map>.osm``); the dataset is never shipped, so a missing copy is named."""
+    code = name[len(INTERACTION_PREFIX) :] if name.startswith(INTERACTION_PREFIX) else name
+    if root is None:
+        root = os.environ.get(DATA_VARIABLE)
+        if not root:
+            raise ConfigError(
+                "<arguments>", "scenario", name, f"a copy of the INTERACTION dataset named by ${DATA_VARIABLE}"
+            )
+    maps = Path(root) / "maps"
+    found = sorted(maps.glob(f"*{MAP_SUFFIX}"))
+    for path in found:
+        if code and (path.stem == code or path.stem.endswith("_" + code)):
+            return path
+    raise ConfigError(
+        "<arguments>", "scenario", name, f"{INTERACTION_PREFIX}<map> of the maps in {maps}: {[p.stem for p in found]}"
+    )
+
+
 def _scenario_path(name_or_path: str | Path) -> Path:
+    if isinstance(name_or_path, str) and name_or_path.startswith(INTERACTION_PREFIX):
+        return interaction_map(name_or_path)
     candidate = Path(name_or_path)
     if candidate.suffix in (".yaml", ".yml", MAP_SUFFIX):
         return candidate
     path = CONFIG_DIR / "scenarios" / f"{name_or_path}.yaml"
     if not path.is_file():
         raise ConfigError(
-            "<arguments>", "scenario", str(name_or_path), f"one of {scenario_names()}, a .yaml or a {MAP_SUFFIX} path"
+            "<arguments>",
+            "scenario",
+            str(name_or_path),
+            f"one of {scenario_names()}, a .yaml or a {MAP_SUFFIX} path, or {INTERACTION_PREFIX}<map>",
         )
     return path
 
 
 def load_scenario_config(name_or_path: str | Path) -> ScenarioConfig:
-    """Load a scenario by name (``train``, ``campus``, ``random``), from a YAML path, or a lanelet2 map's path
-    (``.osm``: the map with the traffic levels and time limit of ``configs/map_defaults.yaml``).
+    """Load a scenario by name (``train``, ``campus``, ``random``), from a YAML path, a lanelet2 map's path
+    (``.osm``: the map with the traffic levels and time limit of ``configs/map_defaults.yaml``), or an INTERACTION
+    map by name (``interaction:SR``: :func:`interaction_map`, the same defaults).
 
-    A YAML's ``map`` is relative to the YAML's folder."""
+    A YAML's ``map`` is relative to the YAML's folder, or ``interaction:<map>``."""
     path = _scenario_path(name_or_path)
     if path.suffix == MAP_SUFFIX:
         if not path.is_file():
@@ -97,7 +129,9 @@ def load_scenario_config(name_or_path: str | Path) -> ScenarioConfig:
         data = {**load_yaml(defaults), "name": path.stem, "map": str(path)}
         return from_mapping(ScenarioConfig, data, source=str(defaults))
     config = from_mapping(ScenarioConfig, load_yaml(path), source=str(path))
-    if config.map is not None and not Path(config.map).is_absolute():
+    if config.map is not None and config.map.startswith(INTERACTION_PREFIX):
+        config = replace(config, map=str(interaction_map(config.map)))
+    elif config.map is not None and not Path(config.map).is_absolute():
         config = replace(config, map=str(path.parent / config.map))
     return config
 

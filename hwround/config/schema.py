@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from hwround.config.validation import param, plain_name
+from hwround.config.validation import ConfigError, from_mapping, param, plain_name
 
 Pair = tuple[float, ...]
 
@@ -141,11 +141,18 @@ class ScenarioConfig:
         le=3600.0,
         unit="s",
     )
+    drivers: dict[str, Pair | float] | None = param(
+        None,
+        doc="the scenario's own driver style (e.g. calibrated to a real map's recordings): keys of the task's "
+        "drivers (numbers and pairs) that replace the task's for this scenario's passives; None: the task's drivers",
+    )
     ring: RingConfig | None = param(None, doc="the circulatory roadway (fixed scenarios)")
     entries: tuple[EntryConfig, ...] = param((), doc="the legs, counter-clockwise (fixed scenarios)")
     generator: GeneratorConfig | None = param(None, doc="procedural ranges (random scenarios)")
     map: str | None = param(
-        None, doc="a lanelet2 map (.osm, e.g. an INTERACTION roundabout) the geometry is read from (map scenarios)"
+        None,
+        doc="a lanelet2 map (.osm, e.g. an INTERACTION roundabout) the geometry is read from (map scenarios), or "
+        "interaction:<map> (a map of the dataset in $HWROUND_INTERACTION)",
     )
     time_limit_speed: float | None = param(
         None,
@@ -181,6 +188,10 @@ class ScenarioConfig:
             return "entries", len(self.entries), "no entries with a generator (it draws them)"
         if not self.levels:
             return "levels", self.levels, "at least one traffic level"
+        try:
+            from_mapping(DriverConfig, self.drivers or {}, source="scenario", prefix="drivers")
+        except ConfigError as err:
+            return err.key, err.value, err.allowed
         return None
 
 
@@ -993,6 +1004,11 @@ class TrainConfig:
         doc="procedural scenarios (random): how many roundabouts (seeds 0..n-1) the learners draw from",
         ge=1,
         le=10**6,
+    )
+    scenario_mix: tuple[str, ...] = param(
+        (),
+        doc="more scenarios the learners train in beside task.scenario (names, paths, interaction:<map>): at "
+        "each level draw one of task.scenario and these is drawn uniformly (a name listed twice, twice as often)",
     )
     init_from: str | None = param(
         None, doc="a model .zip whose network starts this run (a curriculum stage); None: a fresh network"

@@ -347,7 +347,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             farthest = route.stop_s - task.length - task.start.margin
             scan = np.arange(0.0, farthest, SCAN_STEP)
             scan = scan[np.argsort(np.abs(scan - np.mean(task.start.distance)), kind="stable")]
-            hard = replace(task.start, follower_braking=task.drivers.max_braking)
+            hard = replace(task.start, follower_braking=self.sim.drivers.max_braking)
             start = self._fit_start(route, target, rng, hard, scan)
         waited = 0.0
         while start is None:

@@ -31,7 +31,7 @@ from hwround.traffic.idm import stopping_speed
 from hwround.traffic.kernels import advance_vehicles, lane_leader, leader_gaps
 from hwround.traffic.routes import RouteTable, build_route_table
 from hwround.traffic.state import VehicleState
-from hwround.traffic.style import STYLE_FIELDS, Styles, interpolate, sample_styles
+from hwround.traffic.style import STYLE_FIELDS, Styles, interpolate, sample_styles, scenario_drivers
 from hwround.traffic.view import DriverView, TrafficView, arrival_times
 
 
@@ -97,7 +97,7 @@ class TrafficSimulator:
             level = roundabout.levels[level]
         self.roundabout = roundabout
         self.level = level
-        self.drivers = drivers or DriverConfig()
+        self.drivers = scenario_drivers(roundabout.config, drivers or DriverConfig())
         self.config = simulation or SimulationConfig()
         self.dt = 1.0 / self.config.frequency
         #: Passives' decisions (gap acceptance, courtesy) run every this many steps.

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hwround.config.schema import DriverConfig
+from hwround.config.schema import DriverConfig, ScenarioConfig
+from hwround.config.validation import from_mapping
 
 #: Style parameters interpolated between their aggressiveness-0 and aggressiveness-1 values.
 STYLE_FIELDS = (
@@ -19,6 +20,15 @@ STYLE_FIELDS = (
     "creep_distance",
     "courtesy_probability",
 )
+
+
+def scenario_drivers(scenario: ScenarioConfig, drivers: DriverConfig) -> DriverConfig:
+    """``drivers`` with the keys the scenario's own style sets (``ScenarioConfig.drivers``, e.g. a style
+    calibrated to a real map) replaced: a scenario's style wins over the task's for the keys it names."""
+    if not scenario.drivers:
+        return drivers
+    style = from_mapping(DriverConfig, scenario.drivers, source=scenario.name, prefix="drivers")
+    return replace(drivers, **{key: getattr(style, key) for key in scenario.drivers})
 
 
 def interpolate(pair: tuple[float, float], aggressiveness: np.ndarray) -> np.ndarray:

@@ -136,7 +136,9 @@ def env_factory(cfg: TrainConfig) -> Callable:
         from hwround.training.passives import passive_env_factory
 
         return passive_env_factory(cfg)
-    return functools.partial(make_training_env, to_mapping(cfg.task), cfg.level_mix, cfg.scenario_seeds)
+    return functools.partial(
+        make_training_env, to_mapping(cfg.task), cfg.level_mix, cfg.scenario_seeds, cfg.scenario_mix
+    )
 
 
 def learning_rate(cfg: TrainConfig) -> float | Callable[[float], float]:

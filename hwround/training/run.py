@@ -84,6 +84,14 @@ def load_train_config(path: str | Path, overrides: list[str] | tuple[str, ...] =
         for name in names:
             if name not in levels:
                 raise ConfigError(str(path), key, name, f"levels of {cfg.task.scenario}: {list(levels)}")
+    for scenario in cfg.scenario_mix:
+        try:
+            mixed = load_scenario_config(scenario).levels
+        except ConfigError as err:
+            raise ConfigError(source, "scenario_mix", scenario, err.allowed) from None
+        for name in cfg.level_mix:
+            if name not in mixed:
+                raise ConfigError(source, "scenario_mix", scenario, f"a scenario with the levels {list(cfg.level_mix)}")
     low, high = cfg.task.aggressiveness
     if cfg.agent == "active" and not cfg.extrapolated_aggressiveness and (low < 0.0 or high > 1.0):
         raise ConfigError(
