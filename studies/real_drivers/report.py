@@ -135,6 +135,50 @@ def traffic_table(calibrations: dict[str, dict]) -> str:
     return table(head, rows)
 
 
+#: What ``python -m studies.real_drivers.calibrate`` keeps per map in ``--work`` (its search and validation).
+CALIBRATED_FILE = "calibrated.json"
+
+
+def kept_calibrated(work: Path, name: str) -> dict | None:
+    path = work / name / CALIBRATED_FILE
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _ks(value: float | None) -> str:
+    return "—" if value is None else f"{value:.2f}"
+
+
+def calibrated_table(calibrated: dict[str, dict]) -> str:
+    """Per map and measure: the recorded median, then the default and the calibrated passives' median and KS
+    distance to the recordings, both simulated on the validation seed (not the search's)."""
+    rows = []
+    for name, cal in calibrated.items():
+        for key, recorded in cal["recorded"].items():
+            row = [name, key, recorded["n"], _median(recorded)]
+            for label in ("default", "calibrated"):
+                side = cal["check"][label]
+                median = side["median"][key]
+                row += ["—" if median is None else f"{median:.2f}", _ks(side["distances"][key])]
+            rows.append(row)
+        means = [
+            np.mean([v for v in cal["check"][label]["distances"].values() if v is not None] or [np.nan])
+            for label in ("default", "calibrated")
+        ]
+        rows.append([name, "mean KS distance", "", "", "", f"{means[0]:.2f}", "", f"{means[1]:.2f}"])
+    head = ["map", "measure", "recorded n", "recorded median", "default median", "default KS"]
+    return table([*head, "calibrated median", "calibrated KS"], rows)
+
+
+def style_table(calibrated: dict[str, dict]) -> str:
+    """The fitted style of every map: each searched parameter's factor on the default pair, and the pair."""
+    rows = []
+    for name, cal in calibrated.items():
+        for key, factor in cal["scales"].items():
+            pair = cal["style"].get(key)
+            rows.append([name, key, f"{factor:g}", "default" if pair is None else f"({pair[0]:g}, {pair[1]:g})"])
+    return table(["map", "parameter", "factor", "pair (aggressiveness 0, 1)"], rows)
+
+
 #: Where a map's failure is kept in ``--work`` (so ``--report-only`` rebuilds the report from it).
 ERROR_FILE = "error.json"
 
@@ -245,7 +289,12 @@ def situations(data: dict) -> list[str]:
     return out
 
 
-def report(results: dict[str, dict], command: str, calibrations: dict[str, dict] | None = None) -> str:
+def report(
+    results: dict[str, dict],
+    command: str,
+    calibrations: dict[str, dict] | None = None,
+    calibrated: dict[str, dict] | None = None,
+) -> str:
     """The study's Markdown: census and scores per map, then pooled (aggregate figures only)."""
     lines = [f"# Real drivers: the human decision test on INTERACTION's roundabouts\n\n{made_by(command)}.\n"]
     lines.append(
@@ -300,6 +349,21 @@ def report(results: dict[str, dict], command: str, calibrations: dict[str, dict]
             + traffic_table(calibrations)
             + "\n"
         )
+    if calibrated:
+        first = next(iter(calibrated.values()))
+        lines.append(
+            "## Passives calibrated to each map\n\nMade by `python -m studies.real_drivers.calibrate --interaction "
+            "$HWROUND_INTERACTION`: a coordinate search over scale factors of the rule drivers' target speed, "
+            "lateral acceleration, critical gap and IDM headway (each pair scaled whole, within plausible bounds) "
+            "minimizing the mean KS distance of the measures above, simulated at the map's `high` level; the "
+            f"style is written as `studies/real_drivers/scenarios/<map>_calibrated.yaml`. Checked on an unseen "
+            f"seed ({first['check_seed']}, {first['check_minutes']:g} simulated minutes), default against "
+            "calibrated (— : fewer than 20 values on a side):\n\n"
+            + calibrated_table(calibrated)
+            + "\n\nThe fitted styles:\n\n"
+            + style_table(calibrated)
+            + "\n"
+        )
     for name, data in results.items():
         if "error" in data:
             continue
@@ -309,13 +373,15 @@ def report(results: dict[str, dict], command: str, calibrations: dict[str, dict]
     merged = {label: ReplayResult.merged(parts, label) for label, parts in pooled.items()}
     rows = [_score_row(label, result) for label, result in merged.items()]
     lines.append(f"## Pooled over {', '.join(loaded)}\n\n" + table(SCORE_HEAD, rows) + "\n")
-    if AGENT in merged:
-        lines.append("## Targets (issue: an agent that enters as people do), pooled\n\n" + verdicts(merged) + "\n")
+    agents = [label for label in merged if label.endswith(".zip")]
+    if agents:
+        lines.append(
+            "## Targets (issue: an agent that enters as people do), pooled\n\n" + verdicts(merged, agents) + "\n"
+        )
     return "\n".join(lines)
 
 
-#: The policy the targets are read for (the shipped agent), and the targets.
-AGENT = "models/train_da3c_scratch.zip"
+#: The targets, read for every model among the policies.
 TARGET_BALANCED_ACCURACY, TARGET_GO_ERROR, TARGET_PREMATURE = 0.80, 0.5, 0.05
 #: The fitted baselines the agent has to beat (constants and random score 0.5 by construction).
 FITTED = ("clock", "gap", "clearance")
@@ -329,42 +395,49 @@ def _pooled_label(policy: str) -> str:
     return policy.split(" (")[0]
 
 
-def verdicts(merged: dict[str, ReplayResult]) -> str:
-    """Each target's figure for :data:`AGENT` and whether it is met, computed from the pooled scores."""
-    agent = merged[AGENT].scores()
-    low, high = agent["balanced_accuracy_interval"]
-    half = (high - low) / 2
+def verdicts(merged: dict[str, ReplayResult], agents: list[str]) -> str:
+    """Each target's figure for each of ``agents`` (models among the rows) and whether it is met, computed from the
+    pooled scores: one row per target and agent."""
     best_name, best = max(
         ((n, merged[n].scores()["balanced_accuracy"]) for n in FITTED if n in merged), key=lambda item: item[1]
     )
-    premature_gap = abs(agent["premature"] - agent["reference_premature"])
-    rows = [
-        [
-            "balanced accuracy",
-            f">= {TARGET_BALANCED_ACCURACY:.2f}",
-            f"{agent['balanced_accuracy']:.3f}",
-            _met(agent["balanced_accuracy"] >= TARGET_BALANCED_ACCURACY),
-        ],
-        [
-            "above every fitted baseline by more than the half-width",
-            f"> {best:.3f} + {half:.3f} ({best_name})",
-            f"{agent['balanced_accuracy']:.3f}",
-            _met(agent["balanced_accuracy"] > best + half),
-        ],
-        [
-            "go-time median error",
-            f"<= {TARGET_GO_ERROR:g} s",
-            f"{agent['go_time_median_abs_error']:.1f} s",
-            _met(agent["go_time_median_abs_error"] <= TARGET_GO_ERROR),
-        ],
-        [
-            "premature enter within the recorded drivers' +-0.05",
-            f"{agent['reference_premature']:.3f} +- 0.05",
-            f"{agent['premature']:.3f}",
-            _met(premature_gap <= TARGET_PREMATURE),
-        ],
-    ]
-    return table(["target", "wanted", f"{AGENT}", "verdict"], rows)
+    rows = []
+    for name in agents:
+        agent = merged[name].scores()
+        low, high = agent["balanced_accuracy_interval"]
+        half = (high - low) / 2
+        premature_gap = abs(agent["premature"] - agent["reference_premature"])
+        rows += [
+            [
+                name,
+                "balanced accuracy",
+                f">= {TARGET_BALANCED_ACCURACY:.2f}",
+                f"{agent['balanced_accuracy']:.3f}",
+                _met(agent["balanced_accuracy"] >= TARGET_BALANCED_ACCURACY),
+            ],
+            [
+                name,
+                "above every fitted baseline by more than the half-width",
+                f"> {best:.3f} + {half:.3f} ({best_name})",
+                f"{agent['balanced_accuracy']:.3f}",
+                _met(agent["balanced_accuracy"] > best + half),
+            ],
+            [
+                name,
+                "go-time median error",
+                f"<= {TARGET_GO_ERROR:g} s",
+                f"{agent['go_time_median_abs_error']:.1f} s",
+                _met(agent["go_time_median_abs_error"] <= TARGET_GO_ERROR),
+            ],
+            [
+                name,
+                "premature enter within the recorded drivers' +-0.05",
+                f"{agent['reference_premature']:.3f} +- 0.05",
+                f"{agent['premature']:.3f}",
+                _met(premature_gap <= TARGET_PREMATURE),
+            ],
+        ]
+    return table(["agent", "target", "wanted", "here", "verdict"], rows)
 
 
 def _met(ok: bool) -> str:
@@ -378,6 +451,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="studies/real_drivers", help="where README.md (the report) goes")
     parser.add_argument("--maps", nargs="+", choices=sorted(DEVELOPMENT), default=list(DEVELOPMENT))
     parser.add_argument(
+        "--policies", nargs="+", default=list(POLICIES), help="the policies beside the baselines (models: .zip)"
+    )
+    parser.add_argument(
         "--report-only", action="store_true", help="rebuild the report from what the last run left in --work"
     )
     args = parser.parse_args(argv)
@@ -389,15 +465,18 @@ def main(argv: list[str] | None = None) -> int:
         if not args.interaction or not Path(args.interaction).is_dir():
             parser.error(f"--interaction DIR (or ${DATA_VARIABLE}): a copy of the INTERACTION dataset is needed")
         root = Path(args.interaction)
-        results = {name: replay_map(root, name, DEVELOPMENT[name], work) for name in args.maps}
+        results = {name: replay_map(root, name, DEVELOPMENT[name], work, args.policies) for name in args.maps}
         calibrations = {
             name: traffic_map(root, name, DEVELOPMENT[name], work) for name in args.maps if "error" not in results[name]
         }
     calibrations = {name: c for name, c in calibrations.items() if c is not None}
+    calibrated = {name: c for name in args.maps if (c := kept_calibrated(work, name)) is not None}
     # The command names the dataset by its variable: the report holds no path of the user's machine.
     command = "python -m studies.real_drivers --interaction $HWROUND_INTERACTION" + (
         "" if args.maps == list(DEVELOPMENT) else " --maps " + " ".join(args.maps)
     )
-    path = atomic_write_text(Path(args.out) / "README.md", report(results, command, calibrations))
+    if args.policies != list(POLICIES):
+        command += " --policies " + " ".join(args.policies)
+    path = atomic_write_text(Path(args.out) / "README.md", report(results, command, calibrations, calibrated))
     print(f"wrote {path}")
     return 0

@@ -2,6 +2,7 @@
 the dataset (which may not be redistributed), so the pipeline is tested in CI; with ``$HWROUND_INTERACTION`` set,
 its map list and development files are checked on the real one."""
 
+import json
 import os
 import re
 from pathlib import Path
@@ -99,3 +100,31 @@ def test_the_arrivals_of_crossing_vehicles_are_read_per_entry(dataset, capsys):
     assert "predicted arrival (s)" in out and "recorded arrival (s)" in out
     with pytest.raises(SystemExit):  # a held-out file number is refused, never read
         arrivals(["--interaction", str(dataset), "--map", NAME, "--files", "5"])
+
+
+def test_the_calibration_writes_a_scenario_of_the_fitted_style_and_the_report_shows_it(dataset, tmp_path, monkeypatch):
+    from hwround.config import load_scenario_config
+    from studies.real_drivers import calibrate
+
+    # A short search (one pass, one factor, 3 simulated minutes): what is written, not the fit's quality.
+    monkeypatch.setattr(calibrate, "FACTORS", (1.3,))
+    monkeypatch.setattr(calibrate, "PASSES", 1)
+    monkeypatch.setattr(calibrate, "FIT_MINUTES", 3.0)
+    monkeypatch.setattr(calibrate, "CHECK_MINUTES", 3.0)
+    monkeypatch.setattr(calibrate, "MIN_SAMPLES", 3)
+    monkeypatch.setattr(calibrate, "SCENARIO_DIR", tmp_path / "scenarios")
+    work = tmp_path / "work"
+    assert calibrate.main(["--interaction", str(dataset), "--maps", "SR", "--work", str(work)]) == 0
+    kept = (work / NAME / "calibrated.json").read_text()
+    assert '"check"' in kept and "vehicle_tracks" not in kept
+    monkeypatch.setenv("HWROUND_INTERACTION", str(dataset))
+    scenario = load_scenario_config(tmp_path / "scenarios" / "SR_calibrated.yaml")
+    assert scenario.map == str(dataset / "maps" / f"{NAME}.osm")  # named by interaction:, no path of this machine
+    assert str(dataset) not in (tmp_path / "scenarios" / "SR_calibrated.yaml").read_text()
+    searched = json.loads(kept)["scales"]
+    assert set(searched) == set(calibrate.PARAMETERS)
+    assert (scenario.drivers or {}) == {k: tuple(v) for k, v in json.loads(kept)["style"].items()}
+    out = tmp_path / "report"
+    main(["--interaction", str(dataset), "--maps", NAME, "--work", str(work), "--out", str(out)])
+    text = (out / "README.md").read_text()
+    assert "## Passives calibrated to each map" in text and "mean KS distance" in text
