@@ -289,6 +289,29 @@ def situations(data: dict) -> list[str]:
     return out
 
 
+def enter_rates(data: dict, policy: str) -> list[str]:
+    """How often ``policy`` says enter on one map's stay frames and on its enter frames, in each of
+    :data:`SITUATIONS`: where a policy enters while people wait (— : no such frame)."""
+    row = next(r for r in data["results"] if r["policy"] == policy and r["reference"] == "recorded drivers")
+    said = {(enter, k): [] for enter in (False, True) for k in SITUATIONS}
+    for seq in row["per_sequence"]:
+        for decided, enter, a, c in zip(seq["agent_enters"], seq["human_enters"], seq["arrivals"], seq["clearings"]):
+            said[enter, situation(a, c)].append(decided)
+    return [f"{np.mean(v):.2f}" if v else "—" for v in said.values()]
+
+
+def enter_rate_table(results: dict[str, dict]) -> str:
+    """:func:`enter_rates` of every model and fitted baseline on every map."""
+    rows = []
+    for name, data in results.items():
+        if "error" in data:
+            continue
+        for policy in _rows(data):
+            if policy.endswith(".zip") or _pooled_label(policy) in FITTED:
+                rows.append([name, _pooled_label(policy), *enter_rates(data, policy)])
+    return table(["map", "policy", *SITUATION_HEAD[1:]], rows)
+
+
 def report(
     results: dict[str, dict],
     command: str,
@@ -337,6 +360,13 @@ def report(
         "none inside, the next due within 3 s; *3–10 s*; *free* — none inside, none due within 10 s. A gap rule "
         "that sees what drivers see stays in the first two and enters in the last two; the shares say where the "
         "recorded drivers do otherwise.\n\n" + table(SITUATION_HEAD, situation_rows) + "\n"
+    )
+    lines.append(
+        "## Where each policy says enter\n\nOn the same frames, the share a policy says *enter*, by the decision "
+        "the driver made (stay, enter) and the conflict zone at that frame (as above). A policy that sees what the "
+        "drivers see enters rarely in *stay: occupied* and *stay: arrival < 3 s*.\n\n"
+        + enter_rate_table(results)
+        + "\n"
     )
     if calibrations:
         lines.append(
