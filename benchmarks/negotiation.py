@@ -20,9 +20,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from learned_args import add_learned_arguments, learned_from_args  # noqa: E402
 from report import command_line  # noqa: E402
 
+from hwround.cli.options import add_traffic_options, learned_drivers  # noqa: E402
 from hwround.outputs import made_by  # noqa: E402
 from hwround.reporting import table  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
@@ -55,7 +55,7 @@ def timid_yield_share(conflicts: list[Conflict]) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_learned_arguments(parser, "a learned-driver model (its traffic beside the rule-based one)")
+    add_traffic_options(parser, "a learned-driver model (its traffic beside the rule-based one)")
     parser.add_argument("--scenario", default="train")
     parser.add_argument("--levels", nargs="+", default=["medium", "high"])
     parser.add_argument("--duration", type=float, default=3600.0, help="simulated seconds per level and seed")
@@ -64,7 +64,7 @@ def main() -> None:
     parser.add_argument("--name", default="negotiation", help="the report's file name in --out (.md and .png)")
     args = parser.parse_args()
     kinds = {"rule-based": None}
-    drivers = learned_from_args(args)
+    drivers = learned_drivers(args)
     if drivers is not None:
         kinds["learned"] = drivers
     roundabout = make_scenario(args.scenario)

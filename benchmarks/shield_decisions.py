@@ -20,9 +20,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from learned_args import add_learned_arguments, learned_from_args  # noqa: E402
 from report import command_line  # noqa: E402
 
+from hwround.cli.options import add_traffic_options, learned_drivers  # noqa: E402
 from hwround.outputs import made_by  # noqa: E402
 from hwround.reporting import table  # noqa: E402
 from hwround.scenarios import make_scenario  # noqa: E402
@@ -71,7 +71,7 @@ def accelerate_share(actions: np.ndarray) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_learned_arguments(parser, "a learned-driver model (required)")
+    add_traffic_options(parser, "a learned-driver model (required)")
     parser.add_argument("--demands", type=float, nargs="+", default=[400.0, 800.0, 1200.0], help="veh/h upstream")
     parser.add_argument("--duration", type=float, default=600.0, help="measured simulated seconds per demand")
     parser.add_argument("--warmup", type=float, default=120.0)
@@ -79,7 +79,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="also write the table to this markdown file")
     args = parser.parse_args()
     roundabout = make_scenario("train", args.seed)
-    drivers = learned_from_args(args)
+    drivers = learned_drivers(args)
     if drivers is None:
         parser.error("--passives MODEL (a learned-driver model) is required")
     rows = []

@@ -18,8 +18,8 @@ import time
 
 import gymnasium as gym
 import highway_env  # noqa: F401  (registers the envs)
-from learned_args import add_learned_arguments, learned_from_args
 
+from hwround.cli.options import add_traffic_options, learned_drivers
 from hwround.config.schema import DriverConfig
 from hwround.scenarios import make_scenario
 from hwround.traffic import TrafficSimulator
@@ -64,14 +64,14 @@ def highway_env_rate(seconds: float) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=20.0, help="wall-clock seconds per simulator")
-    add_learned_arguments(parser, "a learned-driver model: measure its traffic too")
+    add_traffic_options(parser, "a learned-driver model: measure its traffic too")
     args = parser.parse_args()
     ours, mean_vehicles = hwround_rate(args.seconds)
     theirs = highway_env_rate(args.seconds)
     print(f"hwround train/high (mean {mean_vehicles:.1f} passives): {ours:8.1f} simulated s / wall s")
     print(f"highway-env roundabout-generic-v0 (8 vehicles):        {theirs:8.1f} simulated s / wall s")
     print(f"ratio: {ours / theirs:.1f}x  (target >= 20x)")
-    drivers = learned_from_args(args)
+    drivers = learned_drivers(args)
     if drivers is not None:
         learned, mean_learned = hwround_rate(args.seconds, drivers)
         print(f"hwround train/high, learned passives (mean {mean_learned:.1f}): {learned:8.1f} simulated s / wall s")

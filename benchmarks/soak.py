@@ -14,18 +14,18 @@ import functools
 import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor
 
-from learned_args import add_learned_arguments, learned_from_args, shield_label
-
+from hwround.cli.options import add_traffic_options, learned_drivers
 from hwround.config import SimulationConfig
 from hwround.reporting import table
+from hwround.traffic.drivers.learned import shield_label
 from hwround.traffic.metrics import SOAK_JOBS, soak_run
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_learned_arguments(parser, "a learned-driver model: soak its traffic instead of the rule-based one")
+    add_traffic_options(parser, "a learned-driver model: soak its traffic instead of the rule-based one")
     args = parser.parse_args()
-    drivers = learned_from_args(args)
+    drivers = learned_drivers(args)
     print(f"passives: {'learned, ' + drivers.learned.model if drivers else 'rule-based'}{shield_label(drivers)}")
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("forkserver")) as pool:
         results = list(pool.map(functools.partial(soak_run, drivers=drivers), SOAK_JOBS))

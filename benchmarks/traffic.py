@@ -15,12 +15,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from learned_args import add_learned_arguments, learned_from_args, shield_label
 from report import command_line
 
+from hwround.cli.options import add_traffic_options, learned_drivers
 from hwround.outputs import made_by
 from hwround.reporting import capacity_table, figures_table
 from hwround.scenarios import make_scenario
+from hwround.traffic.drivers.learned import shield_label
 from hwround.traffic.metrics import capacity_curve, simulate_figures
 
 CIRCULATING_DEMANDS = [0.0, 200.0, 400.0, 600.0, 800.0, 1000.0, 1200.0, 1500.0]
@@ -32,9 +33,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--scenarios", nargs="+", default=["train", "campus"])
     parser.add_argument("--out", help="also write the tables to this markdown file")
-    add_learned_arguments(parser, "a learned-driver model: its traffic instead of the rule-based one")
+    add_traffic_options(parser, "a learned-driver model: its traffic instead of the rule-based one")
     args = parser.parse_args()
-    drivers = learned_from_args(args)
+    drivers = learned_drivers(args)
 
     sections = []
     results = []

@@ -275,12 +275,10 @@ def test_the_shield_options_of_learned_passives_by_set_in_evaluate(untrained_mod
     assert main(["evaluate", *args, "--name", "p", "--passives", str(untrained_model), *options]) == 0
     written = json.loads((tmp_path / "p.json").read_text())
     assert written["set"] == options[1:]
-    # The retired --passives-shield still reads, as the --set it stands for (so older commands replay).
-    retired = ["--passives-shield", "gap=3", "aggressive_gap=1.5", "yield_to_entrants=true"]
-    assert main(["evaluate", *args, "--name", "q", "--passives", str(untrained_model), *retired]) == 0
-    assert "--passives-shield is retired; it stands for --set " + " ".join(options[1:]) in capsys.readouterr().err
-    replayed = json.loads((tmp_path / "q.json").read_text())
-    assert replayed["set"] == options[1:] and replayed["summary"] == written["summary"]
+    # The flag it replaced is gone: a report's older command names the version that made it.
+    with pytest.raises(SystemExit):
+        main(["evaluate", *args, "--name", "q", "--passives", str(untrained_model), "--passives-shield", "gap=3"])
+    capsys.readouterr()
     # Without a model, and with a key or value the schema does not allow: errors that name them.
     assert main(["evaluate", *args, *options]) == 2
     expected = f"{shield}gap, {shield}aggressive_gap, {shield}yield_to_entrants set options of learned passives, "
@@ -645,7 +643,7 @@ def test_a_level_mix_caps_the_passives_on_the_road_by_the_level_drawn():
 
 def test_the_shipped_shielded_passives_do_not_collide():
     # Two 25-minute runs in which, before new vehicles could always stop before their yield line, an entrant
-    # spawned too fast crashed (at 1,345 s and 1,399 s); benchmarks/soak.py --learned runs all 1,020 minutes.
+    # spawned too fast crashed (at 1,345 s and 1,399 s); benchmarks/soak.py --passives runs all 1,020 minutes.
     from hwround.traffic.drivers.learned import learned_drivers
     from hwround.traffic.metrics import soak_run
 
@@ -661,36 +659,32 @@ def test_the_benchmarks_traffic_options_reach_the_shield_and_their_made_by_line_
     from pathlib import Path
 
     monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    from learned_args import add_learned_arguments, learned_from_args, shield_label
     from report import command_line
 
+    from hwround.cli.options import add_traffic_options, learned_drivers
     from hwround.config.shipped import resolve_model
+    from hwround.traffic.drivers.learned import shield_label
 
     model = str(resolve_model(LearnedDriverConfig().model))
     parser = argparse.ArgumentParser()
-    add_learned_arguments(parser, "a model")
+    add_traffic_options(parser, "a model")
     parser.add_argument("--scenarios", nargs="+", default=["train"])
     shield = "task.drivers.learned.shield."
     argv = ["--passives", model, "--set", f"{shield}gap=3", f"{shield}aggressive_gap=1.5"]
     argv += [f"{shield}yield_to_entrants=true"]
     args = parser.parse_args(argv)
-    shield_config = learned_from_args(args).learned.shield
+    shield_config = learned_drivers(args).learned.shield
     assert (shield_config.gap, shield_config.aggressive_gap, shield_config.yield_to_entrants) == (3.0, 1.5, True)
-    label = shield_label(learned_from_args(args))
+    label = shield_label(learned_drivers(args))
     assert label == ", shielded (gap 3 s timid .. 1.5 s aggressive, circulating yield to crossing entrants)"
-    assert learned_from_args(parser.parse_args([])) is None
-    # The retired flags stand for the same options (the commands of older reports replay).
-    retired = ["--learned", model, "--shield-gap", "3", "--aggressive-gap", "1.5", "--yield-to-entrants"]
-    assert learned_from_args(parser.parse_args(retired)) == learned_from_args(args)
-    bare = parser.parse_args(["--learned", model, "--no-yield-to-entrants", "--no-shield"])
-    assert shield_label(learned_from_args(bare)) == ", bare policy"
-    assert not learned_from_args(bare).learned.shield.yield_to_entrants
-    assert f"--no-shield is retired; it stands for --set {shield}enabled=false" in capsys.readouterr().err
-    # The Made-by line parses back to the same options, and spells them the new way.
-    for given in (argv, retired, ["--learned", model, "--no-shield", "--scenarios", "a", "b"]):
+    assert learned_drivers(parser.parse_args([])) is None
+    bare = parser.parse_args(["--passives", model, "--set", f"{shield}enabled=false"])
+    assert shield_label(learned_drivers(bare)) == ", bare policy"
+    # The Made-by line parses back to the same options.
+    for given in (argv, ["--passives", model, "--set", f"{shield}enabled=false", "--scenarios", "a", "b"]):
         args = parser.parse_args(given)
         line = command_line("traffic.py", args)
-        assert line.startswith("python benchmarks/traffic.py --passives ") and "--learned" not in line
+        assert line.startswith("python benchmarks/traffic.py --passives ")
         assert parser.parse_args(line.split()[2:]) == args
     with pytest.raises(SystemExit, match="set options of learned passives, but the passives are 'rule'"):
-        learned_from_args(parser.parse_args(["--set", f"{shield}gap=3"]))
+        learned_drivers(parser.parse_args(["--set", f"{shield}gap=3"]))

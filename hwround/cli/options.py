@@ -7,12 +7,12 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 import tempfile
 from pathlib import Path
 
 from hwround.baselines.policies import FREE_HORIZON, STOP_DISTANCE, STOP_SPEED, UNEXPLAINED_WAIT
 from hwround.config.overrides import task_overrides
+from hwround.config.schema import DriverConfig
 from hwround.config.shipped import resolve_model
 from hwround.config.validation import parse_override
 from hwround.evaluation.protocol import MAX_BATCH, MAX_EPISODES
@@ -125,7 +125,6 @@ SET_HELP = (
     "task.drivers.learned.shield.gap=3 (docs/config_reference.md lists every key); checked by the schema; "
     "merged last"
 )
-SHIELD_PREFIX = "task.drivers.learned.shield."
 
 
 def override(text: str) -> str:
@@ -148,88 +147,29 @@ def task_override(text: str) -> str:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
-def _shield_option(text: str) -> str:
-    """An argparse type for the retired ``--passives-shield KEY=VALUE``: the ``--set`` override it stands for."""
-    from hwround.config.schema import ShieldConfig
-
-    key, sep, _ = text.partition("=")
-    allowed = sorted(ShieldConfig.__dataclass_fields__)
-    if not sep or key not in allowed:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: KEY=VALUE with KEY one of {allowed}")
-    return task_override(SHIELD_PREFIX + text)
-
-
-class RetiredFlag(argparse.Action):
-    """A flag replaced by ``--passives`` / ``--set``, still read so that the commands written into older results
-    replay: it stores what it stands for (``--set`` overrides, or the ``--passives`` model) and prints the new
-    spelling. Hidden from ``--help``.
-
-    :param stands_for: the values given (None for a flag without one) -> ``("set", [overrides])`` or
-        ``("passives", spec)``.
-    """
-
-    def __init__(self, option_strings, dest, stands_for, nargs=None, **kwargs):
-        self.stands_for = stands_for
-        super().__init__(option_strings, dest, nargs=nargs, help=argparse.SUPPRESS, **kwargs)
-
-    def __call__(self, parser, namespace, values, option_string=None):
-        dest, value = self.stands_for(values)
-        if dest == "set":
-            namespace.set = [*(namespace.set or []), *value]
-            spelled = "--set " + " ".join(value)
-        else:
-            namespace.passives = value
-            spelled = f"--passives {value}"
-        print(f"note: {option_string} is retired; it stands for {spelled}", file=sys.stderr)
-
-
-def _shield_key(key: str, convert=None):
-    """The ``stands_for`` of a retired flag that sets one shield key (``convert``: its value's YAML text)."""
-
-    def stands_for(value):
-        text = value if convert is None else convert(value)
-        return "set", [task_override(f"{SHIELD_PREFIX}{key}={text}")]
-
-    return stands_for
-
-
-def add_traffic_options(
-    parser: argparse.ArgumentParser, passives_help: str = PASSIVES_HELP, retired_benchmark_flags: bool = False
-) -> None:
+def add_traffic_options(parser: argparse.ArgumentParser, passives_help: str = PASSIVES_HELP) -> None:
     """The traffic options every command and benchmark shares: ``--passives SPEC`` (rule, or a learned-driver
     model) and ``--set task.KEY=VALUE ...`` (any task key; the learned passives' shield is
     ``task.drivers.learned.shield.*``). :func:`traffic_overrides` turns them into the task override.
-
-    The retired ``--passives-shield KEY=VALUE`` is still read; ``retired_benchmark_flags`` also reads the
-    benchmarks' retired ``--learned MODEL``, ``--no-shield``, ``--shield-gap S``, ``--aggressive-gap S`` and
-    ``--[no-]yield-to-entrants`` (each as the ``--passives`` / ``--set`` it stands for).
     """
     parser.add_argument("--passives", type=passives_spec, help=passives_help)
     parser.add_argument(
         "--set", nargs="+", action="extend", type=task_override, metavar="task.KEY=VALUE", help=SET_HELP
     )
-    parser.add_argument(
-        "--passives-shield", nargs="+", type=_shield_option, action=RetiredFlag, stands_for=lambda v: ("set", v)
-    )
-    if not retired_benchmark_flags:
-        return
-    parser.add_argument(
-        "--learned", type=passives_spec, action=RetiredFlag, stands_for=lambda v: ("passives", v), dest="passives"
-    )
-    for flag, key, value in (
-        ("--no-shield", "enabled", "false"),
-        ("--yield-to-entrants", "yield_to_entrants", "true"),
-        ("--no-yield-to-entrants", "yield_to_entrants", "false"),
-    ):
-        override = f"{SHIELD_PREFIX}{key}={value}"
-        parser.add_argument(flag, nargs=0, action=RetiredFlag, stands_for=lambda _, o=override: ("set", [o]))
-    for flag, key in (("--shield-gap", "gap"), ("--aggressive-gap", "aggressive_gap")):
-        parser.add_argument(
-            flag,
-            type=bounded(float, 0.0),
-            action=RetiredFlag,
-            stands_for=lambda x, k=key: ("set", [task_override(f"{SHIELD_PREFIX}{k}={x:g}")]),
-        )
+
+
+def learned_drivers(args: argparse.Namespace) -> DriverConfig | None:
+    """The learned drivers :func:`add_traffic_options`' options ask for; None when the passives stay rule-based.
+
+    :raises SystemExit: ``--set`` sets learned-driver options without a learned-driver model (the error names them).
+    """
+    from hwround.config.overrides import task_config
+
+    try:
+        drivers = task_config(traffic_overrides(args)).drivers
+    except ValueError as err:
+        raise SystemExit(f"error: {err}") from None
+    return drivers if drivers.policy == "learned" else None
 
 
 TRUST_HELP = (

@@ -23,11 +23,12 @@ route's end, a crash (costlier for a timid driver), a time-out (costlier for an 
 **Shield** (:func:`shield`, ``drivers.learned.shield``, on by default; the policy trains without it): a kinematic
 check that replaces a chosen action which would leave the driver unable to stop behind its leader (or its queue
 leader), or an entrant unable to stop at its yield line while a crossing vehicle is due. The bare policy collides
-at the merges (``benchmarks/soak.py --no-shield``); the shield is what makes its traffic nearly as safe as the
-rule-based one. Two options of it (off by default): ``aggressive_gap`` grades the entrants' gap by aggressiveness,
-and ``yield_to_entrants`` adds a crossing protocol (an entrant goes only while every circulating vehicle bound for
-its zone can still stop before it, and those then keep able to stop until it has crossed), so that entrants may
-take gaps shorter than their own slow entry and the circulating drivers give way by braking.
+at the merges (``benchmarks/soak.py --passives MODEL --set task.drivers.learned.shield.enabled=false``); the
+shield is what makes its traffic nearly as safe as the rule-based one. Two options of it (off by default):
+``aggressive_gap`` grades the entrants' gap by aggressiveness, and ``yield_to_entrants`` adds a crossing
+protocol (an entrant goes only while every circulating vehicle bound for its zone can still stop before it, and
+those then keep able to stop until it has crossed), so that entrants may take gaps shorter than their own slow
+entry and the circulating drivers give way by braking.
 """
 
 from __future__ import annotations
@@ -665,3 +666,17 @@ def passives_task(spec: str | None, shield: dict | None = None) -> dict:
     if accelerations is not None:
         learned["accelerations"] = list(accelerations)
     return {"drivers": {"policy": "learned", "learned": learned}}
+
+
+def shield_label(drivers: DriverConfig | None) -> str:
+    """How a report names the passives' shield: ``""`` for rule-based drivers (None), else ``", shielded (gap
+    ...)"`` or ``", bare policy"``."""
+    if drivers is None:
+        return ""
+    shield = drivers.learned.shield
+    if not shield.enabled:
+        return ", bare policy"
+    gap = f"gap {shield.gap:g} s" + (
+        "" if shield.aggressive_gap is None else f" timid .. {shield.aggressive_gap:g} s aggressive"
+    )
+    return f", shielded ({gap}{', circulating yield to crossing entrants' if shield.yield_to_entrants else ''})"
