@@ -1,7 +1,7 @@
 """Env frames per second of the learners on the hwround train env, with one network for all, in one run.
 
-On the insertion env (train, high), every learner trains the paper's network (:class:`sb3_dA3C.InsertionExtractor`
-through ``"MultiInputPolicy"``):
+On the insertion env (train, high), every learner trains the paper's network
+(:class:`hwround.task.network.InsertionExtractor` through ``"MultiInputPolicy"``):
   - DA3C, ``n_workers=2``;  A3C, ``n_workers=2, n_steps=5``;
   - SB3 A2C with 2 envs (``n_steps=5``);  SB3 PPO with 2 envs (``n_steps=128``, batch 64, 4 epochs);
   - the compute ceiling of each: the network's forward + backward (+ optimizer step) alone, at the batch sizes
@@ -37,7 +37,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 
 from hwround.envs import ENV_IDS, MultiActiveVecEnv
-from sb3_dA3C import A3C, DA3C, InsertionExtractor
+from hwround.task.network import InsertionExtractor
+from sb3_dA3C import A3C, DA3C
 from sb3_dA3C.common.learner import evaluate_discrete
 
 ENV_ID = ENV_IDS["train"]

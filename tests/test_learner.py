@@ -253,7 +253,7 @@ def test_images_go_through_the_learner_in_channels_last_memory_with_the_same_num
     from sb3_dA3C.common.learner import _stack, _to_tensor
 
     monkeypatch.setattr(learner, "FEATURE_CHUNK", chunk)
-    from sb3_dA3C.extractors import InsertionExtractor
+    from hwround.task.network import InsertionExtractor
 
     space = gym.spaces.Dict(
         {

@@ -431,9 +431,11 @@ def load_model(path: str, env=None, trust: bool | None = None):
 
     from stable_baselines3 import A2C, PPO
 
+    from hwround.task.network import register_network
     from sb3_dA3C import A3C, DA3C
     from sb3_dA3C.common.model_file import check_observation_space, inspect_model_file, load_custom_objects
 
+    register_network()  # the task's network, by its place now or its former one in older files
     path = str(resolve_model(path))
     saved = inspect_model_file(path)
     classes = {"DA3C": DA3C, "A3C": A3C, "PPO": PPO, "A2C": A2C}

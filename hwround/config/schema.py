@@ -865,7 +865,8 @@ class AlgorithmConfig:
 
 @dataclass(frozen=True)
 class NetworkConfig:
-    """The one network every algorithm trains: the paper's CNN + vector (sb3_dA3C.InsertionExtractor), then heads."""
+    """The one network every algorithm trains: the paper's CNN + vector (hwround.task.network.InsertionExtractor),
+    then heads."""
 
     features_dim: int = param(256, doc="width of the shared features (after the vector joins the CNN)", ge=8, le=4096)
     cnn_features: int = param(256, doc="width of the FC layer on the CNN's output", ge=8, le=4096)

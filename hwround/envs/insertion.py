@@ -41,6 +41,7 @@ from hwround.scenarios import Roundabout, make_scenario
 from hwround.task import judging
 from hwround.task.actions import OutputState, command_acceleration, curve_speed
 from hwround.task.auxiliary import auxiliary_targets
+from hwround.task.network import register_network
 from hwround.task.observer import VECTOR_BOUND, VECTOR_SIZE, ActiveObserver, observation_vector
 from hwround.task.path_noise import episode_path
 from hwround.task.reward import r_danger, r_indecision, r_speed, r_terminal
@@ -49,6 +50,10 @@ from hwround.traffic import TrafficSimulator
 
 #: Spacing (m) of the places a new active among driving ones may take when no drawn start fits.
 SCAN_STEP = 0.5
+
+
+# DA3C("CnnPolicy", env) on this env's Dict(image, vector) builds the paper's network; model files may name it.
+register_network()
 
 
 @dataclass

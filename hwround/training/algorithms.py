@@ -2,7 +2,7 @@
 
 ``da3c`` and ``a3c`` come from :mod:`sb3_dA3C` (asynchronous learners, one process each); ``a2c`` and ``ppo``
 from Stable-Baselines3 (``learners`` envs stepped together in the main process). The network is
-:class:`sb3_dA3C.InsertionExtractor` (the paper's CNN and vector) with the heads of :class:`NetworkConfig`:
+:class:`hwround.task.network.InsertionExtractor` (the paper's CNN and vector) with the heads of :class:`NetworkConfig`:
 by default none, i.e. linear policy and value heads on the shared features, as A3C's network.
 """
 
@@ -20,8 +20,9 @@ from hwround.config.registry import Registry
 from hwround.config.schema import AlgorithmConfig, TrainConfig
 from hwround.config.validation import to_mapping
 from hwround.task.auxiliary import TARGETS as AUXILIARY_TARGETS
+from hwround.task.network import InsertionExtractor
 from hwround.training.envs import make_training_env
-from sb3_dA3C import A3C, DA3C, InsertionExtractor
+from sb3_dA3C import A3C, DA3C
 from sb3_dA3C.common.held import CountFrames, HeldActions
 
 

@@ -37,10 +37,9 @@ from sb3_dA3C.common.held import check_hold
 from sb3_dA3C.common.learner import LearnerSpec, WorkerReport
 from sb3_dA3C.common.local_backend import LocalBackend
 from sb3_dA3C.common.model_file import inspect_model_file, load_custom_objects
-from sb3_dA3C.common.policies import AUXILIARY_POLICIES, AuxiliaryHeadMixin
+from sb3_dA3C.common.policies import AUXILIARY_POLICIES, AuxiliaryHeadMixin, dict_cnn_policy
 from sb3_dA3C.common.ray_backend import RayBackend, require_ray
 from sb3_dA3C.common.shared_adam import SharedAdam
-from sb3_dA3C.extractors import InsertionExtractor
 
 #: Seconds without any report before the main process checks that the learners are alive.
 POLL_SECONDS = 1.0
@@ -173,8 +172,9 @@ MAX_TIMESTEPS = 10**10
 class AsyncActorCritic(BaseAlgorithm):
     """Asynchronous advantage actor-critic on ``n_workers`` processes (see :class:`DA3C` and :class:`A3C`).
 
-    :param policy: ``"MlpPolicy"``, ``"CnnPolicy"`` (on a Dict of ``image`` and ``vector``, the paper's network
-        :class:`~sb3_dA3C.InsertionExtractor`), ``"MultiInputPolicy"``, or a policy class.
+    :param policy: ``"MlpPolicy"``, ``"CnnPolicy"`` (on a Dict observation, ``MultiInputPolicy`` with the features
+        extractor an env package registered for its keys: :func:`~sb3_dA3C.register_dict_extractor`; hwround's
+        insertion env registers the paper's network), ``"MultiInputPolicy"``, or a policy class.
     :param env: an env id, a registered gymnasium env, or a factory (each learner builds its own).
     :param learning_rate: learning rate, or a schedule of the remaining progress (1 -> 0).
     :param n_workers: number of asynchronous learners (processes).
@@ -269,14 +269,8 @@ class AsyncActorCritic(BaseAlgorithm):
         policy_kwargs = dict(policy_kwargs or {})
         space = getattr(probe, "observation_space", None)  # None when load() rebuilds the model
         if policy == "CnnPolicy" and isinstance(space, gym.spaces.Dict):
-            # SB3's CnnPolicy refuses Dict observations; on (image, vector) it means the paper's network.
-            if set(space.spaces) != {"image", "vector"}:
-                raise ValueError(
-                    "CnnPolicy on a Dict observation needs the keys 'image' and 'vector'; "
-                    "use MultiInputPolicy for other Dict spaces"
-                )
-            policy = "MultiInputPolicy"
-            policy_kwargs.setdefault("features_extractor_class", InsertionExtractor)
+            # SB3's CnnPolicy refuses Dict observations: there it means the extractor an env package registered.
+            policy, policy_kwargs = dict_cnn_policy(space, policy_kwargs)
         if policy == "MlpPolicy" and space is not None and len(space.shape or ()) > 1:
             raise ValueError(
                 f"MlpPolicy needs a flat observation, got shape {space.shape}; use CnnPolicy or MultiInputPolicy"

@@ -86,6 +86,16 @@ def allow_package(name: str) -> None:
     SAFE_PACKAGES.add(name.split(".")[0])
 
 
+#: Classes that moved: a model file naming the old place (``module.Name``) reads the class at the new one.
+RENAMED: dict[str, str] = {}
+
+
+def rename_class(old: str, new: str) -> None:
+    """Read a model file's ``old`` (``package.module.Name``) as ``new``: a package that moves a class its models
+    name (a features extractor) keeps its older model files readable."""
+    RENAMED[old] = new
+
+
 def _safe_class(obj: Any) -> bool:
     """Whether ``obj`` is a class a model's attributes may hold: a space, a policy, a features extractor, a rollout
     buffer (``rollout_buffer_class``), a torch layer (``activation_fn``) or optimizer (``optimizer_class``), a
@@ -110,6 +120,9 @@ class RestrictedUnpickler(pickle.Unpickler):
 
     def find_class(self, module: str, name: str) -> Any:
         qualified = f"{module}.{name}"
+        if qualified in RENAMED:
+            qualified = RENAMED[qualified]
+            module, name = qualified.rsplit(".", 1)
         if qualified in SAFE_NAMES:
             return super().find_class(module, name)
         if module.split(".")[0] in SAFE_PACKAGES and "." not in name:

@@ -7,11 +7,45 @@ The head reads the features only; acting, the value and the saved policy's outpu
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any
 
+import gymnasium as gym
 import torch
 from stable_baselines3.common.policies import ActorCriticCnnPolicy, ActorCriticPolicy, MultiInputActorCriticPolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
+
+#: What ``"CnnPolicy"`` means on a Dict observation, by its keys: SB3's CnnPolicy refuses Dict observations, so a
+#: package whose envs observe images beside other inputs registers the features extractor of that observation
+#: (:func:`register_dict_extractor`); the algorithm then builds SB3's ``MultiInputPolicy`` with it.
+DICT_EXTRACTORS: dict[frozenset[str], type[BaseFeaturesExtractor]] = {}
+
+
+def register_dict_extractor(keys: Iterable[str], extractor: type[BaseFeaturesExtractor]) -> None:
+    """Make ``"CnnPolicy"`` on a Dict observation with exactly ``keys`` mean ``MultiInputPolicy`` with
+    ``features_extractor_class=extractor`` (a ``policy_kwargs`` given by the caller still wins)."""
+    if not (isinstance(extractor, type) and issubclass(extractor, BaseFeaturesExtractor)):
+        raise ValueError(f"extractor = {extractor!r} is not allowed; allowed: a BaseFeaturesExtractor subclass")
+    DICT_EXTRACTORS[frozenset(keys)] = extractor
+
+
+def dict_cnn_policy(space: gym.spaces.Dict, policy_kwargs: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+    """``"CnnPolicy"`` on the Dict ``space``: ``("MultiInputPolicy", policy_kwargs)`` with the extractor registered
+    for its keys as the default.
+
+    :raises ValueError: no extractor is registered for its keys (naming them and what to do).
+    """
+    keys = frozenset(space.spaces)
+    if "features_extractor_class" not in policy_kwargs:
+        if keys not in DICT_EXTRACTORS:
+            raise ValueError(
+                f"CnnPolicy on a Dict observation with keys {sorted(keys)}: no features extractor is registered for "
+                f"them (registered: {[sorted(k) for k in DICT_EXTRACTORS]}); use MultiInputPolicy, give "
+                "policy_kwargs={'features_extractor_class': ...}, or sb3_dA3C.register_dict_extractor"
+            )
+        policy_kwargs = {**policy_kwargs, "features_extractor_class": DICT_EXTRACTORS[keys]}
+    return "MultiInputPolicy", policy_kwargs
 
 
 class AuxiliaryHeadMixin:

@@ -6,6 +6,9 @@ the non-visual vector joined after it (paper, Input Space: "a visual and a non-v
     features = ReLU(W [CNN(image / 255) ; vector] + b)
 
 Use it with SB3 as ``policy_kwargs={"features_extractor_class": InsertionExtractor}`` and ``"MultiInputPolicy"``.
+Importing this module (``hwround.envs`` does) registers it with sb3_dA3C as what ``"CnnPolicy"`` means on the
+insertion task's ``Dict(image, vector)`` observation (:func:`sb3_dA3C.register_dict_extractor`), lets model files
+name it, and reads older model files that name it by its former place (``sb3_dA3C.extractors``).
 """
 
 from __future__ import annotations
@@ -48,3 +51,16 @@ class InsertionExtractor(BaseFeaturesExtractor):
         # SB3's preprocess_obs has already scaled uint8 images to [0, 1].
         image = self.image_fc(self.cnn(observations["image"].float()))
         return self.joint(torch.cat([image, observations["vector"].float()], dim=1))
+
+
+def register_network() -> None:
+    """Register :class:`InsertionExtractor` with sb3_dA3C (idempotent; done when this module is imported)."""
+    from sb3_dA3C.common.model_file import allow_package, rename_class
+    from sb3_dA3C.common.policies import register_dict_extractor
+
+    register_dict_extractor(("image", "vector"), InsertionExtractor)
+    allow_package("hwround")
+    rename_class("sb3_dA3C.extractors.InsertionExtractor", f"{__name__}.InsertionExtractor")
+
+
+register_network()
