@@ -374,8 +374,8 @@ def report(
             "`hwround.replay.calibration` on the development recordings and on "
             f"{SIM_MINUTES:g} simulated minutes of the rule drivers at each map's `{SIM_LEVEL}` level (seed "
             f"{SIM_SEED}; at most as many vehicles at once as that level allows), the distance between the two "
-            "distributions by the two-sample Kolmogorov-Smirnov statistic (0: the same; 1: apart). The passives "
-            "are not calibrated to these maps yet: this is what a calibration has to close.\n\n"
+            "distributions by the two-sample Kolmogorov-Smirnov statistic (0: the same; 1: apart). These are the "
+            "project's default passives; the calibrated ones are in the next section.\n\n"
             + traffic_table(calibrations)
             + "\n"
         )
