@@ -3,8 +3,10 @@
 Life cycle (highway-env's ``AbstractEnv``): ``default_config`` -> ``reset`` (``_make_road``: the scenario's
 road network and the traffic simulator, warmed up; ``_make_vehicles``: the actives) -> ``step`` (output
 states -> accelerations, ``policy_frequency`` decisions per second of ``simulation.frequency`` Hz simulation)
--> ``_rewards`` / ``_outcome``. Passive traffic runs in :class:`~hwround.traffic.TrafficSimulator`; highway-env
-provides the road network, lanes, the life cycle and gymnasium compliance.
+-> per active ``_judge`` (the outcome) -> ``_rewards`` (the paper's terms) -> ``_reward`` (their sum) ->
+``_is_terminated`` / ``_is_truncated`` -> ``_info``, hooks a subclass overrides as highway-env's. Passive
+traffic runs in :class:`~hwround.traffic.TrafficSimulator`; highway-env provides the road network, lanes, the
+life cycle and gymnasium compliance.
 
 The env assembles the task's parts, each in its own module of :mod:`hwround.task`, and asks the simulator
 through its query API (by vehicle id) rather than reading its state arrays:
@@ -412,11 +414,16 @@ class RoundaboutInsertionEnv(AbstractEnv):
         self.steps += 1
         self.time = self.sim.time - active.start_time
         obs = self.observation(active)
+        terminated, truncated = self._is_terminated(active), self._is_truncated(active)
+        return obs, terms["reward"], terminated, truncated, self.info_for(active, terms)
+
+    def _is_terminated(self, active: Active) -> bool:
         # A time-over ends the task (paper, Reward: r_terminal = -1 "if the time available ... expires"): it is
         # terminal, not a truncation, so learners do not bootstrap past it (the observation has no clock).
-        terminated = active.outcome is not None
-        truncated = False
-        return obs, terms["reward"], terminated, truncated, self.info_for(active, terms)
+        return active.outcome is not None
+
+    def _is_truncated(self, active: Active) -> bool:
+        return False
 
     def step_actives(self, actions: np.ndarray) -> list[dict]:
         """Advance one decision for every active; returns each one's reward terms (outcomes set on them)."""
@@ -450,7 +457,11 @@ class RoundaboutInsertionEnv(AbstractEnv):
             if active not in live:
                 results.append({"reward": 0.0})
                 continue
-            terms = self._rewards(active, crashed)
+            self._judge(active, crashed)
+            d_s, c_f = self._danger(active)
+            rewards = self._rewards(active, d_s, c_f)
+            terms = {**rewards, "d_s": d_s, "c_f": c_f, "reward": self._reward(rewards)}
+            self._record(active)
             active.episode_return += terms["reward"]
             results.append(terms)
         for active in live:
@@ -529,31 +540,47 @@ class RoundaboutInsertionEnv(AbstractEnv):
         elapsed = self.sim.time - active.start_time
         return judging.outcome(self.sim, active.vehicle_id, active.route, crashed, elapsed, self.time_limit)
 
-    def _rewards(self, active: Active, crashed: set[int]) -> dict:
-        cfg = self.task.reward
+    def _judge(self, active: Active, crashed: set[int]) -> None:
+        """The step's outcome of ``active`` (reach, crash, time-over or None) and the time it crossed its line."""
         active.outcome = self._outcome(active, crashed)
-        vid, on_road = active.vehicle_id, self.sim.has_vehicle(active.vehicle_id)
-        speed = self.sim.speed_of(vid) if on_road else active.target_speed
-        d_s, c_f = judging.danger_flags(self.sim, vid, active.route, cfg) if on_road else (False, False)
+        on_road = self.sim.has_vehicle(active.vehicle_id)
         if on_road and np.isnan(active.stop_line_time) and self.distance_to_stop_line(active) <= 0.0:
             active.stop_line_time = self.sim.time - active.start_time
-        terms = {
+
+    def _speed(self, active: Active) -> float:
+        """The active's speed (its target speed once it has left the road: r_speed then does not punish)."""
+        on_road = self.sim.has_vehicle(active.vehicle_id)
+        return self.sim.speed_of(active.vehicle_id) if on_road else active.target_speed
+
+    def _danger(self, active: Active) -> tuple[bool, bool]:
+        """The paper's danger flags d_s (too close to its leader) and c_f (cut in front of a circulating passive)."""
+        if not self.sim.has_vehicle(active.vehicle_id):
+            return False, False
+        return judging.danger_flags(self.sim, active.vehicle_id, active.route, self.task.reward)
+
+    def _rewards(self, active: Active, d_s: bool, c_f: bool) -> dict[str, float]:
+        """The paper's reward terms of this step (section Reward); rewards only, the outcome is judged before."""
+        cfg = self.task.reward
+        return {
             "r_danger": r_danger(active.aggressiveness, d_s, c_f, cfg),
             "r_terminal": r_terminal(active.outcome, active.aggressiveness, cfg),
             "r_indecision": r_indecision(active.previous_action, active.last_action, cfg)
             if active.previous_action is not None
             else 0.0,
-            "r_speed": r_speed(speed, active.target_speed, cfg),
-            "d_s": d_s,
-            "c_f": c_f,
+            "r_speed": r_speed(self._speed(active), active.target_speed, cfg),
         }
-        terms["reward"] = terms["r_danger"] + terms["r_terminal"] + terms["r_indecision"] + terms["r_speed"]
+
+    def _reward(self, rewards: dict[str, float]) -> float:
+        """r_t = r_danger + r_terminal + r_indecision + r_speed."""
+        return rewards["r_danger"] + rewards["r_terminal"] + rewards["r_indecision"] + rewards["r_speed"]
+
+    def _record(self, active: Active) -> None:
+        """The episode's counters (decisions, mean speed and passives) and, while it goes on, its next frame."""
         active.decisions += 1
-        active.speed_sum += speed
+        active.speed_sum += self._speed(active)
         active.passives_sum += self.sim.n_passive
         if active.outcome is None:
             active.frames.append(self._frame(active))
-        return terms
 
     # ------------------------------------------------------------------------------------------ observing
 
@@ -575,6 +602,10 @@ class RoundaboutInsertionEnv(AbstractEnv):
         return {"image": np.concatenate(list(active.frames), axis=0), "vector": vector}
 
     def info_for(self, active: Active, terms: dict) -> dict:
+        """The info dict of ``active`` after a step whose reward terms are ``terms`` (the :meth:`_info` hook)."""
+        return self._info(active, terms)
+
+    def _info(self, active: Active, terms: dict) -> dict:
         info = {k: v for k, v in terms.items() if k != "reward"}
         info.update(
             {
