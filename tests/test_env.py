@@ -466,3 +466,27 @@ def test_cached_static_layers_equal_a_fresh_rasterization():
     assert active.static is first  # rasterized once per route
     drawn = env.observer.raster.draw_episode(active.path, env.roundabout.stop_lines[1], env.task.observation)
     np.testing.assert_array_equal(first, drawn)
+
+
+def test_a_subclass_changes_the_task_through_the_hooks_step_calls():
+    from hwround.envs import RoundaboutInsertionEnv
+
+    class Halved(RoundaboutInsertionEnv):
+        def _reward(self, rewards):
+            return 0.5 * super()._reward(rewards)
+
+        def _is_truncated(self, active):
+            return self.steps >= 3
+
+        def _info(self, active, terms):
+            return {**super()._info(active, terms), "mine": True}
+
+    config = {"task": {"scenario": "train", "level": "low"}}
+    plain, halved = RoundaboutInsertionEnv(config=config), Halved(config=config)
+    plain.reset(seed=4)
+    halved.reset(seed=4)
+    for k in range(3):
+        _, r, _, _, info = plain.step(1)
+        _, r2, terminated, truncated, info2 = halved.step(1)
+        assert r2 == 0.5 * r and info2["mine"] and set(info) < set(info2)
+        assert truncated == (k == 2) and not terminated
