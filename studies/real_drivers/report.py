@@ -179,6 +179,48 @@ def style_table(calibrated: dict[str, dict]) -> str:
     return table(["map", "parameter", "factor", "pair (aggressiveness 0, 1)"], rows)
 
 
+#: What ``python -m studies.real_drivers.protocol`` keeps per map in ``--work``, and the targets it is read for
+#: (an agent stays skilled on each real map: at every level, reach and crash rates).
+PROTOCOL_FILE = "protocol.json"
+TARGET_REACH, TARGET_CRASH = 0.95, 0.01
+
+
+def kept_protocol(work: Path, name: str) -> dict | None:
+    path = work / name / PROTOCOL_FILE
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def protocol_table(protocols: dict[str, dict]) -> str:
+    """Per map, policy and level: reach / crash / time-over, and for each model whether it meets the targets at
+    every level of that map (computed from the rows)."""
+    rows = []
+    for name, kept in protocols.items():
+        by_policy: dict[str, list[dict]] = {}
+        for s in kept["summary"]:
+            by_policy.setdefault(s["policy"], []).append(s)
+        for policy, summaries in by_policy.items():
+            levels = [s for s in summaries if s["level"] != "mean"]
+            verdict = ""
+            if policy.endswith(".zip"):
+                ok = all(s["reaches"] >= TARGET_REACH and s["crashes"] <= TARGET_CRASH for s in levels)
+                verdict = _met(ok)
+            for s in summaries:
+                rows.append(
+                    [
+                        name,
+                        policy,
+                        s["level"],
+                        s["episodes"],
+                        f"{s['reaches']:.3f}",
+                        f"{s['crashes']:.3f}",
+                        f"{s['time_overs']:.3f}",
+                        verdict if s["level"] == "mean" else "",
+                    ]
+                )
+    head = ["map", "policy", "level", "episodes", "reach", "crash", "time-over"]
+    return table([*head, f"reach >= {TARGET_REACH:g} and crash <= {TARGET_CRASH:g} at every level"], rows)
+
+
 #: Where a map's failure is kept in ``--work`` (so ``--report-only`` rebuilds the report from it).
 ERROR_FILE = "error.json"
 
@@ -317,6 +359,7 @@ def report(
     command: str,
     calibrations: dict[str, dict] | None = None,
     calibrated: dict[str, dict] | None = None,
+    protocols: dict[str, dict] | None = None,
 ) -> str:
     """The study's Markdown: census and scores per map, then pooled (aggregate figures only)."""
     lines = [f"# Real drivers: the human decision test on INTERACTION's roundabouts\n\n{made_by(command)}.\n"]
@@ -393,6 +436,14 @@ def report(
             + "\n\nThe fitted styles:\n\n"
             + style_table(calibrated)
             + "\n"
+        )
+    if protocols:
+        first = next(iter(protocols.values()))
+        lines.append(
+            "## The protocol on the real maps\n\nMade by `python -m studies.real_drivers.protocol --interaction "
+            f"$HWROUND_INTERACTION --episodes {first['episodes']}`: the paper's protocol (seed {first['seed']}) on "
+            "each map's calibrated scenario, with its passives fitted to the recordings; does an agent stay "
+            "skilled there?\n\n" + protocol_table(protocols) + "\n"
         )
     for name, data in results.items():
         if "error" in data:
@@ -501,12 +552,15 @@ def main(argv: list[str] | None = None) -> int:
         }
     calibrations = {name: c for name, c in calibrations.items() if c is not None}
     calibrated = {name: c for name in args.maps if (c := kept_calibrated(work, name)) is not None}
+    protocols = {name: c for name in args.maps if (c := kept_protocol(work, name)) is not None}
     # The command names the dataset by its variable: the report holds no path of the user's machine.
     command = "python -m studies.real_drivers --interaction $HWROUND_INTERACTION" + (
         "" if args.maps == list(DEVELOPMENT) else " --maps " + " ".join(args.maps)
     )
     if args.policies != list(POLICIES):
         command += " --policies " + " ".join(args.policies)
-    path = atomic_write_text(Path(args.out) / "README.md", report(results, command, calibrations, calibrated))
+    path = atomic_write_text(
+        Path(args.out) / "README.md", report(results, command, calibrations, calibrated, protocols)
+    )
     print(f"wrote {path}")
     return 0

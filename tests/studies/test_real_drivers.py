@@ -124,7 +124,16 @@ def test_the_calibration_writes_a_scenario_of_the_fitted_style_and_the_report_sh
     searched = json.loads(kept)["scales"]
     assert set(searched) == set(calibrate.PARAMETERS)
     assert (scenario.drivers or {}) == {k: tuple(v) for k, v in json.loads(kept)["style"].items()}
+    # The protocol on the calibrated scenario: its rows, and a verdict for the model computed from them.
+    from studies.real_drivers import protocol
+
+    monkeypatch.setattr(protocol, "SCENARIO_DIR", tmp_path / "scenarios")
+    policies = ["--policies", "gap:5", "models/train_da3c_scratch.zip"]
+    argv = ["--interaction", str(dataset), "--maps", "SR", "--work", str(work), "--episodes", "2", *policies]
+    assert protocol.main(argv) == 0
     out = tmp_path / "report"
     main(["--interaction", str(dataset), "--maps", NAME, "--work", str(work), "--out", str(out)])
     text = (out / "README.md").read_text()
     assert "## Passives calibrated to each map" in text and "mean KS distance" in text
+    section = text[text.index("## The protocol on the real maps") :]
+    assert "gap:5" in section and re.search(r"train_da3c_scratch.zip \|\s+mean \|.*\|\s+(met|missed) \|", section)
