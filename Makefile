@@ -48,8 +48,8 @@ test-fast: lint
 	$(PYTEST) -m "not slow and not processes and not ray and not wheel"
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/sim_speed.py
-	$(BIN)/python benchmarks/traffic.py
+	$(BIN)/python -m benchmarks.sim_speed
+	$(BIN)/python -m benchmarks.traffic
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache

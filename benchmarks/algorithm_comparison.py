@@ -17,11 +17,11 @@ evaluation is not made again. After each run, its small files (``episodes.csv``,
   time-over, 3 levels), frames/s, episodes and wall clock to first reach the target ratio, the share of
   Permitted outputs, the command of each row; the paper's claims checked against the data.
 
-    .venv/bin/python benchmarks/algorithm_comparison.py                    # the whole comparison (resumes)
-    .venv/bin/python benchmarks/algorithm_comparison.py --seeds 3          # one more seed of every algorithm
-    .venv/bin/python benchmarks/algorithm_comparison.py --frames 160000    # every run on to a larger budget
-    .venv/bin/python benchmarks/algorithm_comparison.py --report           # only the report, from committed data
-    .venv/bin/python benchmarks/algorithm_comparison.py --configs recipe   # the from-scratch recipe for all four
+    .venv/bin/python -m benchmarks.algorithm_comparison                    # the whole comparison (resumes)
+    .venv/bin/python -m benchmarks.algorithm_comparison --seeds 3          # one more seed of every algorithm
+    .venv/bin/python -m benchmarks.algorithm_comparison --frames 160000    # every run on to a larger budget
+    .venv/bin/python -m benchmarks.algorithm_comparison --report           # only the report, from committed data
+    .venv/bin/python -m benchmarks.algorithm_comparison --configs recipe   # the from-scratch recipe for all four
 
 ``--configs recipe`` compares the ``recipe_<algorithm>`` configs: every option of the from-scratch recipe that an
 algorithm can take (feature pre-training, held exploration, GAE, its learning rate), the auxiliary loss for
@@ -32,15 +32,9 @@ sb3_dA3C's two (SB3's policies have no auxiliary head during RL); its runs go to
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-# The helpers beside this script, also when it is imported by path (as the tests do) rather than run.
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from comparison_report import (  # noqa: E402
+from benchmarks.comparison_report import (
     ALGORITHMS,
     KEPT_FILES,
     PREFIXES,
@@ -50,7 +44,9 @@ from comparison_report import (  # noqa: E402
     train_command,
     write_report,
 )
-from run_folders import relative, train_evaluate_keep  # noqa: E402
+from benchmarks.run_folders import relative, train_evaluate_keep
+
+ROOT = Path(__file__).resolve().parents[1]
 
 #: Episodes per traffic level of the protocol evaluation at the end of each run.
 EVALUATION_EPISODES = 150
@@ -106,7 +102,7 @@ def _report(data: Path, results: Path, prefix: str = "compare") -> None:
 
 def _command_line(prefix: str = "compare") -> str:
     configs = "" if prefix == "compare" else f" --configs {prefix}"
-    return f".venv/bin/python benchmarks/algorithm_comparison.py{configs} --report"
+    return f".venv/bin/python -m benchmarks.algorithm_comparison{configs} --report"
 
 
 if __name__ == "__main__":

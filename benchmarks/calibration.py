@@ -13,7 +13,7 @@ number of passives present per level. ``--sweep N`` also runs the sensitivity sw
 available time on ``train``, the demand on ``campus``, the passives' reaction to an intruder) at N episodes per
 level and writes them to ``results/calibration_sweep.md``:
 
-    .venv/bin/python benchmarks/calibration.py [--sweep 300]
+    .venv/bin/python -m benchmarks.calibration [--sweep 300]
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ import tempfile
 from pathlib import Path
 
 import yaml
-from report import write_report
 
+from benchmarks.report import write_report
 from hwround.config import CONFIG_DIR
 from hwround.evaluation import evaluate
 from hwround.outputs import made_by
@@ -70,7 +70,7 @@ def calibration_report(results: Path) -> list[str]:
     lines = [
         "# Calibration: the paper's baseline rows beside ours",
         "",
-        made_by(".venv/bin/python benchmarks/calibration.py") + " from the tables made by:",
+        made_by(".venv/bin/python -m benchmarks.calibration") + " from the tables made by:",
         "",
         *[f"- `{command}`" for _, _, command in loaded.values()],
         "",
@@ -132,7 +132,7 @@ def sweep_report(episodes: int) -> list[str]:
     lines = [
         "# Calibration sweeps",
         "",
-        f"{made_by(f'.venv/bin/python benchmarks/calibration.py --sweep {episodes}')} ({episodes} episodes per level; "
+        f"{made_by(f'.venv/bin/python -m benchmarks.calibration --sweep {episodes}')} ({episodes} episodes per level; "
         "each cell reach / crash / time-over, mean of the levels).",
         "",
         "## Available time on `train` (the shipped value: 28 s)",

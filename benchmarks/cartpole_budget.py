@@ -3,7 +3,7 @@
 2 learners, ``learning_rate=1e-3``, a deterministic 10-episode evaluation after every ``--chunk`` steps, up to
 ``--budget`` steps; for each seed, the local backend for DA3C and A3C, and the Ray backend for DA3C.
 
-    .venv/bin/python benchmarks/cartpole_budget.py [--seeds 0 1 2 3 4 5] [--out results/benchmarks/cartpole_budget.md]
+    .venv/bin/python -m benchmarks.cartpole_budget [--seeds 0 1 2 3 4 5] [--out results/benchmarks/cartpole_budget.md]
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ import time
 from pathlib import Path
 
 import torch
-from report import write_report
 from stable_baselines3.common.evaluation import evaluate_policy
 
+from benchmarks.report import write_report
 from sb3_dA3C import A3C, DA3C
 
 TARGET = 475.0
@@ -45,7 +45,7 @@ def main() -> None:
     lines = [
         f"# CartPole-v1: env steps to a mean return >= {TARGET:g} (evaluation every {args.chunk} steps)",
         "",
-        f"Command: `.venv/bin/python benchmarks/cartpole_budget.py --seeds {' '.join(map(str, args.seeds))}`",
+        f"Command: `.venv/bin/python -m benchmarks.cartpole_budget --seeds {' '.join(map(str, args.seeds))}`",
         "",
         "| algorithm | backend | seed | steps to >= 475 | best mean return | wall s |",
         "|---|---|---:|---:|---:|---:|",

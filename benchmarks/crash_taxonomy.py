@@ -1,6 +1,6 @@
 """Why a policy crashes and times out, episode by episode, on the protocol's own episodes.
 
-    .venv/bin/python benchmarks/crash_taxonomy.py --policy models/train_da3c_scratch.zip --scenario train \\
+    .venv/bin/python -m benchmarks.crash_taxonomy --policy models/train_da3c_scratch.zip --scenario train \\
         --episodes 3000 --out results/benchmarks/crash_taxonomy_train.md
 
 A watcher follows the active at every simulation step of every episode (the episodes, seeds and outcomes are the
@@ -35,8 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from report import command_line, write_report
 
+from benchmarks.report import command_line, write_report
 from hwround.config import load_scenario_config
 from hwround.evaluation.protocol import CHUNK, EpisodeWatcher, run_chunk
 from hwround.outputs import made_by

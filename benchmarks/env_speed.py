@@ -7,7 +7,7 @@ One process, one run, simulation 15 Hz, policy 5 Hz, random actions:
     (84x84, 4 stacked) and with ``OccupancyGrid`` 84x84 (presence, on_road) over 50 x 50 m.
 Targets: >= 1,000 decisions/s in one process, and >= 10x highway-env's GrayscaleObservation.
 
-    .venv/bin/python benchmarks/env_speed.py [--seconds 20]
+    .venv/bin/python -m benchmarks.env_speed [--seconds 20]
 """
 
 from __future__ import annotations

@@ -2,8 +2,8 @@
 model deciding for all of them in one forward pass (``hwround evaluate --batch B``), in the same run; and whether
 the records agree (they may differ only at a near-tie of two logits).
 
-    .venv/bin/python benchmarks/evaluation_speed.py                     # the from-scratch agent, train/high
-    .venv/bin/python benchmarks/evaluation_speed.py --episodes 1600 --batches 1 4 8 16
+    .venv/bin/python -m benchmarks.evaluation_speed                     # the from-scratch agent, train/high
+    .venv/bin/python -m benchmarks.evaluation_speed --episodes 1600 --batches 1 4 8 16
 
 Writes ``results/benchmarks/evaluation_speed.md``. Each batch runs the same episodes (``--episodes`` per worker and
 level, 2 workers); report the ratio, as absolute episodes/s vary between days on these machines.
@@ -13,19 +13,16 @@ from __future__ import annotations
 
 import argparse
 import platform
-import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
 
 import torch
 
+from benchmarks.report import command_line, write_report
 from hwround.evaluation import evaluate
 from hwround.outputs import json_safe, made_by
 from hwround.reporting import table
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from report import command_line, write_report  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

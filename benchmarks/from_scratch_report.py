@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from comparison_report import LEVELS, moving_average, outcome_cell, shares_cell
 
+from benchmarks.comparison_report import LEVELS, moving_average, outcome_cell, shares_cell
 from hwround.outputs import made_by, open_text
 from hwround.reporting import table
 

@@ -6,7 +6,7 @@ Frames per second of DA3C (the paper's network, as ``learner_speed.py``), from e
   - one and two learners on a stand-in env with the insertion env's spaces whose step costs nothing
     (fixed observations, 120-step episodes): the learner machinery alone.
 
-    .venv/bin/python benchmarks/learner_breakdown.py [--steps 3000] [--out results/benchmarks/learner_breakdown.md]
+    .venv/bin/python -m benchmarks.learner_breakdown [--steps 3000] [--out results/benchmarks/learner_breakdown.md]
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from learner_speed import COMMON, ENV_ID, measure
-from report import write_report
 
+from benchmarks.learner_speed import COMMON, ENV_ID, measure
+from benchmarks.report import write_report
 from sb3_dA3C import DA3C
 
 #: Length of the stand-in's episodes (about a D-A3C episode on the train env).
@@ -74,7 +74,7 @@ def main() -> None:
     lines = [
         "# Where D-A3C's time goes (train env, high traffic)",
         "",
-        f"Command: `.venv/bin/python benchmarks/learner_breakdown.py --steps {args.steps}`",
+        f"Command: `.venv/bin/python -m benchmarks.learner_breakdown --steps {args.steps}`",
         "",
         "| env | learners | frames/s | ms a frame per learner |",
         "|---|---:|---:|---:|",

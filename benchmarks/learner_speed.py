@@ -15,7 +15,7 @@ Frames per second are counted from each run's first env step to its end, so proc
 left out for every algorithm alike. Targets: DA3C >= 1.5x SB3 A2C's frames per second, and
 >= 70% of its compute ceiling.
 
-    .venv/bin/python benchmarks/learner_speed.py [--steps 6000] [--learners da3c a2c ...]
+    .venv/bin/python -m benchmarks.learner_speed [--steps 6000] [--learners da3c a2c ...]
         [--out results/benchmarks/learner_speed.md]
 """
 
@@ -31,11 +31,11 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from report import write_report
 from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 
+from benchmarks.report import write_report
 from hwround.envs import ENV_IDS, MultiActiveVecEnv
 from hwround.task.network import InsertionExtractor
 from sb3_dA3C import A3C, DA3C
@@ -221,7 +221,7 @@ def main() -> None:
 
     measured = {key: LEARNERS[key](args.steps, args.ceiling_seconds, cores) for key in args.learners}
     episode = next((e for *_, e in measured.values() if e is not None), None)
-    command = ".venv/bin/python benchmarks/learner_speed.py --steps " + str(args.steps)
+    command = ".venv/bin/python -m benchmarks.learner_speed --steps " + str(args.steps)
     if args.learners != DEFAULT_LEARNERS:
         command += " --learners " + " ".join(args.learners)
     lines = [

@@ -6,27 +6,24 @@ Writes ``results/negotiation.md`` (per traffic: conflicts, the share the timid d
 conflicts the entrant won per aggressiveness bin of both) and ``results/negotiation.png`` (those shares as
 heat maps, one per traffic).
 
-    .venv/bin/python benchmarks/negotiation.py --passives models/passives_learned.zip [--duration 3600]
+    .venv/bin/python -m benchmarks.negotiation --passives models/passives_learned.zip [--duration 3600]
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.report import command_line
+from hwround.cli.options import add_traffic_options, learned_drivers
+from hwround.outputs import made_by
+from hwround.reporting import table
+from hwround.scenarios import make_scenario
+from hwround.traffic.metrics import Conflict, negotiations
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from report import command_line  # noqa: E402
-
-from hwround.cli.options import add_traffic_options, learned_drivers  # noqa: E402
-from hwround.outputs import made_by  # noqa: E402
-from hwround.reporting import table  # noqa: E402
-from hwround.scenarios import make_scenario  # noqa: E402
-from hwround.traffic.metrics import Conflict, negotiations  # noqa: E402
 
 #: Aggressiveness bins (the passives' U[0, 1] in thirds).
 BINS = (0.0, 1 / 3, 2 / 3, 1.0 + 1e-9)

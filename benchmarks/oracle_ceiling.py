@@ -6,7 +6,7 @@ committed to. For each failure, the episode is played again from its first decis
 available time (``--long-limit``): a reach there means the available time, not the traffic, made it impossible;
 a failure there too means no wait-then-go entry reaches at all.
 
-    .venv/bin/python benchmarks/oracle_ceiling.py --scenario train --episodes 200 \\
+    .venv/bin/python -m benchmarks.oracle_ceiling --scenario train --episodes 200 \\
         --out results/benchmarks/oracle_ceiling_train.md
 """
 
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from report import command_line, write_report
 
+from benchmarks.report import command_line, write_report
 from hwround.baselines import make_policy
 from hwround.config import load_scenario_config
 from hwround.evaluation.protocol import CHUNK, EpisodeWatcher, run_chunk

@@ -8,7 +8,7 @@
    of the learned driver's size fitted to it: held-out accuracy and per-class recall. High accuracy says the
    features hold what the rule-based drivers decide from; it does not say that a raster would not hold more.
 
-    .venv/bin/python benchmarks/passive_observation.py [--seconds 1800] \
+    .venv/bin/python -m benchmarks.passive_observation [--seconds 1800] \
         [--out results/benchmarks/passive_observation.md]
 """
 
@@ -124,7 +124,7 @@ def main() -> None:
     shares = np.bincount(y, minlength=3) / len(y)
     text = "\n".join(
         [
-            made_by(f"python benchmarks/passive_observation.py --seconds {args.seconds:.0f} --seed {args.seed}") + ".",
+            made_by(f"python -m benchmarks.passive_observation --seconds {args.seconds:.0f} --seed {args.seed}") + ".",
             "",
             table(
                 ["observation", "us per vehicle and decision", "values"],

@@ -19,9 +19,10 @@ def write_report(lines: list[str], out: Path | None) -> None:
 
 
 def command_line(script: str, args: argparse.Namespace, skip: tuple[str, ...] = ()) -> str:
-    """The command that remakes a report: ``python benchmarks/<script>`` with every option of ``args`` that is set
-    (flags as typed, values shell-quoted), except those named in ``skip``."""
-    parts = [f"python benchmarks/{script}"]
+    """The command that remakes a report: ``python -m benchmarks.<script>`` (``script``: its file name or module
+    name) with every option of ``args`` that is set (flags as typed, values shell-quoted), except those named in
+    ``skip``."""
+    parts = [f"python -m benchmarks.{script.removesuffix('.py')}"]
     for key, value in vars(args).items():
         if value is None or value is False or key in skip:
             continue

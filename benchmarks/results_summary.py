@@ -5,7 +5,7 @@ noised env), every policy's mean over the traffic levels, its number of episodes
 for the clean tables, its reach as a share of the oracle's (the privileged, non-causal planner of
 ``hwround/baselines/oracle.py``, whose row is the ceiling no policy can pass). Rows are sorted by reach.
 
-    .venv/bin/python benchmarks/results_summary.py
+    .venv/bin/python -m benchmarks.results_summary
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ def main() -> None:
     lines = [
         "# Results: every table's mean rows",
         "",
-        f"{made_by('python benchmarks/results_summary.py')} from the protocol results in `results/` (each file "
+        f"{made_by('python -m benchmarks.results_summary')} from the protocol results in `results/` (each file "
         "names the command that made it; per-level rows there). Mean over the traffic levels, sorted by reach.",
         "",
     ]

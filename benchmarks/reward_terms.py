@@ -5,8 +5,8 @@ Why it exists: after an imitation warm start, D-A3C with the paper's reward drif
 Caution; a learner samples its actions, so a policy that is unsure between Permitted and Not Permitted pays it at
 every flip, which the greedy policy that is evaluated does not. This script measures that cost.
 
-    .venv/bin/python benchmarks/reward_terms.py --policy models/train_warm_start.zip --episodes 100
-    .venv/bin/python benchmarks/reward_terms.py --policy random --hold 1 8 --name reward_terms_hold_random
+    .venv/bin/python -m benchmarks.reward_terms --policy models/train_warm_start.zip --episodes 100
+    .venv/bin/python -m benchmarks.reward_terms --policy random --hold 1 8 --name reward_terms_hold_random
 
 Writes ``results/reward_terms.md`` and ``.json`` (``--out``, ``--name``): per mode (greedy, sampled, and with
 ``--hold MIN MAX`` sampled with each sample kept for a number of decisions drawn uniformly in [MIN, MAX], as the
@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = [measure(args.policy, args.episodes, det, args.level, args.seed) for det in (True, False)]
     if args.hold is not None:
         rows.append(measure(args.policy, args.episodes, False, args.level, args.seed, tuple(args.hold)))
-    command = "python benchmarks/reward_terms.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m benchmarks.reward_terms " + " ".join(sys.argv[1:] if argv is None else argv)
     lines = [
         "# The paper's reward, term by term, per episode",
         "",

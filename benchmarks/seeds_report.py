@@ -6,9 +6,9 @@ Reads the run folders of ``hwround train --config CONFIG --seed S`` (``evals.csv
 ``config.yaml``), copies those small files to ``results/runs/<run>/`` so that the report is regenerated from
 committed data, and writes ``results/<name>.md`` and ``.png``:
 
-    .venv/bin/python benchmarks/seeds_report.py --runs runs/da3c_train_anchored_seed0 runs/da3c_train_anchored_seed1 \\
+    .venv/bin/python -m benchmarks.seeds_report --runs runs/da3c_train_anchored_seed0 runs/da3c_train_anchored_seed1 \\
         runs/da3c_train_anchored_seed2 --name training_anchored
-    .venv/bin/python benchmarks/seeds_report.py --runs results/runs/da3c_train_anchored_seed* --name training_anchored
+    .venv/bin/python -m benchmarks.seeds_report --runs results/runs/da3c_train_anchored_seed* --name training_anchored
 """
 
 from __future__ import annotations
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-drop", type=float, default=0.05)
     parser.add_argument("--note", default="", help="a paragraph for the report (what the numbers do not say)")
     args = parser.parse_args(argv)
-    command = "python benchmarks/seeds_report.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m benchmarks.seeds_report " + " ".join(sys.argv[1:] if argv is None else argv)
     runs = []
     for folder in args.runs:
         r = read_run(folder)

@@ -6,28 +6,23 @@ slower than 1 m/s): the action its policy chose and the one its shield drove, by
 crossing vehicle needs to reach the entrant's conflict zone (the observation's ``other_time``; 0 while it is in
 the zone).
 
-    .venv/bin/python benchmarks/shield_decisions.py --passives models/passives_learned.zip
+    .venv/bin/python -m benchmarks.shield_decisions --passives models/passives_learned.zip
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from report import command_line  # noqa: E402
-
-from hwround.cli.options import add_traffic_options, learned_drivers  # noqa: E402
-from hwround.outputs import made_by  # noqa: E402
-from hwround.reporting import table  # noqa: E402
-from hwround.scenarios import make_scenario  # noqa: E402
-from hwround.traffic.drivers.learned import FEATURE_INDEX  # noqa: E402
-from hwround.traffic.metrics import capacity_simulator, traffic_figures  # noqa: E402
+from benchmarks.report import command_line
+from hwround.cli.options import add_traffic_options, learned_drivers
+from hwround.outputs import made_by
+from hwround.reporting import table
+from hwround.scenarios import make_scenario
+from hwround.traffic.drivers.learned import FEATURE_INDEX
+from hwround.traffic.metrics import capacity_simulator, traffic_figures
 
 #: Bins of the crossing vehicle's time to the zone (s); the last: none due within the observation's time scale.
 LAG_BINS = (0.0, 3.0, 5.0, 7.0, np.inf)

@@ -8,7 +8,7 @@ Target: hwround >= 20x highway-env. With ``--passives MODEL``, also the same rou
 passives (one batched forward pass of the shared policy per decision; the project's target for them:
 >= 10x highway-env).
 
-    .venv/bin/python benchmarks/sim_speed.py [--seconds 20] [--passives models/passives_learned.zip]
+    .venv/bin/python -m benchmarks.sim_speed [--seconds 20] [--passives models/passives_learned.zip]
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
 """The safety soak of the test suite, with its figures printed: simulated minutes, passive-passive collisions,
 deadlocks, and the longest time any passive spent in the network (bound: SimulationConfig.max_lifetime).
 
-    .venv/bin/python benchmarks/soak.py                                          # the rule-based passives
-    .venv/bin/python benchmarks/soak.py --passives models/passives_learned.zip    # the learned ones
-    .venv/bin/python benchmarks/soak.py --passives models/passives_learned.zip \
+    .venv/bin/python -m benchmarks.soak                                          # the rule-based passives
+    .venv/bin/python -m benchmarks.soak --passives models/passives_learned.zip    # the learned ones
+    .venv/bin/python -m benchmarks.soak --passives models/passives_learned.zip \
         --set task.drivers.learned.shield.enabled=false                           # ... without their shield
 """
 

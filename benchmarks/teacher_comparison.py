@@ -12,7 +12,7 @@ Each is evaluated by its own ``hwround evaluate`` command on the protocol's epis
 episodes per level); this script reads those results and the imitation summaries and writes
 ``results/teacher_comparison.md``:
 
-    .venv/bin/python benchmarks/teacher_comparison.py
+    .venv/bin/python -m benchmarks.teacher_comparison
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def main() -> None:
     lines = [
         "# A stronger teacher? The oracle's student against gap:3's",
         "",
-        f"{made_by('python benchmarks/teacher_comparison.py')}, from the results of these commands:",
+        f"{made_by('python -m benchmarks.teacher_comparison')}, from the results of these commands:",
         "",
         *commands,
         "",

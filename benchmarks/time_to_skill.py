@@ -4,8 +4,8 @@ The run's evaluations (``evals.csv``, written by ``hwround train``: the protocol
 held-out seeds, the levels of its config) carry the run's wall clock, warm start and evaluations included. The
 project's goal: <= 1 hour on the 2 cores of the machines this project trains on.
 
-    .venv/bin/python benchmarks/time_to_skill.py --config da3c_train_anchored --out runs/time_to_skill
-    .venv/bin/python benchmarks/time_to_skill.py --run runs/da3c_train_anchored_seed0 \
+    .venv/bin/python -m benchmarks.time_to_skill --config da3c_train_anchored --out runs/time_to_skill
+    .venv/bin/python -m benchmarks.time_to_skill --run runs/da3c_train_anchored_seed0 \
         --stages models/retired/train_dagger_gap3.json models/train_warm_start.json   # a run, and the stages before it
 
 A run that starts from another stage's model (``init_from``) names the model cards of those stages with
@@ -99,7 +99,7 @@ def markdown(r: dict) -> str:
     lines += [
         "",
         f"Run `{r['run']}`, made by `{r['command']}` on {r['cpus']} CPUs; written by "
-        f"`{r.get('report_command', 'python benchmarks/time_to_skill.py')}`. Every evaluation of the run "
+        f"`{r.get('report_command', 'python -m benchmarks.time_to_skill')}`. Every evaluation of the run "
         "(wall-clock includes the warm start and the evaluations themselves):",
         "",
         "| frames | wall-clock (min) | reach | crash | time-over |",
@@ -127,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     if not 0.0 < args.threshold <= 1.0:
         parser.error(f"--threshold {args.threshold} is not allowed; allowed: a reach rate in (0, 1]")
     run = args.run
-    command = "python benchmarks/time_to_skill.py " + shlex.join(sys.argv[1:] if argv is None else argv)
+    command = "python -m benchmarks.time_to_skill " + shlex.join(sys.argv[1:] if argv is None else argv)
     if args.config is not None:
         from hwround.training.run import load_train_config, resolve_config_path, train
 

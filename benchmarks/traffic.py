@@ -5,8 +5,8 @@ arrival to the yield line beyond the free-flow time), the longest time a passive
 passive-passive collisions and deadlocks. Then, per scenario, the capacity of leg 0 kept saturated against
 the circulating flow in front of it, beside HCM 2010's c = 1130 exp(-0.001 v_c).
 
-    .venv/bin/python benchmarks/traffic.py [--duration 1800] [--seed 0] [--out results/benchmarks/traffic.md]
-    .venv/bin/python benchmarks/traffic.py --passives models/passives_learned.zip \
+    .venv/bin/python -m benchmarks.traffic [--duration 1800] [--seed 0] [--out results/benchmarks/traffic.md]
+    .venv/bin/python -m benchmarks.traffic --passives models/passives_learned.zip \
         --out results/benchmarks/traffic_learned.md
 """
 
@@ -15,8 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from report import command_line
-
+from benchmarks.report import command_line
 from hwround.cli.options import add_traffic_options, learned_drivers
 from hwround.outputs import made_by
 from hwround.reporting import capacity_table, figures_table

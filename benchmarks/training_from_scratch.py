@@ -8,25 +8,21 @@ finished run is evaluated by the protocol (``hwround evaluate``: deterministic p
 report is regenerated from what is there: ``results/training_from_scratch.md`` and ``.png``
 (``benchmarks/from_scratch_report.py``).
 
-    .venv/bin/python benchmarks/training_from_scratch.py --recipes scratch_da3c --seeds 0 1 2
-    .venv/bin/python benchmarks/training_from_scratch.py --recipes scratch_da3c --seeds 0 --frames 300000
-    .venv/bin/python benchmarks/training_from_scratch.py --report        # only the report, from committed data
+    .venv/bin/python -m benchmarks.training_from_scratch --recipes scratch_da3c --seeds 0 1 2
+    .venv/bin/python -m benchmarks.training_from_scratch --recipes scratch_da3c --seeds 0 --frames 300000
+    .venv/bin/python -m benchmarks.training_from_scratch --report        # only the report, from committed data
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-# The helpers beside this script, also when it is imported by path (as the tests do) rather than run.
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchmarks.from_scratch_report import load_probes, load_runs, write_report
+from benchmarks.run_folders import relative, train_evaluate_keep
 
-from from_scratch_report import load_probes, load_runs, write_report  # noqa: E402
-from run_folders import relative, train_evaluate_keep  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 #: Episodes per traffic level of the protocol evaluation of each run's end.
 EVALUATION_EPISODES = 200
@@ -69,7 +65,7 @@ def _report(data: Path, results: Path) -> None:
     if not runs:
         print(f"no finished run in {data}/runs yet")
         return
-    command = ".venv/bin/python benchmarks/training_from_scratch.py --report"
+    command = ".venv/bin/python -m benchmarks.training_from_scratch --report"
     # What held exploration does to the indecision penalty: benchmarks/reward_terms.py --hold (their commands inside).
     indecision = [json.loads(p.read_text()) for p in sorted(results.glob("reward_terms_hold_*.json"))]
     paths = write_report(

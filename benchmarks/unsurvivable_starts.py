@@ -4,8 +4,8 @@ of an episode. ``tests/test_benchmark_starts.py`` checks the first 300 episodes 
 count. The episodes are cut short because what an unsurvivable start does (an overlap, a follower too close or
 too fast, a start too fast to stop at the line) happens in the first seconds.
 
-    .venv/bin/python benchmarks/unsurvivable_starts.py                        # train and campus, 3,000 per level
-    .venv/bin/python benchmarks/unsurvivable_starts.py --episodes 500 --scenarios train
+    .venv/bin/python -m benchmarks.unsurvivable_starts                        # train and campus, 3,000 per level
+    .venv/bin/python -m benchmarks.unsurvivable_starts --episodes 500 --scenarios train
 
 Writes ``results/benchmarks/unsurvivable_starts.md``; exits 1 if any episode crashed.
 """

@@ -3,21 +3,14 @@ resume, and the report's figures are the ones its run data gives (hand-made runs
 
 import csv
 import json
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from hwround.config.validation import to_mapping
-from hwround.training import load_train_config
-from hwround.training.callbacks import EpisodeLog
-
 # The study's report lives beside its benchmark.
-sys.path.append(str(Path(__file__).resolve().parents[1] / "benchmarks"))
-
-from comparison_report import (  # noqa: E402
+from benchmarks.comparison_report import (
     ALGORITHMS,
     WINDOW,
     first_reaching,
@@ -25,6 +18,9 @@ from comparison_report import (  # noqa: E402
     moving_average,
     write_report,
 )
+from hwround.config.validation import to_mapping
+from hwround.training import load_train_config
+from hwround.training.callbacks import EpisodeLog
 
 pytestmark = pytest.mark.processes
 
@@ -158,9 +154,7 @@ def test_the_report_gives_the_figures_of_its_run_data(tmp_path):
 
 
 def test_the_committed_comparison_regenerates_from_its_run_data(tmp_path):
-    import importlib.util
     import shutil
-    from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
     data = root / "results" / "algorithm_comparison"
@@ -168,11 +162,8 @@ def test_the_committed_comparison_regenerates_from_its_run_data(tmp_path):
     assert runs, "results/algorithm_comparison holds the comparison's run data"
     shutil.copytree(data, tmp_path / "algorithm_comparison")
     shutil.copyfile(root / "results" / "table1_train.json", tmp_path / "table1_train.json")
-    spec = importlib.util.spec_from_file_location(
-        "algorithm_comparison", root / "benchmarks" / "algorithm_comparison.py"
-    )
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    from benchmarks import algorithm_comparison as bench
+
     assert bench.main(["--report", "--results", str(tmp_path)]) == 0
     text = (tmp_path / "algorithm_comparison.md").read_text()
     for run in runs:
@@ -181,8 +172,7 @@ def test_the_committed_comparison_regenerates_from_its_run_data(tmp_path):
 
 
 def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
-    from comparison_report import study_paths, train_command
-
+    from benchmarks.comparison_report import study_paths, train_command
     from hwround.training.run import load_train_config
 
     assert study_paths("compare") == ("runs/algorithm_comparison", "results/algorithm_comparison")
@@ -199,9 +189,9 @@ def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
 def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monkeypatch):
     """Run folders stay on the machine that trained them; the kept small files and evaluation are committed, so a
     study grown over several sessions skips what they show finished, and trains what they do not."""
-    import algorithm_comparison as bench
-    import run_folders
-    from run_folders import kept_from_earlier
+    from benchmarks import algorithm_comparison as bench
+    from benchmarks import run_folders
+    from benchmarks.run_folders import kept_from_earlier
 
     kept, evaluation = tmp_path / "results" / "runs" / "recipe_da3c_seed0", tmp_path / "results" / "evals"
     kept.mkdir(parents=True)
@@ -223,8 +213,7 @@ def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monke
 def test_a_kept_run_log_is_compressed_and_read_back_the_same(tmp_path):
     """The long per-episode log of a kept run is stored as episodes.csv.gz, the same bytes for the same content
     (no name or time in its header), and the reports read it as they read the plain file."""
-    from run_folders import keep_small_files
-
+    from benchmarks.run_folders import keep_small_files
     from hwround.outputs import open_text
 
     run = tmp_path / "run"
@@ -244,7 +233,7 @@ def test_a_kept_run_log_is_compressed_and_read_back_the_same(tmp_path):
 
 
 def test_the_reports_setting_is_read_from_the_runs_configs():
-    from comparison_report import setting
+    from benchmarks.comparison_report import setting
 
     paper = SimpleNamespace(algorithm="da3c", config={"task": {"scenario": "train", "level": "high"}})
     assert setting([paper]) == (
@@ -269,7 +258,7 @@ def test_the_reports_setting_is_read_from_the_runs_configs():
 
 
 def test_a_recipe_runs_commands_name_its_own_configs_and_folders(tmp_path):
-    from comparison_report import _evaluation_command, _run_command
+    from benchmarks.comparison_report import _evaluation_command, _run_command
 
     (tmp_path / "config.yaml").write_text("name: recipe_a2c_seed1\n")
     command = _run_command({"algorithm": "a2c", "seed": 1}, tmp_path)

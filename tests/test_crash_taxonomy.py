@@ -1,14 +1,9 @@
 """The crash and time-over classes of benchmarks/crash_taxonomy.py on hand values, and its watcher on a few of the
 protocol's episodes (the outcomes it counts are the protocol's)."""
 
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.append(str(Path(__file__).resolve().parents[1] / "benchmarks"))
-
-from crash_taxonomy import (  # noqa: E402
+from benchmarks.crash_taxonomy import (
     CRASH_CLASSES,
     TIME_OVER_CLASSES,
     FailureWatcher,
@@ -16,8 +11,7 @@ from crash_taxonomy import (  # noqa: E402
     crash_class,
     time_over_class,
 )
-
-from hwround.evaluation.protocol import run_chunk  # noqa: E402
+from hwround.evaluation.protocol import run_chunk
 
 MOVING_PAST = StepState(time=10.0, speed=4.0, to_line=-3.0, leader_id=7)
 
@@ -67,10 +61,10 @@ def test_the_watcher_counts_the_protocols_outcomes_and_classes_every_failure():
 
 
 def test_the_report_names_its_command_and_counts_every_episode(tmp_path):
-    from crash_taxonomy import main
+    from benchmarks.crash_taxonomy import main
 
     out = tmp_path / "taxonomy.md"
     main(["--policy", "permitted", "--episodes", "3", "--levels", "high", "--workers", "1", "--out", str(out)])
     text = out.read_text()
-    assert "Made by `python benchmarks/crash_taxonomy.py --policy permitted" in text
+    assert "Made by `python -m benchmarks.crash_taxonomy --policy permitted" in text
     assert "|   all |        3 |" in text  # both tables count the 3 episodes

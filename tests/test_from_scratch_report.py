@@ -3,15 +3,11 @@
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
 import yaml
 
 # The study's report lives beside its benchmark.
-sys.path.append(str(Path(__file__).resolve().parents[1] / "benchmarks"))
-
-from from_scratch_report import (  # noqa: E402
+from benchmarks.from_scratch_report import (
     ablation_findings,
     chance_of_fall,
     deviations,
@@ -154,7 +150,7 @@ def test_the_report_shows_the_indecision_penalty_of_each_measured_mode(tmp_path)
     _write_run(tmp_path, "scratch_x_seed0", 0, [(0, 10, 0.5), (1000, 60, 0.96)], shares, recipe)
     row = {"r_danger": 0.0, "r_terminal": -0.5, "r_speed": 0.1, "reach": 0.1, "crash": 0.2, "time_over": 0.7}
     measured = {
-        "command": "python benchmarks/reward_terms.py --policy random --hold 1 8",
+        "command": "python -m benchmarks.reward_terms --policy random --hold 1 8",
         "policy": "random",
         "episodes": 100,
         "level": "medium",
@@ -167,7 +163,7 @@ def test_the_report_shows_the_indecision_penalty_of_each_measured_mode(tmp_path)
         ["sampled", "-2.500"],
         ["held", "-0.600"],
     ]
-    assert all("`python benchmarks/reward_terms.py --policy random --hold 1 8`" in line for line in lines)
+    assert all("`python -m benchmarks.reward_terms --policy random --hold 1 8`" in line for line in lines)
 
 
 def test_the_chance_of_a_fall_is_what_evaluation_noise_alone_gives():
@@ -182,8 +178,8 @@ def test_the_chance_of_a_fall_is_what_evaluation_noise_alone_gives():
 def test_a_run_is_trained_then_evaluated_then_kept_and_a_resumed_one_goes_on(tmp_path, monkeypatch):
     """The study's life of one run (run_folders.train_evaluate_keep): a new run is trained, then evaluated, and
     its small files kept beside the report; one killed after a checkpoint is resumed, not started again."""
-    import run_folders
-    import training_from_scratch as bench
+    from benchmarks import run_folders
+    from benchmarks import training_from_scratch as bench
 
     runs, data = tmp_path / "runs", tmp_path / "data"
     calls = []

@@ -656,11 +656,8 @@ def test_the_shipped_shielded_passives_do_not_collide():
 
 def test_the_benchmarks_traffic_options_reach_the_shield_and_their_made_by_line_replays_them(monkeypatch, capsys):
     import argparse
-    from pathlib import Path
 
-    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "benchmarks"))
-    from report import command_line
-
+    from benchmarks.report import command_line
     from hwround.cli.options import add_traffic_options, learned_drivers
     from hwround.config.shipped import resolve_model
     from hwround.traffic.drivers.learned import shield_label
@@ -684,7 +681,7 @@ def test_the_benchmarks_traffic_options_reach_the_shield_and_their_made_by_line_
     for given in (argv, ["--passives", model, "--set", f"{shield}enabled=false", "--scenarios", "a", "b"]):
         args = parser.parse_args(given)
         line = command_line("traffic.py", args)
-        assert line.startswith("python benchmarks/traffic.py --passives ")
-        assert parser.parse_args(line.split()[2:]) == args
+        assert line.startswith("python -m benchmarks.traffic --passives ")
+        assert parser.parse_args(line.split()[3:]) == args
     with pytest.raises(SystemExit, match="set options of learned passives, but the passives are 'rule'"):
         learned_drivers(parser.parse_args(["--set", f"{shield}gap=3"]))

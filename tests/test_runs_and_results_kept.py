@@ -448,7 +448,7 @@ def test_a_report_stamped_by_made_by_names_its_command_and_code(tmp_path):
     from hwround.outputs import made_by, recorded_command
 
     stamp = {"hwround": "0.1.0", "git_commit": "0123456789abcdef0123", "git_dirty": False}
-    line = made_by("python benchmarks/x.py --seed 1", stamp)
-    assert line == "Made by `python benchmarks/x.py --seed 1` (hwround 0.1.0, commit 0123456789ab)"
+    line = made_by("python -m benchmarks.x --seed 1", stamp)
+    assert line == "Made by `python -m benchmarks.x --seed 1` (hwround 0.1.0, commit 0123456789ab)"
     (tmp_path / "r.md").write_text(f"# r\n\n{line}; 3 levels.\n")
-    assert recorded_command(tmp_path / "r.md") == "python benchmarks/x.py --seed 1"  # the overwrite check reads it
+    assert recorded_command(tmp_path / "r.md") == "python -m benchmarks.x --seed 1"  # the overwrite check reads it
