@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from benchmarks.comparison_report import LEVELS, moving_average, outcome_cell, shares_cell
 from hwround.outputs import made_by, open_text
 from hwround.reporting import table
+from studies.algorithm_comparison.report import LEVELS, moving_average, outcome_cell, shares_cell
 
 #: The skill threshold of a from-scratch run: a deterministic evaluation at or above this reach (medium traffic).
 SKILL = 0.95

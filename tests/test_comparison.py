@@ -3,14 +3,17 @@ resume, and the report's figures are the ones its run data gives (hand-made runs
 
 import csv
 import json
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from hwround.config.validation import to_mapping
+from hwround.training import load_train_config
+from hwround.training.callbacks import EpisodeLog
+
 # The study's report lives beside its benchmark.
-from benchmarks.comparison_report import (
+from studies.algorithm_comparison.report import (
     ALGORITHMS,
     WINDOW,
     first_reaching,
@@ -18,9 +21,6 @@ from benchmarks.comparison_report import (
     moving_average,
     write_report,
 )
-from hwround.config.validation import to_mapping
-from hwround.training import load_train_config
-from hwround.training.callbacks import EpisodeLog
 
 pytestmark = pytest.mark.processes
 
@@ -154,29 +154,30 @@ def test_the_report_gives_the_figures_of_its_run_data(tmp_path):
 
 
 def test_the_committed_comparison_regenerates_from_its_run_data(tmp_path):
-    import shutil
+    from studies.algorithm_comparison.report import ARCHIVE
+    from studies.archive import pack, unpack
 
-    root = Path(__file__).resolve().parents[1]
-    data = root / "results" / "algorithm_comparison"
-    runs = load_runs(data)
-    assert runs, "results/algorithm_comparison holds the comparison's run data"
-    shutil.copytree(data, tmp_path / "algorithm_comparison")
-    shutil.copyfile(root / "results" / "table1_train.json", tmp_path / "table1_train.json")
-    from benchmarks import algorithm_comparison as bench
+    data = unpack(ARCHIVE, tmp_path / "data")
+    runs = load_runs(data / "compare")
+    assert len(runs) == 12 and len(load_runs(data / "recipe")) == 12, "data.tar.gz holds both comparisons' runs"
+    assert pack(data, tmp_path / "again.tar.gz").read_bytes() == ARCHIVE.read_bytes()  # packed deterministically
+    from studies.algorithm_comparison import run as bench
 
-    assert bench.main(["--report", "--results", str(tmp_path)]) == 0
-    text = (tmp_path / "algorithm_comparison.md").read_text()
+    argv = ["--report", "--data", str(tmp_path / "work"), "--archive", str(ARCHIVE), "--out", str(tmp_path)]
+    assert bench.main(argv) == 0
+    text = (tmp_path / "README.md").read_text()
     for run in runs:
         assert f"--name {run.name}`" in text  # every run's row, with the commands that made it
-    assert (tmp_path / "algorithm_comparison.png").stat().st_size > 10_000
+    assert (tmp_path / "README.png").stat().st_size > 10_000
+    assert text.split("\n")[4:] == (ARCHIVE.parent / "README.md").read_text().split("\n")[4:]  # the committed one
 
 
 def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
-    from benchmarks.comparison_report import study_paths, train_command
     from hwround.training.run import load_train_config
+    from studies.algorithm_comparison.report import study_paths, train_command
 
-    assert study_paths("compare") == ("runs/algorithm_comparison", "results/algorithm_comparison")
-    assert study_paths("recipe") == ("runs/algorithm_comparison_recipe", "results/algorithm_comparison_recipe")
+    assert study_paths("compare") == ("runs/algorithm_comparison", "out/studies/algorithm_comparison/compare")
+    assert study_paths("recipe") == ("runs/algorithm_comparison_recipe", "out/studies/algorithm_comparison/recipe")
     with pytest.raises(ValueError, match="configs 'mine' is not allowed; allowed: \\['compare', 'recipe'\\]"):
         study_paths("mine")
     assert train_command("a2c", 1, "runs/x", prefix="recipe")[:3] == ["train", "--config", "recipe_a2c"]
@@ -189,9 +190,9 @@ def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
 def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monkeypatch):
     """Run folders stay on the machine that trained them; the kept small files and evaluation are committed, so a
     study grown over several sessions skips what they show finished, and trains what they do not."""
-    from benchmarks import algorithm_comparison as bench
     from benchmarks import run_folders
     from benchmarks.run_folders import kept_from_earlier
+    from studies.algorithm_comparison import run as bench
 
     kept, evaluation = tmp_path / "results" / "runs" / "recipe_da3c_seed0", tmp_path / "results" / "evals"
     kept.mkdir(parents=True)
@@ -233,7 +234,7 @@ def test_a_kept_run_log_is_compressed_and_read_back_the_same(tmp_path):
 
 
 def test_the_reports_setting_is_read_from_the_runs_configs():
-    from benchmarks.comparison_report import setting
+    from studies.algorithm_comparison.report import setting
 
     paper = SimpleNamespace(algorithm="da3c", config={"task": {"scenario": "train", "level": "high"}})
     assert setting([paper]) == (
@@ -258,7 +259,7 @@ def test_the_reports_setting_is_read_from_the_runs_configs():
 
 
 def test_a_recipe_runs_commands_name_its_own_configs_and_folders(tmp_path):
-    from benchmarks.comparison_report import _evaluation_command, _run_command
+    from studies.algorithm_comparison.report import _evaluation_command, _run_command
 
     (tmp_path / "config.yaml").write_text("name: recipe_a2c_seed1\n")
     command = _run_command({"algorithm": "a2c", "seed": 1}, tmp_path)
@@ -268,5 +269,5 @@ def test_a_recipe_runs_commands_name_its_own_configs_and_folders(tmp_path):
     )
     assert _evaluation_command(run) == (
         "hwround evaluate --policy runs/algorithm_comparison_recipe/recipe_a2c_seed1/model.zip --scenario train "
-        "--episodes 150 --out results/algorithm_comparison_recipe/evals --name recipe_a2c_seed1"
+        "--episodes 150 --out out/studies/algorithm_comparison/recipe/evals --name recipe_a2c_seed1"
     )

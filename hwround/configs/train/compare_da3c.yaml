@@ -1,4 +1,4 @@
-# The algorithm comparison (benchmarks/algorithm_comparison.py): D-A3C (learners update at the end of each episode)
+# The algorithm comparison (python -m studies.algorithm_comparison): D-A3C (learners update at the end of each episode)
 # from scratch on train at high traffic (at most 8 passives) as the paper, aggressiveness U[0, 1] for the active
 # and the passives, the paper's reward and network. Every compare_* config shares the budget, the learners, the
 # network and the common hyperparameters (the schema's defaults: learning rate 1e-4, gamma 0.99, entropy 0.01,

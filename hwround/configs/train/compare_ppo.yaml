@@ -1,4 +1,4 @@
-# The algorithm comparison (benchmarks/algorithm_comparison.py): SB3 PPO (2 envs, 128 decisions each per rollout, 4 epochs of minibatches of 64, clip 0.2, GAE 0.95)
+# The algorithm comparison (python -m studies.algorithm_comparison): SB3 PPO (2 envs, 128 decisions each per rollout, 4 epochs of minibatches of 64, clip 0.2, GAE 0.95)
 # from scratch on train at high traffic (at most 8 passives) as the paper, aggressiveness U[0, 1] for the active
 # and the passives, the paper's reward and network. Every compare_* config shares the budget, the learners, the
 # network and the common hyperparameters (the schema's defaults: learning rate 1e-4, gamma 0.99, entropy 0.01,

@@ -1,4 +1,4 @@
-# The algorithm comparison with the from-scratch recipe (benchmarks/algorithm_comparison.py --configs recipe):
+# The algorithm comparison with the from-scratch recipe (python -m studies.algorithm_comparison --configs recipe):
 # every recipe_* config shares the budget, the learners, the network, the task (train, levels mixed), the
 # evaluations and every option of scratch_da3c that its algorithm can take: feature pre-training (24,000
 # decisions of the untrained agent, 5,000 steps; SB3's policies through a temporary auxiliary head), held

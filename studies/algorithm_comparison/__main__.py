@@ -1,0 +1,4 @@
+from studies.algorithm_comparison.run import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())
