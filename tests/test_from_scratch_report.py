@@ -7,7 +7,7 @@ import json
 import yaml
 
 # The study's report lives beside its benchmark.
-from benchmarks.from_scratch_report import (
+from studies.training_from_scratch.report import (
     ablation_findings,
     chance_of_fall,
     deviations,
@@ -179,7 +179,7 @@ def test_a_run_is_trained_then_evaluated_then_kept_and_a_resumed_one_goes_on(tmp
     """The study's life of one run (run_folders.train_evaluate_keep): a new run is trained, then evaluated, and
     its small files kept beside the report; one killed after a checkpoint is resumed, not started again."""
     from benchmarks import run_folders
-    from benchmarks import training_from_scratch as bench
+    from studies.training_from_scratch import run as bench
 
     runs, data = tmp_path / "runs", tmp_path / "data"
     calls = []
@@ -212,3 +212,14 @@ def test_a_run_is_trained_then_evaluated_then_kept_and_a_resumed_one_goes_on(tmp
     (runs / "scratch_da3c_seed3" / "meta.json").write_text(json.dumps({"frames": 1000}))
     bench.run_one("scratch_da3c", 3, runs, data, 2000, 7)
     assert [c[0] for c in calls] == ["train", "evaluate"] and calls[0][-1] == "--resume"
+
+
+def test_the_committed_report_regenerates_from_its_archive(tmp_path):
+    from studies.training_from_scratch import run as bench
+    from studies.training_from_scratch.report import ARCHIVE
+
+    argv = ["--report", "--data", str(tmp_path / "work"), "--archive", str(ARCHIVE), "--out", str(tmp_path)]
+    assert bench.main(argv) == 0
+    text = (tmp_path / "README.md").read_text()
+    assert text.split("\n")[4:] == (ARCHIVE.parent / "README.md").read_text().split("\n")[4:]
+    assert (tmp_path / "README.png").stat().st_size > 10_000

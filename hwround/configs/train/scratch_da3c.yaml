@@ -1,5 +1,5 @@
 # D-A3C from scratch: no imitation, no init_from, no anchor; the paper's reward, observation and
-# network. Learner-side options, each a documented deviation reported in results/training_from_scratch.md:
+# network. Learner-side options, each a documented deviation reported in studies/training_from_scratch/README.md:
 #   pretraining         before RL, the untrained agent drives (random output states, held) and the features,
 #                       the auxiliary head and the critic learn by regression (hwround.training.pretraining);
 #                       the policy head is not trained: no action is ever a label;

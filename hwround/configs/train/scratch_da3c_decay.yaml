@@ -1,6 +1,6 @@
 # D-A3C from scratch, the recipe of scratch_da3c with one change: the learning rate decays linearly from
 # 3e-4 to 0 over the frame budget (algorithm.linear_decay). It tests whether late updates of full size are
-# what makes the evaluations fall after their best (results/training_from_scratch.md, 'fall') and what
+# what makes the evaluations fall after their best (studies/training_from_scratch/README.md, 'fall') and what
 # keeps crashes at high traffic; periodic evaluations of 100 episodes (not 50) so that a fall of 0.05
 # stands out of their noise. Every other option as in scratch_da3c.yaml:
 #   pretraining, algorithm.aux_coef, algorithm.hold, algorithm.gae_lambda (see there).

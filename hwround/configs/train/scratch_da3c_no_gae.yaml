@@ -1,7 +1,7 @@
 # Ablation of scratch_da3c: its recipe without GAE: advantages from whole-episode returns, as the paper's
 # D-A3C (algorithm.gae_lambda 1).
 # Every other option as in scratch_da3c.yaml. A budget of 400,000 frames: every seed of scratch_da3c reached
-# a periodic evaluation >= 0.95 at medium by then (results/training_from_scratch.md), so a run that does not
+# a periodic evaluation >= 0.95 at medium by then (studies/training_from_scratch/README.md), so a run that does not
 # shows what the option is for. Train it again with
 #   hwround train --config scratch_da3c_no_gae --seed 0
 name: scratch_da3c_no_gae

@@ -1,7 +1,7 @@
 # Ablation of scratch_da3c: its recipe without held exploration: each sampled output state is kept for one
 # decision only (algorithm.hold [1, 1]), as in the paper.
 # Every other option as in scratch_da3c.yaml. A budget of 400,000 frames: every seed of scratch_da3c reached
-# a periodic evaluation >= 0.95 at medium by then (results/training_from_scratch.md), so a run that does not
+# a periodic evaluation >= 0.95 at medium by then (studies/training_from_scratch/README.md), so a run that does not
 # shows what the option is for. Train it again with
 #   hwround train --config scratch_da3c_no_hold --seed 0
 name: scratch_da3c_no_hold

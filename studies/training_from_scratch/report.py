@@ -3,7 +3,7 @@
 A recipe is a training config (``hwround/configs/train/scratch_*.yaml``): D-A3C with no imitation, no
 ``init_from`` and no anchor, and the learner-side options it names (each a documented deviation from the paper:
 held exploration, auxiliary targets, feature pre-training, critic warm-up, GAE). Its runs are those of
-``benchmarks/training_from_scratch.py``, kept as small files under ``<data>/runs/<run>/`` (``evals.csv``: the
+``python -m studies.training_from_scratch``, kept as small files under ``<data>/runs/<run>/`` (``evals.csv``: the
 periodic evaluations; ``episodes.csv``: every training episode; ``meta.json``, ``config.yaml``,
 ``pretraining.json``, ``train_command.txt``), with the protocol evaluation of each run's end in
 ``<data>/evals/<run>.json``. Everything here reads those files only: the report is regenerated from committed
@@ -24,6 +24,11 @@ from hwround.outputs import made_by, open_text
 from hwround.reporting import table
 from studies.algorithm_comparison.report import LEVELS, moving_average, outcome_cell, shares_cell
 
+#: The study's folder (its report), its committed run data and the working copy that is unpacked from it (ignored
+#: by git; relative to the project root, as the commands name it).
+STUDY = Path(__file__).parent
+ARCHIVE = STUDY / "data.tar.gz"
+DATA = "out/studies/training_from_scratch"
 #: The skill threshold of a from-scratch run: a deterministic evaluation at or above this reach (medium traffic).
 SKILL = 0.95
 #: A policy "reads traffic" when no output state makes more than this share of its greedy decisions (it agrees
@@ -199,7 +204,7 @@ def probe_rows(probes: list[Probe], data_name: str) -> list[list[str]]:
                 "-" if last is None else f"{last['reach']:.3f} / {last['crash']:.3f} / {last['time_over']:.3f}",
                 greedy,
                 f"{shares[0]:.2f} / {shares[1]:.2f} / {shares[2]:.2f}",
-                f"`hwround train --config results/{data_name}/probes/{p.name}/config.yaml --out runs/probes`",
+                f"`hwround train --config {DATA}/probes/{p.name}/config.yaml --out runs/probes`",
             ]
         )
     return rows
@@ -480,8 +485,8 @@ def write_report(
     lines = [
         "# D-A3C from scratch",
         "",
-        f"{made_by(command)} from the run data in `{out.name}/` (every run's config, meta, periodic evaluations "
-        f"and training episodes; the protocol evaluation of each run's end in `{out.name}/evals/`). Plot: "
+        f"{made_by(command)} from the run data in `{ARCHIVE.name}` (every run's config, meta, periodic evaluations "
+        f"and training episodes; the protocol evaluation of each run's end in `evals/`). Plot: "
         f"`{png.name}`. From scratch: no imitation, no `init_from`, no anchor; the paper's reward, observation "
         "and network. Periodic evaluations: deterministic policy, medium traffic, the evaluation seed of the "
         "config (not the tables' seed).",

@@ -4,13 +4,14 @@ A recipe is a training config (``hwround/configs/train/scratch_*.yaml``, or a pa
 ``init_from``, no anchor. Each run is made by ``hwround train --config <recipe> --seed <seed>``; a run killed
 midway goes on from its checkpoint at the next call (``--resume``) and a finished one is not made again. Each
 finished run is evaluated by the protocol (``hwround evaluate``: deterministic policy, the 3 levels of train,
-``--episodes`` per level), its small files are copied to ``results/training_from_scratch/runs/<run>/`` and the
-report is regenerated from what is there: ``results/training_from_scratch.md`` and ``.png``
-(``benchmarks/from_scratch_report.py``).
+``--episodes`` per level), its small files are copied to the study's working data
+(``out/studies/training_from_scratch/runs/<run>/``, unpacked from the committed
+``studies/training_from_scratch/data.tar.gz`` and packed into it again) and the report is regenerated from what
+is there: ``studies/training_from_scratch/README.md`` and ``README.png`` (:mod:`studies.training_from_scratch.report`).
 
-    .venv/bin/python -m benchmarks.training_from_scratch --recipes scratch_da3c --seeds 0 1 2
-    .venv/bin/python -m benchmarks.training_from_scratch --recipes scratch_da3c --seeds 0 --frames 300000
-    .venv/bin/python -m benchmarks.training_from_scratch --report        # only the report, from committed data
+    python -m studies.training_from_scratch --recipes scratch_da3c --seeds 0 1 2
+    python -m studies.training_from_scratch --recipes scratch_da3c --seeds 0 --frames 300000
+    python -m studies.training_from_scratch --report        # only the report, from committed data
 """
 
 from __future__ import annotations
@@ -19,10 +20,11 @@ import argparse
 import json
 from pathlib import Path
 
-from benchmarks.from_scratch_report import load_probes, load_runs, write_report
 from benchmarks.run_folders import relative, train_evaluate_keep
+from studies.archive import pack, unpacked
+from studies.training_from_scratch.report import ARCHIVE, DATA, STUDY, load_probes, load_runs, write_report
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 #: Episodes per traffic level of the protocol evaluation of each run's end.
 EVALUATION_EPISODES = 200
@@ -47,30 +49,35 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--frames", type=int, default=None, help="frame budget per run (default: the configs')")
     parser.add_argument("--episodes", type=int, default=EVALUATION_EPISODES, help="protocol episodes per level")
     parser.add_argument("--runs", type=Path, default=ROOT / "runs" / "from_scratch", help="run folders")
-    parser.add_argument("--results", type=Path, default=ROOT / "results", help="where the report goes")
+    parser.add_argument("--out", type=Path, default=STUDY, help="where the report goes (README.md)")
+    parser.add_argument("--data", type=Path, default=ROOT / DATA, help="the working copy of the run data")
+    parser.add_argument("--archive", type=Path, default=ARCHIVE, help="the committed run data (packed after each run)")
     parser.add_argument("--report", action="store_true", help="only regenerate the report from the kept run data")
     args = parser.parse_args(argv)
-    data = args.results / "training_from_scratch"
+    data = unpacked(args.archive, args.data)
     if not args.report:
         for seed in args.seeds:
             for recipe in args.recipes:
                 run_one(recipe, seed, args.runs, data, args.frames, args.episodes)
-                _report(data, args.results)
-    _report(data, args.results)
+                pack(data, args.archive)
+                _report(data, args.out)
+    _report(data, args.out)
     return 0
 
 
-def _report(data: Path, results: Path) -> None:
+#: The records of ``python -m benchmarks.reward_terms --hold`` (what held exploration does to the indecision
+#: penalty; their commands inside).
+REWARD_TERMS = ROOT / "results"
+
+
+def _report(data: Path, out: Path) -> None:
     runs = load_runs(data)
     if not runs:
         print(f"no finished run in {data}/runs yet")
         return
-    command = ".venv/bin/python -m benchmarks.training_from_scratch --report"
-    # What held exploration does to the indecision penalty: benchmarks/reward_terms.py --hold (their commands inside).
-    indecision = [json.loads(p.read_text()) for p in sorted(results.glob("reward_terms_hold_*.json"))]
-    paths = write_report(
-        runs, results / "training_from_scratch", command=command, probes=load_probes(data), indecision=indecision
-    )
+    command = "python -m studies.training_from_scratch --report"
+    indecision = [json.loads(p.read_text()) for p in sorted(REWARD_TERMS.glob("reward_terms_hold_*.json"))]
+    paths = write_report(runs, out / "README", command=command, probes=load_probes(data), indecision=indecision)
     for path in paths:
         print(f"wrote {path}")
 
