@@ -120,23 +120,10 @@ def type_name(tp: Any) -> str:
 
 
 def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]) -> Any:
+    """``value`` checked and converted to the annotated type ``tp`` of the field ``key`` (its bounds in ``meta``)."""
     origin = get_origin(tp)
     if origin in (Union, types.UnionType):
-        args = get_args(tp)
-        if value is None and type(None) in args:
-            return None
-        concrete = [a for a in args if a is not type(None)]
-        if len(concrete) == 1:  # Optional[X]: X's own, more precise, error
-            return _convert(concrete[0], value, source, key, meta)
-        errors = []
-        for arg in args:
-            if arg is type(None):
-                continue
-            try:
-                return _convert(arg, value, source, key, meta)
-            except ConfigError as err:
-                errors.append(err)
-        raise ConfigError(source, key, value, type_name(tp)) from errors[-1] if errors else None
+        return _convert_union(tp, value, source, key, meta)
     if origin is Literal:
         if value not in get_args(tp):
             raise ConfigError(source, key, value, type_name(tp))
@@ -157,28 +144,58 @@ def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]
         if not isinstance(value, Mapping):
             raise ConfigError(source, key, value, type_name(tp))
         return from_mapping(tp, value, source=source, prefix=key)
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(source, key, value, "true or false")
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(source, key, value, _with_bounds("an integer", meta) + _text_number_hint(value, int))
-        _check_bounds(value, source, key, meta, "an integer")
-        return value
-    if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(source, key, value, _with_bounds("a number", meta) + _text_number_hint(value))
-        value = float(value)
-        if value != value:  # NaN
-            raise ConfigError(source, key, value, _with_bounds("a number", meta))
-        _check_bounds(value, source, key, meta, "a number")
-        return value
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(source, key, value, "a string")
-        return value
+    if tp in _SCALARS:
+        return _SCALARS[tp](value, source, key, meta)
     raise TypeError(f"unsupported config type {tp!r} for '{key}'")
+
+
+def _convert_union(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]) -> Any:
+    args = get_args(tp)
+    if value is None and type(None) in args:
+        return None
+    concrete = [a for a in args if a is not type(None)]
+    if len(concrete) == 1:  # Optional[X]: X's own, more precise, error
+        return _convert(concrete[0], value, source, key, meta)
+    errors = []
+    for arg in concrete:
+        try:
+            return _convert(arg, value, source, key, meta)
+        except ConfigError as err:
+            errors.append(err)
+    raise ConfigError(source, key, value, type_name(tp)) from errors[-1] if errors else None
+
+
+def _bool(value: Any, source: str, key: str, meta: Mapping[str, Any]) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(source, key, value, "true or false")
+    return value
+
+
+def _int(value: Any, source: str, key: str, meta: Mapping[str, Any]) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(source, key, value, _with_bounds("an integer", meta) + _text_number_hint(value, int))
+    _check_bounds(value, source, key, meta, "an integer")
+    return value
+
+
+def _float(value: Any, source: str, key: str, meta: Mapping[str, Any]) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(source, key, value, _with_bounds("a number", meta) + _text_number_hint(value))
+    value = float(value)
+    if value != value:  # NaN
+        raise ConfigError(source, key, value, _with_bounds("a number", meta))
+    _check_bounds(value, source, key, meta, "a number")
+    return value
+
+
+def _str(value: Any, source: str, key: str, meta: Mapping[str, Any]) -> str:
+    if not isinstance(value, str):
+        raise ConfigError(source, key, value, "a string")
+    return value
+
+
+#: The converter of each scalar type a config field may have.
+_SCALARS = {bool: _bool, int: _int, float: _float, str: _str}
 
 
 def _text_number_hint(value: Any, kind: type = float) -> str:

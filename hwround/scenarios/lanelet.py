@@ -295,13 +295,7 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
     path = FilePath(path)
     if not path.is_file():
         raise FileNotFoundError(f"map file not found: {path}")
-    check_osm_document(path)
-    ll2 = _lanelet2()
-    try:
-        lanelet_map = ll2.io.load(str(path), map_projector())
-    except RuntimeError as err:  # lanelet2's parser: a relation naming members the map lacks, a broken element
-        first = str(err).strip().splitlines()[0][:300] if str(err).strip() else type(err).__name__
-        raise GeometryError(f"{path} is not a map lanelet2 can read: {first}") from None
+    lanelet_map = _read_map(path)
     g = _MapGraph(lanelet_map)
     ring_order = g.ring()
     ring = set(ring_order)
@@ -315,40 +309,9 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
         for lane in other_lanes
     ]
     for reg in lanelet_map.regulatoryElementLayer:
-        if not isinstance(reg, ll2.core.RightOfWay):
-            continue
-        yielding = [ll.id for ll in reg.yieldLanelets() if ll.id in g.lanelets and ll.id not in ring]
-        if not yielding:
-            continue
-        reach = {k: _road_to_ring(g, k, ring) for k in yielding}
-        if min(reach.values()) > ENTRY_REACH:
-            other = {k for lane in other_lanes for k in lane}
-            where = (
-                "they join another lane of the ring"
-                if any(j in other for k in yielding for j in g.successors[k])
-                else "another junction of the map"
-            )
-            left_out.append(
-                f"RightOfWay {reg.id}: its yielding lanelets do not lead into the ring within {ENTRY_REACH:g} m "
-                f"({where})"
-            )
-            continue
-        # One lane per entry: the yielding lanelet with the longest road before it (the others named).
-        y = max((k for k in yielding if reach[k] <= ENTRY_REACH), key=lambda k: _road_before(g, k, ring))
-        for k in yielding:
-            if k != y:
-                left_out.append(
-                    f"yielding lanelet {k} of RightOfWay {reg.id}: another lane of the entry of lanelet {y} "
-                    "(one lane per entry is driven)"
-                )
-        stop = _world(reg.stopLine) if reg.stopLine is not None else None
-        if stop is None:
-            end = g.outline[y]
-            stop = np.stack([end[BOUND_SAMPLES - 1], end[BOUND_SAMPLES]])  # the ends of its left and right bounds
-        # Of a multi-lane ring, right-of-way lanelets on another lane stand for the driven lane's beside them.
-        named = [ll.id for ll in reg.rightOfWayLanelets() if ll.id in g.lanelets]
-        priority = list(dict.fromkeys(k for n in named for k in [n, *g.beside[n]] if k in ring))
-        entries.append((_angle(center, stop.mean(axis=0)), g.upstream_source(y, ring), y, stop, priority))
+        entry = _entry_of(g, reg, ring, other_lanes, center, left_out)
+        if entry is not None:
+            entries.append(entry)
     if len(entries) < 2:
         raise GeometryError(
             f"{path}: {len(entries)} RightOfWay element(s) with a yielding lanelet off the ring; a roundabout needs 2+"
@@ -357,18 +320,7 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
     entries, exits, grouped_out = _group_legs(g, center, entries, g.downstream_sinks(ring), path)
     left_out += grouped_out
 
-    routes_lanelets = {}
-    lane_graph_ids: list[int] = []
-    for i, entry in enumerate(entries):
-        for j, sink in enumerate(exits):
-            # Through the yield lanelet, so through the ring: a slip lane from the approach to an exit is shorter.
-            head = shortest_path(g.successors, entry[1], entry[2])
-            tail = shortest_path(g.successors, entry[2], sink)
-            if head is None or tail is None:
-                raise GeometryError(f"{path}: no lanelets lead from entry {i} (lanelet {entry[1]}) to exit {j}")
-            seq = tuple(head) + tuple(tail[1:])
-            routes_lanelets[i, j] = seq
-            lane_graph_ids += [k for k in seq if k not in lane_graph_ids]
+    routes_lanelets, lane_graph_ids = _routes_lanelets(g, entries, exits, path)
     off_ring = sorted(key for key, seq in routes_lanelets.items() if not ring & set(seq))
     if off_ring:  # e.g. a spiral ring: its roads drive lanelets of no cycle, the driven lane is a cycle none uses
         i, j = off_ring[0]
@@ -414,6 +366,75 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
         levels=dict(config.levels),
         map_notes=tuple(left_out),
     )
+
+
+def _read_map(path: FilePath):
+    """The lanelet2 map at ``path`` (checked as an OSM document first), or a GeometryError naming the parser's
+    complaint."""
+    check_osm_document(path)
+    ll2 = _lanelet2()
+    try:
+        return ll2.io.load(str(path), map_projector())
+    except RuntimeError as err:  # lanelet2's parser: a relation naming members the map lacks, a broken element
+        first = str(err).strip().splitlines()[0][:300] if str(err).strip() else type(err).__name__
+        raise GeometryError(f"{path} is not a map lanelet2 can read: {first}") from None
+
+
+def _entry_of(g: _MapGraph, reg, ring: set[int], other_lanes: list, center: np.ndarray, left_out: list[str]):
+    """The entry a regulatory element makes — (angle, source lanelet, yield lanelet, stop line points,
+    right-of-way lanelets) — or None (not a RightOfWay, none of its yielding lanelets off the ring, or one that
+    does not lead into the ring: named in ``left_out``, as the entry's other lanes are)."""
+    ll2 = _lanelet2()
+    if not isinstance(reg, ll2.core.RightOfWay):
+        return None
+    yielding = [ll.id for ll in reg.yieldLanelets() if ll.id in g.lanelets and ll.id not in ring]
+    if not yielding:
+        return None
+    reach = {k: _road_to_ring(g, k, ring) for k in yielding}
+    if min(reach.values()) > ENTRY_REACH:
+        other = {k for lane in other_lanes for k in lane}
+        where = (
+            "they join another lane of the ring"
+            if any(j in other for k in yielding for j in g.successors[k])
+            else "another junction of the map"
+        )
+        left_out.append(
+            f"RightOfWay {reg.id}: its yielding lanelets do not lead into the ring within {ENTRY_REACH:g} m ({where})"
+        )
+        return None
+    # One lane per entry: the yielding lanelet with the longest road before it (the others named).
+    y = max((k for k in yielding if reach[k] <= ENTRY_REACH), key=lambda k: _road_before(g, k, ring))
+    for k in yielding:
+        if k != y:
+            left_out.append(
+                f"yielding lanelet {k} of RightOfWay {reg.id}: another lane of the entry of lanelet {y} "
+                "(one lane per entry is driven)"
+            )
+    stop = _world(reg.stopLine) if reg.stopLine is not None else None
+    if stop is None:
+        end = g.outline[y]
+        stop = np.stack([end[BOUND_SAMPLES - 1], end[BOUND_SAMPLES]])  # the ends of its left and right bounds
+    # Of a multi-lane ring, right-of-way lanelets on another lane stand for the driven lane's beside them.
+    named = [ll.id for ll in reg.rightOfWayLanelets() if ll.id in g.lanelets]
+    priority = list(dict.fromkeys(k for n in named for k in [n, *g.beside[n]] if k in ring))
+    return (_angle(center, stop.mean(axis=0)), g.upstream_source(y, ring), y, stop, priority)
+
+
+def _routes_lanelets(g: _MapGraph, entries: list, exits: list[int], path) -> tuple[dict, list[int]]:
+    """The lanelets of the route from every entry to every exit (through the entry's yield lanelet, so through the
+    ring: a slip lane from the approach to an exit is shorter), and every lanelet they drive, in order."""
+    routes_lanelets = {}
+    lane_graph_ids: list[int] = []
+    for i, entry in enumerate(entries):
+        for j, sink in enumerate(exits):
+            head = shortest_path(g.successors, entry[1], entry[2])
+            tail = shortest_path(g.successors, entry[2], sink)
+            if head is None or tail is None:
+                raise GeometryError(f"{path}: no lanelets lead from entry {i} (lanelet {entry[1]}) to exit {j}")
+            seq = tuple(head) + tuple(tail[1:])
+            routes_lanelets[i, j] = seq
+            lane_graph_ids += [k for k in seq if k not in lane_graph_ids]
+    return routes_lanelets, lane_graph_ids
 
 
 def _group_legs(g: _MapGraph, center: np.ndarray, entries: list, sinks: list[int], path) -> tuple[list, list, list]:
@@ -604,16 +625,6 @@ def _lanes(g: _MapGraph, ids: list[int], ring: set[int], routes, exits: list[int
                 leg_of.setdefault(k, i if on_entry_side else j)
     lanes = []
     for n, i in enumerate(ids):
-        if i in ring:
-            kind = "ring"
-        elif any(j in ring for j in g.successors[i]):
-            kind = "entry_curve"
-        elif any(p in ring for p in g.predecessors[i]):
-            kind = "exit_curve"
-        elif i in exits or not any(j in ring for j in _downstream(g, i, ring)):
-            kind = "exit"
-        else:
-            kind = "approach"
         lanes.append(
             LanePiece(
                 n,
@@ -621,11 +632,25 @@ def _lanes(g: _MapGraph, ids: list[int], ring: set[int], routes, exits: list[int
                 names[find(("end", i))],
                 Polyline(g.centerline[i]),
                 g.width[i],
-                kind,
+                _lane_kind(g, i, ring, exits),
                 -1 if i in ring else leg_of[i],
             )
         )
     return lanes
+
+
+def _lane_kind(g: _MapGraph, i: int, ring: set[int], exits: list[int]) -> str:
+    """What lanelet ``i`` is to the roundabout: ring, entry_curve (into the ring), exit_curve (out of it), exit or
+    approach."""
+    if i in ring:
+        return "ring"
+    if any(j in ring for j in g.successors[i]):
+        return "entry_curve"
+    if any(p in ring for p in g.predecessors[i]):
+        return "exit_curve"
+    if i in exits or not any(j in ring for j in _downstream(g, i, ring)):
+        return "exit"
+    return "approach"
 
 
 def _downstream(g: _MapGraph, i: int, ring: set[int]) -> set[int]:

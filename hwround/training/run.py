@@ -73,17 +73,14 @@ def resolve_config_path(name_or_path: str | Path) -> Path:
     raise ConfigError("<arguments>", "config", str(name_or_path), f"a YAML path or one of {names}")
 
 
-def load_train_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> TrainConfig:
-    """Load and check a training config (the levels it trains and evaluates must exist in its scenario), with
-    ``overrides`` (``KEY=VALUE``, dotted keys: ``hwround train --set``) merged over the file."""
-    path = resolve_config_path(path)
-    source = str(path) + (f" with --set {' '.join(overrides)}" if overrides else "")
-    cfg = from_mapping(TrainConfig, with_overrides(load_yaml(path), overrides), source=source)
+def _check_scenarios(cfg: TrainConfig, path: str, source: str) -> None:
+    """The levels the run trains and evaluates exist in its scenario; every scenario of its mix exists and has the
+    levels it trains."""
     levels = load_scenario_config(cfg.task.scenario).levels
     for key, names in (("level_mix", cfg.level_mix), ("evaluation.levels", cfg.evaluation.levels)):
         for name in names:
             if name not in levels:
-                raise ConfigError(str(path), key, name, f"levels of {cfg.task.scenario}: {list(levels)}")
+                raise ConfigError(path, key, name, f"levels of {cfg.task.scenario}: {list(levels)}")
     for scenario in cfg.scenario_mix:
         try:
             mixed = load_scenario_config(scenario).levels
@@ -92,6 +89,15 @@ def load_train_config(path: str | Path, overrides: list[str] | tuple[str, ...] =
         for name in cfg.level_mix:
             if name not in mixed:
                 raise ConfigError(source, "scenario_mix", scenario, f"a scenario with the levels {list(cfg.level_mix)}")
+
+
+def load_train_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> TrainConfig:
+    """Load and check a training config (the levels it trains and evaluates must exist in its scenario), with
+    ``overrides`` (``KEY=VALUE``, dotted keys: ``hwround train --set``) merged over the file."""
+    path = resolve_config_path(path)
+    source = str(path) + (f" with --set {' '.join(overrides)}" if overrides else "")
+    cfg = from_mapping(TrainConfig, with_overrides(load_yaml(path), overrides), source=source)
+    _check_scenarios(cfg, str(path), source)
     low, high = cfg.task.aggressiveness
     if cfg.agent == "active" and not cfg.extrapolated_aggressiveness and (low < 0.0 or high > 1.0):
         raise ConfigError(

@@ -422,6 +422,21 @@ class AsyncActorCritic(BaseAlgorithm):
         stopped instead of starting again."""
         return min(1.0, self.num_timesteps / max(1, total_timesteps))
 
+    def _check_learn_arguments(
+        self, total_timesteps: int, checkpoint_every: int | None, checkpoint_path: str | None
+    ) -> None:
+        """Refuse a budget that is no positive integer (or would run for years), a checkpoint schedule without a
+        path, and a model without an env, before anything starts."""
+        if not _is_int(total_timesteps) or not 1 <= total_timesteps <= MAX_TIMESTEPS:
+            raise ValueError(
+                f"total_timesteps = {total_timesteps!r} is not allowed; allowed: an integer from 1 to "
+                f"{MAX_TIMESTEPS:,} (more would run for years: a typo, not a budget)"
+            )
+        if checkpoint_every is not None and (checkpoint_every < 1 or not checkpoint_path):
+            raise ValueError("checkpoint_every needs a positive number of updates and a checkpoint_path")
+        if self.env_factory is None:
+            raise ValueError("this model has no env: pass env= when loading it, or set_env() a registered env")
+
     def learn(
         self,
         total_timesteps: int,
@@ -446,15 +461,7 @@ class AsyncActorCritic(BaseAlgorithm):
             reset_num_timesteps=False)`` resumes, losing at most the work since that checkpoint.
         :param checkpoint_path: where checkpoints go.
         """
-        if not _is_int(total_timesteps) or not 1 <= total_timesteps <= MAX_TIMESTEPS:
-            raise ValueError(
-                f"total_timesteps = {total_timesteps!r} is not allowed; allowed: an integer from 1 to "
-                f"{MAX_TIMESTEPS:,} (more would run for years: a typo, not a budget)"
-            )
-        if checkpoint_every is not None and (checkpoint_every < 1 or not checkpoint_path):
-            raise ValueError("checkpoint_every needs a positive number of updates and a checkpoint_path")
-        if self.env_factory is None:
-            raise ValueError("this model has no env: pass env= when loading it, or set_env() a registered env")
+        self._check_learn_arguments(total_timesteps, checkpoint_every, checkpoint_path)
         if reset_num_timesteps:
             self.updates = np.zeros(self.n_workers, dtype=np.int64)
             self.worker_episodes = np.zeros(self.n_workers, dtype=np.int64)
