@@ -28,11 +28,11 @@ def main() -> None:
     args = parser.parse_args()
     for result in record_episodes(
         args.policy,
-        args.scenario,
-        args.level,
-        args.episodes,
-        args.seed,
-        args.out,
+        scenario=args.scenario,
+        level=args.level,
+        episodes=args.episodes,
+        seed=args.seed,
+        out=args.out,
         layers=args.layers,
         gif=args.gif,
         actives=args.actives,

@@ -33,11 +33,11 @@ def _render(args: argparse.Namespace) -> int:
     refuse_overwrite(targets, None, args.force, "choose another --out or --seed")
     results = record_episodes(
         args.policy,
-        args.scenario,
-        args.level,
-        args.episodes,
-        args.seed,
-        args.out,
+        scenario=args.scenario,
+        level=args.level,
+        episodes=args.episodes,
+        seed=args.seed,
+        out=args.out,
         layers=args.layers,
         gif=args.gif,
         actives=args.actives,
