@@ -6,6 +6,7 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import quiet
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
@@ -20,16 +21,6 @@ P, NP, C = int(OutputState.PERMITTED), int(OutputState.NOT_PERMITTED), int(Outpu
 
 def make_env(**task):
     return RoundaboutInsertionEnv(config={"task": {"scenario": "train", **task}})
-
-
-def quiet(env):
-    """No passives, no arrivals: the active alone, or with hand-placed vehicles."""
-    sim = env.sim
-    sim.arrival_rates[:] = 0.0
-    sim.next_arrival[:] = np.inf
-    sim.pending[:] = False
-    for vid in [int(v) for v, ext in zip(sim.vehicles.id[: sim.n], sim.vehicles.external[: sim.n]) if not ext]:
-        sim.remove_vehicle(vid)
 
 
 def place_active(env, distance_to_stop, speed=0.0):

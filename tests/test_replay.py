@@ -251,16 +251,21 @@ def test_cli_replay_writes_the_table(osm, own_episodes, tmp_path, capsys):
     assert "none.csv" in capsys.readouterr().err
 
 
+def _labelling(osm, own_episodes, monkeypatch, n):
+    """The replay env of the first recording and its first ``n`` decision sequences, drawn offscreen."""
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    roundabout = make_scenario(osm)
+    recorded = match_tracks(roundabout, load_tracks(own_episodes[0]))
+    sequences = decision_sequences(roundabout, recorded)[:n]
+    return ReplayInsertionEnv(recorded, {"task": {"scenario": osm, "level": "high"}}), sequences
+
+
 def test_the_labelling_interface_records_the_held_key_per_frame(osm, own_episodes, monkeypatch, tmp_path):
     import pygame
 
     from hwround.replay.labels import label_sequences, load_labels, profiles, with_profile, write_labels
 
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    roundabout = make_scenario(osm)
-    recorded = match_tracks(roundabout, load_tracks(own_episodes[0]))
-    sequences = decision_sequences(roundabout, recorded)[:2]
-    env = ReplayInsertionEnv(recorded, {"task": {"scenario": osm, "level": "high"}})
+    env, sequences = _labelling(osm, own_episodes, monkeypatch, 2)
     # Scripted keys: space pressed at the 3rd frame of the first sequence and released at its 5th; then
     # pressed again at the 2nd frame of the second sequence and held to its end.
     n0 = len(sequences[0].times)
@@ -310,11 +315,7 @@ def test_labels_are_written_sequence_by_sequence_and_ctrl_c_stops_as_escape(osm,
 
     from hwround.replay.labels import label_sequences, load_labels, write_labels
 
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    roundabout = make_scenario(osm)
-    recorded = match_tracks(roundabout, load_tracks(own_episodes[0]))
-    sequences = decision_sequences(roundabout, recorded)[:3]
-    env = ReplayInsertionEnv(recorded, {"task": {"scenario": osm, "level": "high"}})
+    env, sequences = _labelling(osm, own_episodes, monkeypatch, 3)
     n0 = len(sequences[0].times)
     calls = iter(range(10**6))
     written = []

@@ -3,6 +3,7 @@ path noise on the road, the passives' late reaction to an intruder. Hand-placed 
 
 import numpy as np
 import pytest
+from conftest import quiet
 
 from hwround.baselines.policies import safe_following_gap
 from hwround.config.schema import StartConfig
@@ -80,12 +81,7 @@ def test_starts_fit_in_running_traffic(level):
 def quiet_env(**task):
     env = RoundaboutInsertionEnv(config={"task": {"scenario": "train", "level": "low", **task}})
     env.reset(seed=0, options={"entry": 0, "exit": 1, "aggressiveness": 0.5, "target_speed": 10.0})
-    sim = env.sim
-    sim.arrival_rates[:] = 0.0
-    sim.next_arrival[:] = np.inf
-    sim.pending[:] = False
-    for vid in [int(v) for v, ext in zip(sim.vehicles.id[: sim.n], sim.vehicles.external[: sim.n]) if not ext]:
-        sim.remove_vehicle(vid)
+    quiet(env)
     return env
 
 
