@@ -8,7 +8,7 @@ Run it before and after a change; equal digests mean bit-identical behaviour on 
     states, then 2 with perception and path noise on: every observation (image and vector), reward, reward
     term and outcome; and 2 episodes of 3 actives through ``MultiActiveVecEnv``.
 
-    .venv/bin/python -m benchmarks.behaviour_hash [--out FILE] [--compare results/benchmarks/behaviour_hash.json]
+    .venv/bin/python -m benchmarks.behaviour_hash [--out FILE] [--compare benchmarks/results/behaviour_hash.json]
 
 ``--compare`` checks the digests against a file written before (exit status 1 when any differs).
 """

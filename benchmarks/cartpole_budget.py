@@ -3,7 +3,7 @@
 2 learners, ``learning_rate=1e-3``, a deterministic 10-episode evaluation after every ``--chunk`` steps, up to
 ``--budget`` steps; for each seed, the local backend for DA3C and A3C, and the Ray backend for DA3C.
 
-    .venv/bin/python -m benchmarks.cartpole_budget [--seeds 0 1 2 3 4 5] [--out results/benchmarks/cartpole_budget.md]
+    .venv/bin/python -m benchmarks.cartpole_budget [--seeds 0 1 2 3 4 5] [--out benchmarks/results/cartpole_budget.md]
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Why a policy crashes and times out, episode by episode, on the protocol's own episodes.
 
     .venv/bin/python -m benchmarks.crash_taxonomy --policy models/train_da3c_scratch.zip --scenario train \\
-        --episodes 3000 --out results/benchmarks/crash_taxonomy_train.md
+        --episodes 3000 --out out/studies/ceiling/crash_taxonomy_train.md
 
 A watcher follows the active at every simulation step of every episode (the episodes, seeds and outcomes are the
 protocol's: ``hwround evaluate`` with the same policy, scenario, episodes and seed gives the same outcomes) and

@@ -5,7 +5,7 @@ the records agree (they may differ only at a near-tie of two logits).
     .venv/bin/python -m benchmarks.evaluation_speed                     # the from-scratch agent, train/high
     .venv/bin/python -m benchmarks.evaluation_speed --episodes 1600 --batches 1 4 8 16
 
-Writes ``results/benchmarks/evaluation_speed.md``. Each batch runs the same episodes (``--episodes`` per worker and
+Writes ``benchmarks/results/evaluation_speed.md``. Each batch runs the same episodes (``--episodes`` per worker and
 level, 2 workers); report the ratio, as absolute episodes/s vary between days on these machines.
 """
 
@@ -40,7 +40,7 @@ def main() -> None:
     # 400 episodes are 8 chunks: batch 4 gives each of 2 workers a group (batch 8 would leave one idle).
     parser.add_argument("--batches", type=int, nargs="+", default=[1, 4], help="the first is the reference")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "benchmarks" / "evaluation_speed.md")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "evaluation_speed.md")
     args = parser.parse_args()
     rows, reference, base_rate = [], None, None
     for batch in args.batches:

@@ -6,7 +6,7 @@ Frames per second of DA3C (the paper's network, as ``learner_speed.py``), from e
   - one and two learners on a stand-in env with the insertion env's spaces whose step costs nothing
     (fixed observations, 120-step episodes): the learner machinery alone.
 
-    .venv/bin/python -m benchmarks.learner_breakdown [--steps 3000] [--out results/benchmarks/learner_breakdown.md]
+    .venv/bin/python -m benchmarks.learner_breakdown [--steps 3000] [--out benchmarks/results/learner_breakdown.md]
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ left out for every algorithm alike. Targets: DA3C >= 1.5x SB3 A2C's frames per s
 >= 70% of its compute ceiling.
 
     .venv/bin/python -m benchmarks.learner_speed [--steps 6000] [--learners da3c a2c ...]
-        [--out results/benchmarks/learner_speed.md]
+        [--out benchmarks/results/learner_speed.md]
 """
 
 from __future__ import annotations

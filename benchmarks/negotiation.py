@@ -2,9 +2,9 @@
 (:func:`hwround.traffic.metrics.negotiations`), who went first, by the aggressiveness of both drivers; for the
 rule-based passives and, with ``--passives MODEL``, the learned ones.
 
-Writes ``results/negotiation.md`` (per traffic: conflicts, the share the timid driver yielded, and the share of
-conflicts the entrant won per aggressiveness bin of both) and ``results/negotiation.png`` (those shares as
-heat maps, one per traffic).
+Writes ``<out>/negotiation.md`` (per traffic: conflicts, the share the timid driver yielded, and the share of
+conflicts the entrant won per aggressiveness bin of both) and ``<out>/negotiation.png`` (those shares as heat maps,
+one per traffic); the learned passives' are kept in ``studies/learned_passives/``.
 
     .venv/bin/python -m benchmarks.negotiation --passives models/passives_learned.zip [--duration 3600]
 """
@@ -57,7 +57,7 @@ def main() -> None:
     parser.add_argument("--levels", nargs="+", default=["medium", "high"])
     parser.add_argument("--duration", type=float, default=3600.0, help="simulated seconds per level and seed")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
-    parser.add_argument("--out", type=Path, default=ROOT / "results")
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "benchmarks")
     parser.add_argument("--name", default="negotiation", help="the report's file name in --out (.md and .png)")
     args = parser.parse_args()
     kinds = {"rule-based": None}

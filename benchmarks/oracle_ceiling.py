@@ -7,7 +7,7 @@ available time (``--long-limit``): a reach there means the available time, not t
 a failure there too means no wait-then-go entry reaches at all.
 
     .venv/bin/python -m benchmarks.oracle_ceiling --scenario train --episodes 200 \\
-        --out results/benchmarks/oracle_ceiling_train.md
+        --out out/studies/ceiling/oracle_ceiling_train.md
 """
 
 from __future__ import annotations

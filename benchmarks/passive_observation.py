@@ -9,7 +9,7 @@
    features hold what the rule-based drivers decide from; it does not say that a raster would not hold more.
 
     .venv/bin/python -m benchmarks.passive_observation [--seconds 1800] \
-        [--out results/benchmarks/passive_observation.md]
+        [--out out/studies/learned_passives/passive_observation.md]
 """
 
 from __future__ import annotations

@@ -1,16 +1,16 @@
 """What each term of the paper's reward adds up to per episode, for a policy acting greedily or by sampling.
 
 Why it exists: after an imitation warm start, D-A3C with the paper's reward drifted to always-Permitted
-(``results/training_warm_start.md``). r_indecision charges every change from Permitted to Not Permitted or
-Caution; a learner samples its actions, so a policy that is unsure between Permitted and Not Permitted pays it at
-every flip, which the greedy policy that is evaluated does not. This script measures that cost.
+(``studies/imitation_warm_start/README.md#training_warm_start``). r_indecision charges every change from Permitted
+to Not Permitted or Caution; a learner samples its actions, so a policy that is unsure between Permitted and Not
+Permitted pays it at every flip, which the greedy policy that is evaluated does not. This script measures that cost.
 
     .venv/bin/python -m benchmarks.reward_terms --policy models/train_warm_start.zip --episodes 100
     .venv/bin/python -m benchmarks.reward_terms --policy random --hold 1 8 --name reward_terms_hold_random
 
-Writes ``results/reward_terms.md`` and ``.json`` (``--out``, ``--name``): per mode (greedy, sampled, and with
-``--hold MIN MAX`` sampled with each sample kept for a number of decisions drawn uniformly in [MIN, MAX], as the
-learners' held exploration does), the mean of each reward term per episode and the outcome shares, on the
+Writes ``<out>/<name>.md`` and ``.json`` (kept in ``studies/imitation_warm_start/``): per mode (greedy, sampled,
+and with ``--hold MIN MAX`` sampled with each sample kept for a number of decisions drawn uniformly in [MIN, MAX],
+as the learners' held exploration does), the mean of each reward term per episode and the outcome shares, on the
 protocol's medium traffic of ``train`` (seeds 500...).
 """
 
@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--level", default="medium")
     parser.add_argument("--seed", type=int, default=500)
-    parser.add_argument("--out", type=Path, default=Path("results"))
+    parser.add_argument("--out", type=Path, default=Path("out/benchmarks"))
     parser.add_argument("--name", default="reward_terms")
     parser.add_argument(
         "--hold", type=int, nargs=2, metavar=("MIN", "MAX"), help="also sample with held exploration in [MIN, MAX]"

@@ -3,12 +3,13 @@ target (each seed's deterministic evaluation reaches >= 0.95 at medium traffic, 
 its best later in its run).
 
 Reads the run folders of ``hwround train --config CONFIG --seed S`` (``evals.csv``, ``meta.json``,
-``config.yaml``), copies those small files to ``results/runs/<run>/`` so that the report is regenerated from
-committed data, and writes ``results/<name>.md`` and ``.png``:
+``config.yaml``), copies those small files to ``<results>/runs/<run>/`` so that the report is regenerated from
+committed data, and writes ``benchmarks/results/<name>.md`` and ``.png``:
 
     .venv/bin/python -m benchmarks.seeds_report --runs runs/da3c_train_anchored_seed0 runs/da3c_train_anchored_seed1 \\
         runs/da3c_train_anchored_seed2 --name training_anchored
-    .venv/bin/python -m benchmarks.seeds_report --runs results/runs/da3c_train_anchored_seed* --name training_anchored
+    .venv/bin/python -m benchmarks.seeds_report --runs runs/da3c_train_anchored_seed* \
+        --results out/studies/imitation_warm_start --name training_anchored
 """
 
 from __future__ import annotations
@@ -55,9 +56,9 @@ def markdown(runs: list[dict], target: float, max_drop: float, command: str, not
     lines = [
         "# Seeds of one training config",
         "",
-        f"Written by `{command}` from each run's `evals.csv` (kept in `results/runs/`). Evaluations: the protocol's",
-        "own episodes with the deterministic policy on the held-out seed of the config (`evaluation:`); the first",
-        "row of a run is the network it starts from. Target: reach >= "
+        f"Written by `{command}` from each run's `evals.csv` (kept in `runs/` beside this report). Evaluations: the",
+        "protocol's own episodes with the deterministic policy on the held-out seed of the config (`evaluation:`);",
+        "the first row of a run is the network it starts from. Target: reach >= "
         f"{target} at some evaluation after frame 0, and no later evaluation more than {max_drop} below the best "
         "so far.",
         "",
@@ -114,8 +115,8 @@ def plot(runs: list[dict], path: Path, target: float) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--runs", nargs="+", type=Path, required=True, help="run folders of hwround train")
-    parser.add_argument("--name", required=True, help="results/<name>.md and .png")
-    parser.add_argument("--results", type=Path, default=Path("results"))
+    parser.add_argument("--name", required=True, help="benchmarks/results/<name>.md and .png")
+    parser.add_argument("--results", type=Path, default=Path("out/benchmarks"))
     parser.add_argument("--target", type=float, default=0.95)
     parser.add_argument("--max-drop", type=float, default=0.05)
     parser.add_argument("--note", default="", help="a paragraph for the report (what the numbers do not say)")

@@ -11,8 +11,8 @@ project's goal: <= 1 hour on the 2 cores of the machines this project trains on.
 A run that starts from another stage's model (``init_from``) names the model cards of those stages with
 ``--stages``: their wall time (the imitation's, or the whole run's) is added to the run's own.
 
-Writes ``results/time_to_skill.md`` and ``.json`` (``--results``, ``--name``). Training is resumed when its
-folder already holds a checkpoint, so a killed benchmark goes on where it stopped.
+Writes ``<results>/<name>.md`` and ``.json`` (kept in ``studies/imitation_warm_start/`` and ``studies/ceiling/``).
+Training is resumed when its folder already holds a checkpoint, so a killed benchmark goes on where it stopped.
 """
 
 from __future__ import annotations
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="runs/time_to_skill", help="where --config's run folder goes")
     parser.add_argument("--stages", nargs="*", type=Path, default=[], help="model cards of the stages before")
     parser.add_argument("--threshold", type=float, default=0.95, help="reach of the first skilled evaluation")
-    parser.add_argument("--results", type=Path, default=Path("results"))
+    parser.add_argument("--results", type=Path, default=Path("out/benchmarks"))
     parser.add_argument("--name", default="time_to_skill")
     args = parser.parse_args(argv)
     if not 0.0 < args.threshold <= 1.0:

@@ -5,9 +5,9 @@ arrival to the yield line beyond the free-flow time), the longest time a passive
 passive-passive collisions and deadlocks. Then, per scenario, the capacity of leg 0 kept saturated against
 the circulating flow in front of it, beside HCM 2010's c = 1130 exp(-0.001 v_c).
 
-    .venv/bin/python -m benchmarks.traffic [--duration 1800] [--seed 0] [--out results/benchmarks/traffic.md]
+    .venv/bin/python -m benchmarks.traffic [--duration 1800] [--seed 0] [--out benchmarks/results/traffic.md]
     .venv/bin/python -m benchmarks.traffic --passives models/passives_learned.zip \
-        --out results/benchmarks/traffic_learned.md
+        --out out/studies/learned_passives/traffic_learned.md
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ too fast, a start too fast to stop at the line) happens in the first seconds.
     .venv/bin/python -m benchmarks.unsurvivable_starts                        # train and campus, 3,000 per level
     .venv/bin/python -m benchmarks.unsurvivable_starts --episodes 500 --scenarios train
 
-Writes ``results/benchmarks/unsurvivable_starts.md``; exits 1 if any episode crashed.
+Writes ``benchmarks/results/unsurvivable_starts.md``; exits 1 if any episode crashed.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=3000, help="episodes per traffic level (default 3000)")
     parser.add_argument("--scenarios", nargs="+", default=["train", "campus"], help="default: train campus")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "benchmarks", help="folder of the report")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="folder of the report")
     args = parser.parse_args()
     rows, crashed = [], []
     for scenario in args.scenarios:

@@ -13,8 +13,8 @@ from hwround.scenarios import describe_roundabout, make_scenario
 from hwround.traffic.metrics import capacity_curve, simulate_experiment
 
 #: The demo's agent, package data (``hwround/models/``) so that the demo drives it from a wheel too: D-A3C trained
-#: from scratch, which beats the anchored imitation agent on Table 1's protocol (results/table1_train_scratch.md
-#: against results/table1_train_anchored.md).
+#: from scratch, which beats the anchored imitation agent on Table 1's protocol (studies/rule_comparison/README.md:
+#: table1_train_scratch against table1_train_anchored).
 SHIPPED_MODEL = "train_da3c_scratch"
 #: The circulating demands (veh/h) of the demo's short entry-capacity curve, each measured for the config's
 #: ``duration``.

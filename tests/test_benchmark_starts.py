@@ -4,8 +4,9 @@ always waits never crashes, and critical-gap acceptance never crashes in the fir
 The episodes are cut short (a 4 s or 2 s available time): what an unsurvivable start does (an overlap, a
 follower too close or too fast, a start too fast to stop at the line) happens in the first seconds. Before the
 fairness fixes it happened in about 2 % of the episodes at high traffic, about 6 of the 300 checked here.
-``benchmarks/unsurvivable_starts.py`` checks the protocol's full 3,000 per level; ``results/table1_train.md``
-holds ``wait`` over the full available time (0 crashes in 9,000 episodes).
+``benchmarks/unsurvivable_starts.py`` checks the protocol's full 3,000 per level;
+``studies/rule_comparison/README.md#table1_train`` holds ``wait`` over the full available time (0 crashes in 9,000
+episodes).
 """
 
 import pytest

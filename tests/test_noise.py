@@ -215,7 +215,7 @@ def test_a_curriculum_trains_end_to_end_and_resumes_without_training_again(tmp_p
     cfg = replace(
         smoke,
         algorithm=replace(smoke.algorithm, anchor_coef=1.0),  # as the shipped agent, whose file has its anchor
-        init_from="models/train_da3c_anchored.zip",
+        init_from="models/random_da3c_anchored.zip",
         level_mix=("low",),
         curriculum=CurriculumConfig(noise="camera", scales=(1.0,), stage_frames=300, advance_reach=0.0),
     )

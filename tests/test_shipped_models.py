@@ -16,8 +16,8 @@ def test_a_path_wins_then_its_file_name_is_looked_up_in_order(tmp_path, monkeypa
     assert find_model("mine.zip") == Path("mine.zip")  # a file at the path, as given
     # The repository's models/ from the checkout; the package's own models (the defaults' ones) last.
     assert checkout_models() == ROOT / "models"
-    assert find_model("models/train_da3c_anchored.zip") == ROOT / "models" / "train_da3c_anchored.zip"
-    assert find_model("train_da3c_anchored") == ROOT / "models" / "train_da3c_anchored.zip"
+    assert find_model("models/noised_da3c_scratch.zip") == ROOT / "models" / "noised_da3c_scratch.zip"
+    assert find_model("noised_da3c_scratch") == ROOT / "models" / "noised_da3c_scratch.zip"
     assert find_model("models/passives_learned.zip") == PACKAGE_MODELS / "passives_learned.zip"
     assert find_model("models/train_da3c_scratch.zip") == PACKAGE_MODELS / "train_da3c_scratch.zip"
     # $HWROUND_MODELS comes first.

@@ -286,6 +286,6 @@ def protocol_arguments(parser: argparse.ArgumentParser, episodes: int, per: str,
         "equal to 1 but for near-ties of two logits, so a table records its batch)",
     )
     parser.add_argument("--seed", type=bounded(int, 0), default=0)
-    parser.add_argument("--out", default="results")
+    parser.add_argument("--out", default="out")
     parser.add_argument("--name", help=f"file name stem of the results (default: {name})")
     force_argument(parser)

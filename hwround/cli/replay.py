@@ -197,7 +197,7 @@ def register(sub) -> None:
         default=0,
         help="write videos of the N sequences each policy matched least (at the first aggressiveness)",
     )
-    rp.add_argument("--out", default="results/replay")
+    rp.add_argument("--out", default="out/replay")
     force_argument(rp)
     rp.add_argument("--no-progress", action="store_true", help="no progress bar")
     rp.add_argument("--set", nargs="+", action="extend", type=task_override, metavar="task.KEY=VALUE", help=SET_HELP)

@@ -2,7 +2,7 @@
 
 With about ten vehicles, a vectorized numpy expression over (n, n, K) pairs costs a few microseconds per
 operation whatever its size; these loops do the same arithmetic in the same order, so results are identical
-to the numpy formulation they replace (the traffic figures in ``results/benchmarks`` did not move).
+to the numpy formulation they replace (the traffic figures in ``benchmarks/results/`` did not move).
 Compiled once per machine and cached next to this file (``cache=True``).
 """
 

@@ -190,12 +190,20 @@ def load_runs(data: Path) -> list[ComparisonRun]:
     return sorted(runs, key=lambda r: (order.get(r.algorithm, len(order)), r.seed))
 
 
-def constant_references(table1: Path, level: str = "high") -> dict[str, float]:
+def constant_references(table1: Path | None = None, level: str = "high") -> dict[str, float]:
     """Reach of the blind constant policies (always Permitted / Caution) at ``level`` from Table 1's summary
-    (``table1_train.json``, as ``hwround evaluate`` writes it)."""
-    if not table1.exists():
+    (``table1_train.json``, as ``hwround evaluate`` writes it: the file given, else the one kept by the rule
+    comparison study)."""
+    if table1 is None:
+        from studies.rule_comparison import STUDY as RULE_COMPARISON
+
+        kept = RULE_COMPARISON.members()
+        data = kept.json(TABLE1) if TABLE1 in kept.files else {"summary": []}
+    elif table1.exists():
+        data = json.loads(table1.read_text())
+    else:
         return {}
-    rows = json.loads(table1.read_text())["summary"]
+    rows = data["summary"]
     return {
         r["policy"]: float(r["reaches"])
         for r in rows
@@ -450,8 +458,8 @@ def _band(ax, x: np.ndarray, curves: np.ndarray, colour: str, label: str) -> Non
     ax.fill_between(x, curves.min(axis=0), curves.max(axis=0), color=colour, alpha=0.2, lw=0)
 
 
-#: Table 1's protocol results (the constant policies' reach beside the curves).
-TABLE1 = STUDY.parents[1] / "results" / "table1_train.json"
+#: Table 1's protocol results (the constant policies' reach beside the curves), kept by the rule comparison study.
+TABLE1 = "table1_train.json"
 
 
 def write_report(
@@ -462,7 +470,6 @@ def write_report(
     table1: Path | None = None,
 ) -> list[Path]:
     """Write ``<out>.md`` and ``<out>.png`` (``out`` without suffix) from ``runs``; returns their paths."""
-    table1 = table1 or TABLE1
     references = constant_references(table1)
     reference = max(references.values()) if references else None
     png = plot(runs, out.with_suffix(".png"), references)

@@ -65,9 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-#: The records of ``python -m benchmarks.reward_terms --hold`` (what held exploration does to the indecision
-#: penalty; their commands inside).
-REWARD_TERMS = ROOT / "results"
+#: Where the study's data keeps the records of ``python -m benchmarks.reward_terms --hold`` (what held exploration
+#: does to the indecision penalty; their commands inside).
+REWARD_TERMS = "reward_terms"
 
 
 def _report(data: Path, out: Path) -> None:
@@ -76,7 +76,7 @@ def _report(data: Path, out: Path) -> None:
         print(f"no finished run in {data}/runs yet")
         return
     command = "python -m studies.training_from_scratch --report"
-    indecision = [json.loads(p.read_text()) for p in sorted(REWARD_TERMS.glob("reward_terms_hold_*.json"))]
+    indecision = [json.loads(p.read_text()) for p in sorted((data / REWARD_TERMS).glob("reward_terms_hold_*.json"))]
     paths = write_report(runs, out / "README", command=command, probes=load_probes(data), indecision=indecision)
     for path in paths:
         print(f"wrote {path}")

@@ -25,7 +25,7 @@ entries:
   - {angle_deg: 155.0, arc: 1, approach_length: 55.0, exit_length: 45.0, entry_radius: 12.0, exit_radius: 15.0,
      bend_deg: 25.0, bend_radius: 60.0, bend_start: 30.0}
   - {angle_deg: 235.0, arc: 1, approach_length: 55.0, exit_length: 45.0, entry_radius: 12.0, exit_radius: 15.0}
-# The active's available time (calibrated, see results/calibration.md): the paper's random policy times out
+# The active's available time (calibrated, see studies/rule_comparison/README.md#calibration): the paper's random policy times out
 # 4.6 % of its episodes here. Ours (a uniform draw every 0.2 s) needs about 3x always-Permitted's time (median
 # 68 s against 25 s on these longer routes), so the limit is long: 130 s gives 5.5 % time-overs.
 time_limit: 130.0

@@ -23,14 +23,14 @@ entries:
   - {angle_deg: 105.0, approach_length: 45.0, exit_length: 35.0, entry_radius: 15.0, exit_radius: 20.0,
      bend_deg: 15.0, bend_radius: 60.0, bend_start: 25.0}
   - {angle_deg: 220.0, approach_length: 45.0, exit_length: 35.0, entry_radius: 15.0, exit_radius: 20.0}
-# The active's available time (calibrated, see results/calibration.md): the paper's rule of 25 m times out
+# The active's available time (calibrated, see studies/rule_comparison/README.md#calibration): the paper's rule of 25 m times out
 # 54 % of its episodes. Free-flow crossings take 15-22 s here (always Permitted: median 17 s, 90th percentile
 # 21.6 s), so 28 s leaves a driver that reads the traffic time to wait for a gap, but not for a roundabout
 # with nobody within 25 m (rule 25 m: 0.51 reach, 0.48 time-over; 40 s gave 0.79 / 0.20).
 time_limit: 28.0
 # Paper, Experiments: low / medium / high traffic = at most 4 / 6 / 8 passives at once ("populating the
 # roundabout simultaneously"). Demand (arrivals per entry) exceeds what the caps admit, so the count is held at
-# its maximum: 3.99 / 5.96 / 7.91 passives present on average while an active drives (results/calibration.md).
+# its maximum: 3.99 / 5.96 / 7.91 passives present on average while an active drives (studies/rule_comparison/README.md#calibration).
 levels:
   low:    {max_vehicles: 4, arrival_rate: 900.0}
   medium: {max_vehicles: 6, arrival_rate: 900.0}

@@ -1,7 +1,7 @@
 # D-A3C on the training roundabout from the imitation warm start (models/train_warm_start.zip, made by
 # gap3_imitation_more), anchored to it: the loss gains anchor_coef * KL(pi_0 || pi) on the visited states
 # (sb3_dA3C/common/losses.py). Without the anchor, D-A3C with the paper's reward took the warm start apart within
-# 100,000 frames (results/training_warm_start.md): sampled output states that leave Permitted pay r_indecision at
+# 100,000 frames (studies/imitation_warm_start/README.md#training_warm_start): sampled output states that leave Permitted pay r_indecision at
 # every flip, so the gradient pushes towards always-Permitted. The paper's reward, task and network; every
 # traffic level mixed. Train it again (one folder per seed) with
 #   hwround train --config da3c_train_anchored --seed 0 --out runs

@@ -2,7 +2,7 @@
 # reads the simulator): a documented deviation from the paper (hwround/training/imitation.py says why).
 # gap:3 rather than gap:5: a vehicle 3 s from the merge point (~25 m) is inside the 50 m view, one 5 s away
 # often is not, so gap:5 asks for decisions the observation cannot explain (both rules' figures: the tables in
-# results/, e.g. results/table1_train.md).
+# studies/rule_comparison/README.md#table1_train).
 # The paper's reward, task and network; every traffic level mixed. Train it again with
 #   hwround train --config da3c_train_imitation
 name: da3c_train_imitation
