@@ -1,6 +1,6 @@
 """No start that no policy survives, over the protocol's own 3,000 episodes per level: an active that always
 waits never crashes (4 s available time), and critical-gap acceptance (``gap:5``) never crashes in the first 2 s
-of an episode. ``tests/test_benchmark_starts.py`` checks the first 300 episodes of each level; this is the full
+of an episode. ``tests/task/test_unsurvivable_starts.py`` checks the first 300 episodes of each level; this is the full
 count. The episodes are cut short because what an unsurvivable start does (an overlap, a follower too close or
 too fast, a start too fast to stop at the line) happens in the first seconds.
 

@@ -315,8 +315,8 @@ def traffic_of(runs: list[ComparisonRun]) -> str:
 
 def setting(runs: list[ComparisonRun]) -> str:
     """What every run of the study shares, read from the first run's config (the configs differ only in what is
-    an algorithm's own, as tests/test_comparison.py checks): scenario, traffic, aggressiveness, and the
-    from-scratch recipe's learner options where the configs set them."""
+    an algorithm's own, as tests/studies/test_algorithm_comparison.py checks): scenario, traffic, aggressiveness,
+    and the from-scratch recipe's learner options where the configs set them."""
     cfg = runs[0].config
     task = cfg.get("task", {})
     traffic = traffic_of(runs)

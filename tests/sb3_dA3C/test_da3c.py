@@ -1,4 +1,4 @@
-"""D-A3C and A3C: update counts, the frozen copy, SB3 compatibility. Learning: tests/test_convergence.py (one
+"""D-A3C and A3C: update counts, the frozen copy, SB3 compatibility. Learning: tests/sb3_dA3C/test_convergence.py (one
 learner, deterministic) and benchmarks/cartpole_budget.py (several asynchronous learners, over seeds)."""
 
 import functools
@@ -403,7 +403,7 @@ def test_every_committed_cartpole_budget_run_reached_the_target():
     """The asynchronous runs' convergence lives in a benchmark (a seed does not fix them); its output is checked."""
     from pathlib import Path
 
-    table = (Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "cartpole_budget.md").read_text()
+    table = (Path(__file__).resolve().parents[2] / "benchmarks" / "results" / "cartpole_budget.md").read_text()
     rows = [[c.strip() for c in line.strip("|").split("|")] for line in table.splitlines() if line.startswith("| ")]
     runs = [r for r in rows[1:] if r[0] in ("DA3C", "A3C")]
     by_kind = {(r[0], r[1]): sum(1 for q in runs if (q[0], q[1]) == (r[0], r[1])) for r in runs}

@@ -17,8 +17,8 @@ from sb3_dA3C import DA3C
 from sb3_dA3C.common.learner import LearnerSpec, Slot
 from sb3_dA3C.common.losses import actor_critic_loss, auxiliary_loss
 from sb3_dA3C.common.policies import AuxiliaryMlpPolicy
-from tests.test_env import circulating, make_env, place_active, quiet
-from tests.test_learner import cartpole_spec as learner_spec
+from tests.envs.test_env import circulating, make_env, place_active, quiet
+from tests.sb3_dA3C.test_learner import cartpole_spec as learner_spec
 
 
 def _spec(policy_class=ActorCriticPolicy, policy_kwargs=None, **changes) -> LearnerSpec:

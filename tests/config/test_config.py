@@ -161,5 +161,5 @@ def test_the_config_reference_in_docs_is_current():
 
     from hwround.config.reference import reference
 
-    page = Path(__file__).resolve().parents[1] / "docs" / "config_reference.md"
+    page = Path(__file__).resolve().parents[2] / "docs" / "config_reference.md"
     assert page.read_text() == reference(), "regenerate: python -m hwround.config.reference > docs/config_reference.md"

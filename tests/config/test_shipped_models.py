@@ -7,7 +7,7 @@ import pytest
 from hwround.config.schema import LearnedDriverConfig
 from hwround.config.shipped import MODELS_VARIABLE, PACKAGE_MODELS, checkout_models, find_model, resolve_model
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_a_path_wins_then_its_file_name_is_looked_up_in_order(tmp_path, monkeypatch):
