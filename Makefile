@@ -30,8 +30,10 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/hwround demo --out out
 
+# ruff (style, imports, complexity) and mypy (types; its settings and the modules not yet clean: pyproject.toml).
 lint: $(STAMP)
 	$(BIN)/ruff check .
+	$(BIN)/mypy
 
 # The suite runs in PYTEST_WORKERS processes (pytest-xdist), one file per worker at a time: module fixtures
 # are made once, and the tests of a file share its worker's CPU as they would in one process. The Ray tier runs

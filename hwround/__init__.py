@@ -15,7 +15,7 @@ os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 
 __version__ = "0.1.0"
 
-from hwround.registration import ENV_IDS, register_envs  # noqa: E402 - after the banner setting
+from hwround.registration import ENV_IDS, register_envs
 
 register_envs()
 

@@ -32,7 +32,7 @@ def test_a_registered_baseline_is_a_policy_spec(registered):
     env.reset(seed=0)
     policy = make_policy("test_caution", env)
     assert policy.act() == 2 and "test_caution" in baseline_specs()
-    with pytest.raises(ValueError, match="unknown policy 'nothing'.*test_caution"):
+    with pytest.raises(ValueError, match=r"unknown policy 'nothing'.*test_caution"):
         make_policy("nothing")
 
 
@@ -63,7 +63,7 @@ def test_a_registered_algorithm_is_an_algorithm_name():
     from hwround.config import ConfigError
     from hwround.training import ALGORITHMS, Algorithm, build_model, load_train_config, register_algorithm
 
-    options = lambda a, n_steps: {"n_steps": n_steps, "gae_lambda": a.gae_lambda}  # noqa: E731
+    options = lambda a, n_steps: {"n_steps": n_steps, "gae_lambda": a.gae_lambda}
     register_algorithm("a2c_long", Algorithm(A2C, "A2C, 20 steps", "tab:orange", False, 20, options))
     try:
         cfg = load_train_config("smoke", ["algorithm.name=a2c_long", "algorithm.learners=1"])
@@ -74,5 +74,5 @@ def test_a_registered_algorithm_is_an_algorithm_name():
         model.env.close()
     finally:
         ALGORITHMS.unregister("a2c_long")
-    with pytest.raises(ConfigError, match="'algorithm.name' = 'a2c_long'"):
+    with pytest.raises(ConfigError, match=r"'algorithm.name' = 'a2c_long'"):
         load_train_config("smoke", ["algorithm.name=a2c_long"])

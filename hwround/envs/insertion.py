@@ -30,7 +30,7 @@ import types
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -52,6 +52,9 @@ from hwround.traffic import TrafficSimulator
 
 #: Spacing (m) of the places a new active among driving ones may take when no drawn start fits.
 SCAN_STEP = 0.5
+
+if TYPE_CHECKING:  # the renderer is imported when render() first runs
+    from hwround.rendering import TrafficRenderer
 
 
 # DA3C("CnnPolicy", env) on this env's Dict(image, vector) builds the paper's network; model files may name it.
@@ -123,7 +126,11 @@ class RoundaboutInsertionEnv(AbstractEnv):
     """
 
     # Frames come at the simulation's rate (its default; a config may change it).
-    metadata = {"render_modes": ["rgb_array"], "render_fps": round(TaskConfig().simulation.frequency)}
+    RENDER_MODES = ("rgb_array",)
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": list(RENDER_MODES),
+        "render_fps": round(TaskConfig().simulation.frequency),
+    }
 
     @classmethod
     def default_config(cls) -> dict:
@@ -141,7 +148,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         :param scenario: the scenario a registered id names; a ``config["task"]["scenario"]`` that names another
             is refused (one precedence, as the command line's: the id's scenario is the id's, never overridden).
         """
-        if render_mode not in (None, *self.metadata["render_modes"]):
+        if render_mode is not None and render_mode not in self.RENDER_MODES:
             raise ValueError(f"render_mode {render_mode!r} is not supported; allowed: None, 'rgb_array'")
         if config is not None and not isinstance(config, Mapping):
             raise ValueError(
@@ -160,15 +167,17 @@ class RoundaboutInsertionEnv(AbstractEnv):
                         "config=...) with no scenario of its own"
                     )
                 config["task"] = {"scenario": scenario, **task}
-        self.sim: TrafficSimulator | None = None
+        # The traffic, what the actives see and the roundabout are built by the first reset() (step() refuses to run
+        # before one has completed): typed as what they are from then on.
+        self.sim: TrafficSimulator = None  # type: ignore[assignment]
         #: What the actives see (built with the road: the scenario's raster and each route's static layers).
-        self.observer: ActiveObserver | None = None
+        self.observer: ActiveObserver = None  # type: ignore[assignment]
         #: False until a reset() has completed (and again while one runs): step() needs a finished reset.
         self._ready = False
-        self.roundabout: Roundabout | None = None
+        self.roundabout: Roundabout = None  # type: ignore[assignment]
         self.actives: list[Active] = []
-        self._scenario_key = None
-        self._renderer = None
+        self._scenario_key: tuple | None = None
+        self._renderer: TrafficRenderer | None = None
         self._observation_enabled = True
         #: Called with the env after every simulation step (video recorders use it).
         self.step_hooks: list = []
@@ -201,10 +210,10 @@ class RoundaboutInsertionEnv(AbstractEnv):
             merged = deep_merge(base, config["task"])
             config = {**config, "task": from_mapping(TaskConfig, merged, source="<env config>", prefix="task")}
         super().configure(config)
-        task: TaskConfig = self.config["task"]
+        settings: TaskConfig = self.config["task"]
         # One source for the frequencies: the task config; highway-env's keys mirror it.
-        self.config["simulation_frequency"] = task.simulation.frequency
-        self.config["policy_frequency"] = task.policy_frequency
+        self.config["simulation_frequency"] = settings.simulation.frequency
+        self.config["policy_frequency"] = settings.policy_frequency
 
     @property
     def task(self) -> TaskConfig:
@@ -241,7 +250,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             self.define_spaces()
         options = self._checked_options(options)
         gym.Env.reset(self, seed=seed)
-        self.time = self.steps = 0
+        self.time, self.steps = 0.0, 0
         self.done = False
         keep = options.pop("keep_traffic", seed is None and self.task.continuous_traffic)
         keep = keep and self.sim is not None and self._scenario_key == self._traffic_key()
@@ -343,8 +352,9 @@ class RoundaboutInsertionEnv(AbstractEnv):
         if not 0 <= exit_ < n_legs:
             raise ValueError(f"exit {exit_} does not exist (legs 0..{n_legs - 1})")
         route = self.roundabout.route(entry, exit_)
-        aggressiveness = float(options.get("aggressiveness", rng.uniform(*task.aggressiveness)))
-        target = float(options.get("target_speed", rng.uniform(*task.target_speed)))
+        low, high = task.aggressiveness
+        aggressiveness = float(options.get("aggressiveness", rng.uniform(low, high)))
+        target = float(options.get("target_speed", rng.uniform(task.target_speed[0], task.target_speed[1])))
         start = self._fit_start(route, target, rng, task.start)
         if start is None:
             check_room_to_start(route, task.length, task.start)
@@ -386,7 +396,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         active = Active(
             vid, route.index, entry, target, aggressiveness, sim.time, deque(maxlen=task.observation.frames), rng=rng
         )
-        active.noise_scale = episode_noise_scale(task.noise_scale, rng)
+        active.noise_scale = episode_noise_scale((task.noise_scale[0], task.noise_scale[1]), rng)
         path, noised = episode_path(route, task.simulation.sample_spacing, task.path_noise, rng, active.noise_scale)
         if noised:
             sim.set_path(vid, path)
@@ -431,12 +441,12 @@ class RoundaboutInsertionEnv(AbstractEnv):
             raise RuntimeError(
                 "call reset() before stepping (no reset() has completed since the env was made or failed)"
             )
-        actions = [check_action(a) for a in np.asarray(actions).reshape(-1)]
-        if len(actions) != len(self.actives):
-            raise ValueError(f"{len(actions)} actions for {len(self.actives)} actives")
+        chosen = [check_action(a) for a in np.asarray(actions).reshape(-1)]
+        if len(chosen) != len(self.actives):
+            raise ValueError(f"{len(chosen)} actions for {len(self.actives)} actives")
         sim = self.sim
         live = [a for a in self.actives if a.outcome is None]
-        for active, action in zip(self.actives, actions):
+        for active, action in zip(self.actives, chosen):
             if active.outcome is None:
                 active.previous_action, active.last_action = active.last_action, int(action)
                 active.state_counts[int(action)] += 1
@@ -565,7 +575,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             "r_danger": r_danger(active.aggressiveness, d_s, c_f, cfg),
             "r_terminal": r_terminal(active.outcome, active.aggressiveness, cfg),
             "r_indecision": r_indecision(active.previous_action, active.last_action, cfg)
-            if active.previous_action is not None
+            if active.previous_action is not None and active.last_action is not None
             else 0.0,
             "r_speed": r_speed(self._speed(active), active.target_speed, cfg),
         }
@@ -588,6 +598,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
         if not self._observation_enabled:
             return self.observer.blank_frame()
         task = self.task
+        assert active.static is not None, "an active's static layers are drawn when it spawns"
         return self.observer.frame(
             self.sim, active.vehicle_id, active.static, task.perception_noise, active.rng, active.noise_scale
         )

@@ -25,7 +25,7 @@ class OneWorldVecEnv(VecEnv):
     world: Any
     _seed: int | None
 
-    def seed(self, seed: int | None = None) -> Sequence[None | int]:
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
         self._seed = seed
         return [seed] * self.num_envs
 

@@ -62,7 +62,7 @@ def record_episodes(
     fps = env.task.simulation.frequency
     results = []
     for k in range(episodes):
-        obs, _ = env.reset(seed=seed + k)
+        _obs, _ = env.reset(seed=seed + k)
         recorder = EpisodeRecorder(env, size, layers)
         steps = 0
         while any(a.outcome is None for a in env.actives):

@@ -51,7 +51,7 @@ class TrafficRenderer:
         # Surfaces and drawing need no pygame.init(): that would open audio and display devices.
         self.roundabout = roundabout
         self.size = size
-        xmin, ymin, xmax, ymax = roundabout.bounds
+        _xmin, _ymin, _xmax, _ymax = roundabout.bounds
         ring = np.array(roundabout.ring_centers)
         self.center = np.asarray(center if center is not None else ring.mean(axis=0), dtype=float)
         if scale is None:

@@ -20,6 +20,7 @@ serves both sides. The measures (seconds, m/s):
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -68,7 +69,7 @@ def follow_up_headways(roundabout: Roundabout, recorded: Sequence[RecordedVehicl
     out = []
     for events in crossings.values():
         events.sort()
-        for (t0, _), (t1, k1) in zip(events, events[1:]):
+        for (t0, _), (t1, k1) in itertools.pairwise(events):
             follower = recorded[k1]
             if not follower.track.present(t0) or t1 - t0 > MAX_HEADWAY:
                 continue

@@ -456,7 +456,7 @@ def reference_baselines(
 
     The clock and the gap are fitted per recording on the *other* recordings and scored on it (with one
     recording, on that one: the row's name says which); their rows pool every recording's sequences."""
-    run = lambda spec, seqs: replay_decisions(env, spec, seqs, aggressiveness, progress=progress)  # noqa: E731
+    run = lambda spec, seqs: replay_decisions(env, spec, seqs, aggressiveness, progress=progress)
     wait = run("wait", sequences)
     results = [run("permitted", sequences), run("caution", sequences), wait]
     frames = [e for s in sequences for e in s.human_enters]

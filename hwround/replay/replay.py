@@ -183,7 +183,7 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
         route = self.roundabout.routes[self.ego.route]  # built by the reset highway-env's __init__ makes
         options = {"entry": route.entry, "exit": route.exit, "aggressiveness": aggressiveness}
         options["target_speed"] = target_speed
-        obs, info = self.reset(seed=seed, options=options)
+        _obs, info = self.reset(seed=seed, options=options)
         self.sim.set_pose_grid(self.actives[0].vehicle_id, self.ego.pose_grid(route.length))
         self.sync()
         self.actives[0].frames.clear()

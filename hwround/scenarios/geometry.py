@@ -364,7 +364,7 @@ def first_crossing(path: Path, line: np.ndarray, spacing: float = 0.05) -> float
     pts = path.points(s)
     p, r = pts[:-1, None, :], np.diff(pts, axis=0)[:, None, :]  # (n, 1, 2)
     a, e = np.asarray(line, dtype=float)[None, :-1, :], np.diff(line, axis=0)[None, :, :]  # (1, k, 2)
-    cross = lambda x, y: x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]  # noqa: E731
+    cross = lambda x, y: x[..., 0] * y[..., 1] - x[..., 1] * y[..., 0]
     denominator = cross(r, e)
     parallel = np.abs(denominator) < 1e-12
     safe = np.where(parallel, 1.0, denominator)

@@ -77,7 +77,7 @@ ZONE_CLEARANCE = 0.05
 
 def _lanelet2():
     try:
-        import lanelet2  # noqa: F401 - the submodules below need the package imported
+        import lanelet2
         import lanelet2.core
         import lanelet2.io
         import lanelet2.projection
@@ -446,7 +446,7 @@ def _group_legs(g: _MapGraph, center: np.ndarray, entries: list, sinks: list[int
     Returns the kept entries (in the order given), their exits, and the left-out lines."""
     if not sinks:
         raise GeometryError(f"{path}: no lanelets lead away from the ring: the map has no exits")
-    gap = lambda a, b: abs((a - b + math.pi) % (2 * math.pi) - math.pi)  # noqa: E731
+    gap = lambda a, b: abs((a - b + math.pi) % (2 * math.pi) - math.pi)
     far_exit = {k: _angle(center, g.centerline[k][-1]) for k in sinks}
     joined: dict[int, list[int]] = {}
     for n, entry in enumerate(entries):
@@ -766,7 +766,7 @@ def export_lanelet_map(
     ll2 = _lanelet2()
     core = ll2.core
     ids = iter(range(1, 10**9))
-    to_map = lambda xy: np.asarray(xy, dtype=float) * _MIRROR  # noqa: E731 - world -> map frame
+    to_map = lambda xy: np.asarray(xy, dtype=float) * _MIRROR
 
     def point(xy) -> object:
         return core.Point3d(next(ids), float(xy[0]), float(xy[1]), 0.0)

@@ -585,7 +585,7 @@ def _stop_line(i: int, leg: _Leg, config: ScenarioConfig, outer_r: float) -> Sto
     approach = leg.inbound + Path((leg.entry_curve,))
     target = outer_r + config.stop_line_setback
     lo, hi = 0.0, approach.length  # distance to the ring centre decreases along the approach
-    dist = lambda s: float(np.hypot(*(approach.points(np.array([s]))[0] - leg.center)))  # noqa: E731
+    dist = lambda s: float(np.hypot(*(approach.points(np.array([s]))[0] - leg.center)))
     if dist(lo) < target:
         raise GeometryError(f"entry {i}: the approach starts inside the yield line; lengthen approach_length")
     if dist(hi) > target:

@@ -10,7 +10,7 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -70,7 +70,7 @@ class ProtocolEvaluation(BaseCallback):
         ``time_over`` shares; None: the protocol on ``scenario`` (the active's task).
     """
 
-    FIELDS = [
+    FIELDS: ClassVar[list[str]] = [
         "frames",
         "wall_s",
         "reach",
@@ -200,7 +200,7 @@ class EpisodeLog(BaseCallback):
     :param clock: the run's wall clock in seconds (earlier sessions included); None: seconds since the start.
     """
 
-    FIELDS = ["episode", "frames", "wall_s", "outcome", "aggressiveness", *STATE_NAMES.values()]
+    FIELDS: ClassVar[list[str]] = ["episode", "frames", "wall_s", "outcome", "aggressiveness", *STATE_NAMES.values()]
 
     def __init__(self, path: Path, clock: Callable[[], float] | None = None) -> None:
         super().__init__()

@@ -466,5 +466,5 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
                 exchange.report(WorkerReport(worker, updates, rewards, dones, infos, losses))
                 rewards, dones, infos = [], [], []
             obs = next_obs
-    except Exception:  # noqa: BLE001 - reported to the main process, which raises it
+    except Exception:
         exchange.report(WorkerReport(worker, 0, [], [], [], error=traceback.format_exc()))

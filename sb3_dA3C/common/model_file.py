@@ -246,7 +246,7 @@ def _space(entry: Any):
                 "(a pickle may run code when it is read)"
             ) from None
         return None
-    except Exception:  # noqa: BLE001 - a space pickled by other library versions: not recorded for us
+    except Exception:
         return None
 
 

@@ -180,7 +180,7 @@ class RayBackend(Backend):
             k = self.runs[ref]
             try:
                 ray.get(ref)
-            except Exception as error:  # noqa: BLE001 - re-raised with the learner's name
+            except Exception as error:
                 raise RuntimeError(f"learner {k} (Ray actor) died: {type(error).__name__}: {error}") from error
             if self.reports.empty():  # returned without an error report and before the stop: cannot happen
                 raise RuntimeError(f"learner {k} (Ray actor) returned before training ended")

@@ -68,7 +68,7 @@ def test_an_integer_written_as_1e3_gets_a_spelling_it_takes(tmp_path):
 
 @pytest.mark.parametrize("value", ["0.000000001", "0.001", "0.05"])
 def test_a_decision_period_longer_than_ten_seconds_is_refused(value):
-    with pytest.raises(ValueError, match="'policy_frequency' = .* is not allowed; allowed: a number >= 0.1"):
+    with pytest.raises(ValueError, match=r"'policy_frequency' = .* is not allowed; allowed: a number >= 0.1"):
         check_task_override(f"task.policy_frequency={value}")
 
 
@@ -173,7 +173,7 @@ def test_a_track_file_that_is_not_one_vehicle_per_id_is_refused(tmp_path, rows, 
 def test_a_track_file_that_is_not_utf8_is_named(tmp_path):
     path = tmp_path / "latin1.csv"
     path.write_bytes((",".join(COLUMNS) + "\n1,1,100,car,0,0,0,0,0,4.5,1.8 \xe9\n").encode("latin-1"))
-    with pytest.raises(ValueError, match="latin1.csv is not a UTF-8 text file"):
+    with pytest.raises(ValueError, match=r"latin1.csv is not a UTF-8 text file"):
         load_tracks(path)
 
 
@@ -209,7 +209,7 @@ def test_labels_of_another_recording_are_refused(tmp_path):
     labels = [{"map": "train.osm", "labeller": "x", "sequences": [{"recording": "rec9.csv", "track_id": 1}]}]
     with pytest.raises(ValueError, match="none of which is among --tracks"):
         check_labels_match(labels, ["l.json"], "maps/train.osm", ["rec0.csv"])
-    with pytest.raises(ValueError, match="labels recordings of the map train.osm, not of --map campus.osm"):
+    with pytest.raises(ValueError, match=r"labels recordings of the map train.osm, not of --map campus.osm"):
         check_labels_match(labels, ["l.json"], "campus.osm", ["rec9.csv"])
     check_labels_match(labels, ["l.json"], "other/train.osm", ["rec9.csv", "rec0.csv"])  # matches: no error
     assert json.dumps(labels)  # the labels are left as they were

@@ -119,7 +119,7 @@ def test_invalid_yaml_and_non_mapping(tmp_path):
         load_experiment(write(tmp_path, "seed: [1, 2\n"))
     with pytest.raises(ConfigError, match="a mapping"):
         load_experiment(write(tmp_path, "- 1\n- 2\n"))
-    with pytest.raises(FileNotFoundError, match="nothere.yaml"):
+    with pytest.raises(FileNotFoundError, match=r"nothere.yaml"):
         load_experiment(tmp_path / "nothere.yaml")
 
 
@@ -149,7 +149,7 @@ def test_dotted_overrides_merge_over_a_config_and_are_checked_by_the_schema():
     assert cfg.algorithm.gae_lambda == load_train_config("scratch_da3c").algorithm.gae_lambda  # the rest as the file
     with pytest.raises(ConfigError, match=r"with --set algorithm.ent_coef=-1.*'algorithm.ent_coef' = -1.0"):
         load_train_config("scratch_da3c", ["algorithm.ent_coef=-1"])
-    with pytest.raises(ConfigError, match="'algorithm.bogus'"):
+    with pytest.raises(ConfigError, match=r"'algorithm.bogus'"):
         load_train_config("scratch_da3c", ["algorithm.bogus=1"])
     for bad in ("nokey", "a..b=1", "=3"):
         with pytest.raises(ValueError, match="KEY=VALUE"):

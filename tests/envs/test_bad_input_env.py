@@ -103,14 +103,14 @@ def test_step_after_a_failed_reset_through_gym_make():
 @pytest.mark.parametrize("action", [1.5, 2.9, True, np.float64(1.0), np.array([0.0]), "0", None])
 def test_actions_that_are_not_integers_are_refused(env, action):
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="is not allowed; allowed: an integer output state 0 .PERMITTED."):
+    with pytest.raises(ValueError, match=r"is not allowed; allowed: an integer output state 0 .PERMITTED."):
         env.step(action)
 
 
 @pytest.mark.parametrize("action", [3, -1, np.int64(5)])
 def test_actions_out_of_range_are_refused(env, action):
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="is not an output state; allowed: 0..2"):
+    with pytest.raises(ValueError, match=r"is not an output state; allowed: 0..2"):
         env.step(action)
 
 

@@ -48,7 +48,7 @@ def test_checkers_pass_on_every_id(env_id):
 
 
 def test_spaces_and_vector(env):
-    obs, info = env.reset(seed=3, options={"aggressiveness": -1.0, "target_speed": 9.0})
+    obs, _info = env.reset(seed=3, options={"aggressiveness": -1.0, "target_speed": 9.0})
     assert obs["image"].shape == (16, 84, 84) and obs["image"].dtype == np.uint8
     assert obs["vector"].dtype == np.float32
     assert obs["vector"][1] == pytest.approx(9.0 / 15.0) and obs["vector"][2] == pytest.approx(-1.0)
@@ -80,7 +80,7 @@ def test_observation_geometry_with_hand_placed_vehicles(env):
     stop_row = int(round(c - 22.25 / px))
     assert stop[stop_row - 1 : stop_row + 2, rc].max() == 255 and stop[rc, rc] == 0
     # The oncoming exit lane is on the active's left (right-hand traffic): left half of the image only.
-    rows, cols = np.nonzero(obstacles)
+    _rows, cols = np.nonzero(obstacles)
     beside_row = sim.row_of(beside)
     d = sim.view.xy[beside_row] - sim.view.xy[row]
     assert np.hypot(*d) < 30.0
@@ -125,7 +125,7 @@ def test_caution_holds_half_the_target_speed(env):
 def test_reach_outcome_and_terms(env):
     terms_seen = set()
     while True:
-        obs, reward, terminated, truncated, info = env.step(P)
+        _obs, reward, terminated, truncated, info = env.step(P)
         terms_seen |= set(info)
         if terminated or truncated:
             break
@@ -226,7 +226,7 @@ def test_path_noise_moves_the_active_along_its_bezier_path():
     assert np.hypot(*(active.path[-1] - route.path.end)) < 1e-6  # the curve rejoins the route
     deviation = []
     for _ in range(40):
-        *_, terminated, truncated, info = env.step(P)
+        *_, terminated, truncated, _info = env.step(P)
         if terminated or truncated:
             break
         row = env.row(active)
@@ -334,7 +334,7 @@ def test_policy_specs():
         make_policy("missing.zip")
     with pytest.raises(ValueError, match="'4,2,1' is not a pair"):
         make_policy("gap:4,2,1")
-    with pytest.raises(ValueError, match="critical gap 0.0 is not allowed"):
+    with pytest.raises(ValueError, match=r"critical gap 0.0 is not allowed"):
         make_policy("gap:4,0")
 
 

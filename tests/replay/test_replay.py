@@ -9,10 +9,10 @@ import pytest
 
 pytest.importorskip("lanelet2")
 
-from hwround.baselines import make_policy  # noqa: E402
-from hwround.cli import main  # noqa: E402
-from hwround.envs import RoundaboutInsertionEnv  # noqa: E402
-from hwround.replay import (  # noqa: E402
+from hwround.baselines import make_policy
+from hwround.cli import main
+from hwround.envs import RoundaboutInsertionEnv
+from hwround.replay import (
     ReplayInsertionEnv,
     Track,
     TrackRecorder,
@@ -22,18 +22,18 @@ from hwround.replay import (  # noqa: E402
     replay_decisions,
     write_tracks,
 )
-from hwround.replay.agreement import Confusion  # noqa: E402
-from hwround.replay.decisions import (  # noqa: E402
+from hwround.replay.agreement import Confusion
+from hwround.replay.decisions import (
     FIRST_SEEN_AT_LINE,
     NOT_SEEN_CROSSING,
     ROLLS_THROUGH,
     census,
     find_sequences,
 )
-from hwround.replay.replay import project  # noqa: E402
-from hwround.scenarios import make_scenario  # noqa: E402
-from hwround.scenarios.lanelet import export_lanelet_map  # noqa: E402
-from hwround.task.actions import OutputState  # noqa: E402
+from hwround.replay.replay import project
+from hwround.scenarios import make_scenario
+from hwround.scenarios.lanelet import export_lanelet_map
+from hwround.task.actions import OutputState
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +75,7 @@ def test_track_files_are_read_in_the_world_frame(tmp_path):
 
 
 def test_bad_track_files_are_refused_by_name(tmp_path):
-    with pytest.raises(FileNotFoundError, match="nowhere.csv"):
+    with pytest.raises(FileNotFoundError, match=r"nowhere.csv"):
         load_tracks(tmp_path / "nowhere.csv")
     (tmp_path / "cols.csv").write_text("track_id,x,y\n1,2,3\n")
     with pytest.raises(ValueError, match="missing"):
@@ -186,7 +186,7 @@ def test_a_queued_car_waits_for_the_one_ahead_not_for_a_gap(osm):
     # The second car stands 6.5 m before the line: beyond the default 6 m, no stop at the line.
     assert [s.track_id for s in decision_sequences(roundabout, recorded)] == [1]
     # Within 8 m it stands from 5 s, but behind the first: its wait starts only when the first has merged.
-    first, second = decision_sequences(roundabout, recorded, stop_distance=8.0)
+    _first, second = decision_sequences(roundabout, recorded, stop_distance=8.0)
     rear = lead - 2.25
     merged = t[np.flatnonzero(rear >= route.merge_s)[0]]
     assert second.track_id == 2 and second.times[0] == pytest.approx(merged, abs=0.11) and second.times[0] > 6.0
@@ -369,7 +369,7 @@ def test_bad_labels_files_are_refused(tmp_path):
     (tmp_path / "bad.json").write_text('{"labeller": "x", "sequences": [{"times": [0.1], "enter": []}]}')
     with pytest.raises(ValueError, match="not a labels file"):
         load_labels([tmp_path / "bad.json"])
-    with pytest.raises(FileNotFoundError, match="none.json"):
+    with pytest.raises(FileNotFoundError, match=r"none.json"):
         load_labels([tmp_path / "none.json"])
 
 
@@ -474,7 +474,7 @@ def test_cli_replay_with_the_baselines(osm, own_episodes, tmp_path):
         assert rows[name]["scores"]["balanced_accuracy"] == 0.5 and rows[name]["scores"]["kappa"] == 0.0
     # On the recorded gap:3 actives' own waits, gap:3 agrees with itself.
     mine = [r for r in rows["gap:3"]["per_sequence"] if r["track_id"] in own_episodes[1]]
-    assert mine and Confusion.of(*(sum((r[k] for r in mine), []) for k in ("agent_enters", "human_enters"))).kappa > 0.8
+    assert mine and Confusion.of(*(sum((r[k] for r in mine), []) for k in ("agent_enters", "human_enters"))).kappa > 0.8  # noqa: RUF017
     fits = data["baselines"]["fits"]
     assert set(fits) == {path.name, other.name} and fits[path.name]["fitted_on"] == [other.name]
     assert fits[path.name]["clearance"]["balanced_accuracy"] > 0.5

@@ -40,7 +40,7 @@ def test_bad_hyperparameters(kwargs, message):
 
 @pytest.mark.parametrize("n_steps", [0, 2.5, "5"])
 def test_bad_n_steps(n_steps):
-    with pytest.raises(ValueError, match="n_steps = .* is not allowed; allowed: an integer >= 1"):
+    with pytest.raises(ValueError, match=r"n_steps = .* is not allowed; allowed: an integer >= 1"):
         A3C("MlpPolicy", "CartPole-v1", n_steps=n_steps)
 
 
@@ -57,11 +57,11 @@ def test_each_algorithm_loads_only_its_own_files(saved):
     assert DA3C.load(saved / "da3c.zip").n_steps is None
     assert A3C.load(saved / "a3c.zip").n_steps == 5
     assert DA3C.load(saved / "da3c").n_steps is None  # the path without .zip, as SB3 accepts
-    with pytest.raises(ValueError, match="holds a DA3C model; A3C.load cannot load it: use DA3C.load"):
+    with pytest.raises(ValueError, match=r"holds a DA3C model; A3C.load cannot load it: use DA3C.load"):
         A3C.load(saved / "da3c.zip")
-    with pytest.raises(ValueError, match="holds an? A3C model; DA3C.load cannot load it: use A3C.load"):
+    with pytest.raises(ValueError, match=r"holds an? A3C model; DA3C.load cannot load it: use A3C.load"):
         DA3C.load(saved / "a3c.zip")
-    with pytest.raises(ValueError, match="holds a model of another library .* DA3C.load cannot load it"):
+    with pytest.raises(ValueError, match=r"holds a model of another library .* DA3C.load cannot load it"):
         DA3C.load(saved / "ppo.zip")
 
 

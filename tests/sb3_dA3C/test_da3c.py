@@ -81,7 +81,7 @@ def test_save_load_identical_predictions(tmp_path):
 def test_worker_failure_is_reported():
     model = DA3C("MlpPolicy", "CartPole-v1", n_workers=1, seed=0)
     model.env_factory = _Broken()
-    with pytest.raises(RuntimeError, match="(?s)learner 0 failed.*no such road"):
+    with pytest.raises(RuntimeError, match=r"(?s)learner 0 failed.*no such road"):
         model.learn(100)
 
 

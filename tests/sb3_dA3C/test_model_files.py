@@ -61,9 +61,9 @@ def test_a_pickle_that_runs_code_is_refused_by_name_and_never_runs(hostile):
     path, marker = hostile
     with pytest.raises(UntrustedModelError, match=r"'observation_space' needs builtins.exec.*--trust-model"):
         DA3C.load(path)
-    with pytest.raises(UntrustedModelError, match="builtins.exec"):
+    with pytest.raises(UntrustedModelError, match=r"builtins.exec"):
         safe_objects(path)
-    with pytest.raises(UntrustedModelError, match="builtins.exec"):
+    with pytest.raises(UntrustedModelError, match=r"builtins.exec"):
         inspect_model_file(path).observation_space  # noqa: B018 - reading the space is what is tested
     assert not marker.exists()
 
@@ -93,7 +93,7 @@ def test_the_restricted_unpickler_admits_spaces_and_refuses_functions():
     assert restricted_loads(pickle.dumps(space)) == space
     with pytest.raises(pickle.UnpicklingError, match="system is not allowed in a model file"):
         restricted_loads(pickle.dumps(os.system))
-    with pytest.raises(pickle.UnpicklingError, match="hwround.outputs.atomic_copy is not allowed"):
+    with pytest.raises(pickle.UnpicklingError, match=r"hwround.outputs.atomic_copy is not allowed"):
         from hwround.outputs import atomic_copy
 
         restricted_loads(pickle.dumps(atomic_copy))  # a project function is not a class a model needs
@@ -107,7 +107,7 @@ def test_a_policy_member_that_is_not_a_tensor_file_is_named(cartpole, tmp_path):
     with zipfile.ZipFile(bad, "w") as archive:
         for name, raw in members.items():
             archive.writestr(name, raw)
-    with pytest.raises(ModelFileError, match="member 'policy.pth' is not a tensor file"):
+    with pytest.raises(ModelFileError, match=r"member 'policy.pth' is not a tensor file"):
         DA3C.load(bad)
 
 

@@ -59,7 +59,7 @@ def _raises():
 def test_failing_and_dead_learners_stop_learn():
     model = DA3C("MlpPolicy", "CartPole-v1", n_workers=2, seed=0, backend="ray")
     model.env_factory = _raises
-    with pytest.raises(RuntimeError, match="(?s)learner [01] failed.*no such road"):
+    with pytest.raises(RuntimeError, match=r"(?s)learner [01] failed.*no such road"):
         model.learn(1000)
     model.env_factory = _dying_cartpole
     with pytest.raises(RuntimeError, match=r"learner [01] \(Ray actor\) died"):

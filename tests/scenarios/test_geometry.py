@@ -1,5 +1,6 @@
 """Geometry primitives against hand-computed values, and invariants of built roundabouts."""
 
+import itertools
 import math
 
 import numpy as np
@@ -77,7 +78,7 @@ def check_roundabout(r):
     """Invariants every built roundabout must satisfy (exact to 1 mm)."""
     for route in r.routes:
         segs = route.path.segments
-        for a, b in zip(segs, segs[1:]):
+        for a, b in itertools.pairwise(segs):
             end, start = a.points(np.array([a.length]))[0], b.points(np.array([0.0]))[0]
             assert np.hypot(*(end - start)) < 1e-6, "routes are continuous"
             turn = wrap_to_pi(a.headings(np.array([a.length]))[0] - b.headings(np.array([0.0]))[0])

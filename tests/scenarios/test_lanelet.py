@@ -106,7 +106,7 @@ def test_bad_maps_are_refused_by_name(tmp_path, maps):
     import lanelet2
     from lanelet2.core import Lanelet, LineString3d, Point3d, createMapFromLanelets
 
-    with pytest.raises(FileNotFoundError, match="nowhere.osm"):
+    with pytest.raises(FileNotFoundError, match=r"nowhere.osm"):
         make_scenario(tmp_path / "nowhere.osm")
     with pytest.raises(ConfigError, match="exactly one of"):
         load_scenario_config_from(
@@ -114,7 +114,7 @@ def test_bad_maps_are_refused_by_name(tmp_path, maps):
             tmp_path,
         )
     # A straight road: no ring.
-    p = lambda i, x, y: Point3d(i, x, y, 0.0)  # noqa: E731
+    p = lambda i, x, y: Point3d(i, x, y, 0.0)
     road = Lanelet(
         10,
         LineString3d(11, [p(1, 0, 3), p(2, 50, 3)]),
@@ -255,10 +255,10 @@ def _with_second_entry_road(source, target, length=30.0):
     regs = sorted((r for r in m.regulatoryElementLayer if isinstance(r, RightOfWay)), key=lambda r: r.id)
     entry = regs[0].yieldLanelets()[0]
     merge = graph.following(entry)[0]  # the ring lanelet the entry joins
-    ring_before = [p for p in graph.previous(merge) if p.id != entry.id][0]
+    ring_before = next(p for p in graph.previous(merge) if p.id != entry.id)
     attach = ring_before  # the new road joins where this ring lanelet starts...
     upstream = m.laneletLayer[graph.previous(attach)[0].id]  # ...and yields to the one before it
-    xy = lambda p: np.array([p.x, p.y])  # noqa: E731
+    xy = lambda p: np.array([p.x, p.y])
     left, right = xy(attach.leftBound[0]), xy(attach.rightBound[0])
     all_points = np.array([xy(p) for ll in by_id.values() for p in ll.centerline])
     middle = (left + right) / 2
@@ -272,7 +272,7 @@ def _with_second_entry_road(source, target, length=30.0):
         else (far - side, far + side)
     )
     ids = iter(range(10**7, 10**8))
-    point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)  # noqa: E731
+    point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)
     bound = _line_attrs("solid")
     road = Lanelet(
         next(ids),
@@ -319,8 +319,8 @@ def _with_second_lane_and_far_junction(source, target):
     regs = sorted((r for r in m.regulatoryElementLayer if isinstance(r, RightOfWay)), key=lambda r: r.id)
     entry = m.laneletLayer[regs[0].yieldLanelets()[0].id]
     ids = iter(range(10**7, 10**8))
-    point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)  # noqa: E731
-    bound = lambda pts: LineString3d(next(ids), pts, _line_attrs("solid"))  # noqa: E731
+    point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)
+    bound = lambda pts: LineString3d(next(ids), pts, _line_attrs("solid"))
     shared = m.lineStringLayer[entry.leftBound.id]
     xy = np.array([[p.x, p.y] for p in shared])
     other = np.array([[p.x, p.y] for p in entry.rightBound])
@@ -351,7 +351,7 @@ def _with_second_lane_and_far_junction(source, target):
 
 def test_a_second_lane_of_an_entry_and_another_junction_are_left_out_by_name(maps, tmp_path):
     path, beside, junction = _with_second_lane_and_far_junction(maps["train"], tmp_path / "lanes.osm")
-    loaded, train = _read_beside_train(path, maps)
+    loaded, _train = _read_beside_train(path, maps)
     assert len(loaded.map_notes) == 2
     assert any(
         f"yielding lanelet {beside} " in line and "another lane of the entry" in line for line in loaded.map_notes
@@ -484,9 +484,7 @@ def _with_slip_lane(source, target):
     curves = sorted(own_exit, key=lambda ll: ll.id)
     exit_lane = m.laneletLayer[graph.following(curves[-1])[0].id]  # the lanelet after some exit curve
     ids = iter(range(10**7, 10**8))
-    bound = lambda a, b: LineString3d(  # noqa: E731
-        next(ids), [m.pointLayer[a.id], m.pointLayer[b.id]], _line_attrs("solid")
-    )
+    bound = lambda a, b: LineString3d(next(ids), [m.pointLayer[a.id], m.pointLayer[b.id]], _line_attrs("solid"))
     attrs = _road()
     slip = Lanelet(
         next(ids),
@@ -501,7 +499,7 @@ def _with_slip_lane(source, target):
 
 def test_a_slip_lane_is_no_route_and_is_named(maps, tmp_path):
     path, slip = _with_slip_lane(maps["train"], tmp_path / "slip.osm")
-    loaded, train = _read_beside_train(path, maps)
+    loaded, _train = _read_beside_train(path, maps)
     (line,) = loaded.map_notes
     assert line.startswith(f"lanelet {slip}: branches off the approach of entry ") and "a slip lane" in line
     _drives(path, loaded)
@@ -517,13 +515,13 @@ def _with_exit_only_leg(source, target, length=25.0):
     projector = map_projector()
     m = lanelet2.io.load(str(source), projector)
     ring = [m.laneletLayer[k] for k in ring_lanelet_ids(m)]
-    xy = lambda p: np.array([p.x, p.y])  # noqa: E731
+    xy = lambda p: np.array([p.x, p.y])
     centre = np.mean([xy(p) for ll in ring for p in ll.centerline], axis=0)
-    angle = lambda q: np.arctan2(*(q - centre)[::-1])  # noqa: E731
+    angle = lambda q: np.arctan2(*(q - centre)[::-1])
     stops = [
         np.mean([xy(p) for p in r.stopLine], axis=0) for r in m.regulatoryElementLayer if isinstance(r, RightOfWay)
     ]
-    gap = lambda a, b: abs((a - b + np.pi) % (2 * np.pi) - np.pi)  # noqa: E731
+    gap = lambda a, b: abs((a - b + np.pi) % (2 * np.pi) - np.pi)
     far = max(ring, key=lambda ll: min(gap(angle(xy(ll.centerline[-1])), angle(q)) for q in stops))
     # It follows the ring lanelet: its bounds start where the ring lanelet's end, then turn outwards, its left
     # bound ending on its left (the map is y-up: left is outward turned counter-clockwise).
@@ -532,8 +530,8 @@ def _with_exit_only_leg(source, target, length=25.0):
     outward = (middle - centre) / np.linalg.norm(middle - centre)
     half = np.array([-outward[1], outward[0]]) * np.linalg.norm(xy(left) - xy(right)) / 2
     ids = iter(range(10**7, 10**8))
-    point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)  # noqa: E731
-    bound = lambda a, q: LineString3d(next(ids), [a, point(q)], _line_attrs("solid"))  # noqa: E731
+    point = lambda q: Point3d(next(ids), float(q[0]), float(q[1]), 0.0)
+    bound = lambda a, q: LineString3d(next(ids), [a, point(q)], _line_attrs("solid"))
     road = Lanelet(
         next(ids),
         bound(left, middle + outward * length + half),
@@ -547,7 +545,7 @@ def _with_exit_only_leg(source, target, length=25.0):
 
 def test_an_exit_only_leg_is_left_out_by_name(maps, tmp_path):
     path, road = _with_exit_only_leg(maps["train"], tmp_path / "exit_only.osm")
-    loaded, train = _read_beside_train(path, maps)
+    loaded, _train = _read_beside_train(path, maps)
     (line,) = loaded.map_notes
     assert line == f"exit lanelet {road}: no entry lies nearer to it than to another exit (an exit-only leg)"
     _drives(path, loaded)
@@ -560,7 +558,7 @@ def test_a_two_lane_entry_and_exit_of_a_two_lane_ring_drive_its_outer_lane(maps,
     joins = {f.id for f in graph.following(m.laneletLayer[second])}  # the entry's second lane joins the inner lane,
     leaves = {f.id for f in graph.previous(m.laneletLayer[exit_lane])}  # the exit's leaves it
     assert joins and leaves and not (joins | leaves) & set(ring_lanelet_ids(m))
-    loaded, train = _read_beside_train(path, maps)
+    loaded, _train = _read_beside_train(path, maps)
     ring_line, lane_line = sorted(loaded.map_notes)
     assert ring_line.startswith("ring lanelets 1000") and "another lane of the ring" in ring_line
     assert lane_line.startswith(f"yielding lanelet {second} of RightOfWay") and "another lane of the entry" in lane_line
@@ -583,7 +581,7 @@ def test_long_roads_are_cut_at_the_roundabout_edge(tmp_path):
     entry = next(k for k, original in leg.items() if original == 0)
     route = long_roads.route(0, 1)
     (entry_line, exit_line) = sorted(cut.map_notes)
-    off = lambda line: float(line.rsplit("(", 1)[1].split()[0])  # noqa: E731
+    off = lambda line: float(line.rsplit("(", 1)[1].split()[0])
     assert entry_line.startswith(f"entry {entry}: its road cut to the last 60 m before its yield line (")
     assert off(entry_line) == pytest.approx(route.stop_s - 60.0, abs=1.0)
     assert exit_line.startswith(f"exit {entry}: its road cut to the first 60 m after the ring (")

@@ -229,7 +229,7 @@ def test_a_kept_run_log_is_compressed_and_read_back_the_same(tmp_path):
     assert (kept / "episodes.csv.gz").read_bytes() == first
     with open_text(kept / "episodes.csv") as fh:
         assert fh.read() == "frames,wall_s,outcome\n100,1.5,reach\n"
-    with pytest.raises(FileNotFoundError, match="nor evals.csv.gz"):
+    with pytest.raises(FileNotFoundError, match=r"nor evals.csv.gz"):
         open_text(kept / "evals.csv")
 
 

@@ -11,11 +11,11 @@ import pytest
 
 pytest.importorskip("lanelet2")
 
-from hwround.replay import record_tracks, write_tracks  # noqa: E402
-from hwround.scenarios import make_scenario  # noqa: E402
-from hwround.scenarios.lanelet import export_lanelet_map  # noqa: E402
-from hwround.traffic import TrafficSimulator  # noqa: E402
-from studies.real_drivers.report import DEVELOPMENT, development_files, main  # noqa: E402
+from hwround.replay import record_tracks, write_tracks
+from hwround.scenarios import make_scenario
+from hwround.scenarios.lanelet import export_lanelet_map
+from hwround.traffic import TrafficSimulator
+from studies.real_drivers.report import DEVELOPMENT, development_files, main
 
 pytestmark = pytest.mark.maps
 NAME = "DR_USA_Roundabout_SR"
@@ -84,7 +84,7 @@ def test_a_frame_is_classed_by_its_conflict_zone():
 def test_the_go_to_line_time_counts_the_enter_frames():
     from studies.real_drivers.report import go_to_line
 
-    seq = lambda n_stay, n_enter: {  # noqa: E731 - frames every 0.2 s
+    seq = lambda n_stay, n_enter: {
         "times": [0.2 * k for k in range(n_stay + n_enter)],
         "human_enters": [False] * n_stay + [True] * n_enter,
     }

@@ -98,7 +98,7 @@ def test_a_noise_scale_of_one_value_is_the_sigmas_as_given_and_zero_is_clean():
     twice = RoundaboutInsertionEnv(config={"task": {**noised, "noise_scale": [2.0, 2.0]}})
     off = RoundaboutInsertionEnv(config={"task": {**noised, "noise_scale": [0.0, 0.0]}})
     clean = RoundaboutInsertionEnv(config={"task": {"level": "high"}})
-    a, img_a = _episode(fixed, 5)
+    _a, img_a = _episode(fixed, 5)
     b, img_b = _episode(one, 5)
     assert b.noise_scale == 1.0 and (img_a == img_b).all()  # the default draws nothing: the same episode
     c, img_c = _episode(doubled, 5)
@@ -150,7 +150,7 @@ def test_a_curriculum_needs_rising_scales_and_a_known_preset(tmp_path):
         from_mapping(CurriculumConfig, {"noise": "camera"})
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump({"name": "bad", "frames": 10, "curriculum": {"noise": "fog", "scales": [1.0]}}))
-    with pytest.raises(ConfigError, match="curriculum.noise"):
+    with pytest.raises(ConfigError, match=r"curriculum.noise"):
         load_train_config(path)
 
 

@@ -21,7 +21,7 @@ EPISODES = 300
 
 @pytest.mark.parametrize("scenario", ["train", "campus"])
 def test_an_active_that_always_waits_never_crashes(scenario):
-    summaries, records = evaluate(["wait"], scenario, EPISODES, progress=False, task={"time_limit": 4.0})
+    _summaries, records = evaluate(["wait"], scenario, EPISODES, progress=False, task={"time_limit": 4.0})
     assert len(records) == 3 * EPISODES
     crashes = [(r.level, r.episode) for r in records if r.outcome == "crash"]
     assert crashes == []

@@ -137,7 +137,7 @@ def test_the_numpy_forward_pass_equals_sb3s(tmp_path):
 
 
 def test_the_driver_holds_its_chosen_acceleration_between_decisions(two_cars):
-    sim, a, b = two_cars
+    sim, _a, _b = two_cars
     driver = LearnedDriver(BARE, policy=constant_policy(0))  # always accelerate: +1 m/s^2 (the shield off)
     sim.policy = driver
     driver.reset(sim.capacity)
@@ -175,7 +175,7 @@ def test_the_training_env_gives_every_passive_a_slot_and_ends_trips_as_the_rewar
     assert obs.shape == (8, OBSERVATION_SIZE) and ((obs[:, F["on_road"]] == 1.0) == (env.ids >= 0)).all()
     outcomes, returns = [], []
     for _ in range(1500):
-        obs, rewards, dones, infos = env.step(np.zeros(8, dtype=np.int64))  # never brake: crashes
+        obs, _rewards, dones, infos = env.step(np.zeros(8, dtype=np.int64))  # never brake: crashes
         for k in np.flatnonzero(dones):
             info = infos[k]
             outcomes.append(info["outcome"])
@@ -196,7 +196,7 @@ def test_a_trip_that_runs_out_of_time_ends_as_a_time_over():
     env.reset()
     outcomes = []
     for _ in range(200):
-        _, rewards, dones, infos = env.step(np.full(env.num_envs, 2))  # brake: never arrive
+        _, _rewards, dones, infos = env.step(np.full(env.num_envs, 2))  # brake: never arrive
         outcomes += [infos[k]["outcome"] for k in np.flatnonzero(dones)]
     assert outcomes and set(outcomes) == {"time_over"}
 
@@ -321,7 +321,7 @@ def test_collisions_count_once_per_pair_of_vehicles():
 def test_the_cut_in_cost_falls_on_an_entrant_inside_its_zone_with_a_circulating_car_due(two_cars):
     from hwround.traffic.drivers.learned import cutting_in
 
-    sim, a, b = two_cars
+    sim, a, _b = two_cars
     cfg = LearnedDriverConfig(reward=PassiveRewardConfig(cut_in=0.05))
     longest = float(sim.table.length.max())
     # 10 m before its line: not cutting in yet.

@@ -317,7 +317,7 @@ def test_pretraining_needs_the_env_to_give_targets():
     from hwround.training.pretraining import collect_experience
 
     _, env, cfg = _pretraining_model_and_env()
-    with pytest.raises(ValueError, match="task.auxiliary_targets.enabled"):
+    with pytest.raises(ValueError, match=r"task.auxiliary_targets.enabled"):
         collect_experience(env, cfg, gamma=0.99, progress=False)
 
 

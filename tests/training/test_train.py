@@ -158,7 +158,7 @@ def test_an_anchored_run_from_a_model_then_shipped_with_its_card(run, tmp_path, 
     assert int(first["frames"]) == 0
     for name, value in evaluated[0].items():  # not a network a fast learner had already updated
         assert value.equal(reference[name]), name
-    summaries, records = evaluate([str(run / "model.zip")], "train", 2, levels=["low"], workers=1, seed=1_000_003)
+    summaries, _records = evaluate([str(run / "model.zip")], "train", 2, levels=["low"], workers=1, seed=1_000_003)
     assert float(first["reach"]) == summaries[-1].reaches and float(first["crash"]) == summaries[-1].crashes
     target = tmp_path / "models" / "agent.zip"
     assert main(["ship", "--run", str(folder), "--to", str(target), "--note", "a test agent"]) == 0

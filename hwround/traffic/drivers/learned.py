@@ -36,7 +36,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -378,7 +378,7 @@ class NumpyPolicy:
     :param activation: applied after every layer but the last.
     """
 
-    ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    ACTIVATIONS: ClassVar[dict[str, Callable[[np.ndarray], np.ndarray]]] = {
         "Tanh": np.tanh,
         "ReLU": _relu,  # a named function, not a lambda: the policy pickles
     }
