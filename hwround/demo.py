@@ -58,6 +58,7 @@ def run_demo(config_path: str | Path | None, out_dir: str | Path) -> Path:
     )
     print(capacity_table(points))
     print()
+    assert picture is not None, f"the demo's level {cfg.level} is one of the roundabout's {roundabout.levels}"
     print(f"picture of the {cfg.level} level after {cfg.warmup + cfg.duration:.0f} s: {picture}")
     from hwround.evaluation.videos import record_episodes
 

@@ -166,19 +166,20 @@ def refuse_overwrite(
     :param records: the files that record who made the targets (default: each target records itself);
         a target is this command's own when every existing record names this command.
     """
-    targets = [Path(t) for t in targets]
-    dangling = [t for t in targets if t.is_symlink() and not t.exists()]
+    paths = [Path(t) for t in targets]
+    dangling = [t for t in paths if t.is_symlink() and not t.exists()]
     if dangling:  # a link planted where a result goes would send the write elsewhere
         raise OverwriteRefused(
             f"refusing to write {dangling[0]}: it is a symbolic link to {os.readlink(dangling[0])}, which does not "
             f"exist; remove the link, or {instead}"
         )
-    existing = [t for t in targets if t.exists()]
+    existing = [t for t in paths if t.exists()]
     if force or not existing:
         return
     makers = {recorded_command(r) for r in (records or existing) if Path(r).exists()}
-    if command is not None and makers and all(m is not None for m in makers):
-        if all(without_force(m) == without_force(command) for m in makers):
+    known = {m for m in makers if m is not None}
+    if command is not None and makers and known == makers:
+        if all(without_force(m) == without_force(command) for m in known):
             return  # the same command again: it writes the same results
     named = ", ".join(str(p) for p in existing[:4]) + (f" and {len(existing) - 4} more" if len(existing) > 4 else "")
     made = sorted(m for m in makers if m)

@@ -6,6 +6,7 @@ import csv
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -77,7 +78,7 @@ def capacity_table(points: Sequence[CapacityPoint]) -> str:
     )
 
 
-def write_rows(rows: Sequence[object], out: Path, name: str, command: str, text: str) -> list[Path]:
+def write_rows(rows: Sequence[Any], out: Path, name: str, command: str, text: str) -> list[Path]:
     """``<name>.md`` (a title, the command that made it, ``text``) and ``<name>.csv`` (the dataclass ``rows``)."""
     out.mkdir(parents=True, exist_ok=True)
     md = out / f"{name}.md"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from hwround.task.actions import OutputState
@@ -16,7 +18,8 @@ class BaselinePolicy:
     name = "baseline"
 
     def __init__(self, env=None, seed: int = 0) -> None:
-        self.env = env.unwrapped if env is not None else None
+        # The env a baseline reads (the insertion env or a replay of it, duck-typed); None for those that read none.
+        self.env: Any = env.unwrapped if env is not None else None
         self.rng = np.random.default_rng(seed)
 
     def act(self, active: int = 0) -> int:  # pragma: no cover - every baseline overrides it
@@ -25,5 +28,6 @@ class BaselinePolicy:
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         action = self.act()
-        batched = isinstance(observation, dict) and np.ndim(observation.get("vector")) == 2
+        vector = observation.get("vector") if isinstance(observation, dict) else None
+        batched = vector is not None and np.ndim(vector) == 2
         return (np.array([action]) if batched else np.array(action)), state

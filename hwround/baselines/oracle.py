@@ -59,7 +59,7 @@ class OraclePolicy(BaselinePolicy):
         if unknown or not plans:
             raise ValueError(f"oracle plans {list(plans)} are not allowed; allowed: a list of {sorted(PLANS)}")
         self.look_every, self.plans = int(look_every), tuple(plans)
-        self._episode_key = None
+        self._episode_key: tuple[int, int] | None = None
         self._queue: list[int] = []  # the committed plan's actions still to take
         self._held: int | None = None  # and the action held after them
         self._since_look = 0
@@ -86,7 +86,7 @@ class OraclePolicy(BaselinePolicy):
                 first, held = PLANS[name]
                 if self._reaches(env, active, [*first], held):
                     self._commit(name, [*first], held, env, active)
-                    return self._queue.pop(0) if self._queue else self._held
+                    return self._queue.pop(0) if self._queue else held
         self._since_look += 1
         return NP
 

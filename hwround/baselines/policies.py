@@ -187,14 +187,14 @@ class CriticalGapPolicy(BaselinePolicy):
 
     def act(self, active: int = 0) -> int:
         env = self.env
-        sim, active = env.sim, env.actives[active]
-        leader, gap = env.active_leader(active)
-        speed = sim.speed_of(active.vehicle_id)
+        sim, car = env.sim, env.actives[active]
+        leader, gap = env.active_leader(car)
+        speed = sim.speed_of(car.vehicle_id)
         if leader >= 0 and gap < self._following_gap(speed, float(sim.live().v[leader])):
             return NP
-        if sim.front_of(active.vehicle_id) > sim.table.stop_s[active.route] + LINE_TOLERANCE:
+        if sim.front_of(car.vehicle_id) > sim.table.stop_s[car.route] + LINE_TOLERANCE:
             return P
-        return P if self._accepts(active) else NP
+        return P if self._accepts(car) else NP
 
     def _accepts(self, active) -> bool:
         """Before the line, with room behind the vehicle ahead: whether the gap now is one to enter."""
@@ -266,12 +266,12 @@ class ClockPolicy(BaselinePolicy):
         if now < self._last_time:  # the env was reset: a new episode
             self._stood_since.clear()
         self._last_time = now
-        active = env.actives[active]
-        standing = env.sim.speed_of(active.vehicle_id) <= STOP_SPEED
-        standing = standing and 0.0 <= env.distance_to_stop_line(active) <= STOP_DISTANCE
+        car = env.actives[active]
+        standing = env.sim.speed_of(car.vehicle_id) <= STOP_SPEED
+        standing = standing and 0.0 <= env.distance_to_stop_line(car) <= STOP_DISTANCE
         if standing:
-            self._stood_since.setdefault(active.vehicle_id, now)
-        since = self._stood_since.get(active.vehicle_id)
+            self._stood_since.setdefault(car.vehicle_id, now)
+        since = self._stood_since.get(car.vehicle_id)
         return P if since is not None and now - since >= self.wait - 1e-9 else NP
 
 
@@ -438,7 +438,7 @@ def load_model(path: str, env=None, trust: bool | None = None):
     register_network()  # the task's network, by its place now or its former one in older files
     path = str(resolve_model(path))
     saved = inspect_model_file(path)
-    classes = {"DA3C": DA3C, "A3C": A3C, "PPO": PPO, "A2C": A2C}
+    classes: dict[str, Any] = {"DA3C": DA3C, "A3C": A3C, "PPO": PPO, "A2C": A2C}
     if saved.algorithm not in classes:
         raise ValueError(f"{path} holds a model of an algorithm hwround does not load; allowed: {sorted(classes)}")
     if env is not None:

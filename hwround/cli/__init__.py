@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="command")
     for group in GROUPS:
         group.register(sub)
-    parser.commands = list(sub.choices)
+    parser.set_defaults(commands=list(sub.choices))
     return parser
 
 
@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     # What results files name as the command that made them.
     args.command_line = "hwround " + shlex.join(sys.argv[1:] if argv is None else argv)
     if args.command is None:
-        parser.error(f"a command is required: one of {', '.join(parser.commands)}")
+        parser.error(f"a command is required: one of {', '.join(args.commands)}")
     if getattr(args, "trust_model", False):
         os.environ[TRUST_VARIABLE] = "1"  # before any worker starts: they inherit it
     try:

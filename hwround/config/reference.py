@@ -37,7 +37,7 @@ def rows(cls: type, prefix: str = "") -> list[tuple[str, str, str, str]]:
     for field in dataclasses.fields(cls):
         key = f"{prefix}{field.name}"
         tp = hints[field.name]
-        if dataclasses.is_dataclass(tp):
+        if isinstance(tp, type) and dataclasses.is_dataclass(tp):
             out.extend(rows(tp, key + "."))
             continue
         meta = field.metadata

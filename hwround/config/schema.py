@@ -12,7 +12,8 @@ from typing import Literal
 
 from hwround.config.validation import ConfigError, from_mapping, param, plain_name
 
-Pair = tuple[float, ...]
+#: Two numbers: a range (low, high) to draw from, or the values of the timid and the aggressive driver.
+Pair = tuple[float, float]
 
 
 def _range_problem(config: object, names: tuple[str, ...]) -> tuple[str, object, str] | None:

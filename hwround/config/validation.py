@@ -138,7 +138,7 @@ def _convert(tp: Any, value: Any, source: str, key: str, meta: Mapping[str, Any]
             raise ConfigError(source, key, value, type_name(tp))
         inner = get_args(tp)[1]
         return {str(k): _convert(inner, v, source, f"{key}.{k}", meta) for k, v in value.items()}
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         if isinstance(value, tp):
             return value
         if not isinstance(value, Mapping):
@@ -236,7 +236,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], *, source: str = "<confi
     if not isinstance(data, Mapping):
         raise ConfigError(source, prefix or "<root>", data, type_name(cls))
     hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]  # T: a config dataclass
     dotted = (prefix + ".") if prefix else ""
     for key in data:
         if key not in fields:

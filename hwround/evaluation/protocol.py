@@ -13,6 +13,7 @@ import hashlib
 import json
 import multiprocessing as mp
 import os
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -92,7 +93,7 @@ class _ChunkRun:
         self.options = {} if aggressiveness is None else {"aggressiveness": aggressiveness}
         self.records: list[EpisodeRecord] = []
         self.k = 0
-        self.obs = None
+        self.obs: dict[str, np.ndarray] = {}  # the observation of the episode under way
 
     @property
     def finished(self) -> bool:
@@ -291,7 +292,8 @@ class LevelSummary:
 def _shares(records: list[EpisodeRecord]) -> tuple[float, float, float]:
     counts = np.array([[r.permitted, r.not_permitted, r.caution] for r in records], dtype=float).sum(axis=0)
     total = max(counts.sum(), 1.0)
-    return tuple(float(c / total) for c in counts)
+    permitted, not_permitted, caution = (float(c / total) for c in counts)
+    return permitted, not_permitted, caution
 
 
 def summarize(records: list[EpisodeRecord], levels: list[str]) -> list[LevelSummary]:
@@ -430,6 +432,7 @@ def evaluate(
     finished = sum(1 for job in jobs() if ChunkLog.job_id(job) in done)
     bar = tqdm(total=total, initial=finished, desc=f"evaluate {scenario}", unit="chunk", disable=not progress)
     groups = _groups(todo, batch)
+    results: Iterable[list[tuple[tuple, list[EpisodeRecord]]]]
     if workers == 1:
         results = map(_run_identified, groups)
     else:

@@ -79,7 +79,7 @@ def record_episodes(
             steps += 1
         recorder.close()
         simulated = len(recorder.frames)
-        outcome = env.actives[0].outcome if actives == 1 else ", ".join(a.outcome for a in env.actives)
+        outcome = env.actives[0].outcome if actives == 1 else ", ".join(str(a.outcome) for a in env.actives)
         recorder.finish(env.actives[0].outcome if actives == 1 else None, hold=int(hold_seconds * fps))
         paths = recorder.write(Path(out) / video_name(policy_spec, scenario, level, seed + k), fps, gif)
         results.append(

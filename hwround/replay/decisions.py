@@ -431,8 +431,8 @@ def write_replay(
         "the profiles >=75 %, >=50 %, >0 % with the agent at aggressiveness -1, 0.5, 1 (hwround.replay.labels).\n",
     )
     js = out / "replay.json"
-    rows = [{**asdict(r), "match": r.match, "scores": r.scores()} for r in results]
-    data = {"command": command, **meta, "census": [asdict(c) for c in counts], "results": rows}
+    records = [{**asdict(r), "match": r.match, "scores": r.scores()} for r in results]
+    data = {"command": command, **meta, "census": [asdict(c) for c in counts], "results": records}
     # Every frame of every row: one line keeps it a third the size.
     atomic_write_text(js, strict_json(data, indent=None))
     return [md, js]

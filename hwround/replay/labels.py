@@ -45,7 +45,7 @@ def label_sequences(
     speed: float = 1.0,
     size: tuple[int, int] = (720, 720),
     show: bool = True,
-    on_sequence: Callable[[dict], None] | None = None,
+    on_sequence: Callable[[dict], object] | None = None,
 ) -> dict:
     """Play ``sequences`` and record the held key per frame; returns the labels (see :func:`write_labels`).
 
@@ -188,10 +188,10 @@ def load_labels(paths: Sequence[str | Path]) -> list[dict]:
     return out
 
 
-def profiles(labels: Sequence[dict]) -> dict[tuple[str, int, float], bool]:
-    """The paper's three profiles from several people's labels: (recording, track id, frame time) -> enter, where at
-    least 75 % / at least 50 % / more than 0 % of the people who labelled that frame would enter. A labels file of
-    an earlier version names no recording: its sequences count as recording ``""``."""
+def profiles(labels: Sequence[dict]) -> dict[str, dict[tuple[str, int, float], bool]]:
+    """The paper's three profiles from several people's labels, by name: (recording, track id, frame time) ->
+    enter, where at least 75 % / at least 50 % / more than 0 % of the people who labelled that frame would enter.
+    A labels file of an earlier version names no recording: its sequences count as recording ``""``."""
     votes: dict[tuple[str, int, float], list[bool]] = {}
     for data in labels:
         for seq in data["sequences"]:

@@ -143,9 +143,9 @@ def _read_tracks(path: Path, keep: set[str]) -> list[Track]:
     for tid, samples in sorted(rows.items()):
         a = np.array(sorted(samples))
         _check_track(path, tid, a)
-        kind, length, width = kinds[tid]
+        agent_type, length, width = kinds[tid]
         xy, velocity = a[:, 2:4] * _MIRROR, a[:, 4:6] * _MIRROR
-        tracks.append(Track(tid, kind, a[:, 1], xy, velocity, -a[:, 6], length, width, path.name))
+        tracks.append(Track(tid, agent_type, a[:, 1], xy, velocity, -a[:, 6], length, width, path.name))
     return tracks
 
 

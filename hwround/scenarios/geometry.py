@@ -11,7 +11,7 @@ frame so the viewer shows them as designed (see :mod:`hwround.scenarios.roundabo
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -169,6 +169,9 @@ class Polyline:
     """
 
     vertices: np.ndarray
+    # Arc length at each vertex and the heading there, made from the vertices.
+    _s: np.ndarray = field(init=False, repr=False)
+    _vertex_headings: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         v = np.asarray(self.vertices, dtype=float)

@@ -220,7 +220,7 @@ class _MapGraph:
             left = sum(any(j not in every for j in self.successors[k]) for k in lane)
             return joined + left, len(lane)
 
-        members = set(max(lanes, key=roads))
+        members = set(max(lanes, key=lambda lane: roads(list(lane))))
         order = [min(members)]
         while len(order) < len(members):
             nxt = [j for j in self.successors[order[-1]] if j in members and j not in order]
@@ -342,7 +342,8 @@ def load_lanelet_roundabout(path: str | FilePath, config: ScenarioConfig) -> Rou
     index_of = {lid: k for k, lid in enumerate(lane_graph_ids)}
     graph = LaneGraph(lanes)
     zones = tuple(_zone(i, g, e[4], ring_order) for i, e in enumerate(entries))
-    stop_lines, routes = [], []
+    stop_lines: list[StopLine] = []
+    routes: list[Route] = []
     for i, entry in enumerate(entries):
         for j in range(len(exits)):
             seq = graph.path(index_of[routes_lanelets[i, j][0]], index_of[routes_lanelets[i, j][-1]])
@@ -533,6 +534,7 @@ def _cut_roads(
             )
     exits = sorted({key[1] for key in routes})
     for j in exits if keep is not None else []:
+        assert keep is not None
         seq = next(seq for (_, b), seq in routes.items() if b == j)
         last_ring = max(n for n, k in enumerate(seq) if k in ring)
         tail = list(seq[last_ring + 1 :])
@@ -617,7 +619,7 @@ def _lanes(g: _MapGraph, ids: list[int], ring: set[int], routes, exits: list[int
                     if k in ids:
                         parent[find(("end", k))] = find(("end", i))
     names = {root: f"N{n}" for n, root in enumerate(dict.fromkeys(find(x) for x in parent))}
-    leg_of = {}
+    leg_of: dict[int, int] = {}
     for (i, j), seq in routes.items():
         for k in seq:
             if k not in ring:
@@ -675,7 +677,7 @@ def _zone(leg: int, g: _MapGraph, priority: list[int], ring_order: list[int]) ->
     where = {k: n for n, k in enumerate(ring_order)}
     named = set(priority)
     first = next((k for k in priority if ring_order[where[k] - 1] not in named), priority[0])
-    ordered = []
+    ordered: list[int] = []
     while len(ordered) < len(named) and (k := ring_order[(where[first] + len(ordered)) % len(ring_order)]) in named:
         ordered.append(k)
     half = BOUND_SAMPLES
@@ -788,19 +790,19 @@ def export_lanelet_map(
     lanelets = []
     for lane in pieces:
         n = max(2, int(math.ceil(lane.segment.length / spacing)) + 1)
-        s = np.linspace(0.0, lane.segment.length, n)
-        xy = to_map(lane.segment.points(s))
-        h = -lane.segment.headings(s)
+        along = np.linspace(0.0, lane.segment.length, n)
+        xy = to_map(lane.segment.points(along))
+        h = -lane.segment.headings(along)
         normal = np.stack([-np.sin(h), np.cos(h)], axis=1) * lane.width / 2
         start, end = node_points[lane.start_node], node_points[lane.end_node]
-        left = [start[0], *(point(q) for q in (xy + normal)[1:-1]), end[0]]
-        right = [start[1], *(point(q) for q in (xy - normal)[1:-1]), end[1]]
+        left_points = [start[0], *(point(q) for q in (xy + normal)[1:-1]), end[0]]
+        right_points = [start[1], *(point(q) for q in (xy - normal)[1:-1]), end[1]]
         bound = {"type": "line_thin", "subtype": "solid"}
         lanelets.append(
             core.Lanelet(
                 next(ids),
-                core.LineString3d(next(ids), left, core.AttributeMap(bound)),
-                core.LineString3d(next(ids), right, core.AttributeMap(bound)),
+                core.LineString3d(next(ids), left_points, core.AttributeMap(bound)),
+                core.LineString3d(next(ids), right_points, core.AttributeMap(bound)),
                 core.AttributeMap({"type": "lanelet", "subtype": "road", "location": "urban", "one_way": "yes"}),
             )
         )

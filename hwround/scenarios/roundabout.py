@@ -132,7 +132,9 @@ class ConflictZone(Protocol):
     """Where traffic entering from ``leg`` meets circulating traffic (world frame): an outline, and a test of
     which points lie inside. The circular scenarios make ring sectors; a map gives polygons."""
 
-    leg: int
+    @property
+    def leg(self) -> int:
+        """The leg whose entering traffic meets the ring here."""
 
     @property
     def polygon(self) -> np.ndarray:
@@ -442,15 +444,16 @@ def _make_leg(index: int, cfg: EntryConfig, scenario: ScenarioConfig, ring: _Rin
     # The road axis, travelled outwards from where both lanes are straight.
     s_a = max(along_in, along_out)
     far = max(cfg.approach_length, cfg.exit_length) + abs(cfg.bend_radius * math.radians(cfg.bend_deg)) + 50.0
-    axis_segments: list[Segment] = [Line(center + s_a * u, center + (s_a + cfg.bend_start) * u)]
+    straight = Line(center + s_a * u, center + (s_a + cfg.bend_start) * u)
+    axis_segments: list[Segment] = [straight]
     heading = theta
     if cfg.bend_deg != 0.0:
         if cfg.bend_radius <= offset + scenario.lane_width:
             raise GeometryError(f"entry {index}: bend_radius {cfg.bend_radius} m is too tight for the road width")
-        bend = _bend(axis_segments[-1].end, heading, cfg.bend_deg, cfg.bend_radius)
+        bend = _bend(straight.end, heading, cfg.bend_deg, cfg.bend_radius)
         axis_segments.append(bend)
         heading += math.radians(cfg.bend_deg)
-    last = bend.points(np.array([bend.length]))[0] if cfg.bend_deg != 0.0 else axis_segments[-1].end
+    last = bend.points(np.array([bend.length]))[0] if cfg.bend_deg != 0.0 else straight.end
     axis_segments.append(Line(last, last + far * unit(heading)))
     axis = Path(tuple(s for s in axis_segments if s.length > _EPS))
 

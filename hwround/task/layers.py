@@ -102,8 +102,9 @@ def draw_navigable(canvas: Canvas, scene: Scene, config: ObservationConfig) -> N
 
 
 def draw_path(canvas: Canvas, scene: Scene, config: ObservationConfig) -> None:
-    """The active's path, as wide as a car (``observation.path_width``)."""
-    canvas.band(scene.path, config.path_width)
+    """The active's path, as wide as a car (``observation.path_width``); none for a roundabout-wide layer."""
+    if scene.path is not None:
+        canvas.band(scene.path, config.path_width)
 
 
 def draw_stop_line(canvas: Canvas, scene: Scene, config: ObservationConfig) -> None:

@@ -33,7 +33,9 @@ class InsertionExtractor(BaseFeaturesExtractor):
                 f"InsertionExtractor needs a Dict observation with keys 'image' and 'vector', got {observation_space}"
             )
         super().__init__(observation_space, features_dim)
-        channels = observation_space["image"].shape[0]
+        image_shape, vector_shape = observation_space["image"].shape, observation_space["vector"].shape
+        assert image_shape is not None and vector_shape is not None, "Box spaces have shapes"
+        channels = image_shape[0]
         self.cnn = nn.Sequential(
             nn.Conv2d(channels, 16, kernel_size=8, stride=4),
             nn.ReLU(),
@@ -42,9 +44,9 @@ class InsertionExtractor(BaseFeaturesExtractor):
             nn.Flatten(),
         )
         with torch.no_grad():
-            flat = self.cnn(torch.zeros(1, *observation_space["image"].shape)).shape[1]
+            flat = self.cnn(torch.zeros(1, *image_shape)).shape[1]
         self.image_fc = nn.Sequential(nn.Linear(flat, cnn_features), nn.ReLU())
-        vector = observation_space["vector"].shape[0]
+        vector = vector_shape[0]
         self.joint = nn.Sequential(nn.Linear(cnn_features + vector, features_dim), nn.ReLU())
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:

@@ -320,7 +320,7 @@ def track_conflicts(sim: TrafficSimulator, duration: float, horizon: float = CON
             if t.stop_s[route[head]] - front[head] > drivers.decision_distance:
                 continue
             due = np.isfinite(d) & ~entering & (d > 0.0) & (arrival_times(np.nan_to_num(d, nan=np.inf), v) <= horizon)
-            for c in np.flatnonzero(due):
+            for c in np.flatnonzero(due).tolist():
                 key = (int(veh.id[head]), int(veh.id[c]))
                 if key not in pending:
                     pending[key] = (leg, float(veh.aggressiveness[head]), float(veh.aggressiveness[c]))

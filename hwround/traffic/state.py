@@ -21,11 +21,13 @@ class PackedRows:
 
     INT_FIELDS: ClassVar[tuple[str, ...]] = ()
     BOOL_FIELDS: ClassVar[tuple[str, ...]] = ()
+    #: The field names, set per class by names() (not inherited: each subclass has its own fields).
+    _names: ClassVar[tuple[str, ...]]
 
     @classmethod
     def empty(cls, capacity: int):
         """Arrays of ``capacity`` rows, each at its empty value."""
-        made = {}
+        made: dict[str, np.ndarray] = {}
         for name in cls.names():
             if name in cls.INT_FIELDS:
                 made[name] = np.full(capacity, -1, dtype=np.int64)

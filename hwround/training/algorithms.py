@@ -42,7 +42,7 @@ class Algorithm:
         common ones (learning rate, gamma, coefficients, network, seed).
     """
 
-    cls: type
+    cls: type[Any]
     label: str
     colour: str
     learner_processes: bool
@@ -200,7 +200,8 @@ def _sb3_env(cfg: TrainConfig):
         return env_factory(cfg)()
     factory = env_factory(cfg)
     if _sb3_holds(cfg):
-        factory = functools.partial(_held, factory, tuple(cfg.algorithm.hold))
+        low, high = cfg.algorithm.hold
+        factory = functools.partial(_held, factory, (low, high))
     return DummyVecEnv([factory] * cfg.algorithm.learners)
 
 

@@ -124,6 +124,7 @@ class ProtocolEvaluation(BaseCallback):
         return self.clock() if self.clock is not None else time.time() - self.t0
 
     def _on_step(self) -> bool:
+        assert self.next_at is not None, "set by _init_callback"
         if self.num_timesteps >= self.next_at:
             self.evaluate_now()
             self.next_at += self.every

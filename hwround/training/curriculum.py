@@ -26,6 +26,7 @@ import shutil
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -55,6 +56,7 @@ def stage_config(cfg: TrainConfig, index: int, scale: float, init_from: str | No
     """The run of the ``index``-th stage (counting repeats): ``cfg`` at ``scale`` of its noise preset, for
     ``stage_frames`` frames, from ``init_from``, with its own seed (so each stage meets other traffic)."""
     cur = cfg.curriculum
+    assert cur.noise is not None, "a curriculum's stages need its noise preset (checked with the config)"
     return replace(
         cfg,
         name=f"stage{index}_x{scale:g}",
@@ -117,7 +119,7 @@ def train_curriculum(
     run = Run(cfg, root)
     run.start(command)
     run.meta["frames_budget"] = cur.stage_frames * len(cur.scales)  # without repeats
-    stages: list[dict[str, object]] = []
+    stages: list[dict[str, Any]] = []
     init_from, index = cfg.init_from, 0
     for scale in cur.scales:
         for repeat in range(cur.max_repeats + 1):
@@ -156,7 +158,7 @@ def train_curriculum(
     return root
 
 
-def _write_summary(run: Run, stages: list[dict[str, object]]) -> None:
+def _write_summary(run: Run, stages: list[dict[str, Any]]) -> None:
     """``curriculum.csv``, the joined ``evals.csv`` (frames counted over all stages) and ``meta.json``."""
     root = run.folder
     with (root / "curriculum.csv").open("w", newline="") as fh:

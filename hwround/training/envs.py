@@ -37,7 +37,7 @@ class TaskMix(gym.Wrapper):
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         if self.episodes % self.switch_every == 0:
-            task = {"level": self.levels[int(self.rng.integers(len(self.levels)))]}
+            task: dict[str, Any] = {"level": self.levels[int(self.rng.integers(len(self.levels)))]}
             if len(self.scenarios) > 1:
                 task["scenario"] = self.scenarios[int(self.rng.integers(len(self.scenarios)))]
             if self.scenario_seeds > 1:

@@ -94,6 +94,7 @@ def collect_demonstrations(
     decisions = cfg.decisions if decisions is None else decisions
     seed = cfg.seed if seed is None else seed
     rng = np.random.default_rng(seed)
+    assert cfg.teacher is not None, "an imitation names its teacher (checked with the config)"
     teacher = make_policy(cfg.teacher, base, seed=seed)
     space = env.observation_space
     image = np.empty((decisions, *space["image"].shape), dtype=np.uint8)
@@ -108,7 +109,9 @@ def collect_demonstrations(
         bar = tqdm(total=decisions, desc=f"decisions of {who}", disable=not progress, unit="dec")
         obs, _ = env.reset(seed=seed)
         while n < decisions:
-            kept, rewards, rows = [], [], []
+            kept: list[int] = []
+            rewards: list[float] = []
+            rows: list = []
             done = False
             while not done:
                 a = teacher.act()
@@ -189,12 +192,12 @@ def _held_out_metrics(policy, demos: Demonstrations, idx: np.ndarray) -> dict[st
         logits, value = _forward(policy, obs)
         predicted.append(logits.argmax(dim=1).numpy())
         values.append(value.flatten().numpy())
-    pred, value = np.concatenate(predicted), np.concatenate(values)
+    pred, value_of = np.concatenate(predicted), np.concatenate(values)
     truth = demos.action[idx]
     np_state = int(OutputState.NOT_PERMITTED)
     return {
         "accuracy": float(np.mean(pred == truth)),
         "np_recall": float(np.mean(pred[truth == np_state] == np_state)) if (truth == np_state).any() else np.nan,
         "np_precision": float(np.mean(truth[pred == np_state] == np_state)) if (pred == np_state).any() else np.nan,
-        "value_rmse": float(np.sqrt(np.mean((value - demos.returns[idx]) ** 2))),
+        "value_rmse": float(np.sqrt(np.mean((value_of - demos.returns[idx]) ** 2))),
     }

@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 from collections import Counter
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -51,7 +52,7 @@ def evaluate_passives(
     shares: list[Counter] = []
     for k, level in enumerate(levels):
         env = PassiveTrainingVecEnv(scenario, level, drivers, simulation, seed=seed + k)
-        obs = env.reset()
+        obs: Any = env.reset()
         outcomes: Counter = Counter()
         for _ in range(MAX_DECISIONS_PER_TRIP * trips // env.num_envs + 1):
             obs, _, dones, infos = env.step(np.argmax(policy.logits(obs), axis=1))

@@ -156,8 +156,8 @@ def load_train_config(path: str | Path, overrides: list[str] | tuple[str, ...] =
         )
     problem = algorithm_problem(cfg.algorithm)
     if problem is not None:
-        key, value, allowed = problem
-        raise ConfigError(str(path), f"algorithm.{key}", value, allowed)
+        bad_key, bad_value, allowed = problem
+        raise ConfigError(str(path), f"algorithm.{bad_key}", bad_value, allowed)
     return cfg
 
 
@@ -196,6 +196,7 @@ class Checkpoints(BaseCallback):
         self.next_at = self.num_timesteps + self.every
 
     def _on_step(self) -> bool:
+        assert self.next_at is not None, "set when training starts"
         if self.num_timesteps >= self.next_at:
             self.run.checkpoint(self.model)
             self.next_at += self.every
@@ -473,7 +474,9 @@ def _warm_start(cfg: TrainConfig, model, run: Run, progress: bool) -> None:
     t0 = time.time()
     env = env_factory(cfg)()
     demos = collect_demonstrations(env, im, cfg.algorithm.gamma, progress)
-    rounds = [{"round": 0, "driver": im.teacher, "decisions": len(demos), "episodes": demos.episodes}]
+    rounds: list[dict[str, Any]] = [
+        {"round": 0, "driver": im.teacher, "decisions": len(demos), "episodes": demos.episodes}
+    ]
     rounds[0]["epochs"] = clone(model.policy, demos, im, cfg.algorithm.vf_coef, progress)
     for k in range(1, im.dagger_rounds + 1):
         new = collect_demonstrations(

@@ -259,13 +259,17 @@ class AsyncActorCritic(BaseAlgorithm):
         _check_auxiliary(aux_coef, aux_targets, hold)
         if str(device) != "cpu":
             raise ValueError(f"learners share CPU memory: device must be 'cpu', got {device!r}")
+        self.env_factory: Callable[[], gym.Env] | None
         try:
             self.env_factory = env_factory_of(env) if env is not None else None
         except ValueError:
             if _init_setup_model:
                 raise
             self.env_factory = None  # load(): SB3 passes the env it wrapped; load() sets the factory it was given
-        probe = self.env_factory() if isinstance(env, str) or (callable(env) and not isinstance(env, gym.Env)) else env
+        made = self.env_factory is not None and (
+            isinstance(env, str) or (callable(env) and not isinstance(env, gym.Env))
+        )
+        probe: Any = self.env_factory() if made and self.env_factory is not None else env
         policy_kwargs = dict(policy_kwargs or {})
         space = getattr(probe, "observation_space", None)  # None when load() rebuilds the model
         if policy == "CnnPolicy" and isinstance(space, gym.spaces.Dict):
@@ -379,6 +383,7 @@ class AsyncActorCritic(BaseAlgorithm):
     # ------------------------------------------------------------------------------------------ learning
 
     def _learner_spec(self) -> LearnerSpec:
+        assert self.env_factory is not None, "learn() needs an env (set by the constructor or load(env=...))"
         return LearnerSpec(
             env_factory=self.env_factory,
             policy_class=self.policy_class,
@@ -476,7 +481,9 @@ class AsyncActorCritic(BaseAlgorithm):
         self._current_progress_remaining = 1.0 - progress
         backend = self._make_backend(progress)
         backend.start()
-        self._backend = backend  # only once started: save() pauses a running backend, not one that failed to start
+        self._backend: Backend | None = (
+            backend  # only once started: save() pauses a running backend, not one that failed to start
+        )
         callback.on_training_start(locals(), globals())
         start_updates = self.updates.copy()
         start_episodes = self.worker_episodes.copy()
@@ -500,7 +507,7 @@ class AsyncActorCritic(BaseAlgorithm):
                 progress = self._progress(total_timesteps)
                 self._current_progress_remaining = 1.0 - progress
                 backend.set_progress(progress)
-                if next_checkpoint is not None and updates_seen >= next_checkpoint:
+                if next_checkpoint is not None and checkpoint_every is not None and updates_seen >= next_checkpoint:
                     backend.refresh(self.policy, with_optimizer=True)
                     self.updates = start_updates + seen_updates
                     self.worker_episodes = start_episodes + seen_episodes
@@ -535,9 +542,9 @@ class AsyncActorCritic(BaseAlgorithm):
             if done:
                 self._episode_num += 1
                 ep = info.get("episode")
-                if ep is not None:
+                if ep is not None and self.ep_info_buffer is not None:
                     self.ep_info_buffer.append(ep)
-                if "is_success" in info:
+                if "is_success" in info and self.ep_success_buffer is not None:
                     self.ep_success_buffer.append(float(info["is_success"]))
             callback.update_locals({"rewards": np.array([reward]), "dones": np.array([done]), "infos": [info]})
             if not callback.on_step():

@@ -18,12 +18,13 @@ import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_dA3C.common.losses import actor_critic_loss, categorical_kl, discounted_returns, lambda_returns
@@ -86,7 +87,8 @@ class LearnerSpec:
         """The frozen reference policy of the anchor term, or None without one."""
         if self.anchor_state is None or self.anchor_coef == 0.0:
             return None
-        anchor = self.make_policy().to(memory_format=torch.channels_last)  # as the learners' copies (IMAGE_AXES)
+        # torch's stubs lack Module.to(memory_format=...), which torch has.
+        anchor = self.make_policy().to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         anchor.load_state_dict(self.anchor_state)
         anchor.set_training_mode(False)
         for p in anchor.parameters():
@@ -234,7 +236,7 @@ class Slot:
         rng: np.random.Generator | None = None,
     ) -> None:
         # Convolutions' weights in channels-last memory, as the image batches (see IMAGE_AXES).
-        self.policy = policy.to(memory_format=torch.channels_last)
+        self.policy = policy.to(memory_format=torch.channels_last)  # type: ignore[call-overload]  # (see above)
         self.anchor = anchor
         self.policy.set_training_mode(False)
         # The fast path below reads an ActorCriticPolicy's parts; other policies sample through SB3's API.
@@ -255,6 +257,7 @@ class Slot:
         self.last_sampled = self._hold_left == 0
         if not self.last_sampled:
             self._hold_left -= 1
+            assert self._held is not None, "a held action was sampled before"
             return self._held
         policy = self.policy
         with torch.no_grad():
@@ -307,7 +310,8 @@ class Slot:
             values, log_prob, entropy, all_log_probs, features = evaluate_discrete(policy, batch, actions)
             if self.anchor is not None:
                 with torch.no_grad():
-                    reference = torch.log_softmax(_logits(self.anchor, batch), dim=-1)
+                    # the fast path: the anchor is a copy of the policy, an ActorCriticPolicy too
+                    reference = torch.log_softmax(_logits(cast(ActorCriticPolicy, self.anchor), batch), dim=-1)
                 anchor_kl = categorical_kl(reference, all_log_probs)
             aux = self._auxiliary(policy, features) if spec.aux_coef else None
         rewards = np.array(self.rewards)
@@ -316,7 +320,7 @@ class Slot:
         else:
             critic = values.detach().flatten().numpy().astype(np.float64)
             returns = lambda_returns(rewards, critic, spec.gamma, spec.gae_lambda, bootstrap)
-        returns = torch.as_tensor(returns, dtype=torch.float32)
+        returns_t = torch.as_tensor(returns, dtype=torch.float32)
         if entropy is None:  # distributions without a closed-form entropy
             entropy = -log_prob
         sampled = None if all(self.sampled) else torch.as_tensor(self.sampled, dtype=torch.float32)
@@ -324,7 +328,7 @@ class Slot:
             log_prob,
             values.flatten(),
             entropy,
-            returns,
+            returns_t,
             spec.vf_coef,
             spec.ent_coef,
             anchor_kl,
@@ -345,12 +349,14 @@ class Slot:
         self.observations, self.actions, self.rewards, self.sampled, self.targets = [], [], [], [], []
         return grads, parts
 
-    def _auxiliary(self, policy: ActorCriticPolicy, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:
-        """(predictions, targets) of the auxiliary head on the steps that have targets; None without any."""
-        steps = [t for t, target in enumerate(self.targets) if target is not None]
-        if not steps:
+    def _auxiliary(self, policy: Any, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:
+        """(predictions, targets) of the auxiliary head (``policy``: a policy with ``predict_auxiliary``) on the
+        steps that have targets; None without any."""
+        given = [(t, target) for t, target in enumerate(self.targets) if target is not None]
+        if not given:
             return None
-        targets = torch.as_tensor(np.stack([self.targets[t] for t in steps]), dtype=torch.float32)
+        steps = [t for t, _ in given]
+        targets = torch.as_tensor(np.stack([target for _, target in given]), dtype=torch.float32)
         return policy.predict_auxiliary(features[steps]), targets
 
     def __len__(self) -> int:
@@ -377,7 +383,10 @@ def _cat(parts: list) -> Any:
 
 
 def chunked_features(
-    policy: ActorCriticPolicy, obs: Any, features_extractor: torch.nn.Module | None = None, chunk: int | None = None
+    policy: ActorCriticPolicy,
+    obs: Any,
+    features_extractor: BaseFeaturesExtractor | None = None,
+    chunk: int | None = None,
 ) -> Any:
     """``policy.extract_features(obs, features_extractor)`` of a batch, computed ``chunk`` observations at a time
     (default: FEATURE_CHUNK)."""
@@ -440,7 +449,8 @@ def run_learner(worker: int, spec: LearnerSpec, exchange: Exchange) -> None:
             slot_obs = [_slot_obs(obs, k) for k in range(len(slots))]
             actions = np.stack([slot.act(o) for slot, o in zip(slots, slot_obs)])
             next_obs, step_rewards, step_dones, step_infos = env.step(_env_action(actions, spec.action_space))
-            updates, losses = 0, {}
+            updates = 0
+            losses: dict[str, float] = {}  # the last update's parts
             steps += len(slots)
             for k, slot in enumerate(slots):
                 target = step_infos[k].get(spec.aux_key) if spec.aux_coef else None

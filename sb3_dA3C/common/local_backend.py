@@ -13,6 +13,7 @@ import queue
 import signal
 import sys
 import time
+import types
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -81,7 +82,7 @@ def _call_line_unguarded() -> tuple[str, int] | None:
     filename = getattr(main, "__file__", None)
     if filename is None:
         return None  # an interactive session or `python -c`: forkserver does not import it again
-    frame = sys._getframe()
+    frame: types.FrameType | None = sys._getframe()
     while frame is not None:
         if frame.f_code.co_name == "<module>" and frame.f_globals.get("__name__") == "__main__":
             break

@@ -109,8 +109,8 @@ def _safe_class(obj: Any) -> bool:
     from stable_baselines3.common.policies import BasePolicy
     from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
-    kinds = (gym.spaces.Space, BasePolicy, BaseFeaturesExtractor, BaseBuffer, torch.nn.Module, torch.optim.Optimizer)
-    kinds += (np.dtype,)
+    kinds: tuple[type, ...] = (gym.spaces.Space, BasePolicy, BaseFeaturesExtractor, BaseBuffer, torch.nn.Module)
+    kinds += (torch.optim.Optimizer, np.dtype)
     return issubclass(obj, kinds)
 
 

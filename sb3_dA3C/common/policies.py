@@ -8,7 +8,7 @@ The head reads the features only; acting, the value and the saved policy's outpu
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import torch
@@ -48,7 +48,13 @@ def dict_cnn_policy(space: gym.spaces.Dict, policy_kwargs: dict[str, Any]) -> tu
     return "MultiInputPolicy", policy_kwargs
 
 
-class AuxiliaryHeadMixin:
+if TYPE_CHECKING:  # the mixin is only ever mixed into SB3's ActorCriticPolicy (and its subclasses)
+    _PolicyBase = ActorCriticPolicy
+else:
+    _PolicyBase = object
+
+
+class AuxiliaryHeadMixin(_PolicyBase):
     """Adds ``aux_net: Linear(features_dim, auxiliary_targets)`` before SB3 builds the optimizer over every
     parameter (so the shared optimizer and the saved file hold it too)."""
 

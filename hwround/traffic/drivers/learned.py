@@ -413,7 +413,8 @@ class NumpyPolicy:
         objects = load_custom_objects(path, trust=trusted_models())  # nothing unpickled that could run code
         data, params, _ = load_from_zip_file(path, device="cpu", custom_objects=objects, print_system_info=False)
         activation = (data or {}).get("policy_kwargs", {}).get("activation_fn")
-        state = {k: v.numpy() for k, v in params["policy"].items()}
+        policy_state: Any = params["policy"]  # a state dict: name -> tensor
+        state = {k: v.numpy() for k, v in policy_state.items()}
         return cls(_policy_layers(state), activation.__name__ if activation is not None else "Tanh")
 
     @property
@@ -501,6 +502,7 @@ class LearnedDriver:
         return float(-self.accelerations.min())
 
     def _check_actions(self) -> None:
+        assert self._policy is not None, "checked as the policy loads"
         outputs = self._policy.output_size
         if outputs != len(self.accelerations):
             raise ValueError(
@@ -576,7 +578,7 @@ class LearnedDriver:
 
 
 def learned_drivers(
-    model: str | Path, base: DriverConfig | None = None, shield: bool = True, **options: object
+    model: str | Path, base: DriverConfig | None = None, shield: bool = True, **options: Any
 ) -> DriverConfig:
     """``base`` (default: the default drivers) switched to the learned driver of ``model``, with the actions it
     was trained with when its card or run config says (:func:`trained_accelerations`); ``shield``: whether its
@@ -602,7 +604,7 @@ def trained_accelerations(model: str | Path) -> tuple[float, ...] | None:
 
     path = find_model(model) or Path(model)
     card, run_config = path.with_suffix(".json"), path.parent / "config.yaml"
-    config = None
+    config: Any = None
     if card.is_file():
         config = json.loads(card.read_text()).get("config")
     elif run_config.is_file():
