@@ -6,9 +6,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-# torch: this project's machines keep the CPU build 2.13.0 as a local wheel (pip finds it through
-# PIP_FIND_LINKS); installing it first keeps pip from downloading a multi-GB CUDA build for
-# stable-baselines3. Elsewhere, pip's usual resolution applies (set TORCH_SPEC to choose).
+# torch: where the CPU build 2.13.0 lies as a local wheel (in PIP_FIND_LINKS or /opt/wheels), installing it
+# first keeps pip from downloading a multi-GB CUDA build for stable-baselines3. Elsewhere, pip's usual
+# resolution applies (set TORCH_SPEC to choose).
 TORCH_WHEEL := $(firstword $(wildcard $(addsuffix /torch-2.13.0*.whl,$(subst :, ,$(PIP_FIND_LINKS))) /opt/wheels/torch-2.13.0*.whl))
 ifneq ($(TORCH_WHEEL),)
 TORCH_SPEC ?= torch==2.13.0
