@@ -2,11 +2,11 @@
 
 The run's evaluations (``evals.csv``, written by ``hwround train``: the protocol, a deterministic policy,
 held-out seeds, the levels of its config) carry the run's wall clock, warm start and evaluations included. The
-project's goal: <= 1 hour on the 2 cores of the machines this project trains on.
+project's goal: <= 1 hour on 2 CPU cores.
 
-    .venv/bin/python -m benchmarks.time_to_skill --config da3c_train_anchored --out runs/time_to_skill
+    .venv/bin/python -m benchmarks.time_to_skill --config scratch_da3c --out runs/time_to_skill
     .venv/bin/python -m benchmarks.time_to_skill --run runs/da3c_train_anchored_seed0 \
-        --stages models/retired/train_dagger_gap3.json models/train_warm_start.json   # a run, and the stages before it
+        --stages models/retired/train_dagger_gap3.json models/retired/train_warm_start.json   # a run, and its stages
 
 A run that starts from another stage's model (``init_from``) names the model cards of those stages with
 ``--stages``: their wall time (the imitation's, or the whole run's) is added to the run's own.

@@ -23,6 +23,7 @@ import yaml
 from hwround.outputs import made_by, open_text
 from hwround.reporting import table
 from hwround.training.algorithms import ALGORITHMS as REGISTERED
+from studies import study_config
 
 #: The compared algorithms, in the order of the report (every registered one), with their labels and colours.
 ALGORITHMS = tuple(REGISTERED)
@@ -63,8 +64,9 @@ def study_paths(prefix: str) -> tuple[str, str]:
 def train_command(
     algorithm: str, seed: int, runs: str = RUNS, frames: int | None = None, prefix: str = "compare"
 ) -> list[str]:
-    """``hwround train`` arguments of one run of the comparison (config ``<prefix>_<algorithm>``)."""
-    args = ["train", "--config", f"{prefix}_{algorithm}", "--seed", str(seed), "--out", runs, "--no-progress"]
+    """``hwround train`` arguments of one run of the comparison (config ``<prefix>_<algorithm>``, the study's own)."""
+    config = study_config("algorithm_comparison", f"{prefix}_{algorithm}")
+    args = ["train", "--config", config, "--seed", str(seed), "--out", runs, "--no-progress"]
     return args + (["--frames", str(frames)] if frames is not None else [])
 
 

@@ -6,7 +6,7 @@ traffic against the rule-based one, and (``--cross``) the cross table of the act
 
 Every step is a command (printed before it runs); a step whose output exists is skipped, so a killed run goes on
 where it stopped. The passives' training is ``configs/train/passives_train.yaml``; the active trained against
-learned passives is ``configs/train/da3c_train_learned_passives.yaml``.
+learned passives is ``studies/learned_passives/configs/da3c_train_learned_passives.yaml``.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from pathlib import Path
 from hwround.cli import main as hwround
 from hwround.outputs import made_by, write_gzip
 from hwround.reporting import table
+from studies import study_config
 from studies.archive import unpacked
 from studies.learned_passives import STUDY
 from studies.rule_comparison import STUDY as TABLE1
@@ -68,7 +69,7 @@ def train_and_ship_run(config: str, model: str, note: str) -> Path:
     if not Path(model).exists():
         if not finished(run_dir):
             resume = ["--resume"] if (run_dir / "checkpoint.zip").exists() else []
-            run(["train", "--config", config, "--out", "runs", *resume])
+            run(["train", "--config", study_config("learned_passives", config), "--out", "runs", *resume])
         run(["ship", "--run", str(run_dir), "--to", model, "--which", "model", "--note", note])
     return run_dir
 

@@ -8,7 +8,7 @@ Two recipes (``--recipe``):
   rl         (default) the from-scratch D-A3C agent trained on by reinforcement learning alone, the noise drawn
              per episode up to twice the camera level (configs/train/noised_da3c_scratch.yaml): table3.md
   imitation  the anchored D-A3C agent, each stage a DAgger of gap:3 under the noise and anchored D-A3C
-             (configs/train/noised_da3c_train.yaml): table3_imitation.md
+             (studies/noise_curriculum/configs/noised_da3c_train.yaml): table3_imitation.md
 
 Every step is an ``hwround`` command (printed before it runs); a step whose output exists is skipped, so a killed run
 goes on where it stopped. The schedule: :mod:`hwround.training.curriculum`; the noise is the evaluation preset of
@@ -27,6 +27,7 @@ from hwround.cli import main as hwround
 from hwround.outputs import made_by
 from hwround.reporting import table
 from hwround.task.noise import noise_preset, noise_presets
+from studies import study_config
 from studies.archive import unpacked
 from studies.noise_curriculum import STUDY
 from studies.rule_comparison import STUDY as TABLE1
@@ -149,7 +150,8 @@ def main() -> None:
     meta = folder / "meta.json"
     if not Path(recipe.noised).exists():  # a shipped model is not trained again (its run data is in the study's runs/)
         if not (meta.exists() and "finished" in json.loads(meta.read_text())):
-            run(["train", "--config", recipe.config, "--out", args.out, *(["--resume"] if folder.exists() else [])])
+            config = study_config("noise_curriculum", recipe.config)
+            run(["train", "--config", config, "--out", args.out, *(["--resume"] if folder.exists() else [])])
         note = f"D-A3C ({recipe.da3c}) trained on by a noise curriculum ({recipe.config}) (Noised D-A3C)"
         run(["ship", "--run", str(folder), "--to", recipe.noised, "--which", "best", "--note", note])
     if not args.evaluate:

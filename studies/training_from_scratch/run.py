@@ -1,13 +1,14 @@
 """D-A3C from scratch: train each recipe's seeds, evaluate each run's end by the protocol, report.
 
-A recipe is a training config (``hwround/configs/train/scratch_*.yaml``, or a path): no imitation, no
-``init_from``, no anchor. Each run is made by ``hwround train --config <recipe> --seed <seed>``; a run killed
-midway goes on from its checkpoint at the next call (``--resume``) and a finished one is not made again. Each
-finished run is evaluated by the protocol (``hwround evaluate``: deterministic policy, the 3 levels of train,
-``--episodes`` per level), its small files are copied to the study's working data
-(``out/studies/training_from_scratch/runs/<run>/``, unpacked from the committed
-``studies/training_from_scratch/data.tar.gz`` and packed into it again) and the report is regenerated from what
-is there: ``studies/training_from_scratch/README.md`` and ``README.png`` (:mod:`studies.training_from_scratch.report`).
+A recipe is a training config (``scratch_da3c``, which the library ships, the ablations in this study's
+``configs/``, or a path): no imitation, no ``init_from``, no anchor. Each run is made by ``hwround train
+--config <recipe> --seed <seed>``; a run killed midway goes on from its checkpoint at the next call
+(``--resume``) and a finished one is not made again. Each finished run is evaluated by the protocol
+(``hwround evaluate``: deterministic policy, the 3 levels of train, ``--episodes`` per level), its small files
+are copied to the study's working data (``out/studies/training_from_scratch/runs/<run>/``, unpacked from the
+committed ``studies/training_from_scratch/data.tar.gz`` and packed into it again) and the report is regenerated
+from what is there: ``studies/training_from_scratch/README.md`` and ``README.png``
+(:mod:`studies.training_from_scratch.report`).
 
     python -m studies.training_from_scratch --recipes scratch_da3c --seeds 0 1 2
     python -m studies.training_from_scratch --recipes scratch_da3c --seeds 0 --frames 300000
@@ -21,6 +22,7 @@ import json
 from pathlib import Path
 
 from benchmarks.run_folders import relative, train_evaluate_keep
+from studies import study_config
 from studies.archive import pack, unpacked
 from studies.training_from_scratch.report import ARCHIVE, DATA, STUDY, load_probes, load_runs, write_report
 
@@ -35,7 +37,16 @@ KEPT_FILES = ("episodes.csv", "evals.csv", "meta.json", "config.yaml", "pretrain
 def run_one(recipe: str, seed: int, runs: Path, data: Path, frames: int | None, episodes: int) -> None:
     """Train (or resume, or skip) one run, evaluate its end (unless done), and keep its small files."""
     name = f"{Path(recipe).stem}_seed{seed}"
-    args = ["train", "--config", recipe, "--seed", str(seed), "--out", relative(runs), "--no-progress"]
+    args = [
+        "train",
+        "--config",
+        study_config("training_from_scratch", recipe),
+        "--seed",
+        str(seed),
+        "--out",
+        relative(runs),
+        "--no-progress",
+    ]
     args += ["--frames", str(frames)] if frames is not None else []
     evaluate = ["evaluate", "--policy", f"{relative(runs)}/{name}/model.zip", "--scenario", "train"]
     evaluate += ["--episodes", str(episodes), "--out", relative(data / "evals"), "--name", name, "--force"]

@@ -29,7 +29,9 @@ OWN = {"name", "n_steps", "batch_size", "n_epochs", "clip_range", "gae_lambda"}
 
 
 def test_the_compared_configs_share_budget_network_task_learners_and_common_hyperparameters():
-    configs = {a: to_mapping(load_train_config(f"compare_{a}")) for a in ALGORITHMS}
+    configs = {
+        a: to_mapping(load_train_config(f"studies/algorithm_comparison/configs/compare_{a}.yaml")) for a in ALGORITHMS
+    }
     base = configs["da3c"]
     for algorithm, cfg in configs.items():
         assert cfg["algorithm"]["name"] == algorithm
@@ -180,8 +182,15 @@ def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
     assert study_paths("recipe") == ("runs/algorithm_comparison_recipe", "out/studies/algorithm_comparison/recipe")
     with pytest.raises(ValueError, match="configs 'mine' is not allowed; allowed: \\['compare', 'recipe'\\]"):
         study_paths("mine")
-    assert train_command("a2c", 1, "runs/x", prefix="recipe")[:3] == ["train", "--config", "recipe_a2c"]
-    configs = [load_train_config(f"recipe_{a}") for a in ("da3c", "a3c", "a2c", "ppo")]
+    assert train_command("a2c", 1, "runs/x", prefix="recipe")[:3] == [
+        "train",
+        "--config",
+        "studies/algorithm_comparison/configs/recipe_a2c.yaml",
+    ]
+    configs = [
+        load_train_config(f"studies/algorithm_comparison/configs/recipe_{a}.yaml")
+        for a in ("da3c", "a3c", "a2c", "ppo")
+    ]
     shared = {(c.frames, tuple(c.algorithm.hold), c.algorithm.gae_lambda, c.pretraining.decisions) for c in configs}
     assert shared == {(500_000, (1, 8), 0.95, 24_000)}  # one budget, one exploration, one pre-training
     assert [c.algorithm.aux_coef > 0 for c in configs] == [True, True, False, False]
@@ -263,7 +272,10 @@ def test_a_recipe_runs_commands_name_its_own_configs_and_folders(tmp_path):
 
     (tmp_path / "config.yaml").write_text("name: recipe_a2c_seed1\n")
     command = _run_command({"algorithm": "a2c", "seed": 1}, tmp_path)
-    assert command == "hwround train --config recipe_a2c --seed 1 --out runs/algorithm_comparison_recipe --no-progress"
+    assert command == (
+        "hwround train --config studies/algorithm_comparison/configs/recipe_a2c.yaml --seed 1 "
+        "--out runs/algorithm_comparison_recipe --no-progress"
+    )
     run = SimpleNamespace(
         name="recipe_a2c_seed1", config={"name": "recipe_a2c_seed1"}, evaluation={"episodes_per_level": 150}
     )

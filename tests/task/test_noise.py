@@ -130,7 +130,7 @@ def test_each_episode_draws_its_noise_scale_from_the_range():
 def test_a_stage_with_an_episode_floor_draws_from_floor_to_its_scale_and_is_evaluated_at_its_top():
     from hwround.training.run import evaluated_task
 
-    cfg = load_train_config("noised_da3c_train")
+    cfg = load_train_config("studies/noise_curriculum/configs/noised_da3c_train.yaml")
     cfg = replace(cfg, curriculum=replace(cfg.curriculum, episode_floor=0.0))
     stage = stage_config(cfg, 1, 0.5, None)
     camera = noise_preset("camera")
@@ -155,7 +155,7 @@ def test_a_curriculum_needs_rising_scales_and_a_known_preset(tmp_path):
 
 
 def test_the_shipped_curriculum_starts_from_the_shipped_agent_and_ends_at_the_evaluation_level():
-    cfg = load_train_config("noised_da3c_train")
+    cfg = load_train_config("studies/noise_curriculum/configs/noised_da3c_train.yaml")
     assert cfg.curriculum.noise == noise_presets().evaluation and cfg.curriculum.scales[-1] == 1.0
     stage = stage_config(cfg, 2, 0.5, "runs/x/stage1/model.zip")
     assert stage.name == "stage2_x0.5" and stage.init_from == "runs/x/stage1/model.zip"
@@ -189,7 +189,7 @@ def _fake_stages(monkeypatch, reaches):
 
 def test_a_stage_below_the_bar_is_repeated_once_then_the_curriculum_moves_on(monkeypatch, tmp_path):
     cfg = replace(
-        load_train_config("noised_da3c_train"),
+        load_train_config("studies/noise_curriculum/configs/noised_da3c_train.yaml"),
         curriculum=CurriculumConfig(noise="camera", scales=(0.5, 1.0), stage_frames=100, advance_reach=0.9),
     )
     # Stage 0.5: 0.8 (repeat), 0.85 (the one repeat is spent: on); stage 1.0: 0.95 (passes at once).

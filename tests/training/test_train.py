@@ -196,7 +196,16 @@ def test_the_curve_shows_output_states_or_for_a_passives_run_the_mean_return():
 def test_sb3s_a2c_trains_with_the_recipe_held_and_pretrained_counting_frames(tmp_path):
     """recipe_a2c through ``hwround train``: pre-training through a temporary head, output states held in the env
     (one transition each) and the budget, the episodes and the evaluations counted in frames."""
-    args = ["train", "--config", "recipe_a2c", "--out", str(tmp_path), "--frames", "300", "--no-progress"]
+    args = [
+        "train",
+        "--config",
+        "studies/algorithm_comparison/configs/recipe_a2c.yaml",
+        "--out",
+        str(tmp_path),
+        "--frames",
+        "300",
+        "--no-progress",
+    ]
     sets = ["pretraining.decisions=40", "pretraining.steps=2", "evaluation.every=300", "evaluation.episodes=1"]
     assert main([*args, "--set", *sets, "checkpoint_every=150"]) == 0
     folder = tmp_path / "recipe_a2c"

@@ -3,7 +3,7 @@
 # and the passives, the paper's reward and network. Every compare_* config shares the budget, the learners, the
 # network and the common hyperparameters (the schema's defaults: learning rate 1e-4, gamma 0.99, entropy 0.01,
 # value 0.5, clipping 0.5); only what is the algorithm's own differs. One seed again:
-#   hwround train --config compare_a3c --seed 0 --out runs/algorithm_comparison
+#   hwround train --config studies/algorithm_comparison/configs/compare_a3c.yaml --seed 0 --out runs/algorithm_comparison
 name: compare_a3c
 description: "algorithm comparison: A3C (learners update every 5 decisions, Mnih et al. 2016's t_max)"
 algorithm:

@@ -5,11 +5,11 @@
 # exploration [1, 8] (SB3's through the env: sb3_dA3C.common.held), GAE 0.95, learning rate 3e-4, entropy 0.01.
 # Only sb3_dA3C's learners keep the auxiliary loss during RL (SB3's policies have no auxiliary head).
 # One seed again:
-#   hwround train --config recipe_da3c --seed 0 --out runs/algorithm_comparison_recipe
-name: recipe_da3c
-description: "algorithm comparison with the from-scratch recipe: D-A3C (2 learners, one update per episode)"
+#   hwround train --config studies/algorithm_comparison/configs/recipe_ppo.yaml --seed 0 --out runs/algorithm_comparison_recipe
+name: recipe_ppo
+description: "algorithm comparison with the from-scratch recipe: SB3 PPO (2 envs, 128 decisions each per rollout, 4 epochs of minibatches of 64, clip 0.2)"
 algorithm:
-  name: da3c
+  name: ppo
   learners: 2
   learning_rate: 3.0e-4
   gamma: 0.99
@@ -18,7 +18,10 @@ algorithm:
   vf_coef: 0.5
   max_grad_norm: 0.5
   hold: [1, 8]
-  aux_coef: 1.0
+  n_steps: 128
+  batch_size: 64
+  n_epochs: 4
+  clip_range: 0.2
 network:
   heads: []
 task:

@@ -3,11 +3,10 @@
 # learner slot with its own frozen copy of the network per trip (D-A3C), the roundabout at the high level's 8
 # passives, aggressiveness U[0, 1] and target speeds drawn per passive as the rule-based ones'. Observation,
 # actions and reward: hwround/traffic/drivers/learned.py (drivers.learned in the schema). Train it again with
-#   hwround train --config passives_train_cut_in --out runs
-# passives_train with the cut-in cost (drivers.learned.reward.cut_in): an entrant inside its conflict zone while
-# a circulating vehicle is due there within 3 s pays 0.05 x (1 - aggressiveness) per decision.
-name: passives_train_cut_in
-description: learned passives on train (8 per roundabout), D-A3C, one shared MLP policy, with the cut-in cost for entrants
+#   hwround train --config studies/learned_passives/configs/passives_train_hard_brake.yaml --out runs
+# passives_train with a fourth action, a hard brake of -4 m/s^2 (a deviation from the reference's three actions).
+name: passives_train_hard_brake
+description: learned passives on train (8 per roundabout), D-A3C, one shared MLP policy, a fourth action braking at -4 m/s^2
 agent: passives
 algorithm:
   name: da3c
@@ -25,8 +24,7 @@ task:
     learned:
       shield:
         enabled: false   # trained bare: the policy's own actions drive (the shield applies when it drives)
-      reward:
-        cut_in: 0.05
+      accelerations: [1.0, 0.0, -2.0, -4.0]
 level_mix: [high]
 frames: 3000000
 seed: 0

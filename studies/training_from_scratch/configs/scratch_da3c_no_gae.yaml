@@ -3,7 +3,7 @@
 # Every other option as in scratch_da3c.yaml. A budget of 400,000 frames: every seed of scratch_da3c reached
 # a periodic evaluation >= 0.95 at medium by then (studies/training_from_scratch/README.md), so a run that does not
 # shows what the option is for. Train it again with
-#   hwround train --config scratch_da3c_no_gae --seed 0
+#   hwround train --config studies/training_from_scratch/configs/scratch_da3c_no_gae.yaml --seed 0
 name: scratch_da3c_no_gae
 description: scratch_da3c without GAE (ablation, 400,000 frames)
 algorithm:

@@ -5,7 +5,7 @@
 # true state, the network from the noised view, so it learns what the noise hides (5,000 decisions and a DAgger
 # round of 5,000); then 15,000 frames of anchored D-A3C at that noise. A stage whose evaluation (medium traffic,
 # 100 episodes, at its own noise) reaches < 0.9 is repeated once. Train it again with
-#   hwround train --config noised_da3c_train --out runs       # or: python -m studies.noise_curriculum.run
+#   hwround train --config studies/noise_curriculum/configs/noised_da3c_train.yaml --out runs       # or: python -m studies.noise_curriculum.run
 name: noised_da3c_train
 description: noise curriculum from the D-A3C agent to the camera noise (DAgger of gap:3 + anchored D-A3C per stage)
 algorithm:

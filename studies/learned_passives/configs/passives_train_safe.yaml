@@ -2,7 +2,7 @@
 # (1 + (1 - a) there), a time-out 1 + a, and the discount per 0.2 s decision is 0.995 (0.99 there). Why: at 0.99 a
 # 5 s wait discounts a trip's return by 22 %, so entering with a crash risk up to ~15 % paid; here a wait costs 10 %
 # and the risk that pays falls below ~2 %. Train it with
-#   hwround train --config passives_train_safe --out runs
+#   hwround train --config studies/learned_passives/configs/passives_train_safe.yaml --out runs
 name: passives_train_safe
 description: learned passives on train (8 per roundabout), D-A3C, one shared MLP policy, crashes priced above waiting
 agent: passives

@@ -5,7 +5,7 @@
 # view; the oracle's labels say whether entering now leads to a reach, so the student learns what in the view
 # predicts that. The 2,000 frames of D-A3C at a learning rate of 1e-6 only close the run; its best.zip is the
 # frame-0 network (the evaluation after imitation). Train it again with
-#   hwround train --config dagger_oracle --out runs     # the model is runs/dagger_oracle/best.zip
+#   hwround train --config studies/teacher_comparison/configs/dagger_oracle.yaml --out runs     # the model is runs/dagger_oracle/best.zip
 name: dagger_oracle
 description: behaviour cloning and DAgger of the oracle (the gap:3 student's budget)
 algorithm:

@@ -6,7 +6,7 @@
 # train it first, then this:
 #   hwround train --config da3c_train_imitation --out runs
 #   hwround ship --run runs/da3c_train_imitation --to models/train_dagger_gap3.zip
-#   hwround train --config gap3_imitation_more --out runs     # then: cp runs/gap3_imitation_more/best.zip models/train_warm_start.zip
+#   hwround train --config studies/imitation_warm_start/configs/gap3_imitation_more.yaml --out runs     # then: cp runs/gap3_imitation_more/best.zip models/train_warm_start.zip
 name: gap3_imitation_more
 description: more DAgger of gap:3 from the shipped imitation (gamma 0.998 value targets)
 algorithm:

@@ -1,19 +1,20 @@
-# The algorithm comparison (python -m studies.algorithm_comparison): D-A3C (learners update at the end of each episode)
+# The algorithm comparison (python -m studies.algorithm_comparison): SB3 A2C (2 envs, synchronous updates every 5 decisions, RMSprop)
 # from scratch on train at high traffic (at most 8 passives) as the paper, aggressiveness U[0, 1] for the active
 # and the passives, the paper's reward and network. Every compare_* config shares the budget, the learners, the
 # network and the common hyperparameters (the schema's defaults: learning rate 1e-4, gamma 0.99, entropy 0.01,
 # value 0.5, clipping 0.5); only what is the algorithm's own differs. One seed again:
-#   hwround train --config compare_da3c --seed 0 --out runs/algorithm_comparison
-name: compare_da3c
-description: "algorithm comparison: D-A3C (learners update at the end of each episode)"
+#   hwround train --config studies/algorithm_comparison/configs/compare_a2c.yaml --seed 0 --out runs/algorithm_comparison
+name: compare_a2c
+description: "algorithm comparison: SB3 A2C (2 envs, synchronous updates every 5 decisions, RMSprop)"
 algorithm:
-  name: da3c
+  name: a2c
   learners: 2            # learner processes (da3c, a3c) or envs stepped together (a2c, ppo): one per core
   learning_rate: 1.0e-4
   gamma: 0.99
   ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
+  n_steps: 5            # SB3's default (and A3C's t_max)
 network:
   heads: []              # linear policy and value heads on the shared features (A3C's network)
 task:

@@ -1,11 +1,11 @@
-# Ablation of scratch_da3c: its recipe without feature pre-training: RL starts from the untrained network (no
-# pretraining section).
+# Ablation of scratch_da3c: its recipe without the auxiliary loss during RL: the auxiliary head is trained in
+# pre-training only, not during RL (algorithm.aux_coef 0).
 # Every other option as in scratch_da3c.yaml. A budget of 400,000 frames: every seed of scratch_da3c reached
 # a periodic evaluation >= 0.95 at medium by then (studies/training_from_scratch/README.md), so a run that does not
 # shows what the option is for. Train it again with
-#   hwround train --config scratch_da3c_no_pretraining --seed 0
-name: scratch_da3c_no_pretraining
-description: scratch_da3c without feature pre-training (ablation, 400,000 frames)
+#   hwround train --config studies/training_from_scratch/configs/scratch_da3c_no_aux.yaml --seed 0
+name: scratch_da3c_no_aux
+description: scratch_da3c without the auxiliary loss during RL (ablation, 400,000 frames)
 algorithm:
   name: da3c
   learners: 2
@@ -15,7 +15,7 @@ algorithm:
   ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
-  aux_coef: 1.0
+  aux_coef: 0.0
   hold: [1, 8]
 network:
   heads: []
@@ -23,6 +23,10 @@ task:
   scenario: train
   auxiliary_targets:
     enabled: true
+pretraining:
+  decisions: 24000
+  hold: [1, 8]
+  steps: 5000
 level_mix: [low, medium, high]
 frames: 400000
 seed: 0

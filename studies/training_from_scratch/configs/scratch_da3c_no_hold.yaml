@@ -1,11 +1,11 @@
-# Ablation of scratch_da3c: its recipe without the auxiliary loss during RL: the auxiliary head is trained in
-# pre-training only, not during RL (algorithm.aux_coef 0).
+# Ablation of scratch_da3c: its recipe without held exploration: each sampled output state is kept for one
+# decision only (algorithm.hold [1, 1]), as in the paper.
 # Every other option as in scratch_da3c.yaml. A budget of 400,000 frames: every seed of scratch_da3c reached
 # a periodic evaluation >= 0.95 at medium by then (studies/training_from_scratch/README.md), so a run that does not
 # shows what the option is for. Train it again with
-#   hwround train --config scratch_da3c_no_aux --seed 0
-name: scratch_da3c_no_aux
-description: scratch_da3c without the auxiliary loss during RL (ablation, 400,000 frames)
+#   hwround train --config studies/training_from_scratch/configs/scratch_da3c_no_hold.yaml --seed 0
+name: scratch_da3c_no_hold
+description: scratch_da3c without held exploration (ablation, 400,000 frames)
 algorithm:
   name: da3c
   learners: 2
@@ -15,8 +15,8 @@ algorithm:
   ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
-  aux_coef: 0.0
-  hold: [1, 8]
+  aux_coef: 1.0
+  hold: [1, 1]
 network:
   heads: []
 task:

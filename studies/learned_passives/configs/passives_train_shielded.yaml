@@ -4,7 +4,7 @@
 # avoid crashes the shield rules out anyway, and not when to go among the safe actions; with the cut-in cost,
 # weighed by timidity, a timid entrant has a reason to wait for larger gaps than the shield's, an aggressive one
 # not (the negotiation by aggressiveness the reference describes). Train it with
-#   hwround train --config passives_train_shielded --out runs
+#   hwround train --config studies/learned_passives/configs/passives_train_shielded.yaml --out runs
 name: passives_train_shielded
 description: learned passives on train (8 per roundabout), D-A3C, one shared MLP policy, trained under the shield with the cut-in cost
 agent: passives

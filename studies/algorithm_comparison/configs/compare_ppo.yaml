@@ -3,7 +3,7 @@
 # and the passives, the paper's reward and network. Every compare_* config shares the budget, the learners, the
 # network and the common hyperparameters (the schema's defaults: learning rate 1e-4, gamma 0.99, entropy 0.01,
 # value 0.5, clipping 0.5); only what is the algorithm's own differs. One seed again:
-#   hwround train --config compare_ppo --seed 0 --out runs/algorithm_comparison
+#   hwround train --config studies/algorithm_comparison/configs/compare_ppo.yaml --seed 0 --out runs/algorithm_comparison
 name: compare_ppo
 description: "algorithm comparison: SB3 PPO (2 envs, 128 decisions each per rollout, 4 epochs of minibatches of 64, clip 0.2, GAE 0.95)"
 algorithm:

@@ -3,7 +3,7 @@
 # behaviour cloning then DAgger, and D-A3C refines it there, anchored to that imitation (KL, as
 # da3c_train_anchored). Evaluated during training on procedural roundabouts only; campus stays unseen until
 # Table 2. Train it again with
-#   hwround train --config da3c_random_anchored --out runs
+#   hwround train --config studies/imitation_warm_start/configs/da3c_random_anchored.yaml --out runs
 name: da3c_random_anchored
 description: D-A3C on 1,000 procedural roundabouts from a gap:3 imitation there, anchored to it (KL), gamma 0.998
 algorithm:

@@ -4,7 +4,7 @@
 # bold actives trade safety for time as the paper's reward asks, crash cost -beta - gamma * alpha), then D-A3C
 # refines it anchored to that imitation (KL, as da3c_train_anchored). gap:3 ignores the aggressiveness input, so
 # an agent imitating it cannot show the paper's aggressiveness figure. Train it again with
-#   hwround train --config da3c_train_styled --out runs
+#   hwround train --config studies/imitation_warm_start/configs/da3c_train_styled.yaml --out runs
 name: da3c_train_styled
 description: D-A3C on train from an aggressiveness-styled gap imitation (gap:4,2), anchored to it (KL), gamma 0.998
 algorithm:

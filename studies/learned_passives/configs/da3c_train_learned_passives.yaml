@@ -1,7 +1,7 @@
 # D-A3C against learned passives (the cross table of docs/learned_passives.md): the shipped agent's recipe
 # (da3c_train_anchored: from the gap:3 imitation warm start, anchored to it, gamma 0.998) with every passive
 # driven by the shared learned policy passives_learned (made by passives_train). Train it with
-#   hwround train --config da3c_train_learned_passives --out runs
+#   hwround train --config studies/learned_passives/configs/da3c_train_learned_passives.yaml --out runs
 name: da3c_train_learned_passives
 description: D-A3C on train against learned passives (passives_learned), from the gap:3 imitation, anchored
 algorithm:

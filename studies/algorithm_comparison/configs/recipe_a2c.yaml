@@ -5,7 +5,7 @@
 # exploration [1, 8] (SB3's through the env: sb3_dA3C.common.held), GAE 0.95, learning rate 3e-4, entropy 0.01.
 # Only sb3_dA3C's learners keep the auxiliary loss during RL (SB3's policies have no auxiliary head).
 # One seed again:
-#   hwround train --config recipe_a2c --seed 0 --out runs/algorithm_comparison_recipe
+#   hwround train --config studies/algorithm_comparison/configs/recipe_a2c.yaml --seed 0 --out runs/algorithm_comparison_recipe
 name: recipe_a2c
 description: "algorithm comparison with the from-scratch recipe: SB3 A2C (2 envs, synchronous updates every 5 decisions)"
 algorithm:

@@ -4,7 +4,7 @@
 # 100,000 frames (studies/imitation_warm_start/README.md#training_warm_start): sampled output states that leave Permitted pay r_indecision at
 # every flip, so the gradient pushes towards always-Permitted. The paper's reward, task and network; every
 # traffic level mixed. Train it again (one folder per seed) with
-#   hwround train --config da3c_train_anchored --seed 0 --out runs
+#   hwround train --config studies/imitation_warm_start/configs/da3c_train_anchored.yaml --seed 0 --out runs
 name: da3c_train_anchored
 description: D-A3C on train from the gap:3 imitation, anchored to it (KL), gamma 0.998
 algorithm:

@@ -5,7 +5,7 @@
 # stands out of their noise. Every other option as in scratch_da3c.yaml:
 #   pretraining, algorithm.aux_coef, algorithm.hold, algorithm.gae_lambda (see there).
 # Train it again with
-#   hwround train --config scratch_da3c_decay --seed 0
+#   hwround train --config studies/training_from_scratch/configs/scratch_da3c_decay.yaml --seed 0
 name: scratch_da3c_decay
 description: scratch_da3c with the learning rate decaying linearly to 0 over the budget
 algorithm:
