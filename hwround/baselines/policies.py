@@ -398,7 +398,7 @@ register_baseline(
 
 #: The baselines (they read the simulator or nothing), then every policy spec (a saved model too).
 BASELINE_SPECS = baseline_specs()
-SPECS = f"{BASELINE_SPECS}, <model>.zip"
+SPECS = f"{BASELINE_SPECS}, <model>.zip, a shipped model's name (e.g. train_da3c_scratch)"
 
 
 def make_policy(spec: str, env=None, seed: int = 0):

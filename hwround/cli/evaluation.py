@@ -17,6 +17,7 @@ from hwround.cli.options import (
     model_files_markdown,
     noise_preset_names,
     noise_spec,
+    policy_spec,
     protocol_arguments,
     refuse_flag_keys,
     refuse_repeats,
@@ -55,6 +56,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         task=task,
         checkpoint=checkpoint,
         batch=args.batch,
+        progress=not args.no_progress,
     )
     print(markdown(summaries))
     meta = {
@@ -120,7 +122,7 @@ def _sweep_inputs(
 def _protocol_options(args: argparse.Namespace) -> dict:
     """The protocol's options of a sweep's command line, as the sweeps' keyword arguments."""
     keys = ("scenario", "episodes", "levels", "workers", "seed", "batch")
-    return {key: getattr(args, key) for key in keys}
+    return {**{key: getattr(args, key) for key in keys}, "progress": not args.no_progress}
 
 
 def _finish_sweep(args: argparse.Namespace, name: str, text: str, write) -> int:
@@ -172,6 +174,7 @@ def register(sub) -> None:
     ev.add_argument(
         "--policy",
         nargs="+",
+        type=policy_spec,
         required=True,
         help=f"{SPECS} (several: one row each)",
     )
@@ -189,7 +192,7 @@ def register(sub) -> None:
     ag = sub.add_parser(
         "aggressiveness", help="the paper's aggressiveness experiment: one policy at fixed aggressiveness values"
     )
-    ag.add_argument("--policy", required=True, help=SPECS)
+    ag.add_argument("--policy", type=policy_spec, required=True, help=SPECS)
     protocol_arguments(ag, 300, "traffic level and value", "aggressiveness_<scenario>")
     ag.add_argument(
         "--values",
@@ -202,7 +205,7 @@ def register(sub) -> None:
     ag.set_defaults(func=_aggressiveness)
 
     rb = sub.add_parser("robustness", help="policies at a range of noise scales: reach and crash against the noise")
-    rb.add_argument("--policy", nargs="+", required=True, help=f"{SPECS} (several: one curve each)")
+    rb.add_argument("--policy", nargs="+", type=policy_spec, required=True, help=f"{SPECS} (several: one curve each)")
     rb.add_argument(
         "--preset", choices=noise_preset_names(), default=evaluation_noise(), help="the noise preset scaled"
     )

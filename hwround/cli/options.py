@@ -10,10 +10,10 @@ import os
 import tempfile
 from pathlib import Path
 
-from hwround.baselines.policies import FREE_HORIZON, STOP_DISTANCE, STOP_SPEED, UNEXPLAINED_WAIT
+from hwround.baselines.policies import BASELINES, FREE_HORIZON, STOP_DISTANCE, STOP_SPEED, UNEXPLAINED_WAIT
 from hwround.config.overrides import task_overrides
 from hwround.config.schema import DriverConfig
-from hwround.config.shipped import resolve_model
+from hwround.config.shipped import find_model, resolve_model
 from hwround.config.validation import parse_override
 from hwround.evaluation.protocol import MAX_BATCH, MAX_EPISODES
 from hwround.outputs import FORCE_FLAG
@@ -267,6 +267,18 @@ def stop_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def policy_spec(value: str) -> str:
+    """A ``--policy`` value as the policies read it: a baseline's spec and a model file stay as given; a shipped
+    model's name (``train_da3c_scratch``, as ``--passives passives_learned``) becomes its file,
+    ``models/<name>.zip`` (found in the shipped places, :func:`hwround.config.shipped.find_model`). Anything else
+    stays, to be refused with the allowed specs."""
+    if value.endswith(".zip") or value.partition(":")[0] in BASELINES:
+        return value
+    if "/" not in value and find_model(value) is not None:
+        return f"models/{value}.zip"
+    return value
+
+
 def protocol_arguments(parser: argparse.ArgumentParser, episodes: int, per: str, name: str) -> None:
     """The protocol's options every evaluating command shares: scenario, episodes, levels, workers, seed, output."""
     parser.add_argument("--scenario", default="train")
@@ -288,4 +300,5 @@ def protocol_arguments(parser: argparse.ArgumentParser, episodes: int, per: str,
     parser.add_argument("--seed", type=bounded(int, 0), default=0)
     parser.add_argument("--out", default="out")
     parser.add_argument("--name", help=f"file name stem of the results (default: {name})")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     force_argument(parser)

@@ -14,6 +14,7 @@ from hwround.cli.options import (
     evaluation_noise,
     force_argument,
     noise_spec,
+    policy_spec,
     refuse_flag_keys,
     traffic_overrides,
     trust_argument,
@@ -64,7 +65,7 @@ def _demo(args: argparse.Namespace) -> int:
 def register(sub) -> None:
     """Add ``render`` and ``demo`` to the ``hwround`` command's subparsers ``sub``."""
     rd = sub.add_parser("render", help="offscreen MP4 videos of episodes, every simulated frame")
-    rd.add_argument("--policy", default="gap:5", help=SPECS)
+    rd.add_argument("--policy", type=policy_spec, default="gap:5", help=SPECS)
     rd.add_argument("--scenario", default="train")
     rd.add_argument("--level", default="high")
     rd.add_argument(

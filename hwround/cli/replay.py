@@ -13,6 +13,7 @@ from hwround.cli.options import (
     bounded,
     force_argument,
     model_files,
+    policy_spec,
     refuse_flag_keys,
     refuse_repeats,
     stop_arguments,
@@ -175,7 +176,7 @@ def register(sub) -> None:
     )
     rp.add_argument("--map", required=True, help="the recording's lanelet2 map (.osm) or a scenario YAML naming it")
     rp.add_argument("--tracks", nargs="+", required=True, help="INTERACTION-format track CSVs recorded on that map")
-    rp.add_argument("--policy", nargs="+", required=True, help=f"{SPECS} (several: one row each)")
+    rp.add_argument("--policy", nargs="+", type=policy_spec, required=True, help=f"{SPECS} (several: one row each)")
     rp.add_argument(
         "--aggressiveness",
         nargs="+",

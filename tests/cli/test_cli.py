@@ -1,5 +1,6 @@
 """The command line: demo, simulate, validate, scenarios, and clean failures on bad input."""
 
+import argparse
 from pathlib import Path
 
 import pytest
@@ -83,3 +84,16 @@ def test_evaluate_sets_task_keys_checked_by_the_schema(tmp_path, capsys):
             main([*args, "--set", bad, "--out", str(tmp_path), "--name", "bad"])
         assert exit_.value.code == 2 and named in capsys.readouterr().err
     assert not (tmp_path / "bad.md").exists()
+
+
+def test_a_shipped_model_is_a_policy_by_its_name_and_every_evaluating_command_has_the_same_vocabulary():
+    from hwround.cli import build_parser
+    from hwround.cli.options import policy_spec
+
+    assert policy_spec("train_da3c_scratch") == "models/train_da3c_scratch.zip"  # as --passives passives_learned
+    assert policy_spec("gap:3") == "gap:3" and policy_spec("mine.zip") == "mine.zip"
+    assert policy_spec("nope") == "nope"  # refused later, with the allowed specs
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    for command in ("evaluate", "aggressiveness", "robustness", "replay", "train"):
+        flags = {o for a in sub.choices[command]._actions for o in a.option_strings}
+        assert {"--set", "--no-progress", "--force"} <= flags, command
