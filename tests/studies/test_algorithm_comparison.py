@@ -196,7 +196,7 @@ def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
     assert [c.algorithm.aux_coef > 0 for c in configs] == [True, True, False, False]
 
 
-def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monkeypatch):
+def test_a_run_already_kept_is_not_trained_again(tmp_path, monkeypatch):
     """Run folders stay on the machine that trained them; the kept small files and evaluation are committed, so a
     study grown over several sessions skips what they show finished, and trains what they do not."""
     from benchmarks import run_folders
@@ -217,7 +217,7 @@ def test_a_run_kept_from_an_earlier_session_is_not_trained_again(tmp_path, monke
     assert trained == []
     with pytest.raises(FileNotFoundError):  # a larger budget trains (here: a stub that makes nothing)
         bench.run_one("da3c", 0, tmp_path / "runs", tmp_path / "results", 600_000, 10, "recipe")
-    assert "--config" in trained[0][0] and "recipe_da3c" in trained[0][0]
+    assert "studies/algorithm_comparison/configs/recipe_da3c.yaml" in trained[0][0]  # the study's own config
 
 
 def test_a_kept_run_log_is_compressed_and_read_back_the_same(tmp_path):
