@@ -7,6 +7,7 @@ import os
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("lanelet2")
@@ -137,3 +138,38 @@ def test_the_calibration_writes_a_scenario_of_the_fitted_style_and_the_report_sh
     assert "## Passives calibrated to each map" in text and "mean KS distance" in text
     section = text[text.index("## The protocol on the real maps") :]
     assert "gap:5" in section and re.search(r"train_da3c_scratch.zip \|\s+mean \|.*\|\s+(met|missed) \|", section)
+
+
+def test_the_ceiling_of_the_timing_is_measured_on_held_out_recordings(tmp_path, capsys):
+    from studies.real_drivers.ceiling import balanced_accuracy, held_out_decisions, main
+
+    # Two recordings whose drivers enter exactly when the arrival bin says so: held out, each is predicted.
+    bins = np.array(["far", "near", "far", "near"] * 5)
+    enters = bins == "far"
+    recordings = np.array(["a"] * 10 + ["b"] * 10)
+    said = held_out_decisions(bins, enters, recordings)
+    assert balanced_accuracy(enters, said) == 1.0
+    assert balanced_accuracy(enters, np.ones_like(enters)) == 0.5  # a constant policy
+    # On a replay's file: one row per map with a balanced accuracy per feature set, aggregates only.
+    seq = {
+        "recording": "r0",
+        "times": [0.0, 0.2],
+        "frames": 2,
+        "human_enters": [False, True],
+        "arrivals": [1.0, None],
+        "clearings": [0.0, 0.0],
+        "lags": [1.0, None],
+        "gaps": [1.0, None],
+    }
+    other = {**seq, "recording": "r1"}
+    replay = {"results": [{"reference": "recorded drivers", "per_sequence": [seq, other]}]}
+    path = tmp_path / "SR" / "replay.json"
+    path.parent.mkdir()
+    path.write_text(json.dumps(replay))
+    assert main([str(path)]) == 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if line.startswith("|") and " SR " in line]
+    cells = [c.strip() for c in rows[0].strip("|").split("|")]
+    assert len(rows) == 1 and cells[:4] == ["SR", "4", "2", "0.50"]
+    assert all(0.0 <= float(c) <= 1.0 for c in cells[4:]) and "arrival + clearing" in out
+    assert "r0" not in out  # no recording's rows
