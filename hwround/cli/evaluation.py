@@ -47,12 +47,12 @@ def _evaluate(args: argparse.Namespace) -> int:
     checkpoint = out / f"{name}.partial.jsonl"
     summaries, records = evaluate(
         args.policy,
-        args.scenario,
-        args.episodes,
-        args.levels,
-        args.workers,
-        args.seed,
-        args.aggressiveness,
+        scenario=args.scenario,
+        episodes=args.episodes,
+        levels=args.levels,
+        workers=args.workers,
+        seed=args.seed,
+        aggressiveness=args.aggressiveness,
         task=task,
         checkpoint=checkpoint,
         batch=args.batch,
@@ -72,7 +72,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         "model_files": files,
     }
     _refuse_evaluation_overwrite(args, out, name)  # again: another command may have written them meanwhile
-    for path in write_results(summaries, records, Path(args.out), name, args.command_line, meta):
+    written = write_results(summaries, records, out=Path(args.out), name=name, command=args.command_line, meta=meta)
+    for path in written:
         print(f"wrote {path}")
     checkpoint.unlink(missing_ok=True)
     return 0

@@ -365,7 +365,7 @@ class RoundaboutInsertionEnv(AbstractEnv):
             scan = np.arange(0.0, farthest, SCAN_STEP)
             scan = scan[np.argsort(np.abs(scan - np.mean(task.start.distance)), kind="stable")]
             hard = replace(task.start, follower_braking=self.sim.drivers.max_braking)
-            start = self._fit_start(route, target, rng, hard, scan)
+            start = self._fit_start(route, target_speed=target, rng=rng, cfg=hard, scan=scan)
         waited = 0.0
         while start is None:
             # Wait for room: the traffic runs on a decision period; actives already driving keep their last
@@ -394,10 +394,23 @@ class RoundaboutInsertionEnv(AbstractEnv):
             external=True,
         )
         active = Active(
-            vid, route.index, entry, target, aggressiveness, sim.time, deque(maxlen=task.observation.frames), rng=rng
+            vehicle_id=vid,
+            route=route.index,
+            entry=entry,
+            target_speed=target,
+            aggressiveness=aggressiveness,
+            start_time=sim.time,
+            frames=deque(maxlen=task.observation.frames),
+            rng=rng,
         )
         active.noise_scale = episode_noise_scale((task.noise_scale[0], task.noise_scale[1]), rng)
-        path, noised = episode_path(route, task.simulation.sample_spacing, task.path_noise, rng, active.noise_scale)
+        path, noised = episode_path(
+            route,
+            spacing=task.simulation.sample_spacing,
+            noise=task.path_noise,
+            rng=rng,
+            noise_scale=active.noise_scale,
+        )
         if noised:
             sim.set_path(vid, path)
         active.path = path
@@ -485,7 +498,14 @@ class RoundaboutInsertionEnv(AbstractEnv):
         """Where the new active on ``route`` starts, or None when no start fits now (:func:`fit_start`); a
         subclass that places its active otherwise (a replay: where the recording has it) overrides this."""
         return fit_start(
-            self.sim, route, self.task.length, target_speed, rng, cfg, self.task.action.max_deceleration, scan
+            self.sim,
+            route,
+            length=self.task.length,
+            target_speed=target_speed,
+            rng=rng,
+            cfg=cfg,
+            d_max=self.task.action.max_deceleration,
+            scan=scan,
         )
 
     def _substeps(self) -> int:
@@ -535,20 +555,27 @@ class RoundaboutInsertionEnv(AbstractEnv):
         state = OutputState.NOT_PERMITTED if active.last_action is None else active.last_action
         return command_acceleration(
             state,
-            sim.speed_of(active.vehicle_id),
-            active.target_speed,
-            to_stop,
-            a.max_acceleration,
-            a.max_deceleration,
-            a.hysteresis,
-            curve_speed(curvature, a.lateral_acceleration),
+            speed=sim.speed_of(active.vehicle_id),
+            target_speed=active.target_speed,
+            distance_to_stop_line=to_stop,
+            a_max=a.max_acceleration,
+            d_max=a.max_deceleration,
+            hysteresis=a.hysteresis,
+            speed_cap=curve_speed(curvature, a.lateral_acceleration),
         )
 
     # ------------------------------------------------------------------------------------------ judging
 
     def _outcome(self, active: Active, crashed: set[int]) -> str | None:
         elapsed = self.sim.time - active.start_time
-        return judging.outcome(self.sim, active.vehicle_id, active.route, crashed, elapsed, self.time_limit)
+        return judging.outcome(
+            self.sim,
+            active.vehicle_id,
+            route=active.route,
+            crashed=crashed,
+            elapsed=elapsed,
+            time_limit=self.time_limit,
+        )
 
     def _judge(self, active: Active, crashed: set[int]) -> None:
         """The step's outcome of ``active`` (reach, crash, time-over or None) and the time it crossed its line."""
@@ -600,7 +627,12 @@ class RoundaboutInsertionEnv(AbstractEnv):
         task = self.task
         assert active.static is not None, "an active's static layers are drawn when it spawns"
         return self.observer.frame(
-            self.sim, active.vehicle_id, active.static, task.perception_noise, active.rng, active.noise_scale
+            self.sim,
+            active.vehicle_id,
+            static=active.static,
+            noise=task.perception_noise,
+            rng=active.rng,
+            noise_scale=active.noise_scale,
         )
 
     def observation(self, active: Active) -> dict:
@@ -608,7 +640,11 @@ class RoundaboutInsertionEnv(AbstractEnv):
         on_road = self.sim.has_vehicle(active.vehicle_id)
         speed = self.sim.speed_of(active.vehicle_id) if on_road else 0.0
         vector = observation_vector(
-            speed, active.target_speed, active.aggressiveness, active.last_action, self.task.observation.speed_scale
+            speed,
+            target_speed=active.target_speed,
+            aggressiveness=active.aggressiveness,
+            last_action=active.last_action,
+            speed_scale=self.task.observation.speed_scale,
         )
         return {"image": np.concatenate(list(active.frames), axis=0), "vector": vector}
 
@@ -644,7 +680,13 @@ class RoundaboutInsertionEnv(AbstractEnv):
         """The training-only prediction targets of :mod:`hwround.task.auxiliary` for ``active`` (on the road)."""
         lag, occupied = self.merge_lag(active)
         _, gap = self.active_leader(active)
-        return auxiliary_targets(lag, occupied, self.distance_to_stop_line(active), gap, self.task.auxiliary_targets)
+        return auxiliary_targets(
+            lag,
+            zone_occupied=occupied,
+            stop_line_distance=self.distance_to_stop_line(active),
+            leader_gap=gap,
+            cfg=self.task.auxiliary_targets,
+        )
 
     # ------------------------------------------------------------------------------------------ rendering
 

@@ -53,7 +53,16 @@ def sweep(
     rows = []
     for value in tqdm(values, desc=f"aggressiveness of {Path(policy).name}", disable=not progress, unit="value"):
         summaries, _ = evaluate(
-            [policy], scenario, episodes, levels, workers, seed, value, progress=False, task=task, batch=batch
+            [policy],
+            scenario=scenario,
+            episodes=episodes,
+            levels=levels,
+            workers=workers,
+            seed=seed,
+            aggressiveness=value,
+            progress=False,
+            task=task,
+            batch=batch,
         )
         m = next(s for s in summaries if s.level == "mean")
         rows.append(

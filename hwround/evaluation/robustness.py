@@ -56,7 +56,15 @@ def sweep(
     for scale in tqdm(scales, desc=f"noise {preset}", disable=not progress, unit="scale"):
         scaled = deep_merge(noise_task(preset, scale), task or {})
         summaries, _ = evaluate(
-            policies, scenario, episodes, levels, workers, seed, progress=False, task=scaled, batch=batch
+            policies,
+            scenario=scenario,
+            episodes=episodes,
+            levels=levels,
+            workers=workers,
+            seed=seed,
+            progress=False,
+            task=scaled,
+            batch=batch,
         )
         for s in summaries:
             if s.level == "mean":

@@ -212,7 +212,7 @@ class ReplayInsertionEnv(RoundaboutInsertionEnv):
 
     def _fit_start(self, route, target_speed, rng, cfg, scan=None) -> Start | None:
         if self.ego is None:
-            return super()._fit_start(route, target_speed, rng, cfg, scan)
+            return super()._fit_start(route, target_speed=target_speed, rng=rng, cfg=cfg, scan=scan)
         s, v = self.ego.progress_at(self.t0)
         return Start(s, v)
 
