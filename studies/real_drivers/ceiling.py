@@ -91,9 +91,14 @@ def held_out_decisions(bins: np.ndarray, enters: np.ndarray, recordings: np.ndar
     return said
 
 
-def ceiling_rows(paths: Sequence[Path]) -> list[list[object]]:
-    """Per replay file and pooled: the leave-one-file-out balanced accuracy of each feature set."""
-    loaded = [(p.parent.name or p.stem, frame_features(json.loads(p.read_text()))) for p in paths]
+#: The table's head (the feature sets after the frames' counts).
+HEAD = ["map", "frames", "recordings", "enter share", *(" + ".join(s) for s in FEATURE_SETS)]
+
+
+def ceiling_rows(replays: Sequence[tuple[str, dict]]) -> list[list[object]]:
+    """Per map's replay (name, ``replay.json``'s content) and pooled: the leave-one-file-out balanced accuracy of
+    each feature set."""
+    loaded = [(name, frame_features(replay)) for name, replay in replays]
     if len(loaded) > 1:
         pooled = [np.concatenate([f[0][k] for _, f in loaded]) for k in EDGES]
         features = dict(zip(EDGES, pooled))
@@ -120,8 +125,8 @@ def main(argv: list[str] | None = None) -> int:
     missing = [str(p) for p in args.replays if not p.is_file()]
     if missing:
         parser.error(f"no replay file {missing[0]}: run hwround replay (or python -m studies.real_drivers) first")
-    head = ["map", "frames", "recordings", "enter share", *(" + ".join(s) for s in FEATURE_SETS)]
-    print(table(head, ceiling_rows(args.replays)))
+    replays = [(p.parent.name or p.stem, json.loads(p.read_text())) for p in args.replays]
+    print(table(HEAD, ceiling_rows(replays)))
     return 0
 
 

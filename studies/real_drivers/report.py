@@ -26,6 +26,8 @@ from hwround.cli import main as hwround
 from hwround.outputs import atomic_write_text, made_by
 from hwround.replay.decisions import ReplayResult
 from hwround.reporting import table
+from studies.real_drivers.ceiling import HEAD as CEILING_HEAD
+from studies.real_drivers.ceiling import ceiling_rows
 
 #: The development recordings (file numbers) of each public roundabout; the rest are held out.
 DEVELOPMENT = {
@@ -411,6 +413,18 @@ def report(
         + enter_rate_table(results)
         + "\n"
     )
+    loaded_replays = [(name, data) for name, data in results.items() if "error" not in data]
+    if loaded_replays:
+        lines.append(
+            "## What the timing can explain\n\nMade by `python -m studies.real_drivers.ceiling` on each map's "
+            "`replay.json`: a classifier fitted on the map's other recordings (leave one track file out) says *enter* "
+            "where their drivers mostly entered at the same binned seconds to the next arrival at the zone "
+            "(arrival), until it is clear (clearing), to the next conflicting vehicle at the merge point (lag), its "
+            "gap behind, or seconds waited. Its balanced accuracy on the held-out frames is what a policy reading "
+            "those quantities can reach on these labels (- : one recording, nothing held out).\n\n"
+            + table(CEILING_HEAD, ceiling_rows(loaded_replays))
+            + "\n"
+        )
     if calibrations:
         lines.append(
             "## Traffic: the recorded drivers against the project's passives on the same map\n\nThe measures of "

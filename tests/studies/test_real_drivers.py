@@ -55,6 +55,7 @@ def test_the_study_reports_aggregates_per_map_and_pooled(dataset, tmp_path):
     assert "## Traffic: the recorded drivers against the project's passives" in text
     assert "## From the recorded go instant to the line" in text
     assert "follow-up headway (s)" in text and "KS distance" in text
+    assert "## What the timing can explain" in text and "arrival + clearing" in text
     # The report again from what the run left in --work, with no dataset: the same figures.
     assert main(["--report-only", "--maps", NAME, "DR_CHN_Roundabout_LN", "--work", str(work), "--out", str(out)]) == 0
     assert (out / "README.md").read_text() == text
