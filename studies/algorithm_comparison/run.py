@@ -35,7 +35,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from benchmarks.run_folders import relative, train_evaluate_keep
 from studies.algorithm_comparison.report import (
     ALGORITHMS,
     ARCHIVE,
@@ -51,6 +50,7 @@ from studies.algorithm_comparison.report import (
     write_report,
 )
 from studies.archive import pack, unpacked
+from studies.run_folders import relative, train_evaluate_keep
 
 ROOT = Path(__file__).resolve().parents[2]
 

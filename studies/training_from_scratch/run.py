@@ -21,9 +21,9 @@ import argparse
 import json
 from pathlib import Path
 
-from benchmarks.run_folders import relative, train_evaluate_keep
 from studies import study_config
 from studies.archive import pack, unpacked
+from studies.run_folders import relative, train_evaluate_keep
 from studies.training_from_scratch.report import ARCHIVE, DATA, STUDY, load_probes, load_runs, write_report
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -199,9 +199,9 @@ def test_the_recipe_comparison_has_its_own_configs_runs_and_report():
 def test_a_run_already_kept_is_not_trained_again(tmp_path, monkeypatch):
     """Run folders stay on the machine that trained them; the kept small files and evaluation are committed, so a
     study grown over several sessions skips what they show finished, and trains what they do not."""
-    from benchmarks import run_folders
-    from benchmarks.run_folders import kept_from_earlier
+    from studies import run_folders
     from studies.algorithm_comparison import run as bench
+    from studies.run_folders import kept_from_earlier
 
     kept, evaluation = tmp_path / "results" / "runs" / "recipe_da3c_seed0", tmp_path / "results" / "evals"
     kept.mkdir(parents=True)
@@ -223,8 +223,8 @@ def test_a_run_already_kept_is_not_trained_again(tmp_path, monkeypatch):
 def test_a_kept_run_log_is_compressed_and_read_back_the_same(tmp_path):
     """The long per-episode log of a kept run is stored as episodes.csv.gz, the same bytes for the same content
     (no name or time in its header), and the reports read it as they read the plain file."""
-    from benchmarks.run_folders import keep_small_files
     from hwround.outputs import open_text
+    from studies.run_folders import keep_small_files
 
     run = tmp_path / "run"
     run.mkdir()

@@ -178,7 +178,7 @@ def test_the_chance_of_a_fall_is_what_evaluation_noise_alone_gives():
 def test_a_run_is_trained_then_evaluated_then_kept_and_a_resumed_one_goes_on(tmp_path, monkeypatch):
     """The study's life of one run (run_folders.train_evaluate_keep): a new run is trained, then evaluated, and
     its small files kept beside the report; one killed after a checkpoint is resumed, not started again."""
-    from benchmarks import run_folders
+    from studies import run_folders
     from studies.training_from_scratch import run as bench
 
     runs, data = tmp_path / "runs", tmp_path / "data"

@@ -1,4 +1,4 @@
-"""What the benchmarks that train runs share: the ``hwround`` command line, paths as commands name them, whether
+"""What the studies that train runs share: the ``hwround`` command line, paths as commands name them, whether
 a run folder is finished, keeping a run's small files beside its report, and the life of one run (train or
 resume or skip, evaluate, keep: :func:`train_evaluate_keep`)."""
 
