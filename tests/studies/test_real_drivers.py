@@ -174,3 +174,16 @@ def test_the_ceiling_of_the_timing_is_measured_on_held_out_recordings(tmp_path, 
     assert len(rows) == 1 and cells[:4] == ["SR", "4", "2", "0.50"]
     assert all(0.0 <= float(c) <= 1.0 for c in cells[4:]) and "arrival + clearing" in out
     assert "r0" not in out  # no recording's rows
+
+
+def test_the_zone_length_experiment_rewrites_only_the_circulating_spans(dataset):
+    from hwround.scenarios import make_scenario
+    from studies.real_drivers.zone_length import spans_of_length
+
+    roundabout = make_scenario(str(dataset / "maps" / f"{NAME}.osm"))
+    rewritten = spans_of_length(roundabout, 3.0)
+    for before, after in zip(roundabout.routes, rewritten.routes, strict=True):
+        entering = [c for c in before.conflicts if c.entering]
+        assert [c for c in after.conflicts if c.entering] == entering  # the yielding span stays
+        for span in (c for c in after.conflicts if not c.entering):
+            assert span.s_end - span.s_start == pytest.approx(3.0, abs=0.05) or span.s_start == before.merge_s
