@@ -1,5 +1,5 @@
 # `pre-commit install` runs these before each commit: no file over 4 MB (models are slim, datasets are never
-# committed), ruff's lint (as `make test` runs it) and its format check.
+# committed), ruff's lint and mypy (as `make test` runs them) and ruff's format check.
 repos:
   - repo: https://github.com/pre-commit/pre-commit-hooks
     rev: v5.0.0
@@ -20,4 +20,10 @@ repos:
         name: ruff format --check
         entry: .venv/bin/ruff format --check
         language: system
+        types: [python]
+      - id: mypy
+        name: mypy
+        entry: .venv/bin/mypy
+        language: system
+        pass_filenames: false
         types: [python]
