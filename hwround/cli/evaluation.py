@@ -98,7 +98,10 @@ def _aggressiveness(args: argparse.Namespace) -> int:
     rows = sweep(policy=args.policy, values=values, task=task, **_protocol_options(args))
     note = model_files_markdown(files)
     return _finish_sweep(
-        args, name, markdown(rows), lambda: write_sweep(rows, Path(args.out), name, args.command_line, note)
+        args,
+        name,
+        markdown(rows),
+        lambda: write_sweep(rows, out=Path(args.out), name=name, command=args.command_line, note=note),
     )
 
 
@@ -159,7 +162,9 @@ def _robustness(args: argparse.Namespace) -> int:
         args,
         name,
         markdown(rows),
-        lambda: write_sweep(rows, Path(args.out), name, args.command_line, args.preset, note),
+        lambda: write_sweep(
+            rows, out=Path(args.out), name=name, command=args.command_line, preset=args.preset, note=note
+        ),
     )
 
 

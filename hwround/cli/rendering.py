@@ -30,7 +30,15 @@ def _render(args: argparse.Namespace) -> int:
     writable_dir(args.out)
     refuse_flag_keys(args.set, {"task.scenario": "--scenario", "task.level": "--level"})
     task = traffic_overrides(args)  # bad options are named before any refusal
-    targets = video_paths(args.policy, args.scenario, args.level, args.episodes, args.seed, args.out, args.gif)
+    targets = video_paths(
+        args.policy,
+        scenario=args.scenario,
+        level=args.level,
+        episodes=args.episodes,
+        seed=args.seed,
+        out=args.out,
+        gif=args.gif,
+    )
     refuse_overwrite(targets, None, args.force, "choose another --out or --seed")
     results = record_episodes(
         args.policy,

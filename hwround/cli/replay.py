@@ -92,10 +92,10 @@ def _replay(args: argparse.Namespace) -> int:
                 and r.aggressiveness == args.aggressiveness[0]
             ):
                 folder = Path(args.out) / "videos" / f"{Path(r.policy).stem.replace(':', '')}_a{r.aggressiveness:g}"
-                for path in disagreement_videos(env, r, sequences, folder, args.video):
+                for path in disagreement_videos(env, r, sequences, out=folder, count=args.video):
                     print(f"wrote {path}")
     refuse_overwrite(replay_targets, args.command_line, args.force, "choose another --out")  # again, at writing
-    for path in write_replay(results, Path(args.out), args.command_line, meta, counts):
+    for path in write_replay(results, out=Path(args.out), command=args.command_line, meta=meta, counts=counts):
         print(f"wrote {path}")
     return 0
 
@@ -132,7 +132,10 @@ def _replay_inputs(args: argparse.Namespace, task: dict | None = None):
     dropped = set(unexplained_waits(env, sequences, args.unexplained_wait))
     left_out |= {sequences[k].vehicle: WAITS_FOR_UNRECORDED for k in dropped}
     sequences = [q for k, q in enumerate(sequences) if k not in dropped]
-    counts = census(roundabout, {name: len(tracks) for name, tracks in read.items()}, recorded, sequences, left_out)
+    per_recording = {name: len(tracks) for name, tracks in read.items()}
+    counts = census(
+        roundabout, tracks_per_recording=per_recording, recorded=recorded, sequences=sequences, left_out=left_out
+    )
     total = counts[-1]
     print(
         f"{total.vehicles} recorded vehicles in {len(read)} recording(s), {total.on_routes} on the roundabout's "
