@@ -91,7 +91,14 @@ def find_start(
         v_max = max_start_speed(distance, gap_ahead, d_max, cfg.margin)
         v_min = max(
             (
-                min_start_speed(rear - f, v, d_max, cfg.follower_reaction_time, cfg.follower_braking, cfg.margin)
+                min_start_speed(
+                    rear - f,
+                    follower_speed=v,
+                    d_max=d_max,
+                    reaction_time=cfg.follower_reaction_time,
+                    braking=cfg.follower_braking,
+                    margin=cfg.margin,
+                )
                 for f, v in zip(lane_fronts[behind], lane_speeds[behind])
             ),
             default=0.0,
@@ -115,7 +122,18 @@ def fit_start(
     """:func:`find_start` for an active of ``length`` on ``route``, among the vehicles on its entry's approach now
     (every route from that entry shares it)."""
     fronts, rears, speeds = sim.approach(route.entry)
-    return find_start(route.stop_s, length, target_speed, fronts, rears, speeds, rng, cfg, d_max, scan)
+    return find_start(
+        route.stop_s,
+        length=length,
+        target_speed=target_speed,
+        lane_fronts=fronts,
+        lane_rears=rears,
+        lane_speeds=speeds,
+        rng=rng,
+        cfg=cfg,
+        d_max=d_max,
+        scan=scan,
+    )
 
 
 def check_room_to_start(route: Route, length: float, cfg: StartConfig) -> None:

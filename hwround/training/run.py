@@ -448,7 +448,7 @@ def _pretrain(cfg: TrainConfig, model, run: Run, progress: bool) -> None:
     experience = collect_experience(env, p, cfg.algorithm.gamma, progress)
     env.close()
     collected = time.time() - t0
-    metrics = pretrain(model.policy, experience, p, cfg.algorithm.vf_coef, progress)
+    metrics = pretrain(model.policy, experience, cfg=p, vf_coef=cfg.algorithm.vf_coef, progress=progress)
     summary = {
         "decisions": len(experience),
         "episodes": experience.episodes,
@@ -477,14 +477,14 @@ def _warm_start(cfg: TrainConfig, model, run: Run, progress: bool) -> None:
     rounds: list[dict[str, Any]] = [
         {"round": 0, "driver": im.teacher, "decisions": len(demos), "episodes": demos.episodes}
     ]
-    rounds[0]["epochs"] = clone(model.policy, demos, im, cfg.algorithm.vf_coef, progress)
+    rounds[0]["epochs"] = clone(model.policy, demos, cfg=im, vf_coef=cfg.algorithm.vf_coef, progress=progress)
     for k in range(1, im.dagger_rounds + 1):
         new = collect_demonstrations(
             env, im, cfg.algorithm.gamma, progress, decisions=im.dagger_decisions, actor=model, seed=im.seed + k
         )
         demos = demos + new
         rounds.append({"round": k, "driver": "network", "decisions": len(new), "episodes": new.episodes})
-        rounds[-1]["epochs"] = clone(model.policy, demos, im, cfg.algorithm.vf_coef, progress)
+        rounds[-1]["epochs"] = clone(model.policy, demos, cfg=im, vf_coef=cfg.algorithm.vf_coef, progress=progress)
     env.close()
     summary = {
         "teacher": im.teacher,
