@@ -30,28 +30,18 @@ def _render(args: argparse.Namespace) -> int:
     writable_dir(args.out)
     refuse_flag_keys(args.set, {"task.scenario": "--scenario", "task.level": "--level"})
     task = traffic_overrides(args)  # bad options are named before any refusal
-    targets = video_paths(
-        args.policy,
-        scenario=args.scenario,
-        level=args.level,
-        episodes=args.episodes,
-        seed=args.seed,
-        out=args.out,
-        gif=args.gif,
-    )
-    refuse_overwrite(targets, None, args.force, "choose another --out or --seed")
+    # Which episodes, and where their files go: the paths refused before anything runs are the ones recorded.
+    episodes = {
+        "scenario": args.scenario,
+        "level": args.level,
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "out": args.out,
+        "gif": args.gif,
+    }
+    refuse_overwrite(video_paths(args.policy, **episodes), None, args.force, "choose another --out or --seed")
     results = record_episodes(
-        args.policy,
-        scenario=args.scenario,
-        level=args.level,
-        episodes=args.episodes,
-        seed=args.seed,
-        out=args.out,
-        layers=args.layers,
-        gif=args.gif,
-        actives=args.actives,
-        noise=args.noise,
-        task=task,
+        args.policy, **episodes, layers=args.layers, actives=args.actives, noise=args.noise, task=task
     )
     for r in results:
         for path in r["paths"]:
