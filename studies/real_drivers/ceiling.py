@@ -118,6 +118,32 @@ def ceiling_rows(replays: Sequence[tuple[str, dict]]) -> list[list[object]]:
     return rows
 
 
+#: The quantiles of the timing at the go instant.
+QUANTILES = (10, 25, 50, 75, 90)
+GO_HEAD = ["map", "sequences", *(f"{name} p{q}" for name in ("arrival", "lag") for q in QUANTILES), "arrival < 2 s"]
+
+
+def go_rows(replays: Sequence[tuple[str, dict]]) -> list[list[object]]:
+    """Per map: at each driver's go instant (its first *enter* frame), the quantiles of the seconds until the next
+    crossing vehicle reaches the zone (arrival) and the merge point (lag), and the share who go with one due at
+    the zone within 2 s (15: none due soon)."""
+    rows = []
+    for name, replay in replays:
+        row = next(r for r in replay["results"] if r["reference"] == "recorded drivers")
+        at_go = [
+            (_capped(seq["arrivals"][k]), _capped(seq["lags"][k]))
+            for seq in row["per_sequence"]
+            if True in seq["human_enters"][: seq["frames"]]
+            for k in [seq["human_enters"].index(True)]
+        ]
+        if not at_go:
+            continue
+        arrival, lag = (np.array(v) for v in zip(*at_go))
+        quantiles = [f"{x:.1f}" for values in (arrival, lag) for x in np.percentile(values, QUANTILES)]
+        rows.append([name, len(at_go), *quantiles, f"{np.mean(arrival < 2.0):.2f}"])
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("replays", nargs="+", type=Path, help="replay.json files (hwround replay), one per map")
@@ -127,6 +153,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"no replay file {missing[0]}: run hwround replay (or python -m studies.real_drivers) first")
     replays = [(p.parent.name or p.stem, json.loads(p.read_text())) for p in args.replays]
     print(table(HEAD, ceiling_rows(replays)))
+    print("\nAt the go instant (s):\n")
+    print(table(GO_HEAD, go_rows(replays)))
     return 0
 
 

@@ -169,10 +169,15 @@ def test_the_ceiling_of_the_timing_is_measured_on_held_out_recordings(tmp_path, 
     path.write_text(json.dumps(replay))
     assert main([str(path)]) == 0
     out = capsys.readouterr().out
-    rows = [line for line in out.splitlines() if line.startswith("|") and " SR " in line]
+    first = out[: out.index("At the go instant")]
+    rows = [line for line in first.splitlines() if line.startswith("|") and " SR " in line]
     cells = [c.strip() for c in rows[0].strip("|").split("|")]
     assert len(rows) == 1 and cells[:4] == ["SR", "4", "2", "0.50"]
     assert all(0.0 <= float(c) <= 1.0 for c in cells[4:]) and "arrival + clearing" in out
+    go = out[out.index("At the go instant") :]
+    go_row = next(line for line in go.splitlines() if line.startswith("|") and " SR " in line)
+    assert [c.strip() for c in go_row.strip("|").split("|")][1] == "2"  # both drivers went, once each
+    assert go_row.rstrip(" |").endswith("0.00")  # none due when they went (null: none coming, capped at 15 s)
     assert "r0" not in out  # no recording's rows
 
 
