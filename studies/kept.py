@@ -27,7 +27,7 @@ from pathlib import Path
 
 from hwround.outputs import STAMP_PATTERN, atomic_write_text, made_by
 from hwround.reporting import table
-from studies.archive import pack, unpack
+from studies.archive import pack, unpack, unpacked
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The files of a kept archive that the report shows as text (their own reports) and as pictures.
@@ -144,6 +144,16 @@ class KeptStudy:
 
     def members(self) -> Members:
         return Members(self.archive)
+
+    def result(self, name: str, *elsewhere: KeptStudy) -> Path:
+        """The kept file ``name`` in this study's working copy, else in the first of ``elsewhere`` that keeps it
+        (its working copy unpacked from its archive if need be); this study's path when none does."""
+        own = ROOT / self.data / name
+        for other in elsewhere if not own.exists() else ():
+            path = unpacked(other.archive, ROOT / other.data) / name
+            if path.exists():
+                return path
+        return own
 
     def intro(self) -> str:
         import importlib

@@ -149,8 +149,7 @@ TRAFFICS = (("rule-based", "rule"), ("learned", PASSIVES))
 
 def result(name: str) -> Path:
     """``<name>.json`` of this study, or of Table 1's (where the shipped agent's row against rule passives is)."""
-    own = RESULTS / f"{name}.json"
-    return own if own.exists() else unpacked(TABLE1.archive, Path(TABLE1.data)) / f"{name}.json"
+    return STUDY.result(f"{name}.json", TABLE1)
 
 
 def evaluated_episodes(name: str) -> int:

@@ -38,8 +38,7 @@ RESULTS = Path(STUDY.data)
 
 def result(name: str) -> Path:
     """``<name>.json`` of this study, or of Table 1's (where D-A3C's clean cell is kept)."""
-    own = RESULTS / f"{name}.json"
-    return own if own.exists() else unpacked(TABLE1.archive, Path(TABLE1.data)) / f"{name}.json"
+    return STUDY.result(f"{name}.json", TABLE1)
 
 
 @dataclass(frozen=True)

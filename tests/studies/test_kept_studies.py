@@ -85,3 +85,22 @@ def test_a_kept_report_sits_one_heading_down_under_its_file_name():
     assert anchor("replay_own_map/replay.md") == "replay_own_map-replay"
     text = "# Title\n\nMade by `x`.\n\n## Per level\n\n```\n# not a heading\n```\n"
     assert demoted(text) == "Made by `x`.\n\n### Per level\n\n```\n# not a heading\n```"
+
+
+def test_a_kept_file_is_found_in_the_study_then_in_the_studies_that_keep_it(tmp_path, monkeypatch):
+    import studies.kept as kept
+    from studies.archive import pack
+
+    monkeypatch.setattr(kept, "ROOT", tmp_path)
+    own, other = KeptStudy("own", "Own"), KeptStudy("other", "Other")
+    source = tmp_path / "source"
+    source.mkdir()
+    (source / "t.json").write_text("{}")
+    (tmp_path / "studies" / "other").mkdir(parents=True)
+    pack(source, other.archive)  # kept only in the other study's archive
+    assert own.result("t.json", other) == tmp_path / "out" / "studies" / "other" / "t.json"  # unpacked there
+    assert own.result("t.json", other).read_text() == "{}"
+    assert own.result("none.json", other) == tmp_path / "out" / "studies" / "own" / "none.json"  # nowhere: its own
+    (tmp_path / "out" / "studies" / "own").mkdir(parents=True)
+    (tmp_path / "out" / "studies" / "own" / "t.json").write_text("[]")
+    assert own.result("t.json", other).read_text() == "[]"  # the study's own first
